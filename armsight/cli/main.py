@@ -1,0 +1,108 @@
+"""The ``armsight`` command. Each subcommand lives in its own module, imported only when used.
+
+A command module exposes ``add_arguments(parser)`` and ``main(args) -> int``; its parser's help is the
+module docstring's first line. Errors that are the user's to fix (:class:`ArmsightError`) print in one
+line without a traceback and exit with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from armsight.errors import ArmsightError
+
+# group -> command -> (module, one-line help). ``run`` takes the app's name as its first argument.
+COMMANDS: dict[str, dict[str, tuple[str, str]]] = {
+    "run": {"": ("armsight.cli.run", "run an app of the course (colour sorting, tracking, ...)")},
+    "sim": {
+        "snapshot": ("armsight.cli.sim_snapshot", "render a seeded scene: wrist.png, overview.png, scene.json"),
+        "move": ("armsight.cli.sim_move", "move the simulated arm and read the pulses back"),
+    },
+    "robot": {
+        "fk": ("armsight.cli.robot_fk", "forward kinematics from pulses"),
+        "ik": ("armsight.cli.robot_ik", "inverse kinematics with the pose-target pitch search"),
+        "workspace": ("armsight.cli.robot_workspace", "draw the reachable table region"),
+        "doctor": ("armsight.cli.robot_doctor", "check the controller board and every servo"),
+        "move": ("armsight.cli.robot_move", "move the real arm with one bus-servo frame and read back"),
+    },
+    "geometry": {
+        "pixel-to-world": ("armsight.cli.geometry_pixel_to_world", "map a pixel onto a table-parallel plane"),
+    },
+    "calibrate": {
+        "intrinsics": ("armsight.cli.calibrate_intrinsics", "chessboard intrinsics -> camera_info YAML"),
+        "extrinsics": ("armsight.cli.calibrate_extrinsics", "calibration tag at the observation pose -> transform.yaml"),
+        "hand-eye": ("armsight.cli.calibrate_hand_eye", "several poses looking at the tag -> hand-camera transform"),
+        "offsets": ("armsight.cli.calibrate_offsets", "blocks at known points -> calibration.yaml"),
+    },
+    "bench": {
+        "ik": ("armsight.bench.ik", "IK pitch-search speed against ikpy, round-trip error"),
+        "sim": ("armsight.bench.sim", "physics steps/s, render time, real-time factor with the camera"),
+        "vision": ("armsight.bench.vision", "sorting detection speed and accuracy against ground truth"),
+        "board": ("armsight.bench.board", "controller protocol against the board emulator, decoder fuzz"),
+    },
+    "eval": {
+        "localization": ("armsight.eval.localization", "pixel-to-world error over simulated scenes"),
+        "sorting": ("armsight.eval.sorting", "colour sorting success over simulated scenes"),
+        "tracking": ("armsight.eval.tracking", "tracking error on a moving target"),
+    },
+}
+
+GROUP_HELP = {
+    "run": "run an app",
+    "sim": "the simulated JetArm workcell",
+    "robot": "kinematics and the real arm",
+    "geometry": "camera geometry",
+    "calibrate": "calibration tools (simulator or real arm)",
+    "bench": "speed measurements (print JSON)",
+    "eval": "long evaluations against the simulator's ground truth",
+}
+
+
+def _load(module: str):
+    return importlib.import_module(module)
+
+
+def build_parser(argv: list[str]) -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="armsight", description="Eyes for a desktop robot arm (JetArm, real or simulated).")
+    groups = parser.add_subparsers(dest="group", metavar="GROUP")
+    groups.required = True
+    # Only the chosen command's module is imported, so a broken or slow module never taxes the others.
+    chosen_group = argv[0] if argv else None
+    chosen_cmd = argv[1] if len(argv) > 1 else None
+    for group, commands in COMMANDS.items():
+        if "" in commands:
+            module, help_ = commands[""]
+            gp = groups.add_parser(group, help=help_)
+            if group == chosen_group:
+                _load(module).add_arguments(gp)
+            gp.set_defaults(_module=module)
+            continue
+        gp = groups.add_parser(group, help=GROUP_HELP[group])
+        sub = gp.add_subparsers(dest="command", metavar="COMMAND")
+        sub.required = True
+        for cmd, (module, help_) in commands.items():
+            cp = sub.add_parser(cmd, help=help_)
+            if group == chosen_group and cmd == chosen_cmd:
+                _load(module).add_arguments(cp)
+            cp.set_defaults(_module=module)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        parser = build_parser(argv)
+        args = parser.parse_args(argv)
+        return int(_load(args._module).main(args) or 0)
+    except ArmsightError as exc:
+        print(f"armsight: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("armsight: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
