@@ -1,0 +1,69 @@
+"""The world an app runs in: a servo bus, a camera source and a clock, simulated or real.
+
+``bringup`` plays the part of ROS launch files: from the flags (``--robot sim`` (default) or
+``--robot board:/dev/rrc``; ``--camera usb:0`` / ``--camera file:PATH``; ``--camera-info FILE``) it builds
+the world, then the graph and the app. Apps only ever see the interfaces below.
+
+The simulated world lives in :mod:`armsight.bringup.sim_world`, the real one in
+:mod:`armsight.bringup.real_world`; this module only defines the shape and dispatches.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, Protocol, runtime_checkable
+
+from armsight.errors import ConfigError
+from armsight.robot.profile import JETARM, RobotProfile
+from armsight.robot.servo_bus import ServoBus
+from armsight.vision.frame import CameraInfo, CameraSource
+
+
+@runtime_checkable
+class Clock(Protocol):
+    """Simulated time under the simulator (a run is then a pure function of its inputs), wall time on
+    the real arm. ``sleep`` advances simulated time (stepping the physics) or waits for real."""
+
+    def now(self) -> float: ...
+
+    def sleep(self, seconds: float) -> None: ...
+
+
+@dataclass
+class World:
+    bus: ServoBus
+    camera: CameraSource
+    clock: Clock
+    camera_info: CameraInfo
+    profile: RobotProfile = JETARM
+    is_sim: bool = True
+    # Only under the simulator: the Workcell, for ground truth, overview video and scripted targets.
+    sim: Any = None
+    # Called once when the run ends (stops servos, releases the camera, frees the renderer).
+    on_close: list[Callable[[], None]] = field(default_factory=list)
+
+    def close(self) -> None:
+        while self.on_close:
+            self.on_close.pop()()
+
+
+@dataclass
+class WorldOptions:
+    robot: str = "sim"  # "sim" or "board:/dev/rrc"
+    camera: str | None = None  # None: the robot's own camera (sim wrist camera); "usb:0", "file:PATH"
+    camera_info: str | None = None  # camera_info YAML for a real camera
+    seed: int = 0
+    scenario: Any = None  # armsight.sim.scenario.ScenarioConfig under the simulator
+
+
+def open_world(options: WorldOptions) -> World:
+    if options.robot == "sim":
+        from armsight.bringup.sim_world import open_sim_world
+
+        return open_sim_world(options)
+    if options.robot.startswith("board:") or options.robot == "none":
+        from armsight.bringup.real_world import open_real_world
+
+        return open_real_world(options)
+    raise ConfigError("unknown robot; use 'sim', 'board:/dev/rrc' or 'none'", key="--robot", value=options.robot)
