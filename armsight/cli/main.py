@@ -32,8 +32,10 @@ COMMANDS: dict[str, dict[str, tuple[str, str]]] = {
     },
     "calibrate": {
         "intrinsics": ("armsight.cli.calibrate_intrinsics", "chessboard intrinsics -> camera_info YAML"),
-        "extrinsics": ("armsight.cli.calibrate_extrinsics", "calibration tag at the observation pose -> transform.yaml"),
-        "hand-eye": ("armsight.cli.calibrate_hand_eye", "several poses looking at the tag -> hand-camera transform"),
+        "extrinsics": ("armsight.cli.calibrate_extrinsics",
+                       "calibration tag at the observation pose -> transform.yaml"),
+        "hand-eye": ("armsight.cli.calibrate_hand_eye",
+                     "several poses looking at the tag -> hand-camera transform"),
         "offsets": ("armsight.cli.calibrate_offsets", "blocks at known points -> calibration.yaml"),
     },
     "bench": {
@@ -65,7 +67,8 @@ def _load(module: str):
 
 
 def build_parser(argv: list[str]) -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="armsight", description="Eyes for a desktop robot arm (JetArm, real or simulated).")
+    parser = argparse.ArgumentParser(
+        prog="armsight", description="Eyes for a desktop robot arm (JetArm, real or simulated).")
     groups = parser.add_subparsers(dest="group", metavar="GROUP")
     groups.required = True
     # Only the chosen command's module is imported, so a broken or slow module never taxes the others.
