@@ -46,7 +46,7 @@ stamp=.venv/.armsight-installed
 want=$(sha256sum pyproject.toml | cut -d' ' -f1)
 if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
     echo "setup: installing armsight and its test extras into .venv (first time takes a minute)"
-    .venv/bin/python -m pip install -q --upgrade pip
+    .venv/bin/python -m pip install -q --upgrade pip > .venv/pip.log 2>&1 || true
     if ! .venv/bin/python -m pip install -q -e '.[test]' > .venv/pip.log 2>&1; then
         grep -v 'is ignored: it is neither' .venv/pip.log >&2 || true
         echo "setup: pip install failed (log: .venv/pip.log)" >&2
