@@ -1,0 +1,217 @@
+"""Messages and service types of the graph, named after the ROS 2 interfaces the course uses.
+
+Messages are frozen dataclasses (a subscriber cannot change what the next subscriber sees; images are the
+exception, their arrays are shared, never copied per subscriber). A service type is a class with nested
+``Request`` and ``Response`` dataclasses, as rclpy's generated types have.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+# --------------------------------------------------------------------------------------------- std_msgs
+
+
+@dataclass(frozen=True)
+class Header:
+    stamp: float = 0.0  # seconds on the graph's clock
+    frame_id: str = ""
+
+
+@dataclass(frozen=True)
+class String:
+    data: str = ""
+
+
+@dataclass(frozen=True)
+class Bool:
+    data: bool = False
+
+
+@dataclass(frozen=True)
+class Float64:
+    data: float = 0.0
+
+
+# ------------------------------------------------------------------------------------------ sensor_msgs
+
+
+@dataclass(frozen=True, eq=False)
+class Image:
+    """sensor_msgs/Image: ``data`` is the HxWx3 uint8 array itself (``bgr8``) or HxW (``mono8``)."""
+
+    header: Header
+    data: np.ndarray
+    encoding: str = "bgr8"
+
+    @property
+    def height(self) -> int:
+        return int(self.data.shape[0])
+
+    @property
+    def width(self) -> int:
+        return int(self.data.shape[1])
+
+
+@dataclass(frozen=True, eq=False)
+class CameraInfo:
+    """sensor_msgs/CameraInfo. ``info`` is an :class:`armsight.vision.frame.CameraInfo` (K, D, size)."""
+
+    header: Header
+    info: Any
+
+    @property
+    def width(self) -> int:
+        return int(self.info.width)
+
+    @property
+    def height(self) -> int:
+        return int(self.info.height)
+
+    @property
+    def k(self) -> np.ndarray:
+        return self.info.K
+
+    @property
+    def d(self) -> np.ndarray:
+        return self.info.D
+
+
+# --------------------------------------------------------------------------- ros_robot_controller_msgs
+
+
+@dataclass(frozen=True)
+class ServosPosition:
+    """A bus-servo move: every servo ramps linearly to its pulse over ``duration`` seconds."""
+
+    duration: float
+    positions: tuple[tuple[int, int], ...]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "positions", tuple((int(i), int(p)) for i, p in self.positions))
+
+
+@dataclass(frozen=True)
+class ServoStates:
+    """Pulses read back from the servos (id -> pulse), stamped."""
+
+    header: Header
+    positions: tuple[tuple[int, int], ...]
+
+    def as_dict(self) -> dict[int, int]:
+        return dict(self.positions)
+
+
+# ---------------------------------------------------------------------------------- detections (interfaces)
+
+
+@dataclass(frozen=True)
+class ObjectInfo:
+    """One detected object: a colour block or a tag, in pixels and, once located, on the table.
+
+    ``label`` is "red"/"green"/"blue" or "tag1".."tag3" (the sorting app's labels); ``angle_deg`` is the
+    image-plane angle of the block's box; ``position`` the block centre in the world frame (metres) when
+    known; ``track_id`` the association's id across frames (-1 before association).
+    """
+
+    label: str
+    kind: str  # "color" or "tag"
+    center_px: tuple[float, float]
+    size_px: tuple[float, float] = (0.0, 0.0)
+    angle_deg: float = 0.0
+    corners_px: tuple[tuple[float, float], ...] = ()
+    position: tuple[float, float, float] | None = None
+    yaw_deg: float | None = None
+    track_id: int = -1
+    score: float = 1.0
+
+
+@dataclass(frozen=True)
+class ObjectsInfo:
+    header: Header
+    objects: tuple[ObjectInfo, ...] = ()
+
+
+# ------------------------------------------------------------------------------------------ service types
+
+
+class Trigger:
+    """std_srvs/Trigger."""
+
+    @dataclass
+    class Request:
+        pass
+
+    @dataclass
+    class Response:
+        success: bool = False
+        message: str = ""
+
+
+class SetBool:
+    """std_srvs/SetBool."""
+
+    @dataclass
+    class Request:
+        data: bool = False
+
+    @dataclass
+    class Response:
+        success: bool = False
+        message: str = ""
+
+
+class SetStringList:
+    """interfaces/SetStringList: the colour sorting app's ``~/set_target`` (labels to sort)."""
+
+    @dataclass
+    class Request:
+        data: list[str] = field(default_factory=list)
+
+    @dataclass
+    class Response:
+        success: bool = False
+        message: str = ""
+
+
+class GetServoPositions:
+    """Read servo pulses back from the bus (``/servo_controller/get_positions``)."""
+
+    @dataclass
+    class Request:
+        ids: list[int] = field(default_factory=list)
+
+    @dataclass
+    class Response:
+        success: bool = False
+        positions: dict[int, int] = field(default_factory=dict)
+        message: str = ""
+
+
+class SetPoseTarget:
+    """kinematics_msgs/SetRobotPose: ``/kinematics/set_pose_target``.
+
+    Request: tool ``position`` (x, y, z, metres), ``pitch`` (degrees, 90 = straight down), ``pitch_range``
+    (absolute bounds, degrees), ``resolution`` (degrees per pitch step), ``roll`` (degrees, wrist).
+    Response: ``pulses`` for servos 1..5 (empty when unreachable), the ``pitch`` that won, and the pulses
+    it started from.
+    """
+
+    @dataclass
+    class Request:
+        position: tuple[float, float, float] = (0.0, 0.0, 0.0)
+        pitch: float = 80.0
+        pitch_range: tuple[float, float] = (-90.0, 90.0)
+        resolution: float = 1.0
+        roll: float = 0.0
+
+    @dataclass
+    class Response:
+        success: bool = False
+        pulses: list[int] = field(default_factory=list)
+        pitch: float = 0.0
+        current_pulses: list[int] = field(default_factory=list)
+        message: str = ""
