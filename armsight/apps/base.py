@@ -1,0 +1,171 @@
+"""What every app is built on: :class:`AppSpec` (how the CLI and bringup find and configure an app),
+:class:`AppContext` (what bringup hands it) and :class:`App` (a graph node with the course's windows,
+progress lines and a summary, plus helpers to move the arm through the graph).
+
+An app never touches a device: it moves the arm by publishing :class:`ServosPosition` on
+``servo_controller``, reads the servos back through ``/servo_controller/get_positions``, asks
+``/kinematics/set_pose_target`` for IK, and sees through ``/depth_cam/rgb/image_raw``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Callable, Generator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from armsight.errors import UnreachableError
+from armsight.graph import Graph, Node
+from armsight.graph import names as N
+from armsight.graph.messages import GetServoPositions, ServosPosition, SetPoseTarget
+from armsight.robot.profile import JETARM, RobotProfile
+
+
+@dataclass(frozen=True)
+class AppSpec:
+    """One runnable app. ``settings(args)`` validates the app's flags into a typed object and raises
+    :class:`armsight.errors.ConfigError` on bad input, before anything is built or moved."""
+
+    name: str
+    summary: str
+    create: Callable[[Graph, AppContext, Any], App]
+    add_arguments: Callable[[argparse.ArgumentParser], None] | None = None
+    settings: Callable[[argparse.Namespace], Any] | None = None
+    needs_arm: bool = True  # False: runs on a camera alone (``--camera file:...`` with no robot)
+    default_duration: float = 5.0  # simulated seconds when ``--duration`` is not given
+    # ScenarioConfig fields (armsight.sim.scenario) of the app's default simulated scene.
+    scenario: Callable[[argparse.Namespace], dict[str, Any]] | None = None
+    # Without --out/--video, still leave runs/<UTC time>/summary.json and a video (the README's main job).
+    records_by_default: bool = False
+
+
+@dataclass
+class AppContext:
+    """What bringup gives an app besides the graph."""
+
+    profile: RobotProfile = JETARM
+    is_sim: bool = True
+    emit: Callable[[str, dict[str, Any]], None] | None = None  # progress line sink (text, fields)
+    config_dir: Path | None = None  # where transform.yaml / lab_config.yaml / calibration.yaml live
+    options: dict[str, Any] = field(default_factory=dict)
+
+
+class App(Node):
+    """A graph node that is also an app of the course.
+
+    ``windows`` holds the latest image of each window the course shows (``"BGR"``, ``"result_image"``,
+    ``"lab_image"`` ...): bringup writes them as ``<name>.png`` with ``--out`` and puts ``video_window`` beside
+    the overview camera in ``--video``. ``report`` prints a line as the course does (or a JSON line with
+    ``--json``); ``summary()`` is what the run returns and writes.
+    """
+
+    video_window: str | None = "result_image"
+
+    def __init__(self, graph: Graph, ctx: AppContext, name: str) -> None:
+        super().__init__(graph, name)
+        self.ctx = ctx
+        self.profile = ctx.profile
+        self.windows: dict[str, np.ndarray] = {}
+        self.window_updates = 0  # bumped by show(): lets the recorder tell a fresh window from a stale one
+        self.events: list[dict[str, Any]] = []
+        self._servo_pub = self.create_publisher(ServosPosition, N.SERVO_CONTROLLER)
+        self._servo_read = self.create_client(GetServoPositions, N.GET_SERVO_POSITIONS)
+        self._ik = self.create_client(SetPoseTarget, N.SET_POSE_TARGET)
+
+    # ---------------------------------------------------------------- lifecycle
+
+    def show(self, window: str, image: np.ndarray) -> None:
+        """cv2.imshow's part: keep the latest image of a course window."""
+        self.windows[window] = image
+        self.window_updates += 1
+
+    def start(self) -> None:
+        """Called once every node of the run exists (bringup's launch)."""
+
+    def summary(self) -> dict[str, Any]:
+        return {"app": self.get_name(), "events": len(self.events)}
+
+    def finish(self, reason: str = "done") -> None:
+        """End the run (the app has done its job, or was told to exit)."""
+        self.graph.shutdown(reason)
+
+    def report(self, text: str, **fields: Any) -> None:
+        record = {"t": round(self.get_clock().now(), 3), "app": self.get_name(), **fields}
+        self.events.append(record)
+        if self.ctx.emit is not None:
+            self.ctx.emit(text, record)
+
+    # ---------------------------------------------------------------- the arm, through the graph
+
+    def move_servos(self, duration: float, positions: Sequence[tuple[int, int]]) -> None:
+        self._servo_pub.publish(ServosPosition(float(duration), tuple(positions)))
+
+    def move_arm(self, duration: float, pulses5: Sequence[int], gripper: int | None = None) -> None:
+        ids = self.profile.arm_servo_ids
+        pos = [(i, int(round(p))) for i, p in zip(ids, pulses5, strict=True)]
+        if gripper is not None:
+            pos.append((self.profile.gripper.servo_id, int(gripper)))
+        self.move_servos(duration, pos)
+
+    def move_gripper(self, duration: float, pulse: int) -> None:
+        self.move_servos(duration, [(self.profile.gripper.servo_id, int(pulse))])
+
+    def read_pulses(self) -> dict[int, int]:
+        """Pulses read back from every servo (arm 1..5 and the gripper)."""
+        if not self._servo_read.service_is_ready():
+            return {}
+        resp = self._servo_read.call(GetServoPositions.Request(list(self.profile.all_servo_ids)))
+        return dict(resp.positions) if resp.success else {}
+
+    def arm_pulses(self) -> list[int] | None:
+        p = self.read_pulses()
+        ids = self.profile.arm_servo_ids
+        return [p[i] for i in ids] if all(i in p for i in ids) else None
+
+    def solve(self, position: Sequence[float], pitch: float | None = None,
+              pitch_range: tuple[float, float] | None = None, resolution: float = 1.0,
+              roll: float = 0.0) -> SetPoseTarget.Response:
+        """Ask the kinematics service for pulses; the response's ``success`` says whether it is reachable."""
+        poses = self.profile.poses
+        req = SetPoseTarget.Request(
+            position=tuple(float(v) for v in position),
+            pitch=float(poses.pick_pitch_deg if pitch is None else pitch),
+            pitch_range=tuple(pitch_range or poses.pitch_range_deg),
+            resolution=float(resolution), roll=float(roll))
+        return self._ik.call(req)
+
+    def solve_or_raise(self, position: Sequence[float], pitch: float | None = None, **kw: Any) -> list[int]:
+        resp = self.solve(position, pitch, **kw)
+        if not resp.success:
+            raise UnreachableError(f"target {tuple(round(v, 4) for v in position)} at pitch "
+                                   f"{pitch} is out of reach: {resp.message or 'no IK solution'}")
+        return list(resp.pulses)
+
+    def go_to(self, pulses5: Sequence[int], duration: float, gripper: int | None = None,
+              settle: float = 0.0) -> Generator[float, None, None]:
+        """A task step: move the arm and wait for the ramp (and ``settle`` more) to finish."""
+        self.move_arm(duration, pulses5, gripper)
+        yield duration + settle
+
+    def move_duration(self, pulses5: Sequence[int], minimum: float = 0.3, deg_per_s: float = 120.0) -> float:
+        """How long a smooth move to ``pulses5`` should take: the largest joint change at ``deg_per_s``."""
+        current = self.arm_pulses()
+        if current is None:
+            return max(minimum, 1.0)
+        change = max(abs(a - b) for a, b in zip(pulses5, current, strict=True)) * 0.24
+        return max(minimum, round(change / deg_per_s, 3))
+
+
+def json_line(record: dict[str, Any]) -> str:
+    def default(o: Any) -> Any:
+        if isinstance(o, np.generic):
+            return o.item()
+        if isinstance(o, np.ndarray):
+            return o.tolist()
+        return str(o)
+
+    return json.dumps(record, default=default, sort_keys=False)

@@ -1,0 +1,88 @@
+"""What a run leaves behind: the course's windows as PNGs, a side-by-side video, JSON lines."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from armsight.errors import ArmsightError
+
+
+def as_bgr(image: np.ndarray) -> np.ndarray:
+    if image.ndim == 2:
+        return cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
+    return image
+
+
+def write_windows(out_dir: Path, windows: dict[str, np.ndarray]) -> list[Path]:
+    """One ``<window>.png`` per window the course shows (``BGR.png``, ``result_image.png`` ...)."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name, image in windows.items():
+        path = out_dir / f"{name}.png"
+        if not cv2.imwrite(str(path), image):
+            raise ArmsightError(f"could not write {path}")
+        written.append(path)
+    return written
+
+
+def side_by_side(panels: list[np.ndarray], height: int = 480) -> np.ndarray:
+    """Panels scaled to one height and put next to each other."""
+    scaled = []
+    for p in panels:
+        p = as_bgr(p)
+        if p.shape[0] != height:
+            w = int(round(p.shape[1] * height / p.shape[0]))
+            p = cv2.resize(p, (w, height), interpolation=cv2.INTER_AREA)
+        scaled.append(p)
+    return np.hstack(scaled)
+
+
+class VideoRecorder:
+    """mp4v video of ``left()`` (the wrist view with detections) beside ``right()`` (the overview camera,
+    under the simulator), one frame every ``1/fps`` seconds of the run's clock."""
+
+    def __init__(self, path: Path, fps: float, left: Callable[[], np.ndarray | None],
+                 right: Callable[[], np.ndarray | None] | None = None) -> None:
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.fps = fps
+        self.left = left
+        self.right = right
+        self.frames = 0
+        self._writer: cv2.VideoWriter | None = None
+        self._next_t: float | None = None
+
+    def maybe_add(self, t: float) -> None:
+        if self._next_t is not None and t + 1e-9 < self._next_t:
+            return
+        self._next_t = t + 1.0 / self.fps if self._next_t is None else self._next_t + 1.0 / self.fps
+        left = self.left()
+        if left is None:
+            return
+        panels = [left]
+        if self.right is not None:
+            right = self.right()
+            if right is not None:
+                panels.append(right)
+        self.add(side_by_side(panels))
+
+    def add(self, frame: np.ndarray) -> None:
+        if self._writer is None:
+            h, w = frame.shape[:2]
+            self._writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter_fourcc(*"mp4v"), self.fps, (w, h))
+            if not self._writer.isOpened():
+                raise ArmsightError(f"could not open video {self.path} for writing")
+            self._size = (w, h)
+        if (frame.shape[1], frame.shape[0]) != self._size:
+            frame = cv2.resize(frame, self._size)
+        self._writer.write(frame)
+        self.frames += 1
+
+    def close(self) -> None:
+        if self._writer is not None:
+            self._writer.release()
+            self._writer = None

@@ -1,0 +1,85 @@
+"""run an app of the course: armsight run NAME [--sim | --camera SOURCE --robot ROBOT] [app flags]
+
+``armsight run NAME --help`` lists the app's own flags. Apps are the modules of :mod:`armsight.apps`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from armsight.apps import load_app
+from armsight.bringup.launch import RunOptions, default_run_dir, launch
+from armsight.bringup.world import WorldOptions
+from armsight.errors import ConfigError
+
+
+def _common(parser: argparse.ArgumentParser) -> None:
+    world = parser.add_argument_group("world")
+    world.add_argument("--sim", action="store_true", help="the simulated workcell (the default)")
+    world.add_argument("--robot", default=None, help="'sim', 'board:/dev/rrc' or 'none' (camera only)")
+    world.add_argument("--camera", default=None, help="usb:0, file:PATH (image, video or folder)")
+    world.add_argument("--camera-info", default=None, help="camera_info YAML of a real camera")
+    world.add_argument("--seed", type=int, default=0, help="simulated scene seed")
+    run = parser.add_argument_group("run")
+    run.add_argument("--duration", type=float, default=None, help="seconds to run (default: the app's)")
+    run.add_argument("--json", action="store_true", help="progress and coordinates as JSON lines")
+    run.add_argument("--out", type=Path, default=None, help="write the course's windows as PNGs here")
+    run.add_argument("--video", type=Path, default=None, help="write a side-by-side mp4 video")
+    run.add_argument("--config-dir", type=Path, default=None,
+                     help="folder with transform.yaml, lab_config.yaml, calibration.yaml")
+    run.add_argument("--verbose", action="store_true", help="print INFO logs too")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("name", metavar="NAME", help="the app (camera_view, color_sorting, ...)")
+    parser.add_argument("rest", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
+    _common(parser)
+
+
+def world_options(args: argparse.Namespace, needs_arm: bool) -> WorldOptions:
+    robot = args.robot
+    if args.sim:
+        if robot not in (None, "sim"):
+            raise ConfigError("--sim and --robot name two different arms", key="--robot", value=robot)
+        if args.camera is not None:
+            raise ConfigError("--sim uses the simulated wrist camera; drop --camera", key="--camera",
+                              value=args.camera)
+        robot = "sim"
+    if robot is None:
+        robot = "none" if args.camera is not None else "sim"
+    if robot == "none" and needs_arm:
+        raise ConfigError("this app moves the arm; give --robot board:PORT or --sim", key="--robot", value=robot)
+    return WorldOptions(robot=robot, camera=args.camera, camera_info=args.camera_info, seed=args.seed)
+
+
+def main(args: argparse.Namespace) -> int:
+    spec = load_app(args.name)
+    full = argparse.ArgumentParser(prog=f"armsight run {spec.name}", description=spec.summary)
+    _common(full)
+    if spec.add_arguments is not None:
+        spec.add_arguments(full.add_argument_group(spec.name))
+    ns = full.parse_args(args.rest, namespace=argparse.Namespace(**{
+        k: v for k, v in vars(args).items() if k not in ("name", "rest", "_module", "group", "command")}))
+    if ns.duration is not None and ns.duration <= 0:
+        raise ConfigError("must be positive", key="--duration", value=ns.duration)
+    # Every setting is checked before the world opens: nothing moves on bad input.
+    settings = spec.settings(ns) if spec.settings is not None else None
+    wopts = world_options(ns, spec.needs_arm)
+    run_dir = None
+    if spec.records_by_default and ns.out is None:
+        run_dir = default_run_dir()
+    options = RunOptions(duration=ns.duration, json=ns.json, out=ns.out, video=ns.video, run_dir=run_dir,
+                         verbose=ns.verbose, config_dir=ns.config_dir)
+    result = launch(spec, settings, wopts, options, args=ns)
+    if ns.json:
+        print(json.dumps({"summary": result.summary}, default=str), flush=True)
+    else:
+        for key, value in result.summary.items():
+            if isinstance(value, list | dict):
+                continue
+            print(f"{key}: {value}")
+        for path in result.files:
+            print(f"wrote {path}")
+    return 0
