@@ -1,0 +1,62 @@
+"""color_recognition: find the largest blob of one colour (--color), draw it, publish /color_detection/result_image."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import cv2
+import numpy as np
+
+from armsight.apps import flags
+from armsight.apps.base import AppContext, AppSpec
+from armsight.apps.color_threshold import Settings, settings
+from armsight.apps.vision_app import VisionApp
+from armsight.graph import Graph
+from armsight.graph import names as N
+from armsight.graph.messages import Header, Image, ObjectInfo, ObjectsInfo
+from armsight.vision.color_detect import detect_color
+
+DRAW_BGR = {"red": (0, 0, 255), "green": (0, 255, 0), "blue": (255, 0, 0)}
+
+
+class ColorRecognition(VisionApp):
+    video_window = "result_image"
+
+    def __init__(self, graph: Graph, ctx: AppContext, s: Settings) -> None:
+        super().__init__(graph, ctx, "color_detection")
+        self.s = s
+        self.found = 0
+        self.last: dict[str, Any] | None = None
+        self._result_pub = self.create_publisher(Image, N.RESULT_IMAGE)
+        self._objects_pub = self.create_publisher(ObjectsInfo, "~/objects")
+
+    def on_image(self, bgr: np.ndarray, info: Any, stamp: float) -> None:
+        result = detect_color(bgr, self.s.lab_range)
+        out = bgr.copy()
+        header = Header(stamp, "depth_cam_color_frame")
+        objects: tuple[ObjectInfo, ...] = ()
+        blob = result.blob
+        if blob is not None:
+            self.found += 1
+            colour = DRAW_BGR.get(self.s.color, (0, 255, 255))
+            cv2.drawContours(out, [np.intp(blob.corners)], -1, colour, 2)
+            cv2.circle(out, blob.center_int, 4, colour, -1)
+            x, y = blob.center
+            objects = (ObjectInfo(self.s.color, "color", (x, y), blob.size, blob.yaw_deg,
+                                  tuple(map(tuple, blob.corners.tolist()))),)
+            self.last = {"color": self.s.color, "x": round(x, 1), "y": round(y, 1), "area": round(blob.area, 1)}
+            if self.found == 1 or self.found % 30 == 0:
+                self.report(f"{self.s.color}: centre ({x:.1f}, {y:.1f}) px, area {blob.area:.0f}", **self.last)
+        self.show("BGR", bgr)
+        self.show("result_image", out)
+        self._result_pub.publish(Image(header, out))
+        self._objects_pub.publish(ObjectsInfo(header, objects))
+
+    def summary(self) -> dict[str, Any]:
+        return {"app": "color_recognition", "color": self.s.color, "frames": self.frames,
+                "frames_found": self.found, "last": self.last}
+
+
+SPEC = AppSpec(name="color_recognition", summary=__doc__.splitlines()[0],
+               create=lambda g, ctx, s: ColorRecognition(g, ctx, s), add_arguments=flags.add_color,
+               settings=settings, needs_arm=False, default_duration=2.0)
