@@ -8,8 +8,11 @@ A path is a pure function of simulated time: :meth:`CarrierPath.pose` gives the 
 - ``random_walk``: a seeded, smoothly turning walk that stays inside a disc of ``size`` radius;
 - ``stop_and_go``: the circle, moving for ``go_s`` then standing still for ``stop_s``, again and again.
 
-Every path lies in a table-parallel plane (the carrier only slides and turns about z) centred on
-``centre``. :func:`tracking_plane_centre` finds that centre: where the camera's optical axis meets the plane
+Every path lies in a plane centred on ``centre``: ``plane="table"`` (the default) is table-parallel, the
+carrier sliding over the table under the camera (blocks and tag blocks); ``plane="upright"`` is the
+vertical plane facing the arm (world y across, z up: the face billboard in front of the arm). The path's
+first coordinate runs along world x (table) or y (upright), its second along y (table) or z (upright).
+:func:`tracking_plane_centre` finds a table path's centre: where the camera's optical axis meets the plane
 of height ``z`` from a pose of the arm (by default the tracking start pose, the home pose).
 
 :class:`CarrierDriver` moves the Workcell's carrier along a path; give it the Workcell (anything with
@@ -29,6 +32,7 @@ from armsight.robot.kinematics import camera_pose_pulses
 from armsight.robot.profile import JETARM, RobotProfile
 
 PATH_KINDS = ("circle", "figure8", "random_walk", "stop_and_go")
+PLANES = ("table", "upright")
 
 
 def tracking_plane_centre(z: float, pulses: tuple[int, ...] | None = None,
@@ -62,8 +66,11 @@ class PathSpec:
     go_s: float = 2.0  # stop-and-go only
     stop_s: float = 1.0  # stop-and-go only
     phase_deg: float = 0.0  # where on a closed path it starts
+    plane: str = "table"  # "table": over the table (x, y); "upright": facing the arm (y, z)
 
     def __post_init__(self) -> None:
+        if self.plane not in PLANES:
+            raise ConfigError(f"unknown plane; use one of {', '.join(PLANES)}", key="plane", value=self.plane)
         if self.kind not in PATH_KINDS:
             raise ConfigError(f"unknown path; use one of {', '.join(PATH_KINDS)}", key="path", value=self.kind)
         if not (self.speed >= 0 and math.isfinite(self.speed)):
@@ -168,13 +175,19 @@ class CarrierPath:
         return sp.speed * (n * sp.go_s + min(rem, sp.go_s))
 
     def offset(self, t: float) -> np.ndarray:
-        """The (x, y) offset from the centre at time t."""
+        """The offset from the centre at time t in the plane's two axes ((x, y) or (y, z))."""
         return self._walk.at(self.distance(t))
 
     def pose(self, t: float) -> CarrierPose:
-        xy = self.offset(t)
-        c = self.spec.centre
-        return CarrierPose(position=np.array([c[0] + xy[0], c[1] + xy[1], c[2]]), yaw_deg=self.spec.yaw_deg)
+        a, b = self.offset(t)
+        c = np.array(self.spec.centre, dtype=float)
+        if self.spec.plane == "table":
+            c[0] += a
+            c[1] += b
+        else:
+            c[1] += a
+            c[2] += b
+        return CarrierPose(position=c, yaw_deg=self.spec.yaw_deg)
 
     def moving(self, t: float) -> bool:
         sp = self.spec

@@ -88,3 +88,13 @@ def test_driver_moves_the_carrier_from_its_start_time():
     assert cell.calls[1][0] == pytest.approx(path.pose(1.0).position)
     with pytest.raises(ConfigError):
         CarrierDriver(object(), path)
+
+
+def test_upright_paths_move_in_y_and_z():
+    spec = PathSpec(kind="circle", centre=(0.33, 0.0, 0.22), plane="upright")
+    path = CarrierPath(spec)
+    ps = np.array([path.pose(t).position for t in np.arange(0.0, 5.0, 0.1)])
+    assert ps[:, 0] == pytest.approx(0.33)
+    assert np.ptp(ps[:, 1]) > 0.07 and np.ptp(ps[:, 2]) > 0.07
+    with pytest.raises(ConfigError):
+        PathSpec(plane="wall")
