@@ -1,0 +1,451 @@
+"""The simulated JetArm workcell: MuJoCo physics, bus servos, wrist and overview cameras, ground truth.
+
+The workcell owns simulated time. Nothing moves unless someone advances the clock (``clock.sleep`` or
+:meth:`Workcell.advance`), and nothing is rendered unless someone asks for a frame, so a run is a pure
+function of its inputs.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+from armsight.sim.gl_backend import ensure_gl_backend
+
+ensure_gl_backend()
+
+import cv2  # noqa: E402
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from armsight.errors import ConfigError  # noqa: E402
+from armsight.robot.profile import (  # noqa: E402
+    DEG_PER_PULSE,
+    JETARM,
+    PULSE_MAX,
+    PULSE_MIN,
+    RobotProfile,
+)
+from armsight.sim import model as mdl  # noqa: E402
+from armsight.sim.scenario import (  # noqa: E402
+    BLOCK_SIZE,
+    COLOR_LABELS,
+    BlockPlacement,
+    ScenarioConfig,
+    layout_blocks,
+)
+from armsight.vision.frame import CameraInfo, Frame  # noqa: E402
+
+# The USB camera's plumb-bob distortion (jetarm.md), applied to rendered frames when asked for.
+USB_CAMERA_D = np.array([-0.471447, 0.179323, 0.005322, -0.008937, 0.0])
+NOISE_SIGMA = 2.5  # grey levels, like a real sensor's read noise
+FRAME_RATE = 30.0
+# The vendor clamps a move's duration to this before sending it (jetarm.md).
+MIN_DURATION_S, MAX_DURATION_S = 0.02, 30.0
+OPENCV_FROM_MUJOCO_CAM = np.diag([1.0, -1.0, -1.0, 1.0])
+
+
+@dataclass
+class BlockTruth:
+    name: str
+    label: str
+    position: np.ndarray  # (3,) centre of the cube, world frame
+    yaw_deg: float  # colour cubes in [-45, 45) (they repeat every 90 degrees), tag blocks in [-180, 180)
+    size: float = BLOCK_SIZE
+
+
+@dataclass
+class GroundTruth:
+    blocks: list[BlockTruth]
+    T_world_cam: np.ndarray  # (4, 4) wrist camera, OpenCV convention (z forward, y down)
+    K: np.ndarray  # (3, 3)
+    time: float
+    target: BlockTruth | None = None  # the moving target's carrier, when the scenario has one
+    gripper_gap: float = 0.0  # metres between the finger pads
+
+
+def _wrap(deg: float, period: float) -> float:
+    half = period / 2
+    return float((deg + half) % period - half)
+
+
+class SimClock:
+    """Simulated time: ``sleep`` steps the physics."""
+
+    def __init__(self, cell: Workcell) -> None:
+        self._cell = cell
+
+    def now(self) -> float:
+        return self._cell.now()
+
+    def sleep(self, seconds: float) -> None:
+        self._cell.advance(seconds)
+
+
+class SimServoBus:
+    """The bus servos of the simulated arm (ids 1..5 and the gripper's 10), moved with linear ramps."""
+
+    def __init__(self, cell: Workcell) -> None:
+        self._cell = cell
+
+    def move(self, duration_s: float, targets: Sequence[tuple[int, int]]) -> None:
+        self._cell._start_move(duration_s, targets)
+
+    def read_positions(self, servo_ids: Sequence[int]) -> dict[int, int]:
+        return self._cell._read_pulses(servo_ids)
+
+    def stop(self) -> None:
+        self._cell._stop_servos()
+
+
+class WristCamera:
+    """The wrist camera as a camera source: ``read`` renders the frame at the current simulated time."""
+
+    def __init__(self, cell: Workcell) -> None:
+        self._cell = cell
+        self._seq = 0
+        self.frame_rate = FRAME_RATE
+
+    def read(self) -> Frame:
+        image = self._cell.render_wrist()
+        self._seq += 1
+        return Frame(image=image, info=self._cell.camera_info, stamp=self._cell.now(), seq=self._seq)
+
+    def close(self) -> None:
+        pass
+
+
+class Workcell:
+    def __init__(self, scenario: ScenarioConfig | None = None, profile: RobotProfile = JETARM) -> None:
+        self.scenario = scenario = scenario if scenario is not None else ScenarioConfig()
+        scenario.validate()
+        self.profile = profile
+        self.placements: list[BlockPlacement] = layout_blocks(scenario)
+        self._var_rng = np.random.default_rng([scenario.seed, 1])
+        self._noise_rng = np.random.default_rng([scenario.seed, 2])
+        block_rgb = self._shade_variation() if scenario.shade_variation else {}
+        built = mdl.build_model(profile, self.placements, block_rgb=block_rgb,
+                                calibration_tag=scenario.calibration_tag, moving_target=scenario.moving_target,
+                                overview_camera=scenario.overview_camera)
+        self.xml = built.xml
+        self.model = mujoco.MjModel.from_xml_string(built.xml, assets=built.assets)
+        self.data = mujoco.MjData(self.model)
+        if scenario.light_variation:
+            self._vary_light()
+        m = self.model
+        self._dt = float(m.opt.timestep)
+        self._steps = 0
+        self._joint_qadr = np.array([m.jnt_qposadr[m.joint(j.name).id] for j in profile.joints])
+        self._finger_qadr = np.array([m.jnt_qposadr[m.joint(n).id] for n in ("finger_left", "finger_right")])
+        self._servo_ids = (*profile.arm_servo_ids, profile.gripper.servo_id)
+        # Ramps in servo space: joint angles (rad) for 1..5, half the pad gap (m) for the gripper.
+        n = len(self._servo_ids)
+        self._r_start = np.zeros(n)
+        self._r_goal = np.zeros(n)
+        self._r_t0 = np.zeros(n)
+        self._r_dur = np.full(n, 1e-9)
+        self._ramp_end = 0.0
+        self._wrist_cam_id = m.camera("wrist").id
+        self._tool_site = m.site("tool_site").id
+        self._block_bodies = [m.body(p.name).id for p in self.placements]
+        self._block_names = {p.name for p in self.placements}
+        self._carrier_mocap = m.body_mocapid[m.body("carrier").id] if scenario.moving_target else -1
+        self._calib_geom = m.geom("calibration_tag").id
+        self._renderers: dict[str, mujoco.Renderer] = {}
+        self._wrist_opt = mujoco.MjvOption()
+        self._wrist_opt.geomgroup[2] = 0  # the gripper would only clip the bottom edge of the wrist view
+        self._last_render: tuple[int, np.ndarray] | None = None
+        self._distortion = None
+        D = USB_CAMERA_D if scenario.lens_distortion else np.zeros(5)
+        self.camera_info = CameraInfo(width=mdl.WIDTH, height=mdl.HEIGHT, K=self.K.copy(), D=D.copy(),
+                                      frame_id="depth_cam_color_frame")
+        self.clock = SimClock(self)
+        self.bus = SimServoBus(self)
+        self.wrist_camera = WristCamera(self)
+        self.set_pose(profile.poses.observation, gripper=profile.poses.gripper_open)
+
+    # ---- variation -------------------------------------------------------------------------------------
+    def _shade_variation(self) -> dict[str, tuple[float, float, float]]:
+        """Per-block colour shades that still render inside the vendor's default LAB thresholds."""
+        from armsight.sim.colors import shade_within_thresholds
+
+        out = {}
+        for p in self.placements:
+            if p.label in COLOR_LABELS:
+                out[p.name] = shade_within_thresholds(p.label, mdl.BLOCK_RGB[p.label], self._var_rng)
+        return out
+
+    def _vary_light(self) -> None:
+        m = self.model
+        key = m.light("key").id
+        k = float(self._var_rng.uniform(0.8, 1.12))
+        m.light_diffuse[key] *= k
+        m.light_pos[key] += self._var_rng.uniform(-0.06, 0.06, size=3)
+        amb = float(self._var_rng.uniform(0.9, 1.08))
+        m.vis.headlight.ambient[:] = np.asarray(m.vis.headlight.ambient) * amb
+
+    # ---- time ------------------------------------------------------------------------------------------
+    def now(self) -> float:
+        return self._steps * self._dt
+
+    def advance(self, seconds: float) -> None:
+        """Step the physics ``seconds`` of simulated time (rounded to whole steps)."""
+        if seconds < 0:
+            raise ConfigError("cannot advance by a negative time", key="seconds", value=seconds)
+        n = int(round(seconds / self._dt))
+        m, d = self.model, self.data
+        while n > 0:
+            t = self.now()
+            if t >= self._ramp_end:
+                # No servo is ramping: the references are constant, so step in one call.
+                self._apply_ctrl(t)
+                mujoco.mj_step(m, d, nstep=n)
+                self._steps += n
+                break
+            self._apply_ctrl(t + self._dt)
+            mujoco.mj_step(m, d)
+            self._steps += 1
+            n -= 1
+
+    def _apply_ctrl(self, t: float) -> None:
+        s = np.clip((t - self._r_t0) / self._r_dur, 0.0, 1.0)
+        ref = self._r_start + (self._r_goal - self._r_start) * s
+        ctrl = self.data.ctrl
+        ctrl[:5] = ref[:5]
+        ctrl[5] = ctrl[6] = ref[5]
+
+    # ---- servos ----------------------------------------------------------------------------------------
+    def _servo_value(self, servo_id: int, pulse: float) -> float:
+        g = self.profile.gripper
+        if servo_id == g.servo_id:
+            return mdl.gripper_gap(pulse) / 2
+        return math.radians(float(self.profile.joint(servo_id).angle_deg(pulse)))
+
+    def _current_values(self) -> np.ndarray:
+        q = self.data.qpos
+        return np.concatenate([q[self._joint_qadr], [q[self._finger_qadr].mean()]])
+
+    def _index(self, servo_id: int) -> int:
+        try:
+            return self._servo_ids.index(int(servo_id))
+        except ValueError:
+            raise ConfigError(f"no such servo on the simulated arm; ids are {list(self._servo_ids)}",
+                              key="servo_id", value=servo_id) from None
+
+    def _start_move(self, duration_s: float, targets: Sequence[tuple[int, int]]) -> None:
+        duration = float(np.clip(duration_s, MIN_DURATION_S, MAX_DURATION_S))
+        now = self.now()
+        cur = self._current_values()
+        max_speed = self.profile.max_speed_deg_per_s
+        for servo_id, pulse in targets:
+            i = self._index(servo_id)
+            pulse = float(np.clip(pulse, PULSE_MIN, PULSE_MAX))
+            goal = self._servo_value(servo_id, pulse)
+            if i == 5:
+                # The gripper servo turns as far as its pulses say, whatever the fingers then do.
+                cur_pulse = mdl.gripper_pulse(2 * cur[i])
+                turn_deg = abs(pulse - cur_pulse) * DEG_PER_PULSE
+            else:
+                turn_deg = abs(math.degrees(goal - cur[i]))
+            self._r_start[i] = cur[i]
+            self._r_goal[i] = goal
+            self._r_t0[i] = now
+            self._r_dur[i] = max(duration, turn_deg / max_speed, 1e-9)
+        self._ramp_end = float(np.max(self._r_t0 + self._r_dur))
+
+    def _stop_servos(self) -> None:
+        cur = self._current_values()
+        self._r_start[:] = cur
+        self._r_goal[:] = cur
+        self._r_dur[:] = 1e-9
+        self._ramp_end = self.now()
+
+    def _read_pulses(self, servo_ids: Sequence[int]) -> dict[int, int]:
+        cur = self._current_values()
+        out = {}
+        for sid in servo_ids:
+            i = self._index(sid)
+            if i == 5:
+                p = mdl.gripper_pulse(2 * cur[i])
+            else:
+                p = float(self.profile.joint(sid).pulse(math.degrees(cur[i])))
+            out[int(sid)] = int(round(float(np.clip(p, PULSE_MIN, PULSE_MAX))))
+        return out
+
+    def joint_angles_deg(self) -> np.ndarray:
+        """The simulated joints' angles now (kinematic convention, degrees)."""
+        return np.degrees(self.data.qpos[self._joint_qadr])
+
+    def set_pose(self, pulses: Sequence[float], gripper: float = 200, settle_s: float = 0.1) -> None:
+        """Teleport the arm to these pulses (servos 1..5) and the gripper, hold there, let things settle."""
+        if len(pulses) != len(self.profile.joints):
+            raise ConfigError("set_pose needs 5 arm pulses", key="pulses", value=list(pulses))
+        vals = [self._servo_value(sid, float(np.clip(p, PULSE_MIN, PULSE_MAX)))
+                for sid, p in zip(self.profile.arm_servo_ids, pulses, strict=True)]
+        half_gap = self._servo_value(self.profile.gripper.servo_id, float(gripper))
+        d = self.data
+        d.qpos[self._joint_qadr] = vals
+        d.qpos[self._finger_qadr] = min(half_gap, mdl.GRIPPER_GAP_OPEN / 2)
+        d.qvel[:] = 0.0
+        goal = np.array([*vals, half_gap])
+        self._r_start[:] = goal
+        self._r_goal[:] = goal
+        self._r_dur[:] = 1e-9
+        self._ramp_end = self.now()
+        self._apply_ctrl(self.now())
+        mujoco.mj_forward(self.model, d)
+        if settle_s > 0:
+            self.advance(settle_s)
+
+    # ---- cameras ---------------------------------------------------------------------------------------
+    @property
+    def K(self) -> np.ndarray:
+        return np.array([[mdl.FX, 0.0, mdl.CX], [0.0, mdl.FY, mdl.CY], [0.0, 0.0, 1.0]])
+
+    def _sync(self) -> None:
+        # mj_step leaves positions one step ahead of the derived frames; bring those up to date.
+        mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_camlight(self.model, self.data)
+
+    def T_world_cam(self) -> np.ndarray:
+        """The wrist camera's true pose now (OpenCV convention: z forward, y down)."""
+        self._sync()
+        T = np.eye(4)
+        T[:3, :3] = self.data.cam_xmat[self._wrist_cam_id].reshape(3, 3)
+        T[:3, 3] = self.data.cam_xpos[self._wrist_cam_id]
+        return T @ OPENCV_FROM_MUJOCO_CAM
+
+    def T_world_tool(self) -> np.ndarray:
+        self._sync()
+        T = np.eye(4)
+        T[:3, :3] = self.data.site_xmat[self._tool_site].reshape(3, 3)
+        T[:3, 3] = self.data.site_xpos[self._tool_site]
+        return T
+
+    def _renderer(self, name: str, width: int, height: int) -> mujoco.Renderer:
+        r = self._renderers.get(name)
+        if r is None:
+            r = mujoco.Renderer(self.model, height=height, width=width)
+            self._renderers[name] = r
+        return r
+
+    def render_pinhole_wrist(self) -> np.ndarray:
+        """The wrist view as a perfect pinhole camera (BGR uint8), before noise and distortion."""
+        if self._last_render is not None and self._last_render[0] == self._steps:
+            return self._last_render[1]
+        self._sync()
+        r = self._renderer("wrist", mdl.WIDTH, mdl.HEIGHT)
+        r.update_scene(self.data, camera=self._wrist_cam_id, scene_option=self._wrist_opt)
+        bgr = cv2.cvtColor(r.render(), cv2.COLOR_RGB2BGR)
+        self._last_render = (self._steps, bgr)
+        return bgr
+
+    def render_wrist(self) -> np.ndarray:
+        """What the wrist camera sees now: BGR uint8 480x640x3, with the scenario's noise and distortion."""
+        img = self.render_pinhole_wrist()
+        if self.scenario.lens_distortion:
+            img = self._distort(img)
+        if self.scenario.sensor_noise:
+            noise = self._noise_rng.normal(0.0, NOISE_SIGMA, size=img.shape)
+            img = np.clip(img.astype(np.float32) + noise.astype(np.float32), 0, 255).astype(np.uint8)
+        return img
+
+    def _distort(self, img: np.ndarray) -> np.ndarray:
+        if self._distortion is None:
+            h, w = img.shape[:2]
+            u, v = np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32))
+            pts = np.stack([u.ravel(), v.ravel()], axis=-1).reshape(-1, 1, 2)
+            # For each distorted output pixel, where the ideal (pinhole) ray lands.
+            ideal = cv2.undistortPoints(pts, self.K, USB_CAMERA_D, P=self.K).reshape(h, w, 2)
+            self._distortion = (ideal[..., 0].astype(np.float32), ideal[..., 1].astype(np.float32))
+        mx, my = self._distortion
+        return cv2.remap(img, mx, my, interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+
+    def render_segmentation(self) -> np.ndarray:
+        """Per wrist-camera pixel (pinhole), the name of the block (or ``carrier``) drawn there, else ""."""
+        self._sync()
+        m = self.model
+        r = self._renderer("wrist", mdl.WIDTH, mdl.HEIGHT)
+        r.enable_segmentation_rendering()
+        try:
+            r.update_scene(self.data, camera=self._wrist_cam_id, scene_option=self._wrist_opt)
+            seg = r.render()
+        finally:
+            r.disable_segmentation_rendering()
+        names = np.array([""] * m.ngeom + [""], dtype=object)
+        for g in range(m.ngeom):
+            body = m.body(m.geom_bodyid[g]).name
+            if body in self._block_names or body == "carrier":
+                names[g] = body
+        ids = np.where(seg[..., 1] == mujoco.mjtObj.mjOBJ_GEOM, seg[..., 0], m.ngeom)
+        return names[ids]
+
+    def render_overview(self, width: int = 640, height: int = 480) -> np.ndarray:
+        """The fixed overview camera (for videos and people), BGR uint8."""
+        if not self.scenario.overview_camera:
+            raise ConfigError("this scenario has no overview camera", key="overview_camera", value=False)
+        self._sync()
+        r = self._renderer(f"overview{width}x{height}", width, height)
+        r.update_scene(self.data, camera="overview")
+        return cv2.cvtColor(r.render(), cv2.COLOR_RGB2BGR)
+
+    # ---- ground truth and scripted targets -------------------------------------------------------------
+    def _body_truth(self, body_id: int, name: str, label: str) -> BlockTruth:
+        d = self.data
+        R = d.xmat[body_id].reshape(3, 3)
+        yaw = math.degrees(math.atan2(R[1, 0], R[0, 0]))
+        yaw = _wrap(yaw, 90.0) if label in COLOR_LABELS else _wrap(yaw, 360.0)
+        return BlockTruth(name=name, label=label, position=d.xpos[body_id].copy(), yaw_deg=yaw)
+
+    def ground_truth(self) -> GroundTruth:
+        self._sync()
+        blocks = [self._body_truth(b, p.name, p.label)
+                  for b, p in zip(self._block_bodies, self.placements, strict=True)]
+        target = None
+        if self.scenario.moving_target:
+            target = self._body_truth(self.model.body("carrier").id, "carrier", self.scenario.moving_target)
+        gap = float(self.data.qpos[self._finger_qadr].sum())
+        return GroundTruth(blocks=blocks, T_world_cam=self.T_world_cam(), K=self.K, time=self.now(),
+                           target=target, gripper_gap=gap)
+
+    def set_carrier_pose(self, position: Sequence[float], yaw_deg: float = 0.0) -> None:
+        """Move the moving target's carrier (a mocap body) to this position and yaw, now."""
+        if self._carrier_mocap < 0:
+            raise ConfigError("this scenario has no moving target", key="moving_target", value=None)
+        self.data.mocap_pos[self._carrier_mocap] = np.asarray(position, dtype=float)
+        h = math.radians(yaw_deg) / 2
+        self.data.mocap_quat[self._carrier_mocap] = (math.cos(h), 0.0, 0.0, math.sin(h))
+        self._last_render = None
+
+    def place_block(self, name: str, position: Sequence[float], yaw_deg: float = 0.0) -> None:
+        """Teleport a block (by its name, e.g. ``block0_red``) to rest at this centre and yaw."""
+        names = [p.name for p in self.placements]
+        if name not in names:
+            raise ConfigError(f"no such block; blocks are {names}", key="name", value=name)
+        m = self.model
+        j = m.joint(f"{name}_free").id
+        adr, vadr = m.jnt_qposadr[j], m.jnt_dofadr[j]
+        h = math.radians(yaw_deg) / 2
+        self.data.qpos[adr:adr + 7] = [*map(float, position), math.cos(h), 0.0, 0.0, math.sin(h)]
+        self.data.qvel[vadr:vadr + 6] = 0.0
+        mujoco.mj_forward(m, self.data)
+        self._last_render = None
+
+    def set_calibration_tag(self, visible: bool) -> None:
+        self.model.geom_group[self._calib_geom] = 0 if visible else mdl.HIDDEN_GROUP
+        self._last_render = None
+
+    def close(self) -> None:
+        for r in self._renderers.values():
+            r.close()
+        self._renderers.clear()
+
+    def __enter__(self) -> Workcell:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+__all__ = ["BlockTruth", "GroundTruth", "SimClock", "SimServoBus", "WristCamera", "Workcell", "field"]

@@ -1,0 +1,202 @@
+"""The simulated workcell: model from the profile, bus servos, camera pose, rendering, ground truth, grasp."""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+import pytest
+
+from armsight.robot.kinematics import camera_pose, fk_T_world_tool
+from armsight.robot.profile import JETARM
+from armsight.sim import CALIBRATION_TAG_ID, CALIBRATION_TAG_SIZE
+from armsight.sim.scenario import WORK_AREA_CENTRE, ScenarioConfig
+from armsight.sim.workcell import Workcell
+
+# Vendor default LAB thresholds (jetarm.md), 8-bit OpenCV LAB.
+THRESHOLDS = {
+    "red": ((9, 146, 146), (160, 187, 207)),
+    "green": ((72, 49, 128), (203, 113, 197)),
+    "blue": ((11, 115, 46), (172, 178, 117)),
+}
+
+
+@pytest.fixture(scope="module")
+def cell():
+    w = Workcell(ScenarioConfig(seed=3, blocks=6, labels=["red", "green", "blue", "tag1", "tag2", "tag3"]))
+    yield w
+    w.close()
+
+
+def project(K: np.ndarray, T_world_cam: np.ndarray, p_world: np.ndarray) -> np.ndarray:
+    T_cam_world = np.linalg.inv(T_world_cam)
+    p = T_cam_world[:3, :3] @ np.asarray(p_world, float) + T_cam_world[:3, 3]
+    uv = K @ (p / p[2])
+    return uv[:2]
+
+
+def reach_pulses(x: float, z: float, pitch_deg: float = 80.0) -> list[int]:
+    """Pulses that put the tool point at (x, 0, z) at this pitch (elbow up), for tests that need no IK."""
+    L = JETARM.links
+    p = math.radians(pitch_deg)
+    rw = x - L.tool_length * math.cos(p)
+    zw = z + L.tool_length * math.sin(p) - L.base_height
+    d = math.hypot(rw, zw)
+    a2 = math.atan2(zw, rw) + math.acos((L.link1**2 + d**2 - L.link2**2) / (2 * L.link1 * d))
+    a3 = math.atan2(zw - L.link1 * math.sin(a2), rw - L.link1 * math.cos(a2))
+    angles = np.array([0.0, -math.degrees(a2), math.degrees(a2 - a3), pitch_deg - 90 + math.degrees(a3), 0.0])
+    assert JETARM.within_limits(angles)
+    np.testing.assert_allclose(fk_T_world_tool(angles)[:3, 3], [x, 0.0, z], atol=1e-9)
+    return [int(round(v)) for v in JETARM.pulses(angles)]
+
+
+def test_model_joints_follow_the_profile(cell):
+    m = cell.model
+    for j in JETARM.joints:
+        jid = m.joint(j.name).id
+        lo, hi = np.degrees(m.jnt_range[jid])
+        assert lo == pytest.approx(j.lower_deg - 0.2) and hi == pytest.approx(j.upper_deg + 0.2)
+    assert m.nu == 7  # five joints and two fingers
+
+
+def test_tool_site_and_camera_equal_forward_kinematics(cell):
+    rng = np.random.default_rng(0)
+    lo = np.array([j.lower_deg for j in JETARM.joints])
+    hi = np.array([j.upper_deg for j in JETARM.joints])
+    saved = cell.data.qpos.copy()
+    try:
+        for _ in range(20):
+            a = rng.uniform(lo, hi)
+            cell.data.qpos[cell._joint_qadr] = np.radians(a)
+            np.testing.assert_allclose(cell.T_world_tool(), fk_T_world_tool(a), atol=1e-6)
+            np.testing.assert_allclose(cell.T_world_cam(), camera_pose(a), atol=1e-6)
+    finally:
+        cell.data.qpos[:] = saved
+        cell.set_pose(JETARM.poses.observation, settle_s=0.0)
+
+
+def test_camera_info_is_the_pinhole_of_the_issue(cell):
+    info = cell.camera_info
+    assert (info.width, info.height) == (640, 480)
+    np.testing.assert_allclose(info.K, [[450, 0, 320], [0, 450, 240], [0, 0, 1]])
+    np.testing.assert_allclose(info.D, 0.0)
+
+
+def test_pulses_read_back_after_a_move(cell):
+    cell.set_pose(JETARM.poses.observation)
+    target = [560, 470, 260, 120, 430]
+    cell.bus.move(0.8, [(i + 1, p) for i, p in enumerate(target)] + [(10, 400)])
+    cell.clock.sleep(1.3)
+    got = cell.bus.read_positions([1, 2, 3, 4, 5, 10])
+    for i, p in enumerate(target):
+        assert abs(got[i + 1] - p) <= 2
+    assert abs(got[10] - 400) <= 2
+    cell.set_pose(JETARM.poses.observation)
+
+
+def test_a_ramp_takes_its_duration(cell):
+    cell.set_pose(JETARM.poses.observation)
+    start = cell.bus.read_positions([1])[1]
+    cell.bus.move(2.0, [(1, start + 200)])
+    cell.clock.sleep(1.0)
+    mid = cell.bus.read_positions([1])[1]
+    assert abs(mid - (start + 100)) <= 10  # halfway, give or take the servo's tracking lag
+    cell.clock.sleep(0.9)
+    assert cell.bus.read_positions([1])[1] < start + 200 - 2
+    cell.clock.sleep(0.4)
+    assert abs(cell.bus.read_positions([1])[1] - (start + 200)) <= 2
+    cell.set_pose(JETARM.poses.observation)
+
+
+def test_speed_cap_stretches_a_too_short_move(cell):
+    cell.set_pose(JETARM.poses.observation)
+    cell.bus.move(0.02, [(1, 750)])  # 60 degrees: at about 0.2 s per 60 degrees it cannot be there at once
+    cell.clock.sleep(0.1)
+    assert cell.bus.read_positions([1])[1] < 700
+    cell.clock.sleep(0.4)
+    assert abs(cell.bus.read_positions([1])[1] - 750) <= 2
+    cell.set_pose(JETARM.poses.observation)
+
+
+def test_positions_come_from_the_joint_not_the_command(cell):
+    cell.set_pose(JETARM.poses.observation)
+    cell.bus.move(1.0, [(1, 800)])
+    cell.clock.sleep(0.2)
+    cell.bus.stop()
+    p = cell.bus.read_positions([1])[1]
+    cell.clock.sleep(0.5)
+    assert 510 < p < 800 and abs(cell.bus.read_positions([1])[1] - p) <= 3
+    cell.set_pose(JETARM.poses.observation)
+
+
+def test_every_block_centre_projects_onto_its_own_pixels(cell):
+    cell.set_pose(JETARM.poses.observation)
+    gt = cell.ground_truth()
+    seg = cell.render_segmentation()
+    for b in gt.blocks:
+        u, v = project(gt.K, gt.T_world_cam, b.position)
+        assert 0 <= u < 640 and 0 <= v < 480
+        assert seg[int(round(v)), int(round(u))] == b.name
+
+
+def test_colour_cubes_render_inside_the_vendor_thresholds(cell):
+    cell.set_pose(JETARM.poses.observation)
+    gt = cell.ground_truth()
+    lab = cv2.cvtColor(cell.render_wrist(), cv2.COLOR_BGR2LAB)
+    for b in gt.blocks:
+        if b.label not in THRESHOLDS:
+            continue
+        u, v = np.round(project(gt.K, gt.T_world_cam, b.position + [0, 0, b.size / 2])).astype(int)
+        patch = lab[v - 3:v + 4, u - 3:u + 4].reshape(-1, 3)
+        lo, hi = THRESHOLDS[b.label]
+        assert np.all(patch >= lo) and np.all(patch <= hi), (b.label, patch.min(0), patch.max(0))
+
+
+def test_calibration_tag_is_seen_where_it_lies():
+    w = Workcell(ScenarioConfig(seed=0, blocks=0, calibration_tag=True, overview_camera=False))
+    try:
+        img = w.render_wrist()
+        det = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11))
+        corners, ids, _ = det.detectMarkers(img)
+        assert ids is not None and list(ids.ravel()) == [CALIBRATION_TAG_ID]
+        # The tag frame's x axis points to world -x and its y axis to world -y (turned 180 degrees about z);
+        # OpenCV lists corners top-left, top-right, bottom-right, bottom-left in the tag frame's (-x, +y) order.
+        s = CALIBRATION_TAG_SIZE / 2
+        cx, cy, _ = WORK_AREA_CENTRE
+        z = 0.0006
+        expected = [(cx + s, cy - s, z), (cx - s, cy - s, z), (cx - s, cy + s, z), (cx + s, cy + s, z)]
+        gt = w.ground_truth()
+        for c_img, p in zip(corners[0][0], expected, strict=True):
+            np.testing.assert_allclose(c_img, project(gt.K, gt.T_world_cam, np.array(p)), atol=1.5)
+        w.set_calibration_tag(False)
+        _, ids, _ = det.detectMarkers(w.render_wrist())
+        assert ids is None or CALIBRATION_TAG_ID not in ids.ravel()
+    finally:
+        w.close()
+
+
+def test_grasp_at_540_holds_a_lifted_cube():
+    w = Workcell(ScenarioConfig(seed=0, labels=["red"], overview_camera=False))
+    try:
+        x = 0.17
+        w.place_block("block0_red", (x, 0.0, 0.015), 0.0)
+        w.set_pose(reach_pulses(x, 0.07), gripper=200)
+        w.bus.move(1.0, [(i + 1, p) for i, p in enumerate(reach_pulses(x, 0.013))])
+        w.clock.sleep(1.3)
+        w.bus.move(0.5, [(10, 540)])
+        w.clock.sleep(0.8)
+
+        def block_in_tool() -> np.ndarray:
+            gt = w.ground_truth()
+            T_tool_world = np.linalg.inv(w.T_world_tool())
+            return T_tool_world[:3, :3] @ gt.blocks[0].position + T_tool_world[:3, 3]
+
+        held = block_in_tool()
+        w.bus.move(1.0, [(i + 1, p) for i, p in enumerate(reach_pulses(x, 0.113))])
+        w.clock.sleep(1.2)
+        assert w.ground_truth().blocks[0].position[2] > 0.015 + 0.09  # lifted with the tool
+        w.clock.sleep(5.0)
+        assert np.linalg.norm(block_in_tool() - held) < 0.002
+    finally:
+        w.close()
