@@ -1,0 +1,144 @@
+"""AprilTags (family tag36h11) with OpenCV's ArUco detector: id, corners, centre, and pose by solvePnP.
+
+Corners are in OpenCV's pixel convention (origin at the centre of the top-left pixel) and in ArUco's order:
+the tag's top-left, top-right, bottom-right, bottom-left as the tag is printed, i.e. clockwise on the screen
+for a tag seen from its front. The pose's tag frame has its origin at the tag centre, x toward the printed
+right edge, y toward the printed top edge, z out of the tag toward the viewer; ``T_cam_tag`` maps tag
+coordinates to camera coordinates.
+
+Speed: the detector is configured once (one adaptive-threshold window, sub-pixel corner refinement) and
+:meth:`TagDetector.detect` takes an optional region of interest so that only the work area is searched.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+TAG_FAMILY = "tag36h11"
+SORTING_TAG_SIZE = 0.025  # m, the black square's edge the sorting app assumes
+
+
+@dataclass(frozen=True)
+class TagDetection:
+    id: int
+    corners: np.ndarray  # (4, 2) float64, px, ArUco order (see module docstring)
+    center: tuple[float, float]  # px, intersection of the diagonals
+    T_cam_tag: np.ndarray | None = None  # (4, 4) when a size and camera model were given
+    reprojection_error_px: float | None = None
+
+    @property
+    def label(self) -> str:
+        return f"tag{self.id}"
+
+    @property
+    def yaw_deg(self) -> float:
+        """Angle of the tag's top edge (corner 0 -> 1) in the image, folded into [-45, 45) like a blob's."""
+        from armsight.vision.blob import normalize_yaw_deg
+
+        d = self.corners[1] - self.corners[0]
+        return float(normalize_yaw_deg(np.degrees(np.arctan2(d[1], d[0]))))
+
+    @property
+    def distance(self) -> float | None:
+        return None if self.T_cam_tag is None else float(np.linalg.norm(self.T_cam_tag[:3, 3]))
+
+
+def diagonal_intersection(corners: np.ndarray) -> tuple[float, float]:
+    """Where the quad's diagonals cross: the projection of the tag centre under perspective, exactly."""
+    p0, p1, p2, p3 = (np.asarray(c, dtype=float) for c in corners)
+    d1, d2 = p2 - p0, p3 - p1
+    den = d1[0] * d2[1] - d1[1] * d2[0]
+    if abs(den) < 1e-12:
+        c = np.mean(corners, axis=0)
+        return float(c[0]), float(c[1])
+    t = ((p1[0] - p0[0]) * d2[1] - (p1[1] - p0[1]) * d2[0]) / den
+    c = p0 + t * d1
+    return float(c[0]), float(c[1])
+
+
+def tag_object_points(size: float) -> np.ndarray:
+    """The four corners in the tag frame, in ArUco's corner order (what SOLVEPNP_IPPE_SQUARE expects)."""
+    h = size / 2.0
+    return np.array([[-h, h, 0.0], [h, h, 0.0], [h, -h, 0.0], [-h, -h, 0.0]])
+
+
+def tag_pose(corners: np.ndarray, size: float, K: np.ndarray, D: np.ndarray | None = None
+             ) -> tuple[np.ndarray, float]:
+    """T_cam_tag (4x4) and the RMS reprojection error (px) of one tag by IPPE for squares."""
+    D = np.zeros(5) if D is None else np.asarray(D, dtype=float)
+    obj = tag_object_points(size)
+    img = np.asarray(corners, dtype=np.float64).reshape(4, 1, 2)
+    ok, rvec, tvec = cv2.solvePnP(obj, img, np.asarray(K, dtype=float), D, flags=cv2.SOLVEPNP_IPPE_SQUARE)
+    if not ok:
+        raise ValueError("solvePnP failed")
+    R, _ = cv2.Rodrigues(rvec)
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = tvec.ravel()
+    proj, _ = cv2.projectPoints(obj, rvec, tvec, np.asarray(K, dtype=float), D)
+    err = float(np.sqrt(np.mean(np.sum((proj.reshape(4, 2) - img.reshape(4, 2)) ** 2, axis=1))))
+    return T, err
+
+
+def default_parameters(fast: bool = True) -> cv2.aruco.DetectorParameters:
+    p = cv2.aruco.DetectorParameters()
+    p.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
+    p.cornerRefinementWinSize = 3
+    p.cornerRefinementMaxIterations = 20
+    p.cornerRefinementMinAccuracy = 0.01
+    if fast:
+        # One adaptive-threshold pass: the tags we look for are tens of pixels wide, so one window size that
+        # spans a few code cells is enough (the default tries three).
+        p.adaptiveThreshWinSizeMin = 13
+        p.adaptiveThreshWinSizeMax = 13
+        p.adaptiveThreshWinSizeStep = 10
+        p.minMarkerPerimeterRate = 0.05
+    return p
+
+
+class TagDetector:
+    """A reusable detector for one family (tag36h11); ``detect`` returns every tag found, by id."""
+
+    def __init__(self, params: cv2.aruco.DetectorParameters | None = None, ids: set[int] | None = None) -> None:
+        self.dictionary = cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11)
+        self.params = params or default_parameters()
+        self._detector = cv2.aruco.ArucoDetector(self.dictionary, self.params)
+        self.ids = ids
+
+    def detect(self, image: np.ndarray, roi: tuple[int, int, int, int] | None = None,
+               tag_size: float | None = None, K: np.ndarray | None = None, D: np.ndarray | None = None
+               ) -> list[TagDetection]:
+        """Tags in ``image`` (BGR or gray). ``roi`` = (x, y, w, h) limits the search; corners stay in full-image
+        pixels. With ``tag_size`` and ``K`` each detection carries its pose."""
+        gray = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
+        ox = oy = 0
+        if roi is not None:
+            x, y, w, h = roi
+            gray = gray[y:y + h, x:x + w]
+            ox, oy = x, y
+        corners, ids, _ = self._detector.detectMarkers(gray)
+        out: list[TagDetection] = []
+        if ids is None:
+            return out
+        for c, i in zip(corners, ids.ravel(), strict=True):
+            tid = int(i)
+            if self.ids is not None and tid not in self.ids:
+                continue
+            pts = c.reshape(4, 2).astype(np.float64) + (ox, oy)
+            T = err = None
+            if tag_size is not None and K is not None:
+                T, err = tag_pose(pts, tag_size, K, D)
+            out.append(TagDetection(tid, pts, diagonal_intersection(pts), T, err))
+        out.sort(key=lambda t: t.id)
+        return out
+
+
+def generate_tag(tag_id: int, side_px: int, border_cells: int = 1) -> np.ndarray:
+    """A tag36h11 image (uint8, black square of ``side_px`` px) on a white margin of ``border_cells`` cells."""
+    d = cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11)
+    img = cv2.aruco.generateImageMarker(d, tag_id, side_px)
+    m = int(round(side_px / 8 * border_cells))
+    return cv2.copyMakeBorder(img, m, m, m, m, cv2.BORDER_CONSTANT, value=255)

@@ -1,0 +1,86 @@
+"""Colour recognition exactly as the course defines it.
+
+Per colour: Gaussian blur 3x3 (sigma 3, the course's call), BGR -> LAB, ``inRange`` with the colour's LAB box,
+erode then dilate with a 3x3 rectangle, external contours, the largest one, and an area gate (the
+recognition app keeps it above 2000 px; sorting keeps blobs inside [500, 7000]). The mask is returned too.
+
+:func:`detect_colors` does the same for several colours from one blur and one LAB conversion.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from armsight.config.lab_config import LabRange
+from armsight.vision.blob import Blob, blob_from_contour
+
+RECOGNITION_MIN_AREA = 2000.0
+SORTING_AREA_RANGE = (500.0, 7000.0)
+BLUR_KSIZE = (3, 3)
+BLUR_SIGMA = 3.0
+KERNEL = cv2.getStructuringElement(cv2.MORPH_RECT, (3, 3))
+
+
+@dataclass(frozen=True)
+class ColorResult:
+    """One colour's answer: the accepted blobs (largest first; at most one when ``largest_only``) and the mask
+    after erode/dilate (uint8, 0 or 255, the size of the image passed in)."""
+
+    name: str
+    blobs: list[Blob]
+    mask: np.ndarray
+
+    @property
+    def blob(self) -> Blob | None:
+        return self.blobs[0] if self.blobs else None
+
+
+def blur_to_lab(bgr: np.ndarray) -> np.ndarray:
+    """The course's pre-processing: Gaussian blur 3x3 then BGR -> LAB (uint8)."""
+    return cv2.cvtColor(cv2.GaussianBlur(bgr, BLUR_KSIZE, BLUR_SIGMA), cv2.COLOR_BGR2LAB)
+
+
+def color_mask(lab: np.ndarray, lab_range: LabRange) -> np.ndarray:
+    """inRange, then erode and dilate 3x3 (an opening that drops single-pixel noise)."""
+    mask = cv2.inRange(lab, lab_range.lower_array, lab_range.upper_array)
+    return cv2.dilate(cv2.erode(mask, KERNEL), KERNEL)
+
+
+def blobs_in_mask(mask: np.ndarray, min_area: float = 0.0, max_area: float = float("inf"),
+                  largest_only: bool = True) -> list[Blob]:
+    """External contours of ``mask`` whose area lies in [min_area, max_area], largest first.
+
+    With ``largest_only`` (the course's rule) only the largest contour is considered at all: when it fails
+    the gate nothing is returned, even if a smaller one would pass.
+    """
+    contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    if not contours:
+        return []
+    areas = [cv2.contourArea(c) for c in contours]
+    order = sorted(range(len(contours)), key=lambda i: -areas[i])
+    if largest_only:
+        order = order[:1]
+    return [blob_from_contour(contours[i], areas[i]) for i in order if min_area <= areas[i] <= max_area]
+
+
+def detect_color(bgr: np.ndarray, lab_range: LabRange, min_area: float = RECOGNITION_MIN_AREA,
+                 max_area: float = float("inf"), largest_only: bool = True) -> ColorResult:
+    """The recognition app's per-frame step for one colour."""
+    mask = color_mask(blur_to_lab(bgr), lab_range)
+    return ColorResult(lab_range.name, blobs_in_mask(mask, min_area, max_area, largest_only), mask)
+
+
+def detect_colors(bgr: np.ndarray, ranges: list[LabRange], min_area: float = RECOGNITION_MIN_AREA,
+                  max_area: float = float("inf"), largest_only: bool = True,
+                  lab: np.ndarray | None = None) -> dict[str, ColorResult]:
+    """Several colours from one blur and one LAB conversion (pass ``lab`` when it is already at hand)."""
+    if lab is None:
+        lab = blur_to_lab(bgr)
+    out = {}
+    for r in ranges:
+        mask = color_mask(lab, r)
+        out[r.name] = ColorResult(r.name, blobs_in_mask(mask, min_area, max_area, largest_only), mask)
+    return out

@@ -1,0 +1,159 @@
+"""One pass for sorting: every requested colour and tag of a frame, from one LAB conversion, in the work area.
+
+Per frame: crop the work-area region (:mod:`armsight.vision.roi`), blur and convert it to LAB once, then
+per colour ``inRange`` + erode/dilate + external contours (the course's recognition), and the tags from the
+same LAB image's L channel. With a camera model each colour blob's top face is located exactly and touching
+pairs are split (:mod:`armsight.vision.top_face`); without one, blobs are reported as the course reports
+them (minimum-area rectangle) and touching pairs are split by their area (:mod:`armsight.vision.touching`).
+
+Every detection's ``center`` is the block's TOP-face centre in image pixels, its ``yaw_deg`` the top face's
+image angle folded into [-45, 45) (see :mod:`armsight.vision.blob`), its ``corners`` the top face's four
+corners in pixels.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from armsight.config.lab_config import LabConfig, load_lab_config
+from armsight.vision.apriltags import SORTING_TAG_SIZE, TagDetector, default_parameters
+from armsight.vision.blob import normalize_yaw_deg
+from armsight.vision.color_detect import SORTING_AREA_RANGE, blobs_in_mask, blur_to_lab, color_mask
+from armsight.vision.roi import BLOCK_HEIGHT, Roi, work_area_roi
+from armsight.vision.top_face import PlaneView, TopFaceFitter, square_corners
+from armsight.vision.touching import split_by_size
+
+COLOR_LABELS = ("red", "green", "blue")
+TAG_LABELS = ("tag1", "tag2", "tag3")
+
+
+@dataclass(frozen=True)
+class Detection:
+    label: str  # "red" / "green" / "blue" / "tag1".."tag3"
+    center: tuple[float, float]  # px, the top face's centre
+    yaw_deg: float  # the top face's image angle, [-45, 45)
+    corners: np.ndarray  # (4, 2) px, the top face's corners (a tag's in ArUco order)
+    area: float  # px^2: the blob's area (shared evenly by a split pair); a tag's quad area
+    p_world: np.ndarray | None = None  # (3,) top-face centre in the world (with a camera model)
+    world_yaw_deg: float | None = None  # the top face's yaw on the table, degrees (with a camera model)
+    tag_id: int | None = None
+    split: bool = False  # one of a touching pair that came out of one blob
+
+    @property
+    def is_tag(self) -> bool:
+        return self.tag_id is not None
+
+
+@dataclass
+class SortingDetectorConfig:
+    colors: tuple[str, ...] = COLOR_LABELS
+    tags: tuple[str, ...] = TAG_LABELS
+    area_range: tuple[float, float] = SORTING_AREA_RANGE  # per block, px
+    block_size: float = BLOCK_HEIGHT  # m, cube edge
+    tag_size: float = SORTING_TAG_SIZE  # m
+    roi_margin_px: int = 8
+    split_touching: bool = True
+    # Lower bound (px) for a contour to be considered at all; blocks well under the sorting gate are noise.
+    min_contour_area: float = 150.0
+    tag_params: object | None = field(default=None, repr=False)
+
+
+@dataclass
+class CameraModel:
+    """What the detector needs of the camera: intrinsics, distortion, image size and its pose now."""
+
+    K: np.ndarray
+    T_world_cam: np.ndarray
+    image_size: tuple[int, int]  # (width, height)
+    D: np.ndarray | None = None
+
+
+class SortingDetector:
+    """``detect(bgr)`` -> list of :class:`Detection`, colours first (in config order), then tags by id."""
+
+    def __init__(self, lab: LabConfig | None = None, camera: CameraModel | None = None,
+                 config: SortingDetectorConfig | None = None) -> None:
+        self.config = config or SortingDetectorConfig()
+        self.lab = lab or load_lab_config()
+        self.ranges = self.lab.select(list(self.config.colors))
+        ids = {int(t[3:]) for t in self.config.tags}
+        self.tags = TagDetector(self.config.tag_params or default_parameters(), ids=ids) if ids else None
+        self.fitter = TopFaceFitter(self.config.block_size, pair_gap=0.0002)
+        self.camera: CameraModel | None = None
+        self.roi: Roi | None = None
+        self.view: PlaneView | None = None
+        if camera is not None:
+            self.set_camera(camera)
+
+    def set_camera(self, camera: CameraModel) -> None:
+        """Recompute the work-area region and the top-face plane (once per arm pose, not per frame)."""
+        self.camera = camera
+        self.roi = work_area_roi(camera.K, camera.T_world_cam, camera.image_size, camera.D,
+                                 block_height=self.config.block_size, margin_px=self.config.roi_margin_px)
+        self.view = PlaneView.make(camera.K, camera.T_world_cam, self.config.block_size, camera.D)
+
+    def detect(self, bgr: np.ndarray) -> list[Detection]:
+        cfg = self.config
+        roi = self.roi
+        ox, oy = (roi.x, roi.y) if roi is not None else (0, 0)
+        crop = roi.crop(bgr) if roi is not None else bgr
+        lab = blur_to_lab(crop)
+        out: list[Detection] = []
+        lo, hi = cfg.area_range
+        for r in self.ranges:
+            mask = color_mask(lab, r)
+            for blob in blobs_in_mask(mask, cfg.min_contour_area, float("inf"), largest_only=False):
+                out.extend(self._color_detections(r.name, blob, (ox, oy), lo, hi))
+        if self.tags is not None:
+            for t in self.tags.detect(lab[:, :, 0]):
+                corners = t.corners + (ox, oy)
+                c = _diag(corners)
+                d = corners[1] - corners[0]
+                yaw = float(normalize_yaw_deg(np.degrees(np.arctan2(d[1], d[0]))))
+                pw = wy = None
+                if self.view is not None:
+                    xy = self.view.to_plane(np.vstack([c, corners]))
+                    pw = np.array([xy[0, 0], xy[0, 1], self.view.height])
+                    e = xy[2] - xy[1]
+                    # ArUco's top edge runs along the tag's +x; report the block's yaw folded like a cube's.
+                    wy = float(normalize_yaw_deg(np.degrees(np.arctan2(e[1], e[0])), 360.0))
+                area = float(cv2.contourArea(corners.astype(np.float32)))
+                out.append(Detection(f"tag{t.id}", c, yaw, corners, area, pw, wy, tag_id=t.id))
+        return out
+
+    def _color_detections(self, name: str, blob, offset: tuple[int, int], lo: float, hi: float) -> list[Detection]:
+        ox, oy = offset
+        if self.view is not None:
+            contour = blob.contour.reshape(-1, 2) + (ox, oy)
+            fit = self.fitter.fit(contour, self.view, max_count=2 if self.config.split_touching else 1)
+            per_area = blob.area / fit.count
+            if not lo <= per_area <= hi:
+                return []
+            res = []
+            for c in fit.centers:
+                sq = square_corners(c, fit.yaw, self.config.block_size)
+                px = self.view.to_image(np.vstack([c, sq]))
+                d = px[2] - px[1]  # the square's local +x edge, in the image
+                yaw_img = float(normalize_yaw_deg(np.degrees(np.arctan2(d[1], d[0]))))
+                res.append(Detection(name, (float(px[0, 0]), float(px[0, 1])), yaw_img, px[1:], per_area,
+                                     np.array([c[0], c[1], self.view.height]),
+                                     float(np.degrees(fit.yaw)), split=fit.count > 1))
+            return res
+        blobs = [blob]
+        if self.config.split_touching:
+            blobs = split_by_size(blob, single_area_px=0.5 * (lo + hi))
+        res = []
+        for b in blobs:
+            if lo <= b.area <= hi:
+                res.append(Detection(name, (b.center[0] + ox, b.center[1] + oy), b.yaw_deg, b.corners + (ox, oy),
+                                     b.area, split=len(blobs) > 1))
+        return res
+
+
+def _diag(corners: np.ndarray) -> tuple[float, float]:
+    from armsight.vision.apriltags import diagonal_intersection
+
+    return diagonal_intersection(corners)

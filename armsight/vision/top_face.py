@@ -1,0 +1,200 @@
+"""Locating a cube's top face from its silhouette, with the camera model and the known block size.
+
+The camera sees a block's top face and some of its side faces, so the centre of the whole blob is off the
+top face's centre by up to half the visible side (several pixels near the image edge). The geometry fixes
+it exactly: map the blob's outline onto the plane of the top faces (z = block height) with the plane's
+homography. There the top face is a square of known side, and each height z of the cube between the table
+and the top maps to the same square shrunk toward the camera's ground point ``G`` by
+``s(z) = (Cz - h) / (Cz - z)``. The silhouette is the union of those squares, so its support function in
+any direction u is ``max(hQ(u), s0 hQ(u) + (1 - s0) <G, u>)`` with ``s0 = s(0)``. That is strictly
+increasing in the top square's support ``hQ(u)``, so it can be inverted direction by direction: the outline
+gives the top face's support function exactly, whether or not the side faces made it into the mask. From
+it a square (or a 1x2 rectangle: two blocks touching face to face) of known size is fitted by least squares
+over the angle; the centre's fit is linear.
+
+Everything is in metres on the top plane; pixels come back by the plane's homography (and the lens
+distortion, when there is one).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+
+@dataclass(frozen=True)
+class PlaneView:
+    """A camera looking at the table-parallel plane z = ``height``: pixels <-> plane points (metres)."""
+
+    K: np.ndarray
+    D: np.ndarray
+    T_world_cam: np.ndarray
+    height: float
+    H_img_plane: np.ndarray  # 3x3, plane (x, y, 1) -> undistorted pixel
+    H_plane_img: np.ndarray  # its inverse
+    ground: np.ndarray  # (2,) the camera centre's foot on the table, world x y
+    cam_height: float  # camera centre's z
+
+    @staticmethod
+    def make(K: np.ndarray, T_world_cam: np.ndarray, height: float, D: np.ndarray | None = None) -> PlaneView:
+        K = np.asarray(K, dtype=float)
+        T = np.asarray(T_world_cam, dtype=float)
+        Rcw = T[:3, :3].T
+        tcw = -Rcw @ T[:3, 3]
+        H = K @ np.column_stack([Rcw[:, 0], Rcw[:, 1], Rcw[:, 2] * height + tcw])
+        D = np.zeros(5) if D is None else np.asarray(D, dtype=float).ravel()
+        return PlaneView(K, D, T, float(height), H, np.linalg.inv(H), T[:2, 3].copy(), float(T[2, 3]))
+
+    @property
+    def distorted(self) -> bool:
+        return bool(np.any(self.D != 0))
+
+    def undistort(self, px: np.ndarray) -> np.ndarray:
+        px = np.asarray(px, dtype=np.float64).reshape(-1, 2)
+        if not self.distorted:
+            return px
+        return cv2.undistortPointsIter(px.reshape(-1, 1, 2), self.K, self.D, None, self.K,
+                                       (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 20, 1e-6)).reshape(-1, 2)
+
+    def distort(self, px: np.ndarray) -> np.ndarray:
+        px = np.asarray(px, dtype=np.float64).reshape(-1, 2)
+        if not self.distorted:
+            return px
+        Kinv = np.linalg.inv(self.K)
+        n = np.column_stack([px, np.ones(len(px))]) @ Kinv.T
+        pts = np.column_stack([n[:, 0], n[:, 1], np.ones(len(px))])
+        out, _ = cv2.projectPoints(pts.reshape(-1, 1, 3), np.zeros(3), np.zeros(3), self.K, self.D)
+        return out.reshape(-1, 2)
+
+    def to_plane(self, px: np.ndarray) -> np.ndarray:
+        """(N, 2) image pixels -> (N, 2) world x y on the plane."""
+        u = self.undistort(px)
+        q = np.column_stack([u, np.ones(len(u))]) @ self.H_plane_img.T
+        return q[:, :2] / q[:, 2:3]
+
+    def to_image(self, xy: np.ndarray) -> np.ndarray:
+        """(N, 2) plane points -> (N, 2) image pixels (distorted when the camera has distortion)."""
+        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+        q = np.column_stack([xy, np.ones(len(xy))]) @ self.H_img_plane.T
+        return self.distort(q[:, :2] / q[:, 2:3])
+
+    def metres_per_px(self, xy: np.ndarray) -> float:
+        """Plane metres per image pixel near ``xy`` (how far one pixel reaches on the plane)."""
+        p = np.asarray(xy, dtype=float).reshape(2)
+        d = 1e-3
+        a = self.to_image(np.array([p, p + (d, 0.0), p + (0.0, d)]))
+        u, v = a[1] - a[0], a[2] - a[0]
+        return float(d / np.sqrt(abs(u[0] * v[1] - u[1] * v[0])))
+
+
+@dataclass(frozen=True)
+class SquareFit:
+    """Fitted rectangles of known size on the top plane: centres (k, 2), yaw (radians, world), residual."""
+
+    centers: np.ndarray  # (k, 2) world x y of each block's top-face centre
+    yaw: float  # radians, the rectangle's x edge direction in the world, folded into [-pi/4, pi/4)
+    rms: float  # metres, RMS misfit of the support function
+    count: int
+
+
+def _directions(n: int) -> tuple[np.ndarray, np.ndarray]:
+    phi = np.arange(n) * (2.0 * np.pi / n)
+    return phi, np.column_stack([np.cos(phi), np.sin(phi)])
+
+
+N_DIRECTIONS = 96
+_PHI, _U = _directions(N_DIRECTIONS)
+
+
+def top_support(outline_xy: np.ndarray, view: PlaneView, outward: float = 0.0, extruded: bool = True) -> np.ndarray:
+    """The top faces' support function at the standard directions from an outline on the top plane.
+
+    ``outward`` (metres) is added to every support value: contour pixels are pixel centres, half a pixel
+    inside the region's true edge. With ``extruded`` the side faces' sweep is inverted (see module docstring).
+    """
+    hS = (outline_xy @ _U.T).max(axis=0) + outward
+    if not extruded:
+        return hS
+    s0 = (view.cam_height - view.height) / view.cam_height
+    hG = _U @ view.ground
+    return np.where(hS >= hG, hS, (hS - (1.0 - s0) * hG) / s0)
+
+
+class _RectModel:
+    """Support functions of a centred rectangle (half extents A, B) at every grid angle, precomputed."""
+
+    def __init__(self, A: float, B: float, period_deg: float, step_deg: float) -> None:
+        self.thetas = np.radians(np.arange(-period_deg / 2, period_deg / 2, step_deg))
+        d = _PHI[None, :] - self.thetas[:, None]
+        self.M = A * np.abs(np.cos(d)) + B * np.abs(np.sin(d))  # (G, N)
+        self.step = np.radians(step_deg)
+        # Unweighted least squares for the centre: directions are evenly spread, so U^T U = N/2 I.
+        self.P = _U.T * (2.0 / N_DIRECTIONS)  # (2, N)
+        self.MP = self.M @ self.P.T  # (G, 2)
+
+    def fit(self, h: np.ndarray) -> tuple[np.ndarray, float, float]:
+        """Centre, angle (radians) and RMS misfit of the best rectangle for support values h (N,)."""
+        ch = self.P @ h  # centre if the model were zero
+        c = ch[None, :] - self.MP  # (G, 2) best centre per angle
+        res = h[None, :] - self.M - c @ _U.T
+        sse = np.einsum("gn,gn->g", res, res)
+        G = len(sse)
+        i = int(np.argmin(sse))
+        y0, y1, y2 = sse[(i - 1) % G], sse[i], sse[(i + 1) % G]
+        den = y0 - 2 * y1 + y2
+        t = 0.5 * (y0 - y2) / den if den > 0 else 0.0
+        t = float(np.clip(t, -0.5, 0.5))
+        # Linear interpolation of the centre between the neighbouring grid angles.
+        j = (i + 1) % G if t > 0 else (i - 1) % G
+        cc = c[i] + abs(t) * (c[j] - c[i])
+        return cc, float(self.thetas[i] + t * self.step), float(np.sqrt(max(y1, 0.0) / N_DIRECTIONS))
+
+
+class TopFaceFitter:
+    """Fits top faces of ``side``-metre cubes to blob outlines: one block, or two touching face to face."""
+
+    def __init__(self, side: float = 0.03, pair_gap: float = 0.0, step_deg: float = 0.5,
+                 edge_bias_px: float = 0.5) -> None:
+        self.side = side
+        self.pair_gap = pair_gap
+        self.edge_bias_px = edge_bias_px
+        a = side / 2.0
+        self.single = _RectModel(a, a, 90.0, step_deg)
+        self.pair = _RectModel(side + pair_gap / 2.0, a, 180.0, step_deg)
+
+    def fit(self, outline_px: np.ndarray, view: PlaneView, max_count: int = 2) -> SquareFit:
+        """The count with the smaller misfit wins (a pair must beat the single square clearly)."""
+        pts = np.asarray(outline_px, dtype=np.float32).reshape(-1, 1, 2)
+        hull = cv2.convexHull(pts).reshape(-1, 2)
+        xy = view.to_plane(hull)
+        mpp = view.metres_per_px(xy.mean(axis=0))
+        h = top_support(xy, view, outward=self.edge_bias_px * mpp)
+        c1, th1, r1 = self.single.fit(h)
+        best = SquareFit(c1[None, :], _fold(th1, np.pi / 2), r1, 1)
+        if max_count >= 2 and r1 > 1.0 * mpp:
+            c2, th2, r2 = self.pair.fit(h)
+            if r2 < 0.5 * r1:
+                a = self.side / 2.0
+                e = np.array([np.cos(th2), np.sin(th2)]) * (a + self.pair_gap / 2.0)
+                best = SquareFit(np.stack([c2 + e, c2 - e]), _fold(th2, np.pi / 2), r2, 2)
+        return best
+
+
+def fit_top_faces(outline_px: np.ndarray, view: PlaneView, side: float, max_count: int = 2,
+                  edge_bias_px: float = 0.5, pair_gap: float = 0.0) -> SquareFit:
+    """One-off form of :class:`TopFaceFitter` (which precomputes its tables; keep one for a video)."""
+    return TopFaceFitter(side, pair_gap, edge_bias_px=edge_bias_px).fit(outline_px, view, max_count)
+
+
+def _fold(angle: float, period: float) -> float:
+    return float((angle + period / 2) % period - period / 2)
+
+
+def square_corners(center: np.ndarray, yaw: float, side: float) -> np.ndarray:
+    """(4, 2) corners of a square on the plane, counter-clockwise from (+x, +y) in its own frame."""
+    h = side / 2.0
+    c, s = np.cos(yaw), np.sin(yaw)
+    loc = np.array([[h, h], [-h, h], [-h, -h], [h, -h]])
+    return loc @ np.array([[c, -s], [s, c]]).T + np.asarray(center, dtype=float)

@@ -1,0 +1,55 @@
+import numpy as np
+
+from armsight.vision.sorting_detector import CameraModel, SortingDetector, SortingDetectorConfig
+
+from .synth import K_SIM, T_OBS, render, top_center_px
+
+_A = np.radians(20.0 - 90.0)
+SCENE = [("red", 0.13, 0.055, 10.0), ("green", 0.205, -0.055, -30.0), ("blue", 0.21, 0.065, 40.0),
+         ("tag1", 0.2, 0.005, 75.0), ("tag3", 0.12, -0.055, -160.0),
+         # a touching pair, face to face
+         ("blue", 0.15, -0.005, 20.0), ("blue", 0.15 + 0.0302 * np.cos(_A), -0.005 + 0.0302 * np.sin(_A), 20.0)]
+
+
+def _match(dets, scene):
+    errs = []
+    for label, x, y, _ in scene:
+        want = top_center_px(x, y)
+        cands = [np.linalg.norm(np.array(d.center) - want) for d in dets if d.label == label]
+        errs.append(min(cands) if cands else np.inf)
+    return np.array(errs)
+
+
+def test_one_pass_finds_colours_tags_and_touching_pair():
+    det = SortingDetector(camera=CameraModel(K_SIM, T_OBS, (640, 480)))
+    dets = det.detect(render(SCENE))
+    assert len(dets) == len(SCENE)
+    assert (_match(dets, SCENE) < 1.0).all()
+    assert sum(d.split for d in dets) == 2
+    tags = [d for d in dets if d.is_tag]
+    assert sorted(d.tag_id for d in tags) == [1, 3]
+    for d in dets:
+        assert -45.0 <= d.yaw_deg < 45.0 and d.corners.shape == (4, 2)
+        assert abs(d.p_world[2] - 0.03) < 1e-9
+    # world positions of the top-face centres come back too
+    red = next(d for d in dets if d.label == "red")
+    assert np.allclose(red.p_world[:2], (0.13, 0.055), atol=5e-4)
+    assert abs(((red.world_yaw_deg - 10.0) + 45) % 90 - 45) < 1.0
+
+
+def test_requested_labels_only_and_area_gate():
+    cfg = SortingDetectorConfig(colors=("red",), tags=("tag3",))
+    det = SortingDetector(camera=CameraModel(K_SIM, T_OBS, (640, 480)), config=cfg)
+    labels = sorted(d.label for d in det.detect(render(SCENE)))
+    assert labels == ["red", "tag3"]
+    tiny = SortingDetector(camera=CameraModel(K_SIM, T_OBS, (640, 480)),
+                           config=SortingDetectorConfig(area_range=(500.0, 1000.0), tags=()))
+    assert tiny.detect(render(SCENE)) == []
+
+
+def test_without_camera_model_reports_blob_rectangles():
+    det = SortingDetector()
+    dets = det.detect(render(SCENE[:3]))
+    assert sorted(d.label for d in dets) == ["blue", "green", "red"]
+    assert (_match(dets, SCENE[:3]) < 12.0).all()  # whole-blob centres: off by the visible side faces
+    assert all(d.p_world is None for d in dets)
