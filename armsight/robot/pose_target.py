@@ -1,0 +1,219 @@
+"""The pose-target search: the vendor's ``set_pose_target`` semantics, without its two bugs.
+
+Try the requested pitch, then pitches stepping outward from it by ``resolution`` degrees (pitch + d before
+pitch - d), keeping only those inside ``pitch_range`` taken as ABSOLUTE bounds (the vendor reads them as
+distances from the requested pitch). The first pitch that has a solution wins; of its solutions the one
+closest to the current pulses (smallest sum of absolute pulse changes) is returned as integer pulses for
+servos 1..5. The roll is its own argument (the vendor passes the resolution in its place). No solution
+means unreachable, with the reason; the answer is never a clamped pose.
+
+The whole search is one :func:`armsight.robot.ik.ik_batch` call over every candidate pitch.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from armsight.errors import ConfigError
+from armsight.robot.ik import arm_constants, ik_batch
+from armsight.robot.profile import JETARM, RobotProfile
+
+REASON_OUT_OF_REACH = "out of reach"
+REASON_BELOW_TABLE = "below the table"
+REASON_JOINT_LIMIT = "joint limit"
+
+TABLE_Z = 0.0
+# A search longer than this is a mistake in the arguments (a resolution of 1e-9 degrees, say).
+MAX_SEARCH_PITCHES = 1_000_000
+
+
+@dataclass(frozen=True)
+class PoseTargetResult:
+    """The answer of :func:`set_pose_target`.
+
+    ``pulses`` are integers for servos 1..5 (None when unreachable); ``pitch_deg`` is the pitch found.
+    ``angles_deg`` and ``pulses_exact`` are the chosen solution before rounding to integer pulses.
+    ``variation`` is the sum of absolute pulse changes from the current pulses to ``pulses``.
+    ``pitches_tried`` counts the pitches of the search up to and including the winning one (all of them
+    when unreachable); ``solutions`` is how many solutions the winning pitch had.
+    """
+
+    reachable: bool
+    pulses: tuple[int, ...] | None
+    pitch_deg: float | None
+    reason: str | None
+    roll_deg: float = 0.0
+    yaw_deg: float | None = None
+    angles_deg: tuple[float, ...] | None = None
+    pulses_exact: tuple[float, ...] | None = None
+    variation: float | None = None
+    pitches_tried: int = 0
+    solutions: int = 0
+
+
+def search_pitches(pitch: float, pitch_range: tuple[float, float] | list[float], resolution: float) -> np.ndarray:
+    """The candidate pitches in search order: pitch, pitch + d, pitch - d, pitch + 2d, ... inside the
+    absolute bounds ``pitch_range`` (both ends included)."""
+    lo, hi = _check_range(pitch_range)
+    pitch = float(pitch)
+    res = float(resolution)
+    if not math.isfinite(pitch):
+        raise ConfigError("pitch must be a finite number of degrees", key="pitch", value=pitch)
+    if not (math.isfinite(res) and res > 0.0):
+        raise ConfigError("resolution must be a positive number of degrees", key="resolution", value=resolution)
+    reach = max(hi - pitch, pitch - lo, 0.0)
+    steps = int(math.floor(reach / res + 1e-9))
+    if 2 * steps + 1 > MAX_SEARCH_PITCHES:
+        raise ConfigError(f"the search would try more than {MAX_SEARCH_PITCHES} pitches", key="resolution",
+                          value=resolution)
+    k = np.arange(1, steps + 1, dtype=float) * res
+    order = np.empty(2 * steps + 1)
+    order[0] = pitch
+    order[1::2] = pitch + k
+    order[2::2] = pitch - k
+    eps = 1e-9 * max(1.0, abs(lo), abs(hi))
+    return order[(order >= lo - eps) & (order <= hi + eps)]
+
+
+def _check_range(pitch_range: tuple[float, float] | list[float]) -> tuple[float, float]:
+    try:
+        lo, hi = (float(v) for v in pitch_range)
+    except (TypeError, ValueError):
+        raise ConfigError("pitch_range must be two numbers [min, max] in degrees", key="pitch_range",
+                          value=pitch_range) from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+        raise ConfigError("pitch_range must be finite with min <= max (absolute bounds, degrees)",
+                          key="pitch_range", value=[lo, hi])
+    return lo, hi
+
+
+def _check_position(position) -> tuple[float, float, float]:
+    try:
+        x, y, z = (float(v) for v in position)
+    except (TypeError, ValueError):
+        x = y = z = math.nan
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+        raise ConfigError("position must be three finite numbers x, y, z in metres", key="position",
+                          value=np.asarray(position).tolist())
+    return x, y, z
+
+
+def _check_pulses(pulses, profile: RobotProfile, key: str = "current_pulses") -> list[float]:
+    n = len(profile.joints)
+    try:
+        c = [float(v) for v in pulses]
+    except (TypeError, ValueError):
+        c = []
+    if len(c) != n or not all(math.isfinite(v) for v in c):
+        raise ConfigError(f"expected {n} pulses for servos {list(profile.arm_servo_ids)}", key=key,
+                          value=np.asarray(pulses).tolist())
+    return c
+
+
+def integer_pulse_bounds(profile: RobotProfile = JETARM) -> tuple[np.ndarray, np.ndarray]:
+    """The smallest and largest integer pulse of each arm servo whose angle is inside the joint limits
+    (tolerance included) and inside the servo's 0..1000 range."""
+    c = arm_constants(profile)
+    return c.pulse_int_lo.copy(), c.pulse_int_hi.copy()
+
+
+def round_pulses(pulses_exact: np.ndarray, profile: RobotProfile = JETARM) -> np.ndarray:
+    """Nearest integer pulses inside the servo range and the joint limits (see ArmConstants.round_pulses)."""
+    return arm_constants(profile).round_pulses(pulses_exact)
+
+
+def set_pose_target(position, pitch: float, pitch_range: tuple[float, float] | list[float], resolution: float,
+                    current_pulses, roll: float = 0.0, profile: RobotProfile = JETARM,
+                    table_z: float = TABLE_Z) -> PoseTargetResult:
+    """Pulses for servos 1..5 that put the tool point at ``position`` (metres, world frame) at the first pitch
+    of the search that has a solution, closest to ``current_pulses``; or unreachable with the reason
+    ("below the table", "out of reach", "joint limit")."""
+    p = _check_position(position)
+    current = _check_pulses(current_pulses, profile)
+    pitches = search_pitches(pitch, pitch_range, resolution)
+    roll = float(roll)
+    if not math.isfinite(roll):
+        raise ConfigError("roll must be a finite number of degrees", key="roll", value=roll)
+    if pitches.size == 0:
+        raise ConfigError("no pitch of the search lies inside pitch_range (absolute bounds)", key="pitch_range",
+                          value=[float(v) for v in pitch_range])
+    if p[2] < table_z:
+        return PoseTargetResult(False, None, None, REASON_BELOW_TABLE, roll_deg=roll)
+
+    batch = ik_batch(np.array(p), pitches, roll, profile)
+    has = batch.any_valid
+    i = int(np.argmax(has))
+    if not has[i]:
+        reason = REASON_JOINT_LIMIT if batch.reachable.any() else REASON_OUT_OF_REACH
+        return PoseTargetResult(False, None, None, reason, roll_deg=roll, pitches_tried=int(pitches.size))
+
+    solutions = batch.solutions_at(i)
+    consts = arm_constants(profile)
+    best, best_exact, best_cost = solutions[0], consts.pulses_of(solutions[0]), math.inf
+    for sol in solutions:
+        exact = consts.pulses_of(sol)
+        cost = sum(abs(e - c) for e, c in zip(exact, current, strict=True))
+        if cost < best_cost:
+            best, best_exact, best_cost = sol, exact, cost
+    ints = consts.round_pulses_of(best_exact)
+    return PoseTargetResult(
+        reachable=True,
+        pulses=tuple(ints),
+        pitch_deg=float(pitches[i]),
+        reason=None,
+        roll_deg=best[4],
+        yaw_deg=best[0],
+        angles_deg=best,
+        pulses_exact=tuple(best_exact),
+        variation=float(sum(abs(n - c) for n, c in zip(ints, current, strict=True))),
+        pitches_tried=i + 1,
+        solutions=len(solutions),
+    )
+
+
+# --- the vendor's service, as plain data ------------------------------------------------------------------
+
+
+@dataclass
+class SetPoseTargetRequest:
+    """The vendor's ``/kinematics/set_pose_target`` request. ``roll`` is ours (the vendor has none and
+    passes the resolution in its place); it defaults to 0, the course's gripper roll."""
+
+    position: list[float]
+    pitch: float
+    pitch_range: list[float] = field(default_factory=lambda: [-90.0, 90.0])
+    resolution: float = 1.0
+    duration: float = 1.0
+    roll: float = 0.0
+
+
+@dataclass
+class SetPoseTargetResponse:
+    """The vendor's response: ``pulse`` for servos 1..5 (empty when unsuccessful), ``current_pulse`` as given,
+    ``rpy`` = [roll, pitch, yaw] in degrees of the solution, ``min_variation`` = sum of absolute pulse changes.
+    ``reason`` is ours: empty on success, else why the target is unreachable."""
+
+    success: bool
+    pulse: list[int]
+    current_pulse: list[int]
+    rpy: list[float]
+    min_variation: float
+    reason: str = ""
+
+
+def handle_set_pose_target(req: SetPoseTargetRequest, current_pulses, profile: RobotProfile = JETARM
+                           ) -> SetPoseTargetResponse:
+    """The service handler, pure: the caller supplies the current pulses (read back from the bus) and sends
+    the move itself (the pulses over ``req.duration``) when ``success``."""
+    if not (math.isfinite(float(req.duration)) and float(req.duration) >= 0.0):
+        raise ConfigError("duration must be a non-negative number of seconds", key="duration", value=req.duration)
+    current = [int(round(float(v))) for v in _check_pulses(current_pulses, profile)]
+    res = set_pose_target(req.position, req.pitch, req.pitch_range, req.resolution, current, roll=req.roll,
+                          profile=profile)
+    if not res.reachable:
+        return SetPoseTargetResponse(False, [], current, [], 0.0, reason=res.reason or "")
+    return SetPoseTargetResponse(True, list(res.pulses), current, [res.roll_deg, res.pitch_deg, res.yaw_deg],
+                                 float(res.variation), reason="")

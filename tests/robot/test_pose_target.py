@@ -1,0 +1,144 @@
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from armsight.errors import ConfigError
+from armsight.robot.ik import ik_batch, solve_ik
+from armsight.robot.kinematics import fk_position_pitch, forward_kinematics_pulses
+from armsight.robot.pose_target import (
+    REASON_BELOW_TABLE,
+    REASON_JOINT_LIMIT,
+    REASON_OUT_OF_REACH,
+    SetPoseTargetRequest,
+    handle_set_pose_target,
+    integer_pulse_bounds,
+    round_pulses,
+    search_pitches,
+    set_pose_target,
+)
+from armsight.robot.profile import JETARM
+
+HOME = list(JETARM.poses.home)
+LOWER = np.array([j.lower_deg for j in JETARM.joints])
+UPPER = np.array([j.upper_deg for j in JETARM.joints])
+
+
+def test_search_order_is_requested_then_plus_before_minus():
+    assert search_pitches(80, (-90, 90), 1)[:7].tolist() == [80, 81, 79, 82, 78, 83, 77]
+    assert search_pitches(80, (-90, 90), 1).size == 181
+
+
+def test_pitch_range_is_absolute_bounds_not_distances():
+    # the vendor would read (70, 85) as 80-70 .. 80+85; the bounds are 70 .. 85 here
+    order = search_pitches(80, (70, 85), 1).tolist()
+    assert order == [80, 81, 79, 82, 78, 83, 77, 84, 76, 85, 75, 74, 73, 72, 71, 70]
+    assert search_pitches(80, (-90, 90), 2.5).max() <= 90 and search_pitches(80, (-90, 90), 2.5).min() >= -90
+
+
+def test_requested_pitch_outside_the_range_starts_from_the_nearest_inside():
+    assert search_pitches(100, (-90, 90), 1)[:3].tolist() == [90, 89, 88]
+
+
+@pytest.mark.parametrize("bad", [dict(resolution=0), dict(resolution=-1), dict(pitch_range=(10, -10)),
+                                 dict(pitch_range=(85.2, 85.8))])
+def test_bad_search_arguments_raise_config_errors(bad):
+    args = dict(position=(0.15, 0, 0.02), pitch=80, pitch_range=(-90, 90), resolution=1, current_pulses=HOME)
+    args.update(bad)
+    with pytest.raises(ConfigError):
+        set_pose_target(**args)
+
+
+def test_first_pitch_with_a_solution_wins():
+    target = (0.35, 0.0, 0.02)  # too far for a steep pitch: the search has to walk
+    res = set_pose_target(target, 80, (-90, 90), 1, HOME)
+    assert res.reachable and res.pitch_deg != 80
+    order = search_pitches(80, (-90, 90), 1)
+    first = next(p for p in order if len(solve_ik(target, p)) > 0)
+    assert res.pitch_deg == first
+    assert res.pitches_tried == list(order).index(first) + 1
+
+
+def test_the_solution_closest_to_the_current_pulses_is_chosen():
+    target, pitch = (0.253, 0.034, 0.288), 12.0
+    sols = solve_ik(target, pitch)
+    assert len(sols) == 2
+    for s in sols:
+        near = np.rint(JETARM.pulses(s)).astype(int)
+        res = set_pose_target(target, pitch, (pitch, pitch), 1, near)
+        assert res.reachable and res.solutions == 2
+        assert np.allclose(res.angles_deg, s)
+        assert np.abs(np.array(res.pulses) - near).sum() <= 5
+
+
+def test_result_hits_the_target_exactly_before_rounding_and_within_rounding_after():
+    target = (0.1655, 0.009, 0.015)
+    res = set_pose_target(target, 80, (-90, 90), 1, HOME)
+    assert res.reachable and res.pitch_deg == 80 and res.reason is None
+    assert all(isinstance(p, int) for p in res.pulses)
+    exact = forward_kinematics_pulses(res.pulses_exact)
+    assert np.linalg.norm(exact.position - target) < 1e-9 and exact.pitch_deg == pytest.approx(80)
+    rounded = forward_kinematics_pulses(res.pulses)
+    assert np.linalg.norm(rounded.position - target) < 3e-3  # half a pulse per joint
+
+
+def test_named_poses_come_back_unchanged():
+    for pose in (JETARM.poses.observation, JETARM.poses.home):
+        fk = forward_kinematics_pulses(pose)
+        res = set_pose_target(fk.position, fk.pitch_deg, (-90, 90), 1, pose)
+        assert res.pulses == tuple(pose)
+        assert res.variation == 0
+
+
+def test_unreachable_targets_carry_their_reason_and_no_pulses():
+    far = set_pose_target((0.6, 0.0, 0.1), 80, (-90, 90), 1, HOME)
+    assert (far.reachable, far.pulses, far.reason) == (False, None, REASON_OUT_OF_REACH)
+    below = set_pose_target((0.15, 0.0, -0.01), 80, (-90, 90), 1, HOME)
+    assert (below.reachable, below.pulses, below.reason) == (False, None, REASON_BELOW_TABLE)
+    # on the base axis above the shoulder: the wrist could get there, the joints cannot
+    limit = set_pose_target((0.0, 0.0, 0.2), 80, (-90, 90), 1, HOME)
+    assert (limit.reachable, limit.pulses, limit.reason) == (False, None, REASON_JOINT_LIMIT)
+    assert ik_batch((0.0, 0.0, 0.2), search_pitches(80, (-90, 90), 1)).reachable.any()
+
+
+def test_roll_is_its_own_argument():
+    res = set_pose_target((0.15, 0.0, 0.03), 80, (-90, 90), 1, HOME, roll=30.0)
+    assert res.angles_deg[4] == pytest.approx(30.0)
+    assert res.pulses[4] == 625  # 500 + 30 / 0.24
+    res1 = set_pose_target((0.15, 0.0, 0.03), 80, (-90, 90), 1, HOME)
+    assert res1.pulses[4] == 500  # not 1 degree: the vendor's resolution-as-roll bug is not copied
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.tuples(*(st.floats(float(lo), float(hi)) for lo, hi in zip(LOWER, UPPER, strict=True))),
+       st.lists(st.integers(0, 1000), min_size=5, max_size=5))
+def test_round_trip_on_random_reachable_targets(angles, current):
+    pos, pitch = fk_position_pitch(np.array(angles))
+    if pos[2] < 0 or not -90 <= pitch <= 90:
+        return
+    res = set_pose_target(pos, float(pitch), (-90, 90), 1, current)
+    if not res.reachable:  # only the fold-over representation can be missing at this exact pitch
+        assert res.reason == REASON_JOINT_LIMIT or res.reason == REASON_OUT_OF_REACH
+        return
+    fk = forward_kinematics_pulses(res.pulses_exact)
+    assert np.linalg.norm(fk.position - pos) < 1e-7  # 0.1 micrometre; the requirement is 0.1 mm
+    lo, hi = integer_pulse_bounds()
+    assert all(lo[i] <= p <= hi[i] for i, p in enumerate(res.pulses))
+    assert JETARM.within_limits(JETARM.angles_deg(res.pulses))
+
+
+def test_rounding_stays_inside_servo_range_and_limits():
+    # exact pulses just beyond 0 / 1000 within the 0.2 degree tolerance round to the range's ends
+    assert round_pulses(np.array([-0.8, 875.8, 1000.7, 41.2, 500.4])).tolist() == [0, 875, 1000, 41, 500]
+
+
+def test_service_handler_mirrors_the_vendor_fields():
+    req = SetPoseTargetRequest(position=[0.1655, 0.009, 0.015], pitch=80, pitch_range=[-90, 90], resolution=1,
+                               duration=1.5)
+    resp = handle_set_pose_target(req, HOME)
+    direct = set_pose_target(req.position, 80, (-90, 90), 1, HOME)
+    assert resp.success and resp.pulse == list(direct.pulses) and resp.current_pulse == HOME
+    assert resp.rpy == pytest.approx([0.0, 80.0, direct.yaw_deg])
+    assert resp.min_variation == sum(abs(a - b) for a, b in zip(resp.pulse, HOME, strict=True))
+    bad = handle_set_pose_target(SetPoseTargetRequest([0.6, 0, 0.1], 80, [-90, 90], 1, 1.0), HOME)
+    assert not bad.success and bad.pulse == [] and bad.reason == REASON_OUT_OF_REACH
