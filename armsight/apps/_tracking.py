@@ -1,0 +1,141 @@
+"""What the four tracking apps share: go to the tracking start pose, then every frame find the target,
+turn its pixel error into a servo move (:class:`armsight.control.tracking.ArmTracker`), and show and
+publish the annotated image.
+
+A subclass implements ``find(bgr, stamp) -> Target | None``. The servo move goes out before anything is
+drawn, so a frame's latency (its arrival to the servo command it causes) is detection plus IK only.
+Frames without a target are counted as lost; the arm then holds still, the loops forget their history,
+and the first frame that finds the target again is reported as re-acquired.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Generator, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import cv2
+import numpy as np
+
+from armsight.apps.base import AppContext
+from armsight.apps.vision_app import VisionApp
+from armsight.control.tracking import ArmTracker, TrackerSettings
+from armsight.graph import Graph
+from armsight.graph.messages import Header, Image
+
+
+@dataclass(frozen=True)
+class Target:
+    """One frame's find: the point to centre (px) and what to draw."""
+
+    center: tuple[float, float]
+    box: tuple[float, float, float, float] | None = None  # x, y, w, h px
+    corners: np.ndarray | None = None  # (N, 2) px: a blob's rectangle or a tag's quad
+    label: str = ""
+
+
+@dataclass
+class TrackRecord:
+    stamp: float
+    center: tuple[float, float] | None  # None: lost on this frame
+
+
+@dataclass
+class TrackingState:
+    frames: int = 0
+    lost_frames: int = 0
+    losses: int = 0  # times the target was lost after having been seen
+    acquisitions: int = 0  # times it was found (the first time and after each loss)
+    records: list[TrackRecord] = field(default_factory=list)
+
+
+class TrackingApp(VisionApp):
+    """Subclasses set ``tracker_settings`` and implement ``find``."""
+
+    move_time = 1.0
+    settle_time = 0.3
+    start_pulses: tuple[int, ...] | None = None  # the tracking start pose; None: the home pose
+
+    def __init__(self, graph: Graph, ctx: AppContext, name: str, tracker_settings: TrackerSettings) -> None:
+        super().__init__(graph, ctx, name)
+        self.tracker_settings = tracker_settings
+        self.tracker: ArmTracker | None = None
+        self.tracking = False  # the arm is at the start pose and follows the target
+        self.seen = False  # the target is in view (as of the last frame)
+        self.state = TrackingState()
+        self._result_pub = self.create_publisher(Image, "~/result_image")
+
+    # ---------------------------------------------------------------- start-up
+
+    def _solve(self, position: Sequence[float], pitch: float, pitch_range: tuple[float, float],
+               resolution: float, current: Sequence[int]) -> Sequence[int] | None:
+        resp = self.solve(position, pitch, pitch_range=pitch_range, resolution=resolution)
+        return list(resp.pulses) if resp.success else None
+
+    def _enter(self) -> Generator[float, None, None]:
+        home = self.start_pulses or self.profile.poses.home
+        if self._servo_read.service_is_ready():
+            yield from self.go_to(home, self.move_duration(home, minimum=self.move_time),
+                                  gripper=self.profile.poses.gripper_open, settle=self.settle_time)
+        self.tracker = ArmTracker(home, self._solve, self.tracker_settings, self.profile)
+        self.tracking = self._servo_read.service_is_ready()
+        self.report(f"{self.get_name()}: tracking from {list(home)}", event="start")
+        self.watch(True)
+
+    # ---------------------------------------------------------------- per frame
+
+    def find(self, bgr: np.ndarray, stamp: float) -> Target | None:
+        raise NotImplementedError
+
+    def on_image(self, bgr: np.ndarray, info: Any, stamp: float) -> None:
+        target = self.find(bgr, stamp)
+        st = self.state
+        st.frames += 1
+        h, w = bgr.shape[:2]
+        if target is None:
+            st.lost_frames += 1
+            if self.seen:
+                st.losses += 1
+                self.report(f"{self.get_name()}: target lost at t={stamp:.2f}s", event="lost")
+            self.seen = False
+            if self.tracker is not None:
+                self.tracker.lost()
+        else:
+            if not self.seen:
+                st.acquisitions += 1
+                cx, cy = target.center
+                self.report(f"{self.get_name()}: target {'found' if st.acquisitions == 1 else 're-acquired'} "
+                            f"at ({cx:.0f}, {cy:.0f}) t={stamp:.2f}s", event="acquired", center=[cx, cy])
+            self.seen = True
+            if self.tracking and self.tracker is not None:
+                cmd = self.tracker.step(target.center, (w, h), stamp)
+                self.move_servos(cmd.duration_s, cmd.servo_targets())
+        st.records.append(TrackRecord(stamp, None if target is None else target.center))
+        annotated = self.annotate(bgr, target)
+        self.show("result_image", annotated)
+        self._result_pub.publish(Image(Header(stamp=stamp), annotated))
+
+    def annotate(self, bgr: np.ndarray, target: Target | None) -> np.ndarray:
+        out = bgr.copy()
+        h, w = out.shape[:2]
+        cv2.drawMarker(out, (w // 2, h // 2), (255, 255, 255), cv2.MARKER_CROSS, 20, 1)
+        if target is None:
+            cv2.putText(out, "lost", (10, 24), cv2.FONT_HERSHEY_SIMPLEX, 0.7, (0, 0, 255), 2)
+            return out
+        colour = (0, 255, 255)
+        if target.corners is not None:
+            cv2.polylines(out, [np.round(target.corners).astype(np.int32).reshape(-1, 1, 2)], True, colour, 2)
+        elif target.box is not None:
+            x, y, bw, bh = (int(round(v)) for v in target.box)
+            cv2.rectangle(out, (x, y), (x + bw, y + bh), colour, 2)
+        c = (int(round(target.center[0])), int(round(target.center[1])))
+        cv2.circle(out, c, 4, (0, 0, 255), -1)
+        cv2.line(out, (w // 2, h // 2), c, (0, 0, 255), 1)
+        if target.label:
+            cv2.putText(out, target.label, (c[0] + 8, c[1] - 8), cv2.FONT_HERSHEY_SIMPLEX, 0.6, colour, 2)
+        return out
+
+    def summary(self) -> dict[str, Any]:
+        st = self.state
+        return {"app": self.get_name(), "frames": st.frames, "lost_frames": st.lost_frames,
+                "acquisitions": st.acquisitions, "losses": st.losses}

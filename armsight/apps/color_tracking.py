@@ -1,0 +1,77 @@
+"""color_tracking: keep a coloured block at the image centre (base from the x error, reach through IK from y).
+
+As the course does: each frame the colour's LAB mask (``lab_config.yaml``), its largest blob above an area
+threshold, and the blob's centre against the image centre; the x error turns the base (servo 1) and the y
+error moves the arm through ``/kinematics/set_pose_target`` (:mod:`armsight.control.tracking`).
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from armsight.apps._tracking import Target, TrackingApp
+from armsight.apps.base import AppContext, AppSpec
+from armsight.config.lab_config import LabRange, load_lab_config
+from armsight.control.pid import TAG_TRACKING_GAINS
+from armsight.control.tracking import TrackerSettings
+from armsight.errors import ConfigError
+from armsight.graph import Graph
+from armsight.vision.color_detect import detect_color
+
+# Blobs smaller than this (px^2 at 640x480) are noise, not the block.
+MIN_AREA = 300.0
+
+
+@dataclass(frozen=True)
+class ColorTrackingSettings:
+    color: str = "red"
+    lab_range: LabRange | None = None
+    min_area: float = MIN_AREA
+    # The course gives no gains for colour tracking of its own; the tag tracker's carry over (same loops).
+    tracker: TrackerSettings = TrackerSettings(gains=TAG_TRACKING_GAINS)
+
+
+class ColorTracking(TrackingApp):
+    def __init__(self, graph: Graph, ctx: AppContext, settings: ColorTrackingSettings) -> None:
+        super().__init__(graph, ctx, "color_tracking", settings.tracker)
+        self.settings = settings
+        self.lab_range = settings.lab_range or load_lab_config().get(settings.color)
+
+    def find(self, bgr: np.ndarray, stamp: float) -> Target | None:
+        blob = detect_color(bgr, self.lab_range, min_area=self.settings.min_area).blob
+        if blob is None:
+            return None
+        return Target(center=blob.center, corners=blob.corners, label=self.settings.color)
+
+
+def _add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--color", default="red", help="the colour to follow (a name in lab_config.yaml)")
+    parser.add_argument("--min-area", type=float, default=MIN_AREA, help="smallest blob area, px^2")
+
+
+def _settings(args: argparse.Namespace) -> ColorTrackingSettings:
+    config_dir = getattr(args, "config_dir", None)
+    path = None
+    if config_dir is not None and (config_dir / "lab_config.yaml").exists():
+        path = config_dir / "lab_config.yaml"
+    lab = load_lab_config(path)
+    if args.min_area < 0:
+        raise ConfigError("must be >= 0", key="--min-area", value=args.min_area)
+    return ColorTrackingSettings(color=args.color, lab_range=lab.get(args.color), min_area=args.min_area)
+
+
+def _scenario(args: argparse.Namespace) -> dict[str, Any]:
+    color = getattr(args, "color", "red")
+    return {"blocks": 0, "labels": [], "moving_target": color if color in ("red", "green", "blue") else "red"}
+
+
+def _create(graph: Graph, ctx: AppContext, settings: Any) -> ColorTracking:
+    return ColorTracking(graph, ctx, settings or ColorTrackingSettings())
+
+
+SPEC = AppSpec(name="color_tracking", summary=__doc__.splitlines()[0].split(": ", 1)[1], create=_create,
+               add_arguments=_add_arguments, settings=_settings, default_duration=20.0, scenario=_scenario)

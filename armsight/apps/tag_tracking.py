@@ -1,0 +1,83 @@
+"""tag_tracking: keep an AprilTag (tag36h11) at the image centre with the course's gains and limits.
+
+The course's loops: base P = 0.092 pulses per pixel of x error, reach P = 0.00008 m per pixel of y error,
+each frame; the base pulse stays inside 200..800 (:mod:`armsight.control.pid`). The tag's centre is the
+intersection of its quad's diagonals (the exact projection of its centre).
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from armsight.apps._tracking import Target, TrackingApp
+from armsight.apps.base import AppContext, AppSpec
+from armsight.control.pid import TAG_TRACKING_GAINS
+from armsight.control.tracking import TrackerSettings
+from armsight.errors import ConfigError
+from armsight.graph import Graph
+from armsight.vision.apriltags import TagDetector
+
+# Around the last sighting, search only a window this many times the tag's size (the whole image when lost).
+SEARCH_MARGIN = 3.0
+
+
+@dataclass(frozen=True)
+class TagTrackingSettings:
+    tag_id: int = 1
+    tracker: TrackerSettings = TrackerSettings(gains=TAG_TRACKING_GAINS)
+
+
+class TagTracking(TrackingApp):
+    def __init__(self, graph: Graph, ctx: AppContext, settings: TagTrackingSettings) -> None:
+        super().__init__(graph, ctx, "tag_tracking", settings.tracker)
+        self.settings = settings
+        self.detector = TagDetector(ids={settings.tag_id})
+        self._last: np.ndarray | None = None  # corners of the last sighting
+
+    def _window(self, shape: tuple[int, ...]) -> tuple[int, int, int, int] | None:
+        if self._last is None:
+            return None
+        h, w = shape[:2]
+        lo, hi = self._last.min(axis=0), self._last.max(axis=0)
+        c, half = (lo + hi) / 2, (hi - lo).max() * SEARCH_MARGIN / 2 + 8
+        x0, y0 = int(max(0, c[0] - half)), int(max(0, c[1] - half))
+        x1, y1 = int(min(w, c[0] + half)), int(min(h, c[1] + half))
+        return (x0, y0, x1 - x0, y1 - y0) if x1 - x0 > 16 and y1 - y0 > 16 else None
+
+    def find(self, bgr: np.ndarray, stamp: float) -> Target | None:
+        found = self.detector.detect(bgr, roi=self._window(bgr.shape)) if self._last is not None else []
+        if not found:
+            found = self.detector.detect(bgr)
+        if not found:
+            self._last = None
+            return None
+        tag = found[0]
+        self._last = tag.corners
+        return Target(center=tag.center, corners=tag.corners, label=tag.label)
+
+
+def _add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--tag-id", type=int, default=1, help="the tag36h11 id to follow")
+
+
+def _settings(args: argparse.Namespace) -> TagTrackingSettings:
+    if not 0 <= args.tag_id <= 586:
+        raise ConfigError("tag36h11 ids are 0..586", key="--tag-id", value=args.tag_id)
+    return TagTrackingSettings(tag_id=args.tag_id)
+
+
+def _scenario(args: argparse.Namespace) -> dict[str, Any]:
+    tag = getattr(args, "tag_id", 1)
+    return {"blocks": 0, "labels": [], "moving_target": f"tag{tag}" if tag in (1, 2, 3) else "tag1"}
+
+
+def _create(graph: Graph, ctx: AppContext, settings: Any) -> TagTracking:
+    return TagTracking(graph, ctx, settings or TagTrackingSettings())
+
+
+SPEC = AppSpec(name="tag_tracking", summary=__doc__.splitlines()[0].split(": ", 1)[1], create=_create,
+               add_arguments=_add_arguments, settings=_settings, default_duration=20.0, scenario=_scenario)

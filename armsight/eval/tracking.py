@@ -1,0 +1,244 @@
+"""tracking error on a moving target: armsight eval tracking --app NAME --path circle --speed 0.05 --duration 20
+
+Runs a tracking app in the simulated workcell with its target on a scripted carrier path
+(:mod:`armsight.sim.moving_target`) and measures, against the simulator's ground truth:
+
+- ``rms_err_px``, ``p95_err_px``: the distance of the target's true projected centre (the top face's centre
+  of a block or tag block, the centre of the face picture) from the image centre, on every frame after a
+  settling period (``--settle``, 2 s) counted from when the app starts tracking;
+- ``lost_frames``: frames of that period on which the app did not find its target;
+- ``latency_ms_median``: wall time from a frame's arrival (the camera source returning it) to the servo
+  command it causes (the servo bus receiving the move), over every frame that caused one.
+
+The carrier waits at the path's start while the arm goes to the tracking start pose, then its path clock
+starts with the app's tracking. Table paths are centred where the start pose's optical axis meets the
+target's top face; the face's upright path is centred where the face start pose looks.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from armsight.errors import ConfigError
+
+TABLE_APPS = ("color_tracking", "tag_tracking", "kcf_tracking")
+APPS = TABLE_APPS + ("face_tracking",)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from armsight.sim.moving_target import PATH_KINDS
+
+    parser.add_argument("--app", required=True, choices=APPS, help="the tracking app")
+    parser.add_argument("--path", default="circle", choices=PATH_KINDS, help="the carrier's path")
+    parser.add_argument("--speed", type=float, default=0.05, help="m/s along the path")
+    parser.add_argument("--radius", type=float, default=0.04, help="path size (circle radius), m")
+    parser.add_argument("--duration", type=float, default=20.0, help="seconds of tracking (simulated)")
+    parser.add_argument("--settle", type=float, default=2.0, help="seconds not scored at the start")
+    parser.add_argument("--seed", type=int, default=0, help="scene and random-walk seed")
+    parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    parser.add_argument("--video", default=None, help="also write the run's video here")
+    parser.add_argument("app_args", nargs="*", help="the app's own flags after --, e.g. -- --color green")
+
+
+@dataclass
+class Probe:
+    """Wraps the world's camera and bus: drives the carrier, records ground truth and latencies."""
+
+    cell: Any
+    path: Any
+    target_offset: np.ndarray  # from the carrier's origin to the scored point, world frame
+    app: Any = None
+    t0: float | None = None
+    duration: float = 20.0
+    arrival: float | None = None
+    truth: list[tuple[float, float, tuple[float, float], bool]] = field(default_factory=list)
+    latencies_s: list[float] = field(default_factory=list)
+
+    def tracking(self) -> bool:
+        return bool(self.app is not None and getattr(self.app, "tracking", False))
+
+    def before_frame(self) -> None:
+        now = self.cell.now()
+        if self.t0 is None and self.tracking():
+            self.t0 = now
+        t = 0.0 if self.t0 is None else now - self.t0
+        pose = self.path.pose(t)
+        self.cell.set_carrier_pose(pose.position, pose.yaw_deg)
+        if self.t0 is not None and t >= self.duration and self.app is not None:
+            self.app.graph.shutdown("evaluation done")
+
+    def after_frame(self, frame: Any) -> None:
+        if self.t0 is not None:
+            gt = self.cell.ground_truth()
+            p_world = gt.target.position + self.target_offset
+            T = gt.T_world_cam
+            p_cam = T[:3, :3].T @ (p_world - T[:3, 3])
+            uv = gt.K @ p_cam
+            px = (float(uv[0] / uv[2]), float(uv[1] / uv[2]))
+            self.truth.append((float(frame.stamp), float(frame.stamp) - self.t0, px, bool(p_cam[2] > 0)))
+        self.arrival = time.perf_counter()
+
+    def on_move(self) -> None:
+        if self.arrival is not None and self.tracking():
+            self.latencies_s.append(time.perf_counter() - self.arrival)
+            self.arrival = None  # one latency per frame: its first move
+
+
+class ProbedCamera:
+    def __init__(self, inner: Any, probe: Probe) -> None:
+        self.inner = inner
+        self.probe = probe
+
+    def read(self) -> Any:
+        self.probe.before_frame()
+        frame = self.inner.read()
+        if frame is not None:
+            self.probe.after_frame(frame)
+        return frame
+
+    def close(self) -> None:
+        self.inner.close()
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.inner, name)
+
+
+class ProbedBus:
+    def __init__(self, inner: Any, probe: Probe) -> None:
+        self.inner = inner
+        self.probe = probe
+
+    def move(self, duration_s: float, targets: Any) -> None:
+        self.probe.on_move()
+        self.inner.move(duration_s, targets)
+
+    def read_positions(self, servo_ids: Any) -> dict[int, int]:
+        return self.inner.read_positions(servo_ids)
+
+    def stop(self) -> None:
+        self.inner.stop()
+
+
+def _open_world(scenario: Any) -> Any:
+    from armsight.bringup.world import WorldOptions, open_world
+
+    return open_world(WorldOptions(robot="sim", seed=scenario.seed, scenario=scenario))
+
+
+def _project_box(points_world: np.ndarray, T_world_cam: np.ndarray, K: np.ndarray) -> tuple[int, int, int, int]:
+    p_cam = (points_world - T_world_cam[:3, 3]) @ T_world_cam[:3, :3]
+    uv = p_cam @ K.T
+    uv = uv[:, :2] / uv[:, 2:3]
+    lo, hi = uv.min(axis=0), uv.max(axis=0)
+    return int(np.floor(lo[0])), int(np.floor(lo[1])), int(np.ceil(hi[0] - lo[0])), int(np.ceil(hi[1] - lo[1]))
+
+
+def evaluate(app: str, path: str = "circle", speed: float = 0.05, radius: float = 0.04, duration: float = 20.0,
+             settle: float = 2.0, seed: int = 0, app_args: list[str] | None = None,
+             video: str | None = None) -> dict[str, Any]:
+    from armsight.apps import load_app
+    from armsight.apps._tracking import TrackingApp
+    from armsight.bringup.launch import RunOptions, run_app
+    from armsight.robot.kinematics import camera_pose_pulses
+    from armsight.robot.profile import JETARM
+    from armsight.sim.moving_target import CarrierPath, PathSpec, tracking_plane_centre
+    from armsight.sim.scenario import BLOCK_SIZE, ScenarioConfig
+
+    if app not in APPS:
+        raise ConfigError(f"not a tracking app; use one of {', '.join(APPS)}", key="--app", value=app)
+    if duration <= 0 or settle < 0 or settle >= duration:
+        raise ConfigError("need duration > settle >= 0", key="--duration/--settle", value=(duration, settle))
+    spec = load_app(app)
+    parser = argparse.ArgumentParser(prog=f"armsight eval tracking --app {app} --")
+    if spec.add_arguments is not None:
+        spec.add_arguments(parser)
+    ns = parser.parse_args(list(app_args or []))
+    fields = spec.scenario(ns) if spec.scenario is not None else {}
+    scenario = ScenarioConfig(**{**fields, "seed": seed, "overview_camera": video is not None})
+
+    half = BLOCK_SIZE / 2
+    if app in TABLE_APPS:
+        start = JETARM.poses.home
+        top = tracking_plane_centre(BLOCK_SIZE, start)  # where the start view's axis meets the top face
+        centre = (float(top[0]), float(top[1]), half)
+        plane, target_offset = "table", np.array([0.0, 0.0, half])
+    else:
+        from armsight.apps.face_tracking import FACE_START_PULSES
+        from armsight.sim.model import FACE_HOME
+
+        start = FACE_START_PULSES
+        # the picture's centre, on the billboard's front (the side facing the arm, -x)
+        centre, plane, target_offset = tuple(FACE_HOME), "upright", np.array([-0.002, 0.0, 0.0])
+    path_spec = PathSpec(kind=path, speed=speed, size=radius, centre=centre, seed=seed, plane=plane)
+    carrier_path = CarrierPath(path_spec)
+
+    if app == "kcf_tracking" and ns.roi is None:
+        # The region a person would draw around the target in the first frame at the start pose.
+        p0 = carrier_path.pose(0.0).position
+        corners = np.array([[sx, sy, sz] for sx in (-half, half) for sy in (-half, half) for sz in (-half, half)])
+        box = _project_box(p0 + corners, camera_pose_pulses(start), _sim_K())
+        ns = parser.parse_args([*(app_args or []), "--roi", ",".join(str(v) for v in box)])
+    settings = spec.settings(ns) if spec.settings is not None else None
+
+    world = _open_world(scenario)
+    try:
+        probe = Probe(cell=world.sim, path=carrier_path, target_offset=target_offset, duration=duration)
+        world.camera = ProbedCamera(world.camera, probe)
+        world.bus = ProbedBus(world.bus, probe)
+
+        def create(graph: Any, ctx: Any, s: Any) -> Any:
+            probe.app = spec.create(graph, ctx, s)
+            return probe.app
+
+        options = RunOptions(duration=duration + 15.0, quiet=True, video=None if video is None else Path(video))
+        result = run_app(replace(spec, create=create), settings, world, options)
+    finally:
+        world.close()
+    app_obj = result.app
+    if not isinstance(app_obj, TrackingApp):
+        raise ConfigError("not a tracking app", key="--app", value=app)
+    if probe.t0 is None:
+        raise ConfigError("the app never started tracking", key="--app", value=app)
+
+    seen = {rec.stamp: rec.center is not None for rec in app_obj.state.records}
+    w, h = world.camera_info.width, world.camera_info.height
+    errs, lost = [], 0
+    for stamp, t, px, in_front in probe.truth:
+        if t < settle or t > duration + 1e-9:
+            continue
+        errs.append(float(np.hypot(px[0] - w / 2, px[1] - h / 2)) if in_front else float("inf"))
+        if not seen.get(stamp, False):
+            lost += 1
+    errs_a = np.array(errs)
+    lat = np.array(probe.latencies_s) * 1e3
+    return {
+        "frames": len(errs),
+        "rms_err_px": round(float(np.sqrt(np.mean(errs_a ** 2))), 2) if len(errs) else None,
+        "p95_err_px": round(float(np.percentile(errs_a, 95)), 2) if len(errs) else None,
+        "lost_frames": lost,
+        "latency_ms_median": round(float(np.median(lat)), 3) if len(lat) else None,
+    }
+
+
+def _sim_K() -> np.ndarray:
+    from armsight.sim import model as mdl
+
+    return np.array([[mdl.FX, 0.0, mdl.CX], [0.0, mdl.FY, mdl.CY], [0.0, 0.0, 1.0]])
+
+
+def main(args: argparse.Namespace) -> int:
+    result = evaluate(args.app, path=args.path, speed=args.speed, radius=args.radius, duration=args.duration,
+                      settle=args.settle, seed=args.seed, app_args=args.app_args, video=args.video)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        for k, v in result.items():
+            print(f"{k}: {v}")
+    return 0
