@@ -52,10 +52,9 @@ class Probe:
     """Wraps the world's camera and bus: drives the carrier, records ground truth and latencies."""
 
     cell: Any
-    path: Any
+    driver: Any  # armsight.sim.moving_target.CarrierDriver, started when the app starts tracking
     target_offset: np.ndarray  # from the carrier's origin to the scored point, world frame
     app: Any = None
-    t0: float | None = None
     duration: float = 20.0
     arrival: float | None = None
     truth: list[tuple[float, float, tuple[float, float], bool]] = field(default_factory=list)
@@ -64,14 +63,16 @@ class Probe:
     def tracking(self) -> bool:
         return bool(self.app is not None and getattr(self.app, "tracking", False))
 
+    @property
+    def t0(self) -> float | None:
+        return self.driver.t0
+
     def before_frame(self) -> None:
         now = self.cell.now()
         if self.t0 is None and self.tracking():
-            self.t0 = now
-        t = 0.0 if self.t0 is None else now - self.t0
-        pose = self.path.pose(t)
-        self.cell.set_carrier_pose(pose.position, pose.yaw_deg)
-        if self.t0 is not None and t >= self.duration and self.app is not None:
+            self.driver.start(now)
+        self.driver.update(now)
+        if self.t0 is not None and self.driver.path_time(now) >= self.duration and self.app is not None:
             self.app.graph.shutdown("evaluation done")
 
     def after_frame(self, frame: Any) -> None:
@@ -148,7 +149,7 @@ def evaluate(app: str, path: str = "circle", speed: float = 0.05, radius: float 
     from armsight.bringup.launch import RunOptions, run_app
     from armsight.robot.kinematics import camera_pose_pulses
     from armsight.robot.profile import JETARM
-    from armsight.sim.moving_target import CarrierPath, PathSpec, tracking_plane_centre
+    from armsight.sim.moving_target import CarrierDriver, CarrierPath, PathSpec, tracking_plane_centre
     from armsight.sim.scenario import BLOCK_SIZE, ScenarioConfig
 
     if app not in APPS:
@@ -189,7 +190,8 @@ def evaluate(app: str, path: str = "circle", speed: float = 0.05, radius: float 
 
     world = _open_world(scenario)
     try:
-        probe = Probe(cell=world.sim, path=carrier_path, target_offset=target_offset, duration=duration)
+        probe = Probe(cell=world.sim, driver=CarrierDriver(world.sim, carrier_path, autostart=False),
+                      target_offset=target_offset, duration=duration)
         world.camera = ProbedCamera(world.camera, probe)
         world.bus = ProbedBus(world.bus, probe)
 

@@ -16,7 +16,8 @@ first coordinate runs along world x (table) or y (upright), its second along y (
 of height ``z`` from a pose of the arm (by default the tracking start pose, the home pose).
 
 :class:`CarrierDriver` moves the Workcell's carrier along a path; give it the Workcell (anything with
-``set_carrier_pose(position, yaw_deg)``) and call :meth:`CarrierDriver.update` with the sim time each step.
+``set_carrier_pose(position, yaw_deg)``) and call :meth:`CarrierDriver.update` with the sim time each step,
+or wrap the world's camera in :class:`DrivenCamera`, which does so before every frame.
 """
 
 from __future__ import annotations
@@ -199,22 +200,51 @@ class CarrierPath:
 
 
 class CarrierDriver:
-    """Moves the Workcell's carrier along a path. ``update(t)`` sets the pose for sim time ``t``; the
-    path's time starts at ``t0`` (the first update when not given)."""
+    """Moves the Workcell's carrier along a path. ``update(t)`` sets the pose for sim time ``t``.
 
-    def __init__(self, workcell, path: CarrierPath, t0: float | None = None) -> None:
+    The path's clock starts at ``t0``; when None, at the first update (``autostart``) or at ``start(t)``
+    (until then the carrier waits at the path's start)."""
+
+    def __init__(self, workcell, path: CarrierPath, t0: float | None = None, autostart: bool = True) -> None:
         if not hasattr(workcell, "set_carrier_pose"):
             raise ConfigError("this workcell has no moving-target carrier (scenario.moving_target)",
                               key="workcell", value=type(workcell).__name__)
         self.workcell = workcell
         self.path = path
         self.t0 = t0
+        self.autostart = autostart
         self.last: CarrierPose | None = None
 
+    def start(self, t: float) -> None:
+        self.t0 = float(t)
+
+    def path_time(self, t: float) -> float:
+        return 0.0 if self.t0 is None else float(t) - self.t0
+
     def update(self, t: float) -> CarrierPose:
-        if self.t0 is None:
+        if self.t0 is None and self.autostart:
             self.t0 = float(t)
-        pose = self.path.pose(float(t) - self.t0)
+        pose = self.path.pose(self.path_time(t))
         self.workcell.set_carrier_pose(pose.position, pose.yaw_deg)
         self.last = pose
         return pose
+
+
+class DrivenCamera:
+    """A camera source that moves the carrier to its pose at the current sim time before each frame, so
+    every frame shows the target where the path has it. Wrap the world's camera with it."""
+
+    def __init__(self, inner, driver: CarrierDriver, clock) -> None:
+        self.inner = inner
+        self.driver = driver
+        self.clock = clock
+
+    def read(self):
+        self.driver.update(self.clock.now())
+        return self.inner.read()
+
+    def close(self) -> None:
+        self.inner.close()
+
+    def __getattr__(self, name: str):
+        return getattr(self.inner, name)

@@ -8,6 +8,7 @@ from armsight.sim.moving_target import (
     PATH_KINDS,
     CarrierDriver,
     CarrierPath,
+    DrivenCamera,
     PathSpec,
     tracking_plane_centre,
 )
@@ -88,6 +89,42 @@ def test_driver_moves_the_carrier_from_its_start_time():
     assert cell.calls[1][0] == pytest.approx(path.pose(1.0).position)
     with pytest.raises(ConfigError):
         CarrierDriver(object(), path)
+
+
+def test_driver_waits_at_the_start_until_started():
+    cell = _FakeWorkcell()
+    path = CarrierPath(PathSpec(kind="circle"))
+    driver = CarrierDriver(cell, path, autostart=False)
+    driver.update(3.0)
+    driver.update(4.0)
+    driver.start(4.0)
+    driver.update(5.0)
+    assert cell.calls[0][0] == pytest.approx(path.pose(0.0).position)
+    assert cell.calls[1][0] == pytest.approx(path.pose(0.0).position)
+    assert cell.calls[2][0] == pytest.approx(path.pose(1.0).position)
+
+
+def test_driven_camera_moves_the_carrier_before_each_frame():
+    cell = _FakeWorkcell()
+
+    class Clock:
+        t = 0.0
+
+        def now(self):
+            return self.t
+
+    class Cam:
+        def read(self):
+            return len(cell.calls)
+
+        def close(self):
+            pass
+
+    clock = Clock()
+    cam = DrivenCamera(Cam(), CarrierDriver(cell, CarrierPath(PathSpec())), clock)
+    assert cam.read() == 1
+    clock.t = 0.5
+    assert cam.read() == 2
 
 
 def test_upright_paths_move_in_y_and_z():
