@@ -66,9 +66,9 @@ FACE_HOME = (0.33, 0.0, 0.22)
 
 # Lights: a spot key light from the front right plus a weak overhead fill and ambient, so a lit table
 # falls off gently across the work area instead of being uniformly bright.
-KEY_LIGHT_POS = (0.42, -0.30, 0.85)
+KEY_LIGHT_POS = (0.32,-0.30,0.40)
 KEY_LIGHT_TARGET = (0.16, 0.01, 0.0)
-KEY_DIFFUSE = 0.62
+KEY_DIFFUSE = 0.66
 FILL_DIFFUSE = 0.12
 AMBIENT = 0.36
 # The overview camera: in front of the arm and to its right, seeing the arm, the work area and the zones.
@@ -120,7 +120,21 @@ def _look_at_xyaxes(pos, target) -> str:
     return _f(np.concatenate([x, y]))
 
 
-def _arm_xml(profile: RobotProfile) -> str:
+def _intrinsics(width: int, height: int) -> str:
+    """Camera intrinsics for a width x height render whose optical axis is at OpenCV pixel (w/2, h/2).
+
+    MuJoCo puts the axis on the sensor's centre, which in OpenCV's pixel-centre coordinates is
+    (w/2 - 0.5, h/2 - 0.5); the half-pixel principal offset moves it to the K of the issue exactly.
+    """
+    pixel = 3e-6  # any sensor pitch will do; only the ratios matter
+    return (f'resolution="{width} {height}" sensorsize="{width * pixel:.9g} {height * pixel:.9g}" '
+            f'focalpixel="{FX:.9g} {FY:.9g}" principalpixel="{PRINCIPAL_OFFSET_PX[0]} {PRINCIPAL_OFFSET_PX[1]}"')
+
+
+PRINCIPAL_OFFSET_PX = (-0.5, -0.5)
+
+
+def _arm_xml(profile: RobotProfile, wide_canvas: tuple[int, int] | None = None) -> str:
     L = profile.links
     lim = {j.name: np.radians([j.lower_deg - LIMIT_TOLERANCE_DEG, j.upper_deg + LIMIT_TOLERANCE_DEG])
            for j in profile.joints}
@@ -130,6 +144,12 @@ def _arm_xml(profile: RobotProfile) -> str:
     mount = L.tool_length - L.tool  # wrist axis to the gripper mount
     s2 = math.sqrt(0.5)
     g = GRIPPER_GAP_OPEN / 2
+    wide_cam = ""
+    if wide_canvas is not None:
+        # Same pose and focal length as the wrist camera on a larger canvas: lens distortion pulls pixels
+        # from beyond the 640x480 pinhole frame.
+        wide_cam = (f'<camera name="wrist_wide" pos="{_f(T_tc[:3, 3])}" quat="{_f(cam_quat)}" '
+                    f'{_intrinsics(*wide_canvas)}/>')
     fl, ft, fw = FINGER_LENGTH / 2, FINGER_THICK / 2, FINGER_WIDTH / 2
 
     def rng(name: str) -> str:
@@ -158,7 +178,8 @@ def _arm_xml(profile: RobotProfile) -> str:
                 <geom class="arm" type="box" size="{mount / 2:.6f} 0.016 0.016" pos="{mount / 2:.6f} 0 0"/>
                 <body name="tool" pos="{L.tool_length:.9f} 0 0" gravcomp="1">
                   <site name="tool_site" size="0.003" rgba="1 1 0 1" group="4"/>
-                  <camera name="wrist" pos="{_f(T_tc[:3, 3])}" quat="{_f(cam_quat)}" fovy="{FOVY_DEG:.9f}"/>
+                  <camera name="wrist" pos="{_f(T_tc[:3, 3])}" quat="{_f(cam_quat)}" {_intrinsics(WIDTH, HEIGHT)}/>
+                  {wide_cam}
                   <body name="camera_housing" pos="{_f(T_tc[:3, 3])}">
                     <geom class="arm" type="box" size="0.012 0.03 0.01" pos="-0.014 0 0.004" group="2"/>
                   </body>
@@ -201,7 +222,7 @@ def _outline(name: str, cx: float, cy: float, sx: float, sy: float, w: float, z:
 def build_model(profile: RobotProfile = JETARM, placements: list[BlockPlacement] | tuple = (),
                 block_rgb: dict[str, tuple[float, float, float]] | None = None,
                 calibration_tag: bool = False, moving_target: str | None = None,
-                overview_camera: bool = True) -> BuiltModel:
+                overview_camera: bool = True, wide_canvas: tuple[int, int] | None = None) -> BuiltModel:
     """MJCF text and its texture assets for the arm, the table and the given blocks.
 
     ``block_rgb`` overrides colours per block name (shade variation); the calibration tag is always in
@@ -294,7 +315,7 @@ def build_model(profile: RobotProfile = JETARM, placements: list[BlockPlacement]
   <size memory="8M"/>
   <visual>
     <quality shadowsize="0" offsamples="0"/>
-    <global offwidth="1024" offheight="768"/>
+    <global offwidth="{max(1024, (wide_canvas or (0, 0))[0])}" offheight="{max(768, (wide_canvas or (0, 0))[1])}"/>
     <headlight ambient="{AMBIENT} {AMBIENT} {AMBIENT}" diffuse="0 0 0" specular="0 0 0"/>
     <map znear="0.01" zfar="20"/>
   </visual>
@@ -330,12 +351,12 @@ def build_model(profile: RobotProfile = JETARM, placements: list[BlockPlacement]
   </asset>
   <worldbody>
     <light name="key" pos="{_f(KEY_LIGHT_POS)}" dir="{_f(key_dir)}" diffuse="{KEY_DIFFUSE} {KEY_DIFFUSE} {KEY_DIFFUSE}"
-           specular="0.05 0.05 0.05" cutoff="75" exponent="3" castshadow="false"/>
+           specular="0.05 0.05 0.05" cutoff="75" exponent="6" castshadow="false"/>
     <light name="fill" pos="0 0 1.5" dir="0 0 -1" directional="true"
            diffuse="{FILL_DIFFUSE} {FILL_DIFFUSE} {FILL_DIFFUSE}" specular="0 0 0" castshadow="false"/>
     {cameras}
     {chr(10).join('    ' + w for w in world).strip()}
-    {_arm_xml(profile)}
+    {_arm_xml(profile, wide_canvas)}
     {chr(10).join('    ' + b for b in blocks).strip()}
     {carrier}
   </worldbody>

@@ -143,36 +143,49 @@ def _choose_labels(cfg: ScenarioConfig, rng: np.random.Generator) -> tuple[list[
     return labels, pairs
 
 
-def layout_blocks(cfg: ScenarioConfig, max_tries: int = 4000) -> list[BlockPlacement]:
+def layout_blocks(cfg: ScenarioConfig, restarts: int = 60, tries_per_block: int = 300) -> list[BlockPlacement]:
     """Random non-overlapping placements fully inside the white work area, seeded by ``cfg.seed``."""
     cfg.validate()
     rng = np.random.default_rng(cfg.seed)
     labels, pairs = _choose_labels(cfg, rng)
+    for _ in range(restarts):
+        # Greedy placement can paint itself into a corner; then start over (still from the same stream).
+        placed = _try_layout(labels, pairs, rng, tries_per_block)
+        if placed is not None:
+            half = BLOCK_SIZE / 2
+            return [BlockPlacement(name=f"block{i}_{lab}", label=lab, position=(placed[i][0], placed[i][1], half),
+                                   yaw_deg=placed[i][2]) for i, lab in enumerate(labels)]
+    raise ConfigError("could not lay the blocks out without overlap; use fewer blocks", key="blocks",
+                      value=len(labels))
+
+
+def _try_layout(labels: list[str], pairs: list[tuple[int, int]], rng: np.random.Generator,
+                tries: int) -> dict[int, tuple[float, float, float, np.ndarray]] | None:
     partner = {i: j for i, j in pairs}
     in_pair_second = {j for _, j in pairs}
     half = BLOCK_SIZE / 2
     cx, cy, _ = WORK_AREA_CENTRE
     hx, hy = WORK_AREA_SIZE[0] / 2, WORK_AREA_SIZE[1] / 2
     placed: dict[int, tuple[float, float, float, np.ndarray]] = {}
-    for i, lab in enumerate(labels):
-        if i in in_pair_second:
-            continue
-        for _ in range(max_tries):
+    # Pairs first: they need the most room.
+    order = [i for i, _ in pairs] + [i for i in range(len(labels)) if i not in partner and i not in in_pair_second]
+    for i in order:
+        lab = labels[i]
+        for _ in range(tries):
             yaw = _yaw_for(lab, rng)
             x = float(rng.uniform(cx - hx, cx + hx))
             y = float(rng.uniform(cy - hy, cy + hy))
             units = [(i, x, y, yaw)]
             if i in partner:
-                # The partner sits one edge away along the block's own x or y axis, same yaw: face to face.
+                # The partner sits one edge away along the block's own x or y axis: face to face.
                 ang = np.radians(yaw) + (np.pi / 2) * int(rng.integers(0, 4))
                 d = BLOCK_SIZE + TOUCH_GAP
                 j = partner[i]
-                units.append((j, x + d * float(np.cos(ang)), y + d * float(np.sin(ang)),
-                              _yaw_for(labels[j], rng) if labels[j] not in COLOR_LABELS else yaw))
+                yaw_j = yaw
                 if labels[j] not in COLOR_LABELS:
-                    # Tag blocks keep faces parallel: a random quarter turn of the first one's yaw.
-                    units[1] = (j, units[1][1], units[1][2],
-                                float(((yaw + 90.0 * int(rng.integers(0, 4))) + 180.0) % 360.0 - 180.0))
+                    # A tag block's partner keeps its faces parallel but its tag turned a random quarter.
+                    yaw_j = float((yaw + 90.0 * int(rng.integers(0, 4)) + 180.0) % 360.0 - 180.0)
+                units.append((j, x + d * float(np.cos(ang)), y + d * float(np.sin(ang)), yaw_j))
             polys = [_square(ux, uy, np.radians(uyaw), half) for _, ux, uy, uyaw in units]
             if not all(_inside_work_area(p) for p in polys):
                 continue
@@ -182,10 +195,5 @@ def layout_blocks(cfg: ScenarioConfig, max_tries: int = 4000) -> list[BlockPlace
                 placed[idx] = (ux, uy, uyaw, p)
             break
         else:
-            raise ConfigError("could not lay the blocks out without overlap; use fewer blocks", key="blocks",
-                              value=len(labels))
-    out = []
-    for i, lab in enumerate(labels):
-        x, y, yaw, _ = placed[i]
-        out.append(BlockPlacement(name=f"block{i}_{lab}", label=lab, position=(x, y, half), yaw_deg=yaw))
-    return out
+            return None
+    return placed

@@ -65,6 +65,27 @@ class GroundTruth:
     gripper_gap: float = 0.0  # metres between the finger pads
 
 
+@dataclass(frozen=True)
+class _DistortionMaps:
+    canvas: tuple[int, int]  # (width, height) of the wide pinhole render
+    map_x: np.ndarray  # for each distorted output pixel, where to sample the wide render
+    map_y: np.ndarray
+
+
+def _distortion_maps(K: np.ndarray, D: np.ndarray) -> _DistortionMaps:
+    w, h = mdl.WIDTH, mdl.HEIGHT
+    u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
+    pts = np.stack([u.ravel(), v.ravel()], axis=-1).reshape(-1, 1, 2)
+    # Where each distorted pixel's ray lands in the ideal (pinhole) image with the same K.
+    ideal = cv2.undistortPoints(pts, K, D, P=K).reshape(h, w, 2)
+    half_w = int(math.ceil(max(K[0, 2] - ideal[..., 0].min(), ideal[..., 0].max() - K[0, 2]))) + 4
+    half_h = int(math.ceil(max(K[1, 2] - ideal[..., 1].min(), ideal[..., 1].max() - K[1, 2]))) + 4
+    # The wide render is centred on the same optical axis.
+    map_x = (ideal[..., 0] - K[0, 2] + half_w).astype(np.float32)
+    map_y = (ideal[..., 1] - K[1, 2] + half_h).astype(np.float32)
+    return _DistortionMaps(canvas=(2 * half_w, 2 * half_h), map_x=map_x, map_y=map_y)
+
+
 def _wrap(deg: float, period: float) -> float:
     half = period / 2
     return float((deg + half) % period - half)
@@ -125,9 +146,11 @@ class Workcell:
         self._var_rng = np.random.default_rng([scenario.seed, 1])
         self._noise_rng = np.random.default_rng([scenario.seed, 2])
         block_rgb = self._shade_variation() if scenario.shade_variation else {}
+        self._distortion = _distortion_maps(self.K, USB_CAMERA_D) if scenario.lens_distortion else None
         built = mdl.build_model(profile, self.placements, block_rgb=block_rgb,
                                 calibration_tag=scenario.calibration_tag, moving_target=scenario.moving_target,
-                                overview_camera=scenario.overview_camera)
+                                overview_camera=scenario.overview_camera,
+                                wide_canvas=self._distortion.canvas if self._distortion else None)
         self.xml = built.xml
         self.model = mujoco.MjModel.from_xml_string(built.xml, assets=built.assets)
         self.data = mujoco.MjData(self.model)
@@ -156,7 +179,6 @@ class Workcell:
         self._wrist_opt = mujoco.MjvOption()
         self._wrist_opt.geomgroup[2] = 0  # the gripper would only clip the bottom edge of the wrist view
         self._last_render: tuple[int, np.ndarray] | None = None
-        self._distortion = None
         D = USB_CAMERA_D if scenario.lens_distortion else np.zeros(5)
         self.camera_info = CameraInfo(width=mdl.WIDTH, height=mdl.HEIGHT, K=self.K.copy(), D=D.copy(),
                                       frame_id="depth_cam_color_frame")
@@ -343,24 +365,20 @@ class Workcell:
 
     def render_wrist(self) -> np.ndarray:
         """What the wrist camera sees now: BGR uint8 480x640x3, with the scenario's noise and distortion."""
-        img = self.render_pinhole_wrist()
-        if self.scenario.lens_distortion:
-            img = self._distort(img)
+        img = self._distort() if self._distortion is not None else self.render_pinhole_wrist()
         if self.scenario.sensor_noise:
             noise = self._noise_rng.normal(0.0, NOISE_SIGMA, size=img.shape)
             img = np.clip(img.astype(np.float32) + noise.astype(np.float32), 0, 255).astype(np.uint8)
         return img
 
-    def _distort(self, img: np.ndarray) -> np.ndarray:
-        if self._distortion is None:
-            h, w = img.shape[:2]
-            u, v = np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32))
-            pts = np.stack([u.ravel(), v.ravel()], axis=-1).reshape(-1, 1, 2)
-            # For each distorted output pixel, where the ideal (pinhole) ray lands.
-            ideal = cv2.undistortPoints(pts, self.K, USB_CAMERA_D, P=self.K).reshape(h, w, 2)
-            self._distortion = (ideal[..., 0].astype(np.float32), ideal[..., 1].astype(np.float32))
-        mx, my = self._distortion
-        return cv2.remap(img, mx, my, interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    def _distort(self) -> np.ndarray:
+        dist = self._distortion
+        self._sync()
+        r = self._renderer("wrist_wide", *dist.canvas)
+        r.update_scene(self.data, camera="wrist_wide", scene_option=self._wrist_opt)
+        wide = cv2.cvtColor(r.render(), cv2.COLOR_RGB2BGR)
+        return cv2.remap(wide, dist.map_x, dist.map_y, interpolation=cv2.INTER_LINEAR,
+                         borderMode=cv2.BORDER_REPLICATE)
 
     def render_segmentation(self) -> np.ndarray:
         """Per wrist-camera pixel (pinhole), the name of the block (or ``carrier``) drawn there, else ""."""

@@ -153,27 +153,61 @@ def test_colour_cubes_render_inside_the_vendor_thresholds(cell):
         assert np.all(patch >= lo) and np.all(patch <= hi), (b.label, patch.min(0), patch.max(0))
 
 
-def test_calibration_tag_is_seen_where_it_lies():
-    w = Workcell(ScenarioConfig(seed=0, blocks=0, calibration_tag=True, overview_camera=False))
+def _tag_detector() -> cv2.aruco.ArucoDetector:
+    params = cv2.aruco.DetectorParameters()
+    params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
+    return cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11), params)
+
+
+def _calibration_tag_corners_world() -> np.ndarray:
+    # The tag frame's x axis points to world -x and its y axis to world -y (turned 180 degrees about z);
+    # OpenCV lists corners top-left, top-right, bottom-right, bottom-left: tag frame (-x,+y), (+x,+y), ...
+    s = CALIBRATION_TAG_SIZE / 2
+    cx, cy, _ = WORK_AREA_CENTRE
+    z = 0.0006
+    return np.array([(cx + s, cy - s, z), (cx - s, cy - s, z), (cx - s, cy + s, z), (cx + s, cy + s, z)])
+
+
+@pytest.mark.parametrize("lens_distortion", [False, True])
+def test_calibration_tag_is_seen_where_it_lies(lens_distortion):
+    w = Workcell(ScenarioConfig(seed=0, blocks=0, calibration_tag=True, lens_distortion=lens_distortion,
+                                overview_camera=False))
     try:
-        img = w.render_wrist()
-        det = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11))
-        corners, ids, _ = det.detectMarkers(img)
+        det = _tag_detector()
+        corners, ids, _ = det.detectMarkers(w.render_wrist())
         assert ids is not None and list(ids.ravel()) == [CALIBRATION_TAG_ID]
-        # The tag frame's x axis points to world -x and its y axis to world -y (turned 180 degrees about z);
-        # OpenCV lists corners top-left, top-right, bottom-right, bottom-left in the tag frame's (-x, +y) order.
-        s = CALIBRATION_TAG_SIZE / 2
-        cx, cy, _ = WORK_AREA_CENTRE
-        z = 0.0006
-        expected = [(cx + s, cy - s, z), (cx - s, cy - s, z), (cx - s, cy + s, z), (cx + s, cy + s, z)]
-        gt = w.ground_truth()
-        for c_img, p in zip(corners[0][0], expected, strict=True):
-            np.testing.assert_allclose(c_img, project(gt.K, gt.T_world_cam, np.array(p)), atol=1.5)
+        # A known 3D point projects (with the camera info's K and D) onto the pixel where it is rendered.
+        info = w.camera_info
+        assert np.any(info.D != 0) == lens_distortion
+        T_cam_world = np.linalg.inv(w.T_world_cam())
+        rvec, _ = cv2.Rodrigues(T_cam_world[:3, :3])
+        expected, _ = cv2.projectPoints(_calibration_tag_corners_world(), rvec, T_cam_world[:3, 3], info.K, info.D)
+        np.testing.assert_allclose(corners[0][0], expected.reshape(4, 2), atol=0.5)
         w.set_calibration_tag(False)
         _, ids, _ = det.detectMarkers(w.render_wrist())
         assert ids is None or CALIBRATION_TAG_ID not in ids.ravel()
     finally:
         w.close()
+
+
+def test_tag_blocks_carry_their_ids_on_top(cell):
+    cell.set_pose(JETARM.poses.observation)
+    corners, ids, _ = _tag_detector().detectMarkers(cell.render_wrist())
+    assert ids is not None and sorted(ids.ravel().tolist()) == [1, 2, 3]
+    gt = cell.ground_truth()
+    for b in gt.blocks:
+        if not b.label.startswith("tag"):
+            continue
+        c = corners[list(ids.ravel()).index(int(b.label[3:]))][0]
+        # The tag's centre is the top face's centre, and its x axis (top-left to top-right) the block's yaw.
+        np.testing.assert_allclose(c.mean(axis=0), project(gt.K, gt.T_world_cam, b.position + [0, 0, b.size / 2]),
+                                   atol=1.0)
+        x_axis_world = np.array([math.cos(math.radians(b.yaw_deg)), math.sin(math.radians(b.yaw_deg)), 0.0])
+        top = b.position + [0, 0, b.size / 2]
+        d_img = project(gt.K, gt.T_world_cam, top + 0.01 * x_axis_world) - project(gt.K, gt.T_world_cam, top)
+        d_tag = c[1] - c[0]
+        cos = float(d_img @ d_tag / np.linalg.norm(d_img) / np.linalg.norm(d_tag))
+        assert cos > 0.99
 
 
 def test_grasp_at_540_holds_a_lifted_cube():
