@@ -108,15 +108,4 @@ class KinematicsNode(Node):
     def _on_request(self, req: SetPoseTarget.Request, resp: SetPoseTarget.Response) -> Any:
         from armsight.bringup.kinematics_adapter import solve_pose_target
 
-        current = self._current()
-        resp.current_pulses = current
-        result = solve_pose_target(req, current, self.world.profile)
-        if result is None:
-            resp.success = False
-            resp.message = "unreachable"
-            return resp
-        pulses, pitch = result
-        resp.success = True
-        resp.pulses = [int(p) for p in pulses]
-        resp.pitch = float(pitch)
-        return resp
+        return solve_pose_target(req, self._current(), self.world.profile, resp)

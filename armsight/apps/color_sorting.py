@@ -1,0 +1,465 @@
+"""color_sorting: sort colour blocks and tag blocks onto their place positions (the course's sorting program).
+
+Services (``~`` = /color_sorting): ``~/enter`` (go to the observation pose, start looking), ``~/exit``,
+``~/enable_sorting`` (SetBool), ``~/set_target`` (SetStringList: the labels to sort), ``~/init_finish``
+(Trigger: ready?), ``~/heartbeat`` (SetBool: once a client has sent one, the app exits when they stop for
+``--heartbeat-timeout`` seconds). ``armsight run color_sorting`` enters, targets every label and enables
+sorting by itself, then ends when nothing is left to sort.
+
+The loop: at the observation pose, detect every colour and tag in the work area in one pass, associate
+detections across frames, wait until a block has stayed within 5 mm for 10 frames, choose the grasp yaw
+that keeps the fingers off its neighbours (the vendor's two rectangles), plan pick and place, pick, check
+the gripper, carry, place, return to observe. Unreachable and lost blocks are skipped with the reason;
+a block that slipped is picked again.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections import deque
+from collections.abc import Generator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from armsight.apps import flags
+from armsight.apps.base import App, AppContext, AppSpec
+from armsight.apps.pick_place import BLOCK_SIZE, Manipulator, PickPlan, PlacePlan
+from armsight.apps.table_view import LABELS, MAPPINGS, TableConfig, TableView, read_table_config
+from armsight.errors import ConfigError, UnreachableError
+from armsight.graph import Graph
+from armsight.graph import names as N
+from armsight.graph.messages import CameraInfo, Header, Image, ObjectsInfo, SetBool, SetStringList, Trigger
+from armsight.robot.pose_target import set_pose_target
+from armsight.robot.profile import JETARM
+from armsight.vision.association import IndexKeeper
+
+# Place positions of the block centres (jetarm.md); blocks of one label stack up.
+PLACE_POSITIONS: dict[str, tuple[float, float, float]] = {
+    "red": (0.064, 0.23, 0.015), "green": (-0.006, 0.23, 0.015), "blue": (-0.076, 0.23, 0.015),
+    "tag1": (-0.076, 0.16, 0.015), "tag2": (-0.006, 0.16, 0.015), "tag3": (0.064, 0.16, 0.015),
+}
+STABLE_FRAMES = 10
+STABLE_MM = 5.0
+GRIPPER_RECT_M = (0.09, 0.015)  # the vendor's candidate gripper footprint, along and across the fingers
+HEARTBEAT_TIMEOUT = 5.0
+MAX_ATTEMPTS = 3
+MAX_STACK = 3  # blocks of one label piled on its place position
+DRAW_BGR = {"red": (0, 0, 255), "green": (0, 200, 0), "blue": (255, 0, 0)}
+
+
+@dataclass(frozen=True)
+class Settings:
+    targets: tuple[str, ...]
+    places: dict[str, tuple[float, float, float]]
+    table: TableConfig
+    stable_frames: int = STABLE_FRAMES
+    stable_mm: float = STABLE_MM
+    heartbeat_timeout: float = HEARTBEAT_TIMEOUT
+    autostart: bool = True  # enter, target everything and enable sorting at start (the CLI's run)
+    finish_when_done: bool = True
+    idle_timeout: float = 1.5  # seconds at the observation pose with nothing to sort: done
+    max_attempts: int = MAX_ATTEMPTS
+
+
+def add_arguments(parser: Any) -> None:
+    parser.add_argument("--targets", default=",".join(LABELS),
+                        help="labels to sort, comma-separated (default: all six)")
+    parser.add_argument("--place", action="append", default=[], metavar="LABEL=X,Y,Z",
+                        help="override a label's place position (block centre, metres); repeatable")
+    flags.add_lab_config(parser)
+    parser.add_argument("--transform", type=Path, default=None, help="transform.yaml (default: the shipped one)")
+    parser.add_argument("--calibration", type=Path, default=None, help="calibration.yaml")
+    parser.add_argument("--mapping", default="transform", choices=MAPPINGS,
+                        help="camera pose from transform.yaml (default) or from the arm's kinematics")
+    parser.add_argument("--stable-frames", type=int, default=STABLE_FRAMES)
+    parser.add_argument("--heartbeat-timeout", type=float, default=HEARTBEAT_TIMEOUT)
+
+
+def parse_targets(text: str | list[str]) -> tuple[str, ...]:
+    items = [t.strip() for t in (text.split(",") if isinstance(text, str) else text) if t.strip()]
+    for t in items:
+        if t not in LABELS:
+            raise ConfigError(f"unknown label; use {', '.join(LABELS)}", key="--targets", value=t)
+    return tuple(dict.fromkeys(items))
+
+
+def check_places_reachable(places: dict[str, tuple[float, float, float]], labels: tuple[str, ...]) -> None:
+    """Every place position (at the stack's heights) and the point above it must be reachable."""
+    from armsight.apps.pick_place import GRASP_DEPTH, PLACE_ABOVE, PLACE_CLEARANCE
+
+    poses = JETARM.poses
+    for label in labels:
+        x, y, z = places[label]
+        for k in range(MAX_STACK):
+            zc = z + k * BLOCK_SIZE
+            release = zc - (GRASP_DEPTH - BLOCK_SIZE / 2) + PLACE_CLEARANCE
+            for tz in (release, release + PLACE_ABOVE):
+                res = set_pose_target((x, y, tz), poses.pick_pitch_deg, poses.pitch_range_deg, 1.0,
+                                      current_pulses=list(poses.observation))
+                if not res.reachable:
+                    raise UnreachableError(
+                        f"place position of {label} {places[label]} is unreachable ({res.reason} at height "
+                        f"{tz:.3f}); nothing moved")
+
+
+def settings(args: argparse.Namespace) -> Settings:
+    targets = parse_targets(args.targets)
+    places = dict(PLACE_POSITIONS)
+    for item in args.place:
+        label, _, xyz = str(item).partition("=")
+        if label not in LABELS:
+            raise ConfigError(f"unknown label; use {', '.join(LABELS)}", key="--place", value=item)
+        places[label] = flags.floats(xyz, 3, "--place")  # type: ignore[assignment]
+    if args.stable_frames < 1:
+        raise ConfigError("must be at least 1", key="--stable-frames", value=args.stable_frames)
+    table = read_table_config(flags.config_file(args, "--lab-config", "lab_config.yaml"),
+                              flags.config_file(args, "--transform", "transform.yaml"),
+                              flags.config_file(args, "--calibration", "calibration.yaml"), args.mapping)
+    for t in targets:
+        if t in ("red", "green", "blue"):
+            table.lab.get(t)
+    check_places_reachable(places, targets)
+    return Settings(targets=targets, places=places, table=table, stable_frames=args.stable_frames,
+                    heartbeat_timeout=args.heartbeat_timeout)
+
+
+@dataclass
+class Track:
+    """One block as seen across frames (by the association's index)."""
+
+    index: int
+    label: str
+    history: deque = field(default_factory=lambda: deque(maxlen=STABLE_FRAMES))
+    last: Any = None  # ObjectInfo
+
+    def stable(self, frames: int, mm: float) -> bool:
+        if len(self.history) < frames:
+            return False
+        pts = np.array(list(self.history)[-frames:])
+        return bool(np.max(np.linalg.norm(pts[:, :2] - pts[-1, :2], axis=1)) * 1000.0 <= mm)
+
+
+class ColorSorting(App):
+    video_window = "result_image"
+
+    def __init__(self, graph: Graph, ctx: AppContext, s: Settings) -> None:
+        super().__init__(graph, ctx, "color_sorting")
+        self.s = s
+        self.arm = Manipulator(self)
+        self.targets: tuple[str, ...] = s.targets
+        self.entered = False
+        self.init_done = False
+        self.enabled = False
+        self.view: TableView | None = None
+        self.camera_info: Any = None
+        self.keeper = IndexKeeper()
+        self.tracks: dict[int, Track] = {}
+        self.frames = 0
+        self.looking = False
+        self.candidate: tuple[Track, float] | None = None  # (track, finger yaw) ready to pick
+        self.blocked_labels: list[str] = []
+        self.stacks: dict[str, int] = {label: 0 for label in LABELS}
+        self.attempts: dict[tuple[str, int, int], int] = {}
+        self.skipped_spots: dict[tuple[str, int, int], str] = {}
+        self.results: list[dict[str, Any]] = []
+        self.blocks_seen = 0
+        self.block_no = 0
+        self._task = None
+        self._heartbeat_timer = None
+        self._idle_since: float | None = None
+        self._image_sub = None
+        self.create_subscription(CameraInfo, N.CAMERA_INFO, self._on_info)
+        self._result_pub = self.create_publisher(Image, "~/image_result")
+        self._objects_pub = self.create_publisher(ObjectsInfo, "~/objects")
+        self.create_service(Trigger, N.ENTER, self._srv_enter)
+        self.create_service(Trigger, N.EXIT, self._srv_exit)
+        self.create_service(SetBool, N.ENABLE_SORTING, self._srv_enable)
+        self.create_service(SetStringList, N.SET_TARGET, self._srv_set_target)
+        self.create_service(Trigger, N.INIT_FINISH, self._srv_init_finish)
+        self.create_service(SetBool, N.HEARTBEAT, self._srv_heartbeat)
+
+    # ---- services ------------------------------------------------------------------------------------
+
+    def start(self) -> None:
+        if self.s.autostart:
+            self._srv_enter(Trigger.Request(), Trigger.Response())
+            self._srv_enable(SetBool.Request(True), SetBool.Response())
+
+    def _srv_enter(self, req: Any, resp: Trigger.Response) -> Trigger.Response:
+        if not self.entered:
+            self.entered = True
+            self.get_logger().info("enter")
+            self._task = self.create_task(self._main(), "sorting")
+        resp.success, resp.message = True, "entered"
+        return resp
+
+    def _srv_exit(self, req: Any, resp: Trigger.Response) -> Trigger.Response:
+        self.get_logger().info("exit")
+        self._exit("exit requested")
+        resp.success, resp.message = True, "exited"
+        return resp
+
+    def _exit(self, reason: str) -> None:
+        self.enabled = False
+        self.entered = False
+        self._look(False)
+        if self._task is not None:
+            self._task.cancel()
+            self._task = None
+        if self._heartbeat_timer is not None:
+            self._heartbeat_timer.cancel()
+        self.finish(reason)
+
+    def _srv_enable(self, req: SetBool.Request, resp: SetBool.Response) -> SetBool.Response:
+        self.enabled = bool(req.data)
+        self.get_logger().info(f"enable_sorting {self.enabled}")
+        resp.success, resp.message = True, f"sorting {'on' if self.enabled else 'off'}"
+        return resp
+
+    def _srv_set_target(self, req: SetStringList.Request, resp: SetStringList.Response) -> SetStringList.Response:
+        try:
+            targets = parse_targets(list(req.data))
+        except ConfigError as exc:
+            resp.success, resp.message = False, str(exc)
+            return resp
+        self.targets = targets
+        self.candidate = None
+        resp.success, resp.message = True, f"targets {', '.join(targets)}"
+        return resp
+
+    def _srv_init_finish(self, req: Any, resp: Trigger.Response) -> Trigger.Response:
+        resp.success = self.init_done
+        resp.message = "ready" if self.init_done else "starting"
+        return resp
+
+    def _srv_heartbeat(self, req: SetBool.Request, resp: SetBool.Response) -> SetBool.Response:
+        if self._heartbeat_timer is not None:
+            self._heartbeat_timer.cancel()
+        if req.data:
+            self._heartbeat_timer = self.create_timer(self.s.heartbeat_timeout, self._heartbeat_lost)
+        resp.success = True
+        return resp
+
+    def _heartbeat_lost(self) -> None:
+        self.get_logger().warning(f"no heartbeat for {self.s.heartbeat_timeout:.1f} s: exiting")
+        self._exit("heartbeat lost")
+
+    # ---- seeing --------------------------------------------------------------------------------------
+
+    def _on_info(self, msg: CameraInfo) -> None:
+        self.camera_info = msg.info
+
+    def _look(self, on: bool) -> None:
+        self.looking = on
+        if on and self._image_sub is None:
+            self._image_sub = self.create_subscription(Image, N.IMAGE_RAW, self._on_image)
+        elif not on and self._image_sub is not None:
+            self.destroy_subscription(self._image_sub)
+            self._image_sub = None
+
+    def _reset_tracks(self) -> None:
+        self.keeper.reset()
+        self.tracks = {}
+        self.candidate = None
+
+    def _on_image(self, msg: Image) -> None:
+        if self.camera_info is None:
+            return
+        if self.view is None:
+            self.view = TableView(self.s.table, self.camera_info, self.arm_pulses(), self.profile)
+        self.frames += 1
+        objects = self.view.detect(msg.data)
+        idx = self.keeper.update([o.label for o in objects], [o.center_px for o in objects])
+        seen = set()
+        for i, o in zip(idx, objects, strict=True):
+            tr = self.tracks.get(i)
+            if tr is None or tr.label != o.label:
+                tr = self.tracks[i] = Track(i, o.label, deque(maxlen=max(self.s.stable_frames, 2)))
+            tr.history.append(o.position)
+            tr.last = o
+            seen.add(i)
+        for i in list(self.tracks):
+            if i not in seen:
+                del self.tracks[i]
+        if self.looking and self.candidate is None:
+            self.candidate = self._choose(objects)
+        self._draw(msg, objects)
+
+    def _spot(self, o: Any) -> tuple[str, int, int]:
+        """A block's identity between looks: its label and where it lies (to the centimetre)."""
+        return o.label, int(round(o.position[0] * 100)), int(round(o.position[1] * 100))
+
+    def _choose(self, objects: list[Any]) -> tuple[Track, float] | None:
+        stable = [t for t in self.tracks.values()
+                  if t.label in self.targets and self._spot(t.last) not in self.skipped_spots
+                  and t.stable(self.s.stable_frames, self.s.stable_mm)]
+        # Nearest the arm first: picking it never reaches over another block.
+        stable.sort(key=lambda t: (math.hypot(t.last.position[0], t.last.position[1]), t.index))
+        self.blocked_labels = []
+        for t in stable:
+            yaw = self._free_finger_yaw(t.last, objects)
+            if yaw is None:
+                self.blocked_labels.append(t.label)
+                continue
+            return t, yaw
+        return None
+
+    def _free_finger_yaw(self, o: Any, objects: list[Any]) -> float | None:
+        """The vendor's rule: the gripper's footprint (0.09 x 0.015 m, in pixels) at the block's angle and at
+        +90 degrees; keep the one that touches no neighbour. Returns the fingers' closing direction as a
+        world yaw, or None when both touch."""
+        assert self.view is not None
+        top = np.array([o.position[0], o.position[1], o.position[2] + BLOCK_SIZE / 2])
+        length = self.view.pixel_length(GRIPPER_RECT_M[0], top)
+        width = self.view.pixel_length(GRIPPER_RECT_M[1], top)
+        neighbours = [np.asarray(n.corners_px, dtype=np.float32) for n in objects
+                      if n is not o and n.corners_px and
+                      math.dist(n.center_px, o.center_px) < length]
+        for extra in (0.0, 90.0):
+            angle = o.angle_deg + extra
+            rect = cv2.boxPoints(((o.center_px[0], o.center_px[1]), (length, width), angle)).astype(np.float32)
+            if not any(_polygons_touch(rect, n) for n in neighbours):
+                # The footprint's long axis is the fingers' travel: their closing direction on the table.
+                return self.view.world_yaw_of_image_direction(o.center_px, angle)
+        return None
+
+    def _draw(self, msg: Image, objects: list[Any]) -> None:
+        out = msg.data.copy()
+        if self.view is not None:
+            x, y, w, h = self.view.roi.box
+            cv2.rectangle(out, (x, y), (x + w, y + h), (0, 255, 255), 1)
+        chosen = self.candidate[0].last if self.candidate is not None else None
+        for o in objects:
+            colour = DRAW_BGR.get(o.label, (255, 0, 255))
+            pts = np.asarray(o.corners_px, dtype=np.int32).reshape(-1, 1, 2)
+            cv2.polylines(out, [pts], True, colour, 3 if o is chosen else 1)
+            cx, cy = int(o.center_px[0]), int(o.center_px[1])
+            cv2.putText(out, o.label, (cx - 14, cy - 6), cv2.FONT_HERSHEY_SIMPLEX, 0.45, colour, 1, cv2.LINE_AA)
+        cv2.putText(out, f"placed {self.placed}  skipped {self.skipped}", (10, 22), cv2.FONT_HERSHEY_SIMPLEX,
+                    0.6, (255, 255, 255), 2, cv2.LINE_AA)
+        self.show("result_image", out)
+        header = Header(msg.header.stamp, msg.header.frame_id)
+        self._result_pub.publish(Image(header, out))
+        self._objects_pub.publish(ObjectsInfo(header, tuple(objects)))
+
+    # ---- acting --------------------------------------------------------------------------------------
+
+    @property
+    def placed(self) -> int:
+        return sum(1 for r in self.results if r["result"] == "placed")
+
+    @property
+    def skipped(self) -> int:
+        return sum(1 for r in self.results if r["result"] == "skipped")
+
+    def _main(self) -> Generator[Any, None, None]:
+        yield from self.arm.observe(settle=0.3)
+        self.init_done = True
+        while self.entered:
+            if not self.enabled:
+                yield lambda: self.enabled or not self.entered
+                continue
+            self._reset_tracks()
+            self._look(True)
+            deadline = self.get_clock().now() + self.s.idle_timeout
+            yield lambda d=deadline: self.candidate is not None or not self.enabled or self.get_clock().now() >= d
+            if self.candidate is None:
+                self._look(False)
+                if self.blocked_labels:
+                    self.get_logger().info(f"no free grasp for {', '.join(self.blocked_labels)}")
+                if self.enabled and self.s.finish_when_done:
+                    self._finish_sorting()
+                    return
+                continue
+            self._look(False)
+            track, finger_yaw = self.candidate
+            self.candidate = None
+            yield from self._handle(track.last, finger_yaw)
+            yield from self.arm.observe()
+
+    def _handle(self, o: Any, finger_yaw: float) -> Generator[Any, None, None]:
+        spot = self._spot(o)
+        attempt = self.attempts.get(spot, 0) + 1
+        self.attempts[spot] = attempt
+        if attempt == 1:
+            self.block_no += 1
+        label = o.label
+        position = self.s.table.calibration.kinematics.apply(np.asarray(o.position, dtype=float))
+        pick = self.arm.plan_pick(position, finger_yaw)
+        stack = self.stacks[label]
+        place_at = np.array(self.s.places[label], dtype=float) + [0.0, 0.0, stack * BLOCK_SIZE]
+        place = self.arm.plan_place(place_at, 0.0) if stack < MAX_STACK else f"the {label} stack is full"
+        where = f"({o.position[0]:.3f}, {o.position[1]:.3f})"
+        if isinstance(pick, str) or isinstance(place, str):
+            why = pick if isinstance(pick, str) else place
+            self._skip(spot, label, where, f"unreachable: {why}")
+            return
+        assert isinstance(pick, PickPlan) and isinstance(place, PlacePlan)
+        self.report(f"block {self.block_no} of {self._total()}: {label} at {where}, grasp yaw {finger_yaw:.0f}"
+                    + (f" (attempt {attempt})" if attempt > 1 else ""),
+                    event="pick", block=self.block_no, of=self._total(), label=label,
+                    position=[round(v, 4) for v in o.position], attempt=attempt)
+        held = yield from self.arm.pick(pick)
+        if not held:
+            yield from self.arm.gripper(self.profile.gripper.open_pulse, 0.25, 0.05)
+            if attempt >= self.s.max_attempts:
+                self._skip(spot, label, where, f"slipped {attempt} times")
+            else:
+                self.report(f"block {self.block_no}: {label} slipped from the gripper; trying again",
+                            event="slipped", block=self.block_no, label=label, attempt=attempt)
+            return
+        yield from self.arm.place(place)
+        self.stacks[label] += 1
+        self.results.append({"block": self.block_no, "label": label, "result": "placed",
+                             "from": [round(v, 4) for v in o.position],
+                             "to": [round(v, 4) for v in place_at.tolist()], "attempts": attempt,
+                             "t": round(self.get_clock().now(), 3)})
+        self.report(f"block {self.block_no} of {self._total()}: {label} placed", event="placed",
+                    block=self.block_no, of=self._total(), label=label, attempts=attempt)
+
+    def _skip(self, spot: tuple[str, int, int], label: str, where: str, why: str) -> None:
+        self.skipped_spots[spot] = why
+        self.results.append({"block": self.block_no, "label": label, "result": "skipped", "reason": why,
+                             "t": round(self.get_clock().now(), 3)})
+        self.get_logger().warning(f"skipping {label} at {where}: {why}")
+        self.report(f"block {self.block_no} of {self._total()}: {label} skipped ({why})", event="skipped",
+                    block=self.block_no, of=self._total(), label=label, reason=why)
+
+    def _total(self) -> int:
+        """Blocks known so far: those handled plus those in view and still to sort."""
+        waiting = sum(1 for t in self.tracks.values()
+                      if t.label in self.targets and self._spot(t.last) not in self.attempts)
+        self.blocks_seen = max(self.blocks_seen, self.block_no + waiting)
+        return self.blocks_seen
+
+    def _finish_sorting(self) -> None:
+        left = [t.label for t in self.tracks.values() if t.label in self.targets]
+        text = f"done: {self.placed} placed, {self.skipped} skipped"
+        if left:
+            text += f", left on the table: {', '.join(sorted(left))}"
+        self.report(text, event="done", placed=self.placed, skipped=self.skipped, left=sorted(left))
+        self.finish("done")
+
+    def summary(self) -> dict[str, Any]:
+        return {"app": "color_sorting", "targets": list(self.targets), "placed": self.placed,
+                "skipped": self.skipped, "blocks": self.block_no, "frames": self.frames,
+                "results": self.results}
+
+
+def _polygons_touch(a: np.ndarray, b: np.ndarray) -> bool:
+    area, _ = cv2.intersectConvexConvex(a.reshape(-1, 1, 2), b.reshape(-1, 1, 2))
+    return area > 0.0
+
+
+def _scenario(args: argparse.Namespace) -> dict[str, Any]:
+    return {"labels": ["red", "red", "green", "green", "blue", "blue", "tag1", "tag2", "tag3"]}
+
+
+SPEC = AppSpec(name="color_sorting", summary=__doc__.splitlines()[0],
+               create=lambda g, ctx, s: ColorSorting(g, ctx, s), add_arguments=add_arguments, settings=settings,
+               default_duration=150.0, scenario=_scenario, records_by_default=True)

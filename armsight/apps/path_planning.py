@@ -1,0 +1,106 @@
+"""path_planning: move the tool to --target X,Y,Z,PITCH: the base turns first, then the arm, then it lowers.
+
+The target and the point above it are both solved before anything moves; an unreachable target is refused
+with a one-line error and the arm stays where it is.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Generator
+from dataclasses import dataclass
+from typing import Any
+
+from armsight.apps import flags
+from armsight.apps.base import App, AppContext, AppSpec
+from armsight.errors import ConfigError, UnreachableError
+from armsight.graph import Graph
+from armsight.robot.pose_target import set_pose_target
+from armsight.robot.profile import JETARM
+
+APPROACH_HEIGHT = 0.03  # the arm arrives this far above the target, then lowers
+
+
+@dataclass(frozen=True)
+class Settings:
+    position: tuple[float, float, float]
+    pitch: float
+    approach: float = APPROACH_HEIGHT
+
+
+def add_arguments(parser: Any) -> None:
+    parser.add_argument("--target", default="0.16,0.0,0.05,80",
+                        help="X,Y,Z,PITCH: tool point (metres, world frame) and pitch (degrees, 90 = down)")
+    parser.add_argument("--approach", type=float, default=APPROACH_HEIGHT,
+                        help="height above the target to arrive at before lowering (metres)")
+
+
+def settings(args: argparse.Namespace) -> Settings:
+    x, y, z, pitch = flags.floats(args.target, 4, "--target")
+    if args.approach < 0:
+        raise ConfigError("must not be negative", key="--approach", value=args.approach)
+    s = Settings((x, y, z), pitch, args.approach)
+    # Refused here, before the world opens: checked from the home pose, where the app starts.
+    poses = JETARM.poses
+    for label, p in (("target", s.position), ("approach point", (x, y, z + s.approach))):
+        res = set_pose_target(p, pitch, poses.pitch_range_deg, 1.0, current_pulses=list(poses.home))
+        if not res.reachable:
+            raise UnreachableError(f"--target {args.target}: the {label} {tuple(round(v, 4) for v in p)} is "
+                                   f"unreachable ({res.reason}); nothing moved")
+    return s
+
+
+class PathPlanning(App):
+    video_window = None
+
+    def __init__(self, graph: Graph, ctx: AppContext, s: Settings) -> None:
+        super().__init__(graph, ctx, "path_planning")
+        self.s = s
+        self.reached: list[int] | None = None
+        self.steps: list[str] = []
+
+    def start(self) -> None:
+        self.create_task(self._run(), "plan")
+
+    def _run(self) -> Generator[Any, None, None]:
+        poses = self.profile.poses
+        yield from self.go_to(poses.home, 1.0, gripper=poses.gripper_open, settle=0.1)
+        x, y, z = self.s.position
+        above = self.solve((x, y, z + self.s.approach), self.s.pitch)
+        final = self.solve((x, y, z), self.s.pitch)
+        if not (above.success and final.success):
+            why = above.message if not above.success else final.message
+            self.report(f"target {self.s.position} unreachable ({why}); not moving", reachable=False, reason=why)
+            self.finish("unreachable")
+            return
+        current = self.arm_pulses() or list(poses.home)
+        base_id = self.profile.arm_servo_ids[0]
+        # 1. the base alone
+        d = self.move_duration([above.pulses[0], *current[1:]])
+        self.move_servos(d, [(base_id, above.pulses[0])])
+        self.steps.append("base")
+        self.report(f"base -> {above.pulses[0]}", step="base", pulses=[above.pulses[0]])
+        yield d + 0.1
+        # 2. the arm, to the point above the target
+        d = self.move_duration(above.pulses)
+        yield from self.go_to(above.pulses, d, settle=0.1)
+        self.steps.append("arm")
+        self.report(f"arm -> {above.pulses} (above the target, pitch {above.pitch:.0f})", step="arm",
+                    pulses=above.pulses, pitch=above.pitch)
+        # 3. lower
+        d = self.move_duration(final.pulses, minimum=0.5)
+        yield from self.go_to(final.pulses, d, settle=0.2)
+        self.steps.append("lower")
+        self.reached = self.arm_pulses()
+        self.report(f"lowered to {self.s.position} at pitch {final.pitch:.0f}: pulses {final.pulses}",
+                    step="lower", pulses=final.pulses, pitch=final.pitch, position=list(self.s.position))
+        self.finish("done")
+
+    def summary(self) -> dict[str, Any]:
+        return {"app": "path_planning", "target": list(self.s.position), "pitch": self.s.pitch,
+                "steps": self.steps, "reached_pulses": self.reached}
+
+
+SPEC = AppSpec(name="path_planning", summary=__doc__.splitlines()[0],
+               create=lambda g, ctx, s: PathPlanning(g, ctx, s), add_arguments=add_arguments, settings=settings,
+               default_duration=8.0)

@@ -1,0 +1,156 @@
+"""The pick and place recipe of the course (jetarm.md), as plans solved up front and task steps.
+
+Pick: approach 1 cm above the block's top, lower by 1 cm + 2 cm, close to 540, lift. Place: approach 3 cm
+above the place position with the wrist turned, lower, open, rise 3 cm, gripper back to 200. Every pose of a
+plan is solved by ``/kinematics/set_pose_target`` before the arm moves, so an unreachable block or place
+position is refused without moving. The plans only sequence the kinematics service's answers.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Generator, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from armsight.apps.base import App
+
+BLOCK_SIZE = 0.03
+APPROACH_ABOVE_TOP = 0.01  # the tool arrives this far above the block's top
+GRASP_DEPTH = 0.02  # ... then lowers this far below the top (1 cm + 2 cm in all)
+LIFT_HEIGHT = 0.08  # tool height while carrying: a held block clears every block on the table
+PLACE_ABOVE = 0.03
+PLACE_CLEARANCE = 0.003  # the held block's bottom this far above where it will rest, when let go
+CLOSED_PULSE = 540  # firm hold on a 3 cm cube
+# A gripper read back this close to its closed command holds nothing (on a cube the fingers stop at the
+# cube's faces, far more open than the command).
+EMPTY_MARGIN = 30
+FAST_DEG_PER_S = 160.0
+SLOW_DEG_PER_S = 90.0
+
+
+def roll_for_finger_yaw(finger_yaw_deg: float, base_yaw_deg: float, pitch_deg: float) -> float:
+    """Wrist roll (degrees) that lays the fingers' closing axis (the tool's y axis) along the world yaw
+    ``finger_yaw_deg`` with the tool at ``pitch_deg``; of the two equivalent rolls (the fingers are
+    symmetric) the one nearest 0. Not folded by 90 degrees: which of a cube's two axes the fingers close
+    along decides whether they touch its neighbours.
+
+    The tool frame is R = Rz(yaw) Ry(pitch) Rx(roll); its y axis projects on the table along
+    (sin(pitch) sin(roll), cos(roll)) turned by the base yaw.
+    """
+    phi = math.radians(finger_yaw_deg - base_yaw_deg)
+    sp = math.sin(math.radians(pitch_deg))
+    roll = math.degrees(math.atan2(math.cos(phi), sp * math.sin(phi)))
+    return (roll + 90.0) % 180.0 - 90.0
+
+
+@dataclass(frozen=True)
+class Pose:
+    pulses: tuple[int, ...]
+    pitch: float
+
+
+@dataclass(frozen=True)
+class PickPlan:
+    above: Pose
+    grasp: Pose
+    lift: Pose
+    roll: float
+
+
+@dataclass(frozen=True)
+class PlacePlan:
+    above: Pose
+    release: Pose
+    roll: float
+
+
+class Manipulator:
+    """Plans and runs picks and places for an :class:`App` through its kinematics client and servo topic."""
+
+    def __init__(self, app: App) -> None:
+        self.app = app
+        self.profile = app.profile
+
+    # ---- planning (no motion) ----------------------------------------------------------------------
+
+    def _solve(self, p: Sequence[float], roll: float, pitch: float | None = None) -> Pose | str:
+        resp = self.app.solve(p, pitch, roll=roll)
+        if not resp.success:
+            return f"{resp.message or 'unreachable'} at {tuple(round(v, 3) for v in p)}"
+        return Pose(tuple(resp.pulses), resp.pitch)
+
+    def _roll(self, xy: Sequence[float], finger_yaw_deg: float | None, pitch: float) -> float:
+        if finger_yaw_deg is None:
+            return 0.0
+        base_yaw = math.degrees(math.atan2(xy[1], xy[0]))
+        return roll_for_finger_yaw(finger_yaw_deg, base_yaw, pitch)
+
+    def plan_pick(self, block_centre: Sequence[float], finger_yaw_deg: float | None) -> PickPlan | str:
+        """Poses to pick a cube whose centre is ``block_centre`` with the fingers closing along
+        ``finger_yaw_deg`` (world); a reason string when any pose is unreachable."""
+        x, y, zc = (float(v) for v in block_centre)
+        top = zc + BLOCK_SIZE / 2
+        pitch = self.profile.poses.pick_pitch_deg
+        roll = self._roll((x, y), finger_yaw_deg, pitch)
+        poses = [self._solve((x, y, top + APPROACH_ABOVE_TOP), roll),
+                 self._solve((x, y, top - GRASP_DEPTH), roll),
+                 self._solve((x, y, max(LIFT_HEIGHT, top + APPROACH_ABOVE_TOP)), roll)]
+        for p in poses:
+            if isinstance(p, str):
+                return p
+        above, grasp, lift = poses
+        return PickPlan(above, grasp, lift, roll)  # type: ignore[arg-type]
+
+    def plan_place(self, place_centre: Sequence[float], finger_yaw_deg: float | None = 0.0) -> PlacePlan | str:
+        """Poses to set a held cube down with its centre at ``place_centre``."""
+        x, y, zc = (float(v) for v in place_centre)
+        # Held GRASP_DEPTH below its top, the cube's centre is this far above the tool point.
+        centre_above_tool = GRASP_DEPTH - BLOCK_SIZE / 2
+        release_z = zc - centre_above_tool + PLACE_CLEARANCE
+        pitch = self.profile.poses.pick_pitch_deg
+        roll = self._roll((x, y), finger_yaw_deg, pitch)
+        above = self._solve((x, y, release_z + PLACE_ABOVE), roll)
+        if isinstance(above, str):
+            return above
+        release = self._solve((x, y, release_z), roll)
+        if isinstance(release, str):
+            return release
+        return PlacePlan(above, release, roll)
+
+    # ---- motion (task steps) -----------------------------------------------------------------------
+
+    def _move(self, pose: Pose | Sequence[int], deg_per_s: float, minimum: float,
+              gripper: int | None = None, settle: float = 0.05) -> Generator[float, None, None]:
+        pulses = pose.pulses if isinstance(pose, Pose) else tuple(pose)
+        d = self.app.move_duration(pulses, minimum=minimum, deg_per_s=deg_per_s)
+        yield from self.app.go_to(pulses, d, gripper=gripper, settle=settle)
+
+    def gripper(self, pulse: int, duration: float = 0.3, settle: float = 0.1) -> Generator[float, None, None]:
+        self.app.move_gripper(duration, pulse)
+        yield duration + settle
+
+    def holding(self) -> bool:
+        g = self.app.read_pulses().get(self.profile.gripper.servo_id)
+        return g is not None and g < CLOSED_PULSE - EMPTY_MARGIN
+
+    def pick(self, plan: PickPlan) -> Generator[float, None, Any]:
+        """Approach, lower, close, lift. Returns whether the gripper holds something after the lift."""
+        g = self.profile.gripper
+        yield from self._move(plan.above, FAST_DEG_PER_S, 0.4, gripper=g.open_pulse, settle=0.1)
+        yield from self._move(plan.grasp, SLOW_DEG_PER_S, 0.35, settle=0.05)
+        yield from self.gripper(CLOSED_PULSE, 0.3, 0.15)
+        yield from self._move(plan.lift, SLOW_DEG_PER_S, 0.35, settle=0.05)
+        return self.holding()
+
+    def place(self, plan: PlacePlan) -> Generator[float, None, None]:
+        """Carry above the place position, lower, open, rise, gripper back to open."""
+        g = self.profile.gripper
+        yield from self._move(plan.above, FAST_DEG_PER_S, 0.5, settle=0.1)
+        yield from self._move(plan.release, SLOW_DEG_PER_S, 0.3, settle=0.05)
+        yield from self.gripper(g.open_pulse, 0.25, 0.1)
+        yield from self._move(plan.above, SLOW_DEG_PER_S, 0.25, settle=0.0)
+
+    def observe(self, settle: float = 0.25) -> Generator[float, None, None]:
+        poses = self.profile.poses
+        yield from self._move(poses.observation, FAST_DEG_PER_S, 0.5, gripper=poses.gripper_open, settle=settle)

@@ -1,0 +1,135 @@
+"""What the table-top apps see at the observation pose: the pixel <-> table mapping, the work area's ROI and
+one-pass block detection, wired from the GEOMETRY and VISION modules (no algorithm of its own).
+
+``mapping="transform"`` uses the calibrated transform.yaml the vendor's way (valid at the observation pose);
+``mapping="kinematics"`` puts the camera where forward kinematics of the read-back pulses says it is.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from armsight.errors import ConfigError
+from armsight.geometry.camera_model import CameraModel
+from armsight.geometry.table_mapping import BLOCK_TOP_HEIGHT, TableMapping, VendorTableMapping
+from armsight.graph.messages import ObjectInfo
+from armsight.robot.profile import RobotProfile
+
+MAPPINGS = ("transform", "kinematics")
+COLOR_LABELS = ("red", "green", "blue")
+TAG_LABELS = ("tag1", "tag2", "tag3")
+LABELS = COLOR_LABELS + TAG_LABELS
+
+
+@dataclass(frozen=True)
+class TableConfig:
+    """The configuration files a table-top app reads, read once and validated."""
+
+    lab: Any  # LabConfig
+    transform: Any  # TransformConfig
+    calibration: Any  # CalibrationConfig
+    mapping: str = "transform"
+
+
+def read_table_config(lab_path: Path | None, transform_path: Path | None, calibration_path: Path | None,
+                      mapping: str = "transform") -> TableConfig:
+    from armsight.config.calibration_file import read_calibration
+    from armsight.config.lab_config import load_lab_config
+    from armsight.config.transform_file import read_transform
+
+    if mapping not in MAPPINGS:
+        raise ConfigError(f"unknown mapping; use one of {', '.join(MAPPINGS)}", key="--mapping", value=mapping)
+    for p, flag in ((lab_path, "--lab-config"), (transform_path, "--transform"),
+                    (calibration_path, "--calibration")):
+        if p is not None and not Path(p).is_file():
+            raise ConfigError("no such file", file=str(p), key=flag)
+    return TableConfig(load_lab_config(lab_path), read_transform(transform_path),
+                       read_calibration(calibration_path), mapping)
+
+
+class TableView:
+    """Pixel <-> world at the observation pose, the ROI of the work area, and block detection."""
+
+    def __init__(self, cfg: TableConfig, camera_info: Any, pulses: list[int] | None, profile: RobotProfile,
+                 labels: tuple[str, ...] = LABELS) -> None:
+        self.cfg = cfg
+        self.camera = CameraModel.from_camera_info(camera_info)
+        self.size = (int(camera_info.width), int(camera_info.height))
+        if cfg.mapping == "kinematics":
+            if pulses is None:
+                raise ConfigError("the kinematics mapping needs servo positions read back", key="--mapping",
+                                  value=cfg.mapping)
+            self._exact = TableMapping.from_pulses(self.camera, pulses, profile)
+            self._vendor = None
+            self.T_world_cam = self._exact.T_world_cam
+        else:
+            self._vendor = VendorTableMapping(self.camera, cfg.transform, cfg.calibration)
+            self._exact = TableMapping.from_transform(self.camera, cfg.transform)
+            self.T_world_cam = self._exact.T_world_cam
+        self.labels = labels
+        self.color_ranges = [cfg.lab.get(c) for c in labels if c in COLOR_LABELS]
+        self.tag_ids = {int(t[3:]) for t in labels if t in TAG_LABELS}
+        self._detector = self._make_detector()
+
+    # ---- geometry ------------------------------------------------------------------------------------
+
+    def pixel_to_world(self, uv: np.ndarray | list, height: float = BLOCK_TOP_HEIGHT) -> np.ndarray:
+        if self._vendor is not None:
+            return self._vendor.pixel_to_world(uv, height)
+        return self._exact.pixel_to_world(uv, height)
+
+    def world_to_pixel(self, p: np.ndarray | list) -> np.ndarray:
+        if self._vendor is not None:
+            return self._vendor.world_to_pixel(p)
+        return self._exact.world_to_pixel(p)
+
+    def pixel_length(self, length: float, at: np.ndarray | list) -> float:
+        return self._exact.pixel_length(length, at)
+
+    def world_yaw_of_image_direction(self, center_px: tuple[float, float], angle_deg: float,
+                                     height: float = BLOCK_TOP_HEIGHT, step_px: float = 20.0) -> float:
+        """World yaw (degrees) of the table direction that shows at ``angle_deg`` in the image there."""
+        a = np.radians(angle_deg)
+        c = np.asarray(center_px, dtype=float)
+        pts = self.pixel_to_world(np.stack([c, c + step_px * np.array([np.cos(a), np.sin(a)])]), height)
+        d = pts[1] - pts[0]
+        return float(np.degrees(np.arctan2(d[1], d[0])))
+
+    # ---- detection -----------------------------------------------------------------------------------
+
+    def _make_detector(self) -> Any:
+        from armsight.vision import sorting_detector as sd
+
+        config = sd.SortingDetectorConfig(colors=tuple(c for c in self.labels if c in COLOR_LABELS),
+                                          tags=tuple(t for t in self.labels if t in TAG_LABELS))
+        camera = sd.CameraModel(K=self.camera.K, T_world_cam=self.T_world_cam, image_size=self.size,
+                                D=self.camera.D if self.camera.has_distortion else None)
+        return sd.SortingDetector(self.cfg.lab, camera, config)
+
+    @property
+    def roi(self) -> Any:
+        return self._detector.roi
+
+    def detect(self, bgr: np.ndarray) -> list[ObjectInfo]:
+        """Every colour block and tag block in the work area, one pass over the frame: the top face in
+        pixels, the block centre in the world (the calibration's pixel correction applied), the top face's
+        world yaw folded into [-45, 45)."""
+        out = []
+        correction = self.cfg.calibration.pixel
+        for d in self._detector.detect(bgr):
+            if d.p_world is None:
+                continue
+            top = correction.apply(np.asarray(d.p_world, dtype=float))
+            yaw = (float(d.world_yaw_deg) + 45.0) % 90.0 - 45.0 if d.world_yaw_deg is not None else 0.0
+            out.append(ObjectInfo(
+                label=d.label, kind="tag" if d.is_tag else "color",
+                center_px=(float(d.center[0]), float(d.center[1])), size_px=(0.0, 0.0),
+                angle_deg=float(d.yaw_deg),
+                corners_px=tuple((float(a), float(b)) for a, b in np.asarray(d.corners).reshape(-1, 2)),
+                position=(float(top[0]), float(top[1]), float(top[2]) - BLOCK_TOP_HEIGHT / 2),
+                yaw_deg=yaw))
+        return out
