@@ -28,7 +28,7 @@ import numpy as np
 
 from armsight.apps import flags
 from armsight.apps.base import App, AppContext, AppSpec
-from armsight.apps.pick_place import BLOCK_SIZE, Manipulator, PickPlan, PlacePlan
+from armsight.apps.pick_place import BLOCK_SIZE, NARROW_OPEN_PULSE, Manipulator, PickPlan, PlacePlan
 from armsight.apps.table_view import LABELS, MAPPINGS, TableConfig, TableView, read_table_config
 from armsight.errors import ConfigError, UnreachableError
 from armsight.graph import Graph
@@ -45,7 +45,11 @@ PLACE_POSITIONS: dict[str, tuple[float, float, float]] = {
 }
 STABLE_FRAMES = 10
 STABLE_MM = 5.0
-GRIPPER_RECT_M = (0.09, 0.015)  # the vendor's candidate gripper footprint, along and across the fingers
+# Gripper footprints on the table (along the fingers' travel, across it) with the opening that goes with
+# each: first the vendor's 0.09 x 0.015 m with the gripper wide open; when both of its orientations touch a
+# neighbour, our addition: a gripper opened only to 4 cm (a 3 cm cube with 5 mm to spare on each side)
+# sweeps 0.06 m. Only when neither fits is the block left for now.
+FOOTPRINTS: tuple[tuple[float, float, int | None], ...] = ((0.09, 0.015, None), (0.06, 0.015, NARROW_OPEN_PULSE))
 HEARTBEAT_TIMEOUT = 5.0
 MAX_ATTEMPTS = 3
 MAX_STACK = 3  # blocks of one label piled on its place position
@@ -128,6 +132,13 @@ def settings(args: argparse.Namespace) -> Settings:
                     heartbeat_timeout=args.heartbeat_timeout)
 
 
+@dataclass(frozen=True)
+class Grasp:
+    finger_yaw: float  # world yaw of the fingers' closing direction, degrees
+    open_pulse: int | None  # gripper opening on the way down (None: wide open)
+    footprint: tuple[float, float]
+
+
 @dataclass
 class Track:
     """One block as seen across frames (by the association's index)."""
@@ -161,7 +172,7 @@ class ColorSorting(App):
         self.tracks: dict[int, Track] = {}
         self.frames = 0
         self.looking = False
-        self.candidate: tuple[Track, float] | None = None  # (track, finger yaw) ready to pick
+        self.candidate: tuple[Track, Grasp] | None = None  # a stable block and a free grasp: pick it
         self.blocked_labels: list[str] = []
         self.stacks: dict[str, int] = {label: 0 for label in LABELS}
         self.attempts: dict[tuple[str, int, int], int] = {}
@@ -294,7 +305,7 @@ class ColorSorting(App):
         """A block's identity between looks: its label and where it lies (to the centimetre)."""
         return o.label, int(round(o.position[0] * 100)), int(round(o.position[1] * 100))
 
-    def _choose(self, objects: list[Any]) -> tuple[Track, float] | None:
+    def _choose(self, objects: list[Any]) -> tuple[Track, Grasp] | None:
         stable = [t for t in self.tracks.values()
                   if t.label in self.targets and self._spot(t.last) not in self.skipped_spots
                   and t.stable(self.s.stable_frames, self.s.stable_mm)]
@@ -302,30 +313,30 @@ class ColorSorting(App):
         stable.sort(key=lambda t: (math.hypot(t.last.position[0], t.last.position[1]), t.index))
         self.blocked_labels = []
         for t in stable:
-            yaw = self._free_finger_yaw(t.last, objects)
-            if yaw is None:
+            grasp = self._free_grasp(t.last, objects)
+            if grasp is None:
                 self.blocked_labels.append(t.label)
                 continue
-            return t, yaw
+            return t, grasp
         return None
 
-    def _free_finger_yaw(self, o: Any, objects: list[Any]) -> float | None:
-        """The vendor's rule: the gripper's footprint (0.09 x 0.015 m, in pixels) at the block's angle and at
-        +90 degrees; keep the one that touches no neighbour. Returns the fingers' closing direction as a
-        world yaw, or None when both touch."""
+    def _free_grasp(self, o: Any, objects: list[Any]) -> Grasp | None:
+        """The vendor's rule: the gripper's footprint (in pixels at the block) at the block's angle and at
+        +90 degrees; keep the one that touches no neighbour (see FOOTPRINTS). None when none is free."""
         assert self.view is not None
         top = np.array([o.position[0], o.position[1], o.position[2] + BLOCK_SIZE / 2])
-        length = self.view.pixel_length(GRIPPER_RECT_M[0], top)
-        width = self.view.pixel_length(GRIPPER_RECT_M[1], top)
-        neighbours = [np.asarray(n.corners_px, dtype=np.float32) for n in objects
-                      if n is not o and n.corners_px and
-                      math.dist(n.center_px, o.center_px) < length]
-        for extra in (0.0, 90.0):
-            angle = o.angle_deg + extra
-            rect = cv2.boxPoints(((o.center_px[0], o.center_px[1]), (length, width), angle)).astype(np.float32)
-            if not any(_polygons_touch(rect, n) for n in neighbours):
-                # The footprint's long axis is the fingers' travel: their closing direction on the table.
-                return self.view.world_yaw_of_image_direction(o.center_px, angle)
+        for along_m, across_m, open_pulse in FOOTPRINTS:
+            length = self.view.pixel_length(along_m, top)
+            width = self.view.pixel_length(across_m, top)
+            neighbours = [np.asarray(n.corners_px, dtype=np.float32) for n in objects
+                          if n is not o and n.corners_px and math.dist(n.center_px, o.center_px) < length]
+            for extra in (0.0, 90.0):
+                angle = o.angle_deg + extra
+                rect = cv2.boxPoints(((o.center_px[0], o.center_px[1]), (length, width), angle))
+                if not any(_polygons_touch(rect.astype(np.float32), n) for n in neighbours):
+                    # The footprint's long axis is the fingers' travel: their closing direction on the table.
+                    return Grasp(self.view.world_yaw_of_image_direction(o.center_px, angle), open_pulse,
+                                 (along_m, across_m))
         return None
 
     def _draw(self, msg: Image, objects: list[Any]) -> None:
@@ -377,12 +388,12 @@ class ColorSorting(App):
                     return
                 continue
             self._look(False)
-            track, finger_yaw = self.candidate
+            track, grasp = self.candidate
             self.candidate = None
-            yield from self._handle(track.last, finger_yaw)
+            yield from self._handle(track.last, grasp)
             yield from self.arm.observe()
 
-    def _handle(self, o: Any, finger_yaw: float) -> Generator[Any, None, None]:
+    def _handle(self, o: Any, grasp: Grasp) -> Generator[Any, None, None]:
         spot = self._spot(o)
         attempt = self.attempts.get(spot, 0) + 1
         self.attempts[spot] = attempt
@@ -390,7 +401,7 @@ class ColorSorting(App):
             self.block_no += 1
         label = o.label
         position = self.s.table.calibration.kinematics.apply(np.asarray(o.position, dtype=float))
-        pick = self.arm.plan_pick(position, finger_yaw)
+        pick = self.arm.plan_pick(position, grasp.finger_yaw, grasp.open_pulse)
         stack = self.stacks[label]
         place_at = np.array(self.s.places[label], dtype=float) + [0.0, 0.0, stack * BLOCK_SIZE]
         place = self.arm.plan_place(place_at, 0.0) if stack < MAX_STACK else f"the {label} stack is full"
@@ -400,7 +411,7 @@ class ColorSorting(App):
             self._skip(spot, label, where, f"unreachable: {why}")
             return
         assert isinstance(pick, PickPlan) and isinstance(place, PlacePlan)
-        self.report(f"block {self.block_no} of {self._total()}: {label} at {where}, grasp yaw {finger_yaw:.0f}"
+        self.report(f"block {self.block_no} of {self._total()}: {label} at {where}, grasp yaw {grasp.finger_yaw:.0f}"
                     + (f" (attempt {attempt})" if attempt > 1 else ""),
                     event="pick", block=self.block_no, of=self._total(), label=label,
                     position=[round(v, 4) for v in o.position], attempt=attempt)

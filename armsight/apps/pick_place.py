@@ -22,6 +22,7 @@ LIFT_HEIGHT = 0.08  # tool height while carrying: a held block clears every bloc
 PLACE_ABOVE = 0.03
 PLACE_CLEARANCE = 0.003  # the held block's bottom this far above where it will rest, when let go
 CLOSED_PULSE = 540  # firm hold on a 3 cm cube
+NARROW_OPEN_PULSE = 367  # our choice: about 4 cm between the fingers, for a block with close neighbours
 # A gripper read back this close to its closed command holds nothing (on a cube the fingers stop at the
 # cube's faces, far more open than the command).
 EMPTY_MARGIN = 30
@@ -56,10 +57,12 @@ class PickPlan:
     grasp: Pose
     lift: Pose
     roll: float
+    open_pulse: int | None = None  # the gripper's opening on the way down (None: wide open)
 
 
 @dataclass(frozen=True)
 class PlacePlan:
+    transit: Pose  # above the place position at carrying height: the held block clears everything
     above: Pose
     release: Pose
     roll: float
@@ -86,7 +89,8 @@ class Manipulator:
         base_yaw = math.degrees(math.atan2(xy[1], xy[0]))
         return roll_for_finger_yaw(finger_yaw_deg, base_yaw, pitch)
 
-    def plan_pick(self, block_centre: Sequence[float], finger_yaw_deg: float | None) -> PickPlan | str:
+    def plan_pick(self, block_centre: Sequence[float], finger_yaw_deg: float | None,
+                  open_pulse: int | None = None) -> PickPlan | str:
         """Poses to pick a cube whose centre is ``block_centre`` with the fingers closing along
         ``finger_yaw_deg`` (world); a reason string when any pose is unreachable."""
         x, y, zc = (float(v) for v in block_centre)
@@ -100,7 +104,7 @@ class Manipulator:
             if isinstance(p, str):
                 return p
         above, grasp, lift = poses
-        return PickPlan(above, grasp, lift, roll)  # type: ignore[arg-type]
+        return PickPlan(above, grasp, lift, roll, open_pulse)  # type: ignore[arg-type]
 
     def plan_place(self, place_centre: Sequence[float], finger_yaw_deg: float | None = 0.0) -> PlacePlan | str:
         """Poses to set a held cube down with its centre at ``place_centre``."""
@@ -110,13 +114,13 @@ class Manipulator:
         release_z = zc - centre_above_tool + PLACE_CLEARANCE
         pitch = self.profile.poses.pick_pitch_deg
         roll = self._roll((x, y), finger_yaw_deg, pitch)
-        above = self._solve((x, y, release_z + PLACE_ABOVE), roll)
-        if isinstance(above, str):
-            return above
-        release = self._solve((x, y, release_z), roll)
-        if isinstance(release, str):
-            return release
-        return PlacePlan(above, release, roll)
+        poses = [self._solve((x, y, max(LIFT_HEIGHT, release_z + PLACE_ABOVE)), roll),
+                 self._solve((x, y, release_z + PLACE_ABOVE), roll),
+                 self._solve((x, y, release_z), roll)]
+        for p in poses:
+            if isinstance(p, str):
+                return p
+        return PlacePlan(*poses, roll)  # type: ignore[arg-type]
 
     # ---- motion (task steps) -----------------------------------------------------------------------
 
@@ -137,19 +141,22 @@ class Manipulator:
     def pick(self, plan: PickPlan) -> Generator[float, None, Any]:
         """Approach, lower, close, lift. Returns whether the gripper holds something after the lift."""
         g = self.profile.gripper
-        yield from self._move(plan.above, FAST_DEG_PER_S, 0.4, gripper=g.open_pulse, settle=0.1)
+        opening = g.open_pulse if plan.open_pulse is None else plan.open_pulse
+        yield from self._move(plan.above, FAST_DEG_PER_S, 0.4, gripper=opening, settle=0.1)
         yield from self._move(plan.grasp, SLOW_DEG_PER_S, 0.35, settle=0.05)
         yield from self.gripper(CLOSED_PULSE, 0.3, 0.15)
         yield from self._move(plan.lift, SLOW_DEG_PER_S, 0.35, settle=0.05)
         return self.holding()
 
     def place(self, plan: PlacePlan) -> Generator[float, None, None]:
-        """Carry above the place position, lower, open, rise, gripper back to open."""
+        """Carry above the place position at carrying height, lower, open, rise, gripper back to open, and
+        back up to carrying height (the open fingers then pass over every placed block)."""
         g = self.profile.gripper
-        yield from self._move(plan.above, FAST_DEG_PER_S, 0.5, settle=0.1)
+        yield from self._move(plan.transit, FAST_DEG_PER_S, 0.5, settle=0.05)
+        yield from self._move(plan.above, SLOW_DEG_PER_S, 0.2, settle=0.05)
         yield from self._move(plan.release, SLOW_DEG_PER_S, 0.3, settle=0.05)
         yield from self.gripper(g.open_pulse, 0.25, 0.1)
-        yield from self._move(plan.above, SLOW_DEG_PER_S, 0.25, settle=0.0)
+        yield from self._move(plan.transit, SLOW_DEG_PER_S, 0.3, settle=0.0)
 
     def observe(self, settle: float = 0.25) -> Generator[float, None, None]:
         poses = self.profile.poses
