@@ -29,6 +29,13 @@ _PROBE = (
 _chosen: str | None = None
 
 
+def check_renderable() -> None:
+    """Raise a clear error when mujoco was imported before a headless backend could be chosen."""
+    if ensure_gl_backend() == "glfw" and not os.environ.get("DISPLAY"):
+        raise DeviceError("mujoco was imported before armsight.sim chose a headless GL backend and there is no "
+                          "display; set MUJOCO_GL=egl (or osmesa) or import armsight.sim.workcell first")
+
+
 def probe(backend: str, timeout_s: float = 60.0) -> bool:
     """Whether a fresh process can render one tiny frame with this backend."""
     env = dict(os.environ, MUJOCO_GL=backend)
@@ -49,9 +56,10 @@ def ensure_gl_backend() -> str:
     global _chosen
     if _chosen is not None:
         return _chosen
-    if "mujoco" in sys.modules and os.environ.get("MUJOCO_GL"):
-        # mujoco is already imported with a backend; nothing can be changed now.
-        _chosen = os.environ["MUJOCO_GL"]
+    if "mujoco" in sys.modules:
+        # mujoco fixed its GL platform when it was imported; nothing can be changed now. Without MUJOCO_GL
+        # it went for GLFW, which needs a display: rendering will fail then, so say why up front.
+        _chosen = os.environ.get("MUJOCO_GL", "glfw")
         return _chosen
     requested = os.environ.get("MUJOCO_GL")
     order = ([requested] if requested else []) + [c for c in CANDIDATES if c != requested]

@@ -64,13 +64,12 @@ SERVO_RGB = (0.12, 0.12, 0.13)
 CARRIER_HOME = (0.1655, 0.009, 0.015)
 FACE_HOME = (0.33, 0.0, 0.22)
 
-# Lights: a spot key light from the front right plus a weak overhead fill and ambient, so a lit table
-# falls off gently across the work area instead of being uniformly bright.
-KEY_LIGHT_POS = (0.32,-0.30,0.40)
+# Light: one spot key light from the front right plus ambient, so a lit table falls off gently (about
+# 10 %) across the work area instead of being uniformly bright.
+KEY_LIGHT_POS = (0.32, -0.30, 0.40)
 KEY_LIGHT_TARGET = (0.16, 0.01, 0.0)
-KEY_DIFFUSE = 0.66
-FILL_DIFFUSE = 0.12
-AMBIENT = 0.36
+KEY_DIFFUSE = 0.72
+AMBIENT = 0.44  # carried by the key light: every extra light costs the software rasteriser per pixel
 # The overview camera: in front of the arm and to its right, seeing the arm, the work area and the zones.
 OVERVIEW_POS = (0.50, -0.40, 0.42)
 OVERVIEW_TARGET = (0.10, 0.06, 0.06)
@@ -306,17 +305,20 @@ def build_model(profile: RobotProfile = JETARM, placements: list[BlockPlacement]
 
     half_gap = GRIPPER_GAP_OPEN / 2
     servo_actuators = "\n".join(
-        f'    <position name="a_{j.name}" class="servo" joint="{j.name}" ctrlrange="'
+        f'    <intvelocity name="a_{j.name}" class="servo" joint="{j.name}" actrange="'
         f'{_f(np.radians([j.lower_deg - LIMIT_TOLERANCE_DEG, j.upper_deg + LIMIT_TOLERANCE_DEG]))}"/>'
         for j in profile.joints)
     xml = f"""<mujoco model="jetarm_workcell">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="{TIMESTEP}" integrator="implicitfast" cone="elliptic" impratio="20"/>
+  <option timestep="{TIMESTEP}" integrator="implicitfast" cone="elliptic" impratio="20">
+    <!-- blocks at rest sleep, so six of them cost nothing until something touches them -->
+    <flag sleep="enable"/>
+  </option>
   <size memory="8M"/>
   <visual>
     <quality shadowsize="0" offsamples="0"/>
     <global offwidth="{max(1024, (wide_canvas or (0, 0))[0])}" offheight="{max(768, (wide_canvas or (0, 0))[1])}"/>
-    <headlight ambient="{AMBIENT} {AMBIENT} {AMBIENT}" diffuse="0 0 0" specular="0 0 0"/>
+    <headlight active="0" ambient="0 0 0" diffuse="0 0 0" specular="0 0 0"/>
     <map znear="0.01" zfar="20"/>
   </visual>
   <statistic center="0.12 0.05 0.08" extent="0.6"/>
@@ -324,11 +326,11 @@ def build_model(profile: RobotProfile = JETARM, placements: list[BlockPlacement]
     <geom contype="0" conaffinity="0" rgba="{_f(ARM_RGB)} 1"/>
     <default class="servo">
       <joint type="hinge" damping="0.05" armature="0.005"/>
-      <position kp="40" dampratio="1"/>
+      <intvelocity kp="40" dampratio="1"/>
     </default>
     <default class="finger">
       <joint type="slide" range="0 {half_gap + 0.002:.6f}" damping="0.5" armature="0.001"/>
-      <position kp="1200" dampratio="1" forcerange="-{FINGER_FORCE_N} {FINGER_FORCE_N}" ctrlrange="0 {half_gap:.6f}"/>
+      <intvelocity kp="1200" dampratio="1" forcerange="-{FINGER_FORCE_N} {FINGER_FORCE_N}" actrange="0 {half_gap:.6f}"/>
     </default>
     <default class="arm"><geom group="1" contype="0" conaffinity="0" density="600"/></default>
     <default class="gripper"><geom group="2" contype="0" conaffinity="0" rgba="0.1 0.1 0.1 1" density="600"/></default>
@@ -351,9 +353,8 @@ def build_model(profile: RobotProfile = JETARM, placements: list[BlockPlacement]
   </asset>
   <worldbody>
     <light name="key" pos="{_f(KEY_LIGHT_POS)}" dir="{_f(key_dir)}" diffuse="{KEY_DIFFUSE} {KEY_DIFFUSE} {KEY_DIFFUSE}"
+           ambient="{AMBIENT} {AMBIENT} {AMBIENT}"
            specular="0.05 0.05 0.05" cutoff="75" exponent="6" castshadow="false"/>
-    <light name="fill" pos="0 0 1.5" dir="0 0 -1" directional="true"
-           diffuse="{FILL_DIFFUSE} {FILL_DIFFUSE} {FILL_DIFFUSE}" specular="0 0 0" castshadow="false"/>
     {cameras}
     {chr(10).join('    ' + w for w in world).strip()}
     {_arm_xml(profile, wide_canvas)}
@@ -365,8 +366,8 @@ def build_model(profile: RobotProfile = JETARM, placements: list[BlockPlacement]
   </contact>
   <actuator>
 {servo_actuators}
-    <position name="a_finger_left" class="finger" joint="finger_left"/>
-    <position name="a_finger_right" class="finger" joint="finger_right"/>
+    <intvelocity name="a_finger_left" class="finger" joint="finger_left"/>
+    <intvelocity name="a_finger_right" class="finger" joint="finger_right"/>
   </actuator>
 </mujoco>
 """

@@ -5,6 +5,7 @@ A layout is a pure function of its :class:`ScenarioConfig`: same seed, same scen
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -52,8 +53,8 @@ class ScenarioConfig:
     overview_camera: bool = True
 
     def validate(self) -> None:
-        if self.labels is None and not (0 <= self.blocks <= 16):
-            raise ConfigError("blocks must be 0..16", key="blocks", value=self.blocks)
+        if self.labels is None and not (0 <= self.blocks <= 12):
+            raise ConfigError("blocks must be 0..12", key="blocks", value=self.blocks)
         if self.labels is not None:
             for lab in self.labels:
                 if lab not in LABELS:
@@ -91,6 +92,20 @@ def _separated(a: np.ndarray, b: np.ndarray, gap: float) -> bool:
             pa, pb = a @ n, b @ n
             if pa.max() + gap <= pb.min() or pb.max() + gap <= pa.min():
                 return True
+    return False
+
+
+_CIRCUM = BLOCK_SIZE / 2 * math.sqrt(2.0)
+
+
+def _collides(poly: np.ndarray, centre: tuple[float, float],
+              placed: dict[int, tuple[float, float, float, np.ndarray]]) -> bool:
+    for qx, qy, _, qpoly in placed.values():
+        dist = math.hypot(centre[0] - qx, centre[1] - qy)
+        if dist >= 2 * _CIRCUM + MIN_GAP:
+            continue  # far apart whatever the yaws
+        if dist < BLOCK_SIZE + MIN_GAP or not _separated(poly, qpoly, MIN_GAP):
+            return True
     return False
 
 
@@ -143,7 +158,7 @@ def _choose_labels(cfg: ScenarioConfig, rng: np.random.Generator) -> tuple[list[
     return labels, pairs
 
 
-def layout_blocks(cfg: ScenarioConfig, restarts: int = 60, tries_per_block: int = 300) -> list[BlockPlacement]:
+def layout_blocks(cfg: ScenarioConfig, restarts: int = 40, tries_per_block: int = 400) -> list[BlockPlacement]:
     """Random non-overlapping placements fully inside the white work area, seeded by ``cfg.seed``."""
     cfg.validate()
     rng = np.random.default_rng(cfg.seed)
@@ -189,7 +204,7 @@ def _try_layout(labels: list[str], pairs: list[tuple[int, int]], rng: np.random.
             polys = [_square(ux, uy, np.radians(uyaw), half) for _, ux, uy, uyaw in units]
             if not all(_inside_work_area(p) for p in polys):
                 continue
-            if any(not _separated(p, q[3], MIN_GAP) for p in polys for q in placed.values()):
+            if any(_collides(p, (ux, uy), placed) for p, (_, ux, uy, _) in zip(polys, units, strict=True)):
                 continue
             for (idx, ux, uy, uyaw), p in zip(units, polys, strict=True):
                 placed[idx] = (ux, uy, uyaw, p)

@@ -11,7 +11,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from armsight.sim.gl_backend import ensure_gl_backend
+from armsight.sim.gl_backend import check_renderable, ensure_gl_backend
 
 ensure_gl_backend()
 
@@ -162,13 +162,18 @@ class Workcell:
         self._joint_qadr = np.array([m.jnt_qposadr[m.joint(j.name).id] for j in profile.joints])
         self._finger_qadr = np.array([m.jnt_qposadr[m.joint(n).id] for n in ("finger_left", "finger_right")])
         self._servo_ids = (*profile.arm_servo_ids, profile.gripper.servo_id)
-        # Ramps in servo space: joint angles (rad) for 1..5, half the pad gap (m) for the gripper.
+        # Ramps in servo space: joint angles (rad) for 1..5, half the pad gap (m) for the gripper. Each
+        # actuator integrates its control (a velocity) into its reference, so a linear ramp is a constant
+        # control between two step counts, and whole stretches of physics run in one mj_step call.
         n = len(self._servo_ids)
-        self._r_start = np.zeros(n)
         self._r_goal = np.zeros(n)
-        self._r_t0 = np.zeros(n)
-        self._r_dur = np.full(n, 1e-9)
-        self._ramp_end = 0.0
+        self._r_vel = np.zeros(n)
+        self._r_end = np.zeros(n, dtype=np.int64)  # step count at which the ramp is done
+        self._r_active = np.zeros(n, dtype=bool)
+        self._act_adr = [int(m.actuator_actadr[m.actuator(f"a_{j.name}").id]) for j in profile.joints]
+        self._finger_act_adr = [int(m.actuator_actadr[m.actuator(f"a_{f}").id])
+                                for f in ("finger_left", "finger_right")]
+        m.actuator_actearly[:] = 1  # forces follow this step's reference, not the last one's
         self._wrist_cam_id = m.camera("wrist").id
         self._tool_site = m.site("tool_site").id
         self._block_bodies = [m.body(p.name).id for p in self.placements]
@@ -215,27 +220,38 @@ class Workcell:
         """Step the physics ``seconds`` of simulated time (rounded to whole steps)."""
         if seconds < 0:
             raise ConfigError("cannot advance by a negative time", key="seconds", value=seconds)
-        n = int(round(seconds / self._dt))
+        stop_at = self._steps + int(round(seconds / self._dt))
         m, d = self.model, self.data
-        while n > 0:
-            t = self.now()
-            if t >= self._ramp_end:
-                # No servo is ramping: the references are constant, so step in one call.
-                self._apply_ctrl(t)
-                mujoco.mj_step(m, d, nstep=n)
-                self._steps += n
-                break
-            self._apply_ctrl(t + self._dt)
-            mujoco.mj_step(m, d)
-            self._steps += 1
-            n -= 1
+        while self._steps < stop_at:
+            active = self._r_active
+            next_event = int(self._r_end[active].min()) if active.any() else stop_at
+            k = min(stop_at, next_event) - self._steps
+            if k > 0:
+                self._set_velocities()
+                mujoco.mj_step(m, d, nstep=k)
+                self._steps += k
+            done = active & (self._r_end <= self._steps)
+            if done.any():
+                self._r_active &= ~done
+                self._set_references(np.where(done, self._r_goal, self._references()))
+        self._set_velocities()
 
-    def _apply_ctrl(self, t: float) -> None:
-        s = np.clip((t - self._r_t0) / self._r_dur, 0.0, 1.0)
-        ref = self._r_start + (self._r_goal - self._r_start) * s
+    def _references(self) -> np.ndarray:
+        act = self.data.act
+        return np.array([*(act[a] for a in self._act_adr), act[self._finger_act_adr[0]]])
+
+    def _set_references(self, values: np.ndarray) -> None:
+        act = self.data.act
+        for a, v in zip(self._act_adr, values[:5], strict=True):
+            act[a] = v
+        for a in self._finger_act_adr:
+            act[a] = values[5]
+
+    def _set_velocities(self) -> None:
+        v = np.where(self._r_active, self._r_vel, 0.0)
         ctrl = self.data.ctrl
-        ctrl[:5] = ref[:5]
-        ctrl[5] = ctrl[6] = ref[5]
+        ctrl[:5] = v[:5]
+        ctrl[5] = ctrl[6] = v[5]
 
     # ---- servos ----------------------------------------------------------------------------------------
     def _servo_value(self, servo_id: int, pulse: float) -> float:
@@ -257,8 +273,8 @@ class Workcell:
 
     def _start_move(self, duration_s: float, targets: Sequence[tuple[int, int]]) -> None:
         duration = float(np.clip(duration_s, MIN_DURATION_S, MAX_DURATION_S))
-        now = self.now()
         cur = self._current_values()
+        refs = self._references()
         max_speed = self.profile.max_speed_deg_per_s
         for servo_id, pulse in targets:
             i = self._index(servo_id)
@@ -266,22 +282,23 @@ class Workcell:
             goal = self._servo_value(servo_id, pulse)
             if i == 5:
                 # The gripper servo turns as far as its pulses say, whatever the fingers then do.
-                cur_pulse = mdl.gripper_pulse(2 * cur[i])
-                turn_deg = abs(pulse - cur_pulse) * DEG_PER_PULSE
+                turn_deg = abs(pulse - mdl.gripper_pulse(2 * cur[i])) * DEG_PER_PULSE
             else:
                 turn_deg = abs(math.degrees(goal - cur[i]))
-            self._r_start[i] = cur[i]
+            steps = max(1, int(round(max(duration, turn_deg / max_speed) / self._dt)))
+            # The ramp starts from where the servo is, not from where it was told to be.
+            refs[i] = cur[i]
             self._r_goal[i] = goal
-            self._r_t0[i] = now
-            self._r_dur[i] = max(duration, turn_deg / max_speed, 1e-9)
-        self._ramp_end = float(np.max(self._r_t0 + self._r_dur))
+            self._r_vel[i] = (goal - cur[i]) / (steps * self._dt)
+            self._r_end[i] = self._steps + steps
+            self._r_active[i] = True
+        self._set_references(refs)
+        self._set_velocities()
 
     def _stop_servos(self) -> None:
-        cur = self._current_values()
-        self._r_start[:] = cur
-        self._r_goal[:] = cur
-        self._r_dur[:] = 1e-9
-        self._ramp_end = self.now()
+        self._r_active[:] = False
+        self._set_references(self._current_values())
+        self._set_velocities()
 
     def _read_pulses(self, servo_ids: Sequence[int]) -> dict[int, int]:
         cur = self._current_values()
@@ -310,12 +327,10 @@ class Workcell:
         d.qpos[self._joint_qadr] = vals
         d.qpos[self._finger_qadr] = min(half_gap, mdl.GRIPPER_GAP_OPEN / 2)
         d.qvel[:] = 0.0
-        goal = np.array([*vals, half_gap])
-        self._r_start[:] = goal
-        self._r_goal[:] = goal
-        self._r_dur[:] = 1e-9
-        self._ramp_end = self.now()
-        self._apply_ctrl(self.now())
+        self._r_active[:] = False
+        self._r_goal[:] = [*vals, half_gap]
+        self._set_references(self._r_goal.copy())
+        self._set_velocities()
         mujoco.mj_forward(self.model, d)
         if settle_s > 0:
             self.advance(settle_s)
@@ -345,10 +360,13 @@ class Workcell:
         T[:3, 3] = self.data.site_xpos[self._tool_site]
         return T
 
-    def _renderer(self, name: str, width: int, height: int) -> mujoco.Renderer:
+    def _renderer(self, name: str, width: int, height: int, skybox: bool = False) -> mujoco.Renderer:
         r = self._renderers.get(name)
         if r is None:
+            check_renderable()
             r = mujoco.Renderer(self.model, height=height, width=width)
+            # The wrist camera never sees the sky, and drawing it costs a third of a frame.
+            r.scene.flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = int(skybox)
             self._renderers[name] = r
         return r
 
@@ -404,7 +422,7 @@ class Workcell:
         if not self.scenario.overview_camera:
             raise ConfigError("this scenario has no overview camera", key="overview_camera", value=False)
         self._sync()
-        r = self._renderer(f"overview{width}x{height}", width, height)
+        r = self._renderer(f"overview{width}x{height}", width, height, skybox=True)
         r.update_scene(self.data, camera="overview")
         return cv2.cvtColor(r.render(), cv2.COLOR_RGB2BGR)
 

@@ -1,0 +1,108 @@
+"""physics steps/s, render time, real-time factor with the camera
+
+Single-threaded on purpose (one core, the software rasteriser on one thread): the figure is what one
+simulated run costs, whatever else the machine does. ``realtime_factor_with_camera`` is simulated seconds
+per wall second while the arm moves between the course's poses and the wrist camera renders a frame every
+1/30 s of simulated time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--seconds", type=float, default=10.0, help="simulated seconds of the camera run")
+    parser.add_argument("--seed", type=int, default=0, help="scene seed")
+    parser.add_argument("--json", action="store_true", help="print the figures as JSON")
+
+
+def _one_core() -> None:
+    # Before any GL context exists: llvmpipe reads its thread count once.
+    os.environ["LP_NUM_THREADS"] = "1"
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ[var] = "1"
+    if hasattr(os, "sched_setaffinity"):
+        cpus = sorted(os.sched_getaffinity(0))
+        os.sched_setaffinity(0, {cpus[-1]})
+
+
+def _wave(cell, k: int) -> None:
+    """The k-th move of a loop between the observation, home and a reach to the side."""
+    poses = [cell.profile.poses.observation, cell.profile.poses.home, (650, 480, 260, 90, 400)]
+    grip = [200, 540, 200]
+    p = poses[k % len(poses)]
+    cell.bus.move(0.8, [(i + 1, v) for i, v in enumerate(p)] + [(10, grip[k % len(grip)])])
+
+
+def run(seconds: float = 10.0, seed: int = 0) -> dict:
+    import numpy as np
+
+    from armsight.sim.gl_backend import ensure_gl_backend
+    from armsight.sim.scenario import ScenarioConfig
+    from armsight.sim.workcell import FRAME_RATE, Workcell
+
+    backend = ensure_gl_backend()
+    cell = Workcell(ScenarioConfig(seed=seed, blocks=6, calibration_tag=True))
+    try:
+        cell.render_wrist()  # the first frame builds the GL context
+        # Physics alone, with the arm ramping (the per-step path).
+        steps = 0
+        t0 = time.perf_counter()
+        for k in range(6):
+            _wave(cell, k)
+            cell.advance(1.0)
+            steps += int(round(1.0 / cell.model.opt.timestep))
+        physics_steps_per_s = steps / (time.perf_counter() - t0)
+
+        # Rendering alone.
+        ms = []
+        for _ in range(60):
+            cell.advance(1.0 / FRAME_RATE)
+            t = time.perf_counter()
+            cell.render_wrist()
+            ms.append((time.perf_counter() - t) * 1000.0)
+
+        # Both: the camera at 30 frames per simulated second while the arm keeps moving.
+        frames = int(round(seconds * FRAME_RATE))
+        sim0 = cell.now()
+        t0 = time.perf_counter()
+        cpu0 = time.process_time()
+        next_move = cell.now()
+        k = 0
+        for _ in range(frames):
+            if cell.now() >= next_move:
+                _wave(cell, k)
+                k += 1
+                next_move = cell.now() + 1.0
+            cell.clock.sleep(1.0 / FRAME_RATE)
+            cell.wrist_camera.read()
+        wall = time.perf_counter() - t0
+        cpu = time.process_time() - cpu0
+        sim = cell.now() - sim0
+    finally:
+        cell.close()
+    return {
+        "physics_steps_per_s": round(physics_steps_per_s, 1),
+        "render_ms_median": round(float(np.median(ms)), 3),
+        "realtime_factor_with_camera": round(sim / wall, 3),
+        "realtime_factor_cpu_time": round(sim / cpu, 3) if cpu > 0 else None,
+        "frames": frames,
+        "sim_seconds": round(sim, 3),
+        "gl_backend": backend,
+        "threads": 1,
+    }
+
+
+def main(args: argparse.Namespace) -> int:
+    _one_core()
+    result = run(args.seconds, args.seed)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        for k, v in result.items():
+            print(f"{k}: {v}")
+    return 0
