@@ -1,0 +1,79 @@
+"""move the real arm with one bus-servo move frame, then read the positions back.
+
+``armsight robot move --robot board:/dev/rrc --pulses 500,520,210,50,500 --gripper 200 --duration 1.5``
+reads the servos' positions, sends one move frame for servos 1..5 (and the gripper's 10 with ``--gripper``),
+waits for the move to end, reads the positions back and prints start, target, position and difference. A
+servo that does not answer is named. Pulses outside a joint's limits are refused before anything moves.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import time
+
+from armsight.errors import ConfigError
+from armsight.robot.profile import DEG_PER_PULSE, JETARM, PULSE_MAX, PULSE_MIN
+
+TOLERANCE = 10  # pulses; a bus servo settles within a few
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--robot", required=True, metavar="board:PORT", help="the controller board, board:/dev/rrc")
+    parser.add_argument("--pulses", required=True, metavar="P1,P2,P3,P4,P5", help="pulses of servos 1..5")
+    parser.add_argument("--gripper", type=int, default=None, metavar="G", help="gripper pulse (200 open, 700 shut)")
+    parser.add_argument("--duration", type=float, required=True, metavar="S",
+                        help="seconds the move takes (the board takes 0.02..30)")
+    parser.add_argument("--timeout", type=float, default=0.2, help="seconds to wait for each reply (default 0.2)")
+    parser.add_argument("--settle", type=float, default=0.3,
+                        help="seconds to wait after the move before reading back (default 0.3)")
+
+
+def parse_targets(pulses: str, gripper: int | None) -> list[tuple[int, int]]:
+    try:
+        values = [int(s) for s in pulses.split(",")]
+    except ValueError:
+        raise ConfigError("expected five integers P1,P2,P3,P4,P5", key="--pulses", value=pulses) from None
+    if len(values) != len(JETARM.joints):
+        raise ConfigError("expected five integers P1,P2,P3,P4,P5", key="--pulses", value=pulses)
+    targets = []
+    for j, p in zip(JETARM.joints, values, strict=True):
+        if not PULSE_MIN <= p <= PULSE_MAX or not j.within_limits(j.angle_deg(p)):
+            lo, hi = sorted((float(j.pulse(j.lower_deg)), float(j.pulse(j.upper_deg))))
+            lo, hi = max(PULSE_MIN, round(lo)), min(PULSE_MAX, round(hi))
+            raise ConfigError(f"servo {j.servo_id} ({j.description}) takes pulses {lo}..{hi}", key="--pulses",
+                              value=p)
+        targets.append((j.servo_id, p))
+    if gripper is not None:
+        if not PULSE_MIN <= gripper <= PULSE_MAX:
+            raise ConfigError(f"the gripper takes pulses {PULSE_MIN}..{PULSE_MAX}", key="--gripper", value=gripper)
+        targets.append((JETARM.gripper.servo_id, gripper))
+    return targets
+
+
+def main(args: argparse.Namespace) -> int:
+    logging.basicConfig(level=logging.WARNING, format="armsight: %(message)s")
+    from armsight.devices.board import DURATION_MAX_S, DURATION_MIN_S, open_board
+
+    targets = parse_targets(args.pulses, args.gripper)
+    ids = [sid for sid, _ in targets]
+    top_speed = JETARM.max_speed_deg_per_s / DEG_PER_PULSE  # pulses per second
+    with open_board(args.robot, read_timeout_s=args.timeout, retries=1) as bus:
+        start = bus.read_positions(ids)  # every servo answers before anything moves
+        bus.move(args.duration, targets)
+        # The servos take the duration, or longer when that would beat their top speed.
+        longest = max(abs(target - start[sid]) for sid, target in targets) / top_speed
+        time.sleep(max(min(max(args.duration, DURATION_MIN_S), DURATION_MAX_S), longest) + max(0.0, args.settle))
+        got = bus.read_positions(ids)
+    print(f"{'servo':>5} {'from':>6} {'target':>7} {'read':>6} {'diff':>5}")
+    off = []
+    for sid, target in targets:
+        diff = got[sid] - target
+        print(f"{sid:>5} {start[sid]:>6} {target:>7} {got[sid]:>6} {diff:>+5}")
+        if abs(diff) > TOLERANCE:
+            off.append(sid)
+    if off:
+        print(f"servo(s) {', '.join(map(str, off))} did not reach the target (more than {TOLERANCE} pulses off): "
+              "blocked, too heavy a load, or a low supply (try armsight robot doctor)")
+        return 1
+    return 0

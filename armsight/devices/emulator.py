@@ -1,0 +1,397 @@
+"""A fake controller board on a pseudo-terminal, to test the driver (and try the tools) without the arm.
+
+The emulator opens a pty pair (:func:`os.openpty`): it holds the master side and the driver opens the slave
+path (``/dev/pts/N``) as if it were ``/dev/rrc``. It decodes the protocol with the same
+:class:`~armsight.devices.protocol.FrameDecoder`, moves virtual servos along linear ramps (from where a servo
+is to its target over the move's duration, no faster than the profile's top speed: the simulator's model),
+answers reads, records beeps and blinks, sends a battery report now and then, and can inject faults into its
+replies: dropped, corrupted, late, or preceded by garbage (:class:`Faults`). A header whose frame stops
+arriving (the line goes quiet for :data:`IDLE_FLUSH_S`) is taken for noise and the bytes after it are decoded.
+
+In tests it runs in a thread::
+
+    with BoardEmulator() as emu:
+        bus = BoardServoBus(emu.port)
+
+From a shell, ``python -m armsight.devices.emulator`` prints its port and serves until Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import argparse
+import heapq
+import logging
+import os
+import random
+import select
+import sys
+import threading
+import time
+import tty
+from collections import deque
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+
+from armsight.devices.protocol import (
+    BROADCAST_ID,
+    BatteryReport,
+    Buzzer,
+    Command,
+    FrameDecoder,
+    Led,
+    Packet,
+    ProtocolError,
+    ServoMove,
+    ServoRead,
+    ServoReply,
+    ServoSaveOffset,
+    ServoSetAngleLimit,
+    ServoSetOffset,
+    ServoStop,
+    ServoTorque,
+    ServoWriteId,
+    Sub,
+    decode_command,
+)
+from armsight.robot.profile import DEG_PER_PULSE, JETARM, RobotProfile
+
+log = logging.getLogger(__name__)
+
+STATUS_NO_ANSWER = -1  # what the board reports when the addressed servo did not answer it
+IDLE_FLUSH_S = 0.02  # a frame's bytes come back to back; this long a silence inside one means it was noise
+
+
+@dataclass
+class VirtualServo:
+    """One bus servo: a linear ramp from where it was to the target over the move's duration."""
+
+    servo_id: int
+    position: float = 500.0  # where the current ramp started
+    voltage_mv: int = 11_800
+    temperature_c: int = 32
+    offset: int = 0
+    saved_offset: int = 0
+    angle_limits: tuple[int, int] = (0, 1000)
+    torque: bool = True
+    target: float = 500.0
+    t0: float = 0.0
+    duration_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        self.target = self.position
+
+    def position_at(self, t: float) -> float:
+        if self.duration_s <= 0 or t >= self.t0 + self.duration_s:
+            return self.target
+        u = max(0.0, (t - self.t0) / self.duration_s)
+        return self.position + (self.target - self.position) * u
+
+    def move(self, target: int, duration_s: float, t: float, max_speed_pulse_per_s: float | None = None) -> None:
+        lo, hi = self.angle_limits
+        self.position = self.position_at(t)
+        self.target = float(min(max(target, lo), hi))
+        if max_speed_pulse_per_s:  # as in the simulator: a short duration cannot beat the servo's top speed
+            duration_s = max(duration_s, abs(self.target - self.position) / max_speed_pulse_per_s)
+        self.t0, self.duration_s = t, duration_s
+        self.torque = True  # a move powers the motor again
+
+    def hold(self, t: float) -> None:
+        """Stop where it is now (stop command, torque off)."""
+        self.position = self.target = self.position_at(t)
+        self.duration_s = 0.0
+
+
+@dataclass
+class Faults:
+    """Faults injected into the board's replies. Counters (``*_next``) apply to the next N replies; rates
+    are probabilities per reply (seeded). ``silent_ids``: servos whose reads get no reply at all."""
+
+    drop_next: int = 0
+    corrupt_next: int = 0
+    delay_s: float = 0.0
+    drop_rate: float = 0.0
+    corrupt_rate: float = 0.0
+    garbage_rate: float = 0.0  # probability of a burst of random bytes before a reply
+    silent_ids: set[int] = field(default_factory=set)
+
+
+class BoardEmulator:
+    """The virtual board. ``servo_ids``: the servos on its bus (default: the profile's arm and gripper), at
+    ``positions`` (default 500, the gripper at its power-up 700). ``clock`` drives the servo ramps (tests
+    pass a manual one); replies are timed on the wall clock. Reads of a servo that is not on the bus are
+    answered with status -1, as the board does when a servo stays silent.
+
+    For tests: :attr:`servos` (set voltages, temperatures, positions), :attr:`faults`, and what arrived in
+    :attr:`commands`, :attr:`beeps`, :attr:`blinks`."""
+
+    def __init__(self, servo_ids: Iterable[int] | None = None, *,
+                 positions: dict[int, int] | None = None, clock: Callable[[], float] = time.monotonic,
+                 battery_mv: int = 12_100, battery_period_s: float | None = 1.0, seed: int = 0,
+                 profile: RobotProfile = JETARM) -> None:
+        self.clock = clock
+        self.max_speed_pulse_per_s = profile.max_speed_deg_per_s / DEG_PER_PULSE
+        positions = positions or {}
+        default = {profile.gripper.servo_id: profile.gripper.full_closed_pulse}  # its power-up value
+        self.servos: dict[int, VirtualServo] = {}
+        for sid in profile.all_servo_ids if servo_ids is None else servo_ids:
+            self.servos[sid] = VirtualServo(sid, position=float(positions.get(sid, default.get(sid, 500))))
+        self.faults = Faults()
+        self.battery_mv = battery_mv
+        self.battery_period_s = battery_period_s
+        self.beeps: list[Buzzer] = []
+        self.blinks: list[Led] = []
+        self.commands: deque[Command] = deque(maxlen=10_000)
+        self.received = 0  # commands handled (moves, reads, ...), a cheap counter for benches
+        self.bad_commands = 0  # frames with a valid checksum whose contents made no sense
+        self.replies_sent = 0
+        self.replies_dropped = 0
+        self.decoder = FrameDecoder()
+        self._rng = random.Random(seed)
+        self._lock = threading.RLock()
+        self._outbox: list[tuple[float, int, bytes]] = []  # (due, seq, bytes), a heap
+        self._seq = 0
+        self._thread: threading.Thread | None = None
+        self._stop = threading.Event()
+        self._wake_r, self._wake_w = os.pipe()
+        self._master, self._slave = os.openpty()
+        tty.setraw(self._slave)  # no echo, no line editing: the bytes go through as they are
+        os.set_blocking(self._master, False)
+        self.port = os.ttyname(self._slave)
+        self._next_battery = time.monotonic()
+
+    # --- lifecycle --------------------------------------------------------------------------------
+
+    def start(self) -> BoardEmulator:
+        if self._thread is None:
+            self._thread = threading.Thread(target=self.serve_forever, name="board-emulator", daemon=True)
+            self._thread.start()
+        return self
+
+    def close(self) -> None:
+        if self._stop.is_set():
+            return
+        self._stop.set()
+        os.write(self._wake_w, b"x")
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+            self._thread = None
+        for fd in (self._master, self._slave, self._wake_r, self._wake_w):
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+
+    def __enter__(self) -> BoardEmulator:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # --- state, for tests -------------------------------------------------------------------------
+
+    def position(self, servo_id: int) -> float:
+        with self._lock:
+            return self.servos[servo_id].position_at(self.clock())
+
+    # --- the loop ---------------------------------------------------------------------------------
+
+    def serve_forever(self) -> None:
+        try:
+            self._loop()
+        finally:
+            self._drain()  # what was written before close() still counts (a stop sent on exit)
+
+    def _drain(self) -> None:
+        try:
+            while select.select([self._master], [], [], 0.0)[0]:
+                data = os.read(self._master, 65536)
+                if not data:
+                    break
+                self._handle_bytes(data)
+        except (OSError, ValueError):
+            pass
+
+    def _handle_bytes(self, data: bytes) -> None:
+        self._handle_packets(self.decoder.feed(data))
+
+    def _handle_packets(self, packets: list[Packet]) -> None:
+        for packet in packets:
+            try:
+                command = decode_command(packet)
+            except ProtocolError as exc:
+                self.bad_commands += 1
+                log.debug("emulator: ignoring %s", exc)
+                continue
+            self.handle(command)
+
+    def _loop(self) -> None:
+        last_rx = time.monotonic()
+        while not self._stop.is_set():
+            now = time.monotonic()
+            self._send_due(now)
+            if self.battery_period_s and now >= self._next_battery:
+                self._next_battery = now + self.battery_period_s
+                self._write(BatteryReport(self.battery_mv).encode())
+            if self.decoder.pending and now - last_rx >= IDLE_FLUSH_S:
+                # The line went quiet in the middle of a "frame": its header was noise. Look past it.
+                self._handle_packets(self.decoder.flush())
+            waits = [0.05]
+            if self.battery_period_s:
+                waits.append(self._next_battery - now)
+            if self._outbox:
+                waits.append(self._outbox[0][0] - now)
+            if self.decoder.pending:
+                waits.append(last_rx + IDLE_FLUSH_S - now)
+            try:
+                ready, _, _ = select.select([self._master, self._wake_r], [], [], max(0.0, min(waits)))
+            except (OSError, ValueError):
+                return
+            if self._master not in ready:
+                continue
+            try:
+                data = os.read(self._master, 65536)
+            except BlockingIOError:
+                continue
+            except OSError:  # EIO: nobody holds the slave open (cannot happen while we hold it)
+                time.sleep(0.01)
+                continue
+            last_rx = time.monotonic()
+            self._handle_bytes(data)
+
+    def handle(self, command: Command) -> None:
+        """Apply one command to the virtual board (queueing its reply, if it has one)."""
+        with self._lock:
+            self.received += 1
+            self.commands.append(command)
+            t = self.clock()
+            if isinstance(command, ServoMove):
+                for sid, pos in command.positions:
+                    if sid in self.servos:
+                        self.servos[sid].move(pos, command.duration_ms / 1000.0, t, self.max_speed_pulse_per_s)
+            elif isinstance(command, ServoStop):
+                for sid in command.servo_ids:
+                    if sid in self.servos:
+                        self.servos[sid].hold(t)
+            elif isinstance(command, ServoRead):
+                self._answer(command, t)
+            elif isinstance(command, ServoTorque):
+                s = self.servos.get(command.servo_id)
+                if s is not None:
+                    if not command.on:
+                        s.hold(t)
+                    s.torque = command.on
+            elif isinstance(command, ServoWriteId):
+                old = self._resolve(command.servo_id)
+                if old is not None and command.new_id not in self.servos:
+                    s = self.servos.pop(old)
+                    s.servo_id = command.new_id
+                    self.servos[command.new_id] = s
+            elif isinstance(command, ServoSetOffset):
+                if command.servo_id in self.servos:
+                    self.servos[command.servo_id].offset = max(-125, min(125, command.offset))
+            elif isinstance(command, ServoSaveOffset):
+                if command.servo_id in self.servos:
+                    s = self.servos[command.servo_id]
+                    s.saved_offset = s.offset
+            elif isinstance(command, ServoSetAngleLimit):
+                if command.servo_id in self.servos and command.low < command.high:
+                    self.servos[command.servo_id].angle_limits = (command.low, command.high)
+            elif isinstance(command, Buzzer):
+                self.beeps.append(command)
+            elif isinstance(command, Led):
+                self.blinks.append(command)
+
+    def _resolve(self, servo_id: int) -> int | None:
+        if servo_id == BROADCAST_ID:
+            return next(iter(self.servos)) if len(self.servos) == 1 else None
+        return servo_id if servo_id in self.servos else None
+
+    def _answer(self, read: ServoRead, t: float) -> None:
+        if read.servo_id in self.faults.silent_ids:
+            return
+        sid = self._resolve(read.servo_id)
+        if sid is None:
+            zero: int | tuple[int, int] = (0, 0) if read.sub == Sub.READ_ANGLE_LIMIT else 0
+            self._reply(ServoReply(read.servo_id, read.sub, STATUS_NO_ANSWER, zero).encode())
+            return
+        s = self.servos[sid]
+        value: int | tuple[int, int]
+        if read.sub == Sub.READ_POSITION:
+            value = int(round(s.position_at(t)))
+        elif read.sub == Sub.READ_VOLTAGE:
+            value = s.voltage_mv
+        elif read.sub == Sub.READ_TEMPERATURE:
+            value = s.temperature_c
+        elif read.sub == Sub.READ_ID:
+            value = sid
+        elif read.sub == Sub.READ_OFFSET:
+            value = s.offset
+        else:
+            value = s.angle_limits
+        self._reply(ServoReply(read.servo_id, read.sub, 0, value).encode())
+
+    def _reply(self, frame: bytes) -> None:
+        f, rng = self.faults, self._rng
+        if f.drop_next > 0 or (f.drop_rate and rng.random() < f.drop_rate):
+            f.drop_next = max(0, f.drop_next - 1)
+            self.replies_dropped += 1
+            return
+        if f.corrupt_next > 0 or (f.corrupt_rate and rng.random() < f.corrupt_rate):
+            f.corrupt_next = max(0, f.corrupt_next - 1)
+            b = bytearray(frame)
+            i = rng.randrange(2, len(b))  # leave the header, spoil the body or the checksum
+            b[i] ^= 1 << rng.randrange(8)
+            frame = bytes(b)
+        if f.garbage_rate and rng.random() < f.garbage_rate:
+            frame = bytes(rng.choice((0xAA, 0x55, rng.randrange(256))) for _ in range(rng.randrange(1, 12))) + frame
+        self._seq += 1
+        heapq.heappush(self._outbox, (time.monotonic() + f.delay_s, self._seq, frame))
+        if f.delay_s <= 0:
+            self._send_due(time.monotonic())
+
+    def _send_due(self, now: float) -> None:
+        with self._lock:
+            while self._outbox and self._outbox[0][0] <= now:
+                _, _, frame = heapq.heappop(self._outbox)
+                self._write(frame)
+                self.replies_sent += 1
+
+    def _write(self, data: bytes) -> None:
+        try:
+            n = os.write(self._master, data)
+        except (BlockingIOError, OSError):
+            n = 0
+        if n < len(data):  # nobody reads and the line is full: the rest is lost, as on a UART
+            log.debug("emulator: %d reply bytes lost (nobody reading)", len(data) - n)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m armsight.devices.emulator",
+        description="A fake JetArm controller board on a pseudo-terminal; prints its port, serves until Ctrl-C.")
+    parser.add_argument("--servos", default=",".join(map(str, JETARM.all_servo_ids)),
+                        help="servo ids on the bus (default: %(default)s)")
+    parser.add_argument("--drop-rate", type=float, default=0.0, help="probability of dropping a reply")
+    parser.add_argument("--corrupt-rate", type=float, default=0.0, help="probability of corrupting a reply")
+    parser.add_argument("--delay", type=float, default=0.0, help="seconds every reply is late")
+    args = parser.parse_args(argv)
+    try:
+        ids = [int(s) for s in args.servos.split(",") if s.strip()]
+    except ValueError:
+        parser.error(f"--servos: expected comma-separated integers, got {args.servos!r}")
+    emu = BoardEmulator(ids)
+    emu.faults.drop_rate, emu.faults.corrupt_rate, emu.faults.delay_s = args.drop_rate, args.corrupt_rate, args.delay
+    print(emu.port, flush=True)
+    print(f"board emulator on {emu.port} (servos {', '.join(map(str, ids))}); try:\n"
+          f"  armsight robot doctor --robot board:{emu.port}\nCtrl-C to stop.", file=sys.stderr, flush=True)
+    try:
+        emu.serve_forever()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        emu.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

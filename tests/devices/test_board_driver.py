@@ -1,0 +1,240 @@
+"""The board driver against the board emulator, over a pseudo-terminal."""
+
+import logging
+import os
+import signal
+import time
+
+import pytest
+
+from armsight.devices.board import BoardServoBus, ServoNoAnswer, open_board
+from armsight.devices.emulator import BoardEmulator
+from armsight.devices.protocol import Buzzer, ServoMove, ServoStop
+from armsight.errors import ConfigError, DeviceError
+from armsight.robot.servo_bus import ServoBus
+
+
+class ManualClock:
+    def __init__(self) -> None:
+        self.t = 100.0
+
+    def __call__(self) -> float:
+        return self.t
+
+
+def wait_until(pred, timeout=2.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if pred():
+            return True
+        time.sleep(0.005)
+    return pred()
+
+
+@pytest.fixture
+def emu():
+    with BoardEmulator(battery_period_s=None) as e:
+        yield e
+
+
+@pytest.fixture
+def bus(emu):
+    with BoardServoBus(emu.port, read_timeout_s=0.05, retries=1, handle_sigint=False) as b:
+        yield b
+
+
+def test_it_is_a_servo_bus(bus):
+    assert isinstance(bus, ServoBus)
+
+
+def test_a_move_ramps_over_its_duration_and_reads_back():
+    clock = ManualClock()
+    with BoardEmulator(clock=clock, battery_period_s=None) as emu, \
+            BoardServoBus(emu.port, read_timeout_s=0.2, handle_sigint=False) as bus:
+        assert bus.read_positions([1, 2]) == {1: 500, 2: 500}
+        bus.move(2.0, [(1, 900), (2, 100)])
+        assert bus.read_positions([1, 2]) == {1: 500, 2: 500}  # answered after the move was applied
+        seen = []
+        for dt in (0.5, 0.5, 0.5, 0.5, 0.5):
+            clock.t += dt
+            seen.append(bus.read_positions([1, 2]))
+        expected = [(600, 400), (700, 300), (800, 200), (900, 100), (900, 100)]
+        for got, (p1, p2) in zip(seen, expected, strict=True):
+            assert abs(got[1] - p1) <= 2 and abs(got[2] - p2) <= 2
+
+
+def test_a_real_time_ramp_moves_steadily_and_arrives(emu, bus):
+    bus.move(0.25, [(1, 800)])
+    t0 = time.monotonic()
+    trace = []
+    while time.monotonic() - t0 < 0.4:
+        trace.append(bus.read_position(1))
+        time.sleep(0.02)
+    assert trace == sorted(trace)
+    assert any(520 < p < 780 for p in trace)  # seen on the way, not only at the ends
+    assert abs(trace[-1] - 800) <= 2
+
+
+def test_the_vendor_clamps_apply_and_are_logged(emu, bus, caplog):
+    with caplog.at_level(logging.WARNING, logger="armsight.devices.board"):
+        bus.move(45.0, [(1, 1500), (2, -20), (3, 400)])
+        bus.move(0.001, [(3, 410)])
+    bus.read_position(3)  # the emulator has handled both moves
+    moves = [c for c in emu.commands if isinstance(c, ServoMove)]
+    assert moves == [ServoMove(30_000, ((1, 1000), (2, 0), (3, 400))), ServoMove(20, ((3, 410),))]
+    text = caplog.text
+    assert "move duration 45.000 s clamped to 30.00 s" in text
+    assert "servo 1: pulse 1500 clamped to 1000" in text
+    assert "servo 2: pulse -20 clamped to 0" in text
+    assert "move duration 0.001 s clamped to 0.02 s" in text
+    assert "servo 3" not in text
+
+
+def test_no_clamp_no_warning(emu, bus, caplog):
+    with caplog.at_level(logging.WARNING, logger="armsight.devices.board"):
+        bus.move(1.0, [(1, 0), (2, 1000)])
+        bus.move(0.02, [(1, 10)])
+        bus.move(30.0, [(1, 10)])
+    assert caplog.text == ""
+
+
+def test_bad_move_input_is_refused(bus):
+    with pytest.raises(ConfigError, match="finite"):
+        bus.move(float("nan"), [(1, 500)])
+    with pytest.raises(ConfigError, match="pulse of servo 1 must be a number"):
+        bus.move(1.0, [(1, "x")])
+
+
+def test_a_dropped_reply_times_out_with_a_clear_error_and_the_next_read_works(emu):
+    with BoardServoBus(emu.port, read_timeout_s=0.05, retries=0, handle_sigint=False) as bus:
+        emu.faults.drop_next = 1
+        t0 = time.monotonic()
+        with pytest.raises(ServoNoAnswer, match=r"servo 3 did not answer a position read .*: no answer within "
+                                                r"50 ms \(1 try\)") as info:
+            bus.read_position(3)
+        assert time.monotonic() - t0 >= 0.05
+        assert info.value.servo_id == 3 and isinstance(info.value, DeviceError)
+        assert bus.read_position(3) == 500
+        assert bus.stats.timeouts == 1
+
+
+def test_retries_ride_over_dropped_and_corrupted_replies(emu, bus):
+    emu.faults.drop_next = 1
+    assert bus.read_position(2) == 500
+    emu.faults.corrupt_next = 1
+    assert bus.read_position(2) == 500
+    assert bus.stats.retries == 2
+    assert bus.decoder.stats.crc_errors == 1
+
+
+def test_a_slow_reply_within_the_timeout_is_fine_and_a_late_one_is_set_aside(emu):
+    with BoardServoBus(emu.port, read_timeout_s=0.1, retries=0, handle_sigint=False) as bus:
+        emu.faults.delay_s = 0.03
+        assert bus.read_position(1) == 500
+        emu.faults.delay_s = 0.2
+        with pytest.raises(ServoNoAnswer):
+            bus.read_position(1)
+        emu.faults.delay_s = 0.0
+        time.sleep(0.25)  # the late reply arrives meanwhile
+        assert bus.read_voltage(1) == 11.8
+        assert bus.stats.stale_replies == 1
+
+
+def test_garbage_before_replies_does_not_lose_them(emu):
+    emu.faults.garbage_rate = 1.0
+    with BoardServoBus(emu.port, read_timeout_s=0.03, retries=2, handle_sigint=False) as bus:
+        assert [bus.read_position(1) for _ in range(40)] == [500] * 40
+
+
+def test_a_servo_missing_from_the_bus_is_named(bus):
+    with pytest.raises(ServoNoAnswer, match="servo 7 did not answer a temperature read .*status -1"):
+        bus.read_temperature(7)
+
+
+def test_voltage_temperature_battery_and_beep():
+    with BoardEmulator(battery_period_s=0.02) as emu, \
+            BoardServoBus(emu.port, read_timeout_s=0.05, handle_sigint=False) as bus:
+        emu.servos[10].voltage_mv = 7400
+        emu.servos[4].temperature_c = 71
+        assert bus.read_voltage(10) == pytest.approx(7.4)
+        assert bus.read_temperature(4) == 71
+        bus.beep()
+        assert wait_until(lambda: len(emu.beeps) == 1)
+        assert emu.beeps == [Buzzer(1900, 50, 10, 1)]
+        assert wait_until(lambda: (bus.read_position(1), bus.battery_mv)[1] == 12_100)
+
+
+def test_torque_offset_limits_and_id(emu, bus):
+    bus.move(1.0, [(5, 900)])
+    time.sleep(0.1)
+    bus.set_torque(5, False)
+    p = bus.read_position(5)
+    time.sleep(0.1)
+    assert bus.read_position(5) == p < 900  # limp: stopped where it was
+    bus.set_offset(2, -12)
+    assert bus.read_offset(2) == -12
+    bus.save_offset(2)
+    bus.set_angle_limits(1, 200, 800)
+    assert bus.read_angle_limits(1) == (200, 800)
+    bus.move(0.02, [(1, 950)])  # 300 pulses: the servo's top speed (1250 pulses/s) makes it 0.24 s
+    time.sleep(0.1)
+    assert 550 < bus.read_position(1) < 800
+    time.sleep(0.2)
+    assert bus.read_position(1) == 800  # held at the limit
+
+
+def test_write_and_read_id_of_a_lone_servo():
+    with BoardEmulator([1], battery_period_s=None) as emu, \
+            BoardServoBus(emu.port, servo_ids=[1], read_timeout_s=0.05, handle_sigint=False) as bus:
+        assert bus.read_id() == 1
+        bus.write_id(254, 6)
+        assert bus.read_id() == 6
+        assert bus.read_position(6) == 500
+
+
+def test_leaving_the_with_block_stops_the_servos(emu):
+    with BoardServoBus(emu.port, handle_sigint=False) as bus:
+        bus.move(1.0, [(1, 900)])
+        time.sleep(0.15)
+    assert wait_until(lambda: any(isinstance(c, ServoStop) for c in emu.commands))
+    p = emu.position(1)
+    time.sleep(0.1)
+    assert emu.position(1) == p and 500 < p < 900
+    assert bus.closed
+    with pytest.raises(DeviceError, match="closed"):
+        bus.move(1.0, [(1, 500)])
+    bus.close()  # twice is fine
+
+
+def test_ctrl_c_stops_the_servos(emu):
+    before = signal.getsignal(signal.SIGINT)
+    bus = BoardServoBus(emu.port, read_timeout_s=0.05)
+    try:
+        assert signal.getsignal(signal.SIGINT) == bus._on_sigint
+        bus.move(1.0, [(1, 900), (2, 100)])
+        time.sleep(0.15)
+        with pytest.raises(KeyboardInterrupt):
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(2.0)  # the handler runs here and raises
+        assert wait_until(lambda: any(isinstance(c, ServoStop) for c in emu.commands))
+        stopped = bus.read_positions([1, 2])
+        time.sleep(0.1)
+        assert bus.read_positions([1, 2]) == stopped
+        assert 500 < stopped[1] < 900 and 100 < stopped[2] < 500
+    finally:
+        bus.close()
+    assert signal.getsignal(signal.SIGINT) == before
+
+
+def test_a_missing_port_is_one_clear_error():
+    with pytest.raises(DeviceError, match="controller board not found: no serial port /dev/nonexistent-rrc") as info:
+        BoardServoBus("/dev/nonexistent-rrc")
+    assert "\n" not in str(info.value)
+    with pytest.raises(ConfigError, match="give the board's serial port"):
+        open_board("board:")
+
+
+def test_open_board_parses_the_spec(emu):
+    with open_board(f"board:{emu.port}", handle_sigint=False) as bus:
+        assert bus.port == emu.port
+        assert bus.read_position(1) == 500
