@@ -6,7 +6,6 @@ import cv2
 import numpy as np
 import pytest
 
-from armsight.config.camera_info_file import write_camera_info_file
 from armsight.devices.cameras import (
     ImageFolderSource,
     ImageSource,
@@ -16,7 +15,7 @@ from armsight.devices.cameras import (
     parse_camera_spec,
 )
 from armsight.errors import ConfigError, DeviceError
-from armsight.vision.frame import CameraInfo, CameraSource
+from armsight.vision.frame import CameraSource
 
 
 class Ticks:
@@ -87,7 +86,12 @@ def test_a_video_file_then_the_end(tmp_path):
 def test_camera_info_from_a_yaml_and_scaled_when_the_size_differs(tmp_path, caplog):
     K = np.array([[521.889, 0, 339.687], [0, 525.090, 240.343], [0, 0, 1]])
     D = np.array([-0.471447, 0.179323, 0.005322, -0.008937, 0.0])
-    info_path = write_camera_info_file(tmp_path / "usb_cam.yaml", CameraInfo(640, 480, K, D), camera_name="usb_cam")
+    info_path = tmp_path / "usb_cam.yaml"  # as ROS camera_calibration writes it
+    info_path.write_text(
+        "image_width: 640\nimage_height: 480\ncamera_name: usb_cam\n"
+        f"camera_matrix:\n  rows: 3\n  cols: 3\n  data: {K.reshape(-1).tolist()}\n"
+        "distortion_model: plumb_bob\n"
+        f"distortion_coefficients:\n  rows: 1\n  cols: 5\n  data: {D.tolist()}\n")
     big, small = tmp_path / "big.png", tmp_path / "small.png"
     cv2.imwrite(str(big), _image(640, 480, 1))
     cv2.imwrite(str(small), _image(320, 240, 1))
