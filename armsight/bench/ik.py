@@ -12,8 +12,9 @@ from the same link lengths and limits, position only, started from the home pose
 The two are timed alternately, target by target, so that both see the same machine load.
 
 Round trip: forward kinematics of our answer against the target; on the unrounded solution
-(``roundtrip_max_err_mm``) and on the integer pulses the bus receives (``..._int_pulses``, bounded by the
-0.24 degree pulse step, not by the IK).
+(``roundtrip_max_err_mm``) and on the integer pulses the bus receives (``..._int_pulses``: the floor/ceil
+choice closest to the target; ``..._plain_rounding``: nearest integers). Those are bounded by the 0.24 degree
+pulse step, not by the IK.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ import warnings
 import numpy as np
 
 from armsight.robot.kinematics import fk_position_pitch
-from armsight.robot.pose_target import set_pose_target
+from armsight.robot.pose_target import round_pulses, set_pose_target
 from armsight.robot.profile import JETARM, RobotProfile
 
 REQUESTED_PITCH = 80.0
@@ -140,7 +141,7 @@ def run(n_targets: int = 1000, seed: int = 0, repeat: int = 5, with_ikpy: bool =
     ours_us, ikpy_us = [], []
     ours_ok = np.zeros(len(targets), dtype=bool)
     ikpy_err = np.full(len(targets), np.inf)
-    err_exact, err_int, found_pitch = [], [], []
+    err_exact, err_int, err_nearest, found_pitch = [], [], [], []
     for i, target in enumerate(targets):
         tgt = target.tolist()
         times = []
@@ -155,6 +156,9 @@ def run(n_targets: int = 1000, seed: int = 0, repeat: int = 5, with_ikpy: bool =
             p_int, _ = fk_position_pitch(profile.angles_deg(res.pulses), profile)
             err_exact.append(float(np.linalg.norm(p_exact - target)) * 1e3)
             err_int.append(float(np.linalg.norm(p_int - target)) * 1e3)
+            p_near, _ = fk_position_pitch(profile.angles_deg(round_pulses(np.array(res.pulses_exact), profile)),
+                                          profile)
+            err_nearest.append(float(np.linalg.norm(p_near - target)) * 1e3)
             found_pitch.append(res.pitch_deg)
         if chain is not None:
             e, t = _ikpy_errors_mm(chain, target[None, :], init)
@@ -169,6 +173,7 @@ def run(n_targets: int = 1000, seed: int = 0, repeat: int = 5, with_ikpy: bool =
         "roundtrip_max_err_mm": float(f"{max(err_exact):.3g}") if err_exact else None,
         "roundtrip_max_err_mm_int_pulses": round(max(err_int), 3) if err_int else None,
         "roundtrip_median_err_mm_int_pulses": round(float(np.median(err_int)), 3) if err_int else None,
+        "roundtrip_max_err_mm_int_pulses_plain_rounding": round(max(err_nearest), 3) if err_nearest else None,
         "ours_solved": int(ours_ok.sum()),
         "requested_pitch_deg": REQUESTED_PITCH,
         "pitch_range_deg": list(PITCH_RANGE),

@@ -19,7 +19,7 @@ import numpy as np
 
 from armsight.errors import ConfigError
 from armsight.robot.ik import arm_constants, ik_batch
-from armsight.robot.profile import JETARM, RobotProfile
+from armsight.robot.profile import JETARM, PULSE_CENTRE, RobotProfile
 
 REASON_OUT_OF_REACH = "out of reach"
 REASON_BELOW_TABLE = "below the table"
@@ -125,12 +125,59 @@ def round_pulses(pulses_exact: np.ndarray, profile: RobotProfile = JETARM) -> np
     return arm_constants(profile).round_pulses(pulses_exact)
 
 
+def integer_pulses_nearest_fk(pulses_exact, target, profile: RobotProfile = JETARM) -> tuple[int, ...]:
+    """The integer pulses (servos 1..5) whose tool point lies closest to ``target``: the base and the roll
+    rounded to nearest, and the floor/ceil choice of shoulder, elbow and wrist whose tool point is closest in
+    the arm's plane.
+
+    Plain rounding leaves up to ~1.6 mm at the tool (half a 0.24 degree pulse on every joint, adding up
+    along the arm); choosing the roundings that cancel in the plane leaves about half of that. The base's
+    half pulse moves the tool sideways, which the others cannot undo, so nearest is already its best. The
+    choices stay inside the servo range and the joint limits. Plain floats: eight planar FKs cost less so
+    than one numpy call per step.
+    """
+    c = arm_constants(profile)
+    L = profile.links
+    e = [float(v) for v in pulses_exact]
+    x, y, z = (float(v) for v in target)
+
+    def clip(i: int, v: int) -> int:
+        return min(max(v, c.int_lo_t[i]), c.int_hi_t[i])
+
+    def angle(i: int, p: int) -> float:
+        return math.radians((p - PULSE_CENTRE) / c.scale_t[i] + c.offset_t[i])
+
+    p1, p5 = clip(0, round(e[0])), clip(4, round(e[4]))
+    t1 = angle(0, p1)
+    r_t = x * math.cos(t1) + y * math.sin(t1)  # the target in the plane the rounded base yaw turns to
+    z_t = z - L.base_height
+    L1, L2, Lt = L.link1, L.link2, L.tool_length
+    best, best_d = (p1, clip(1, round(e[1])), clip(2, round(e[2])), clip(3, round(e[3])), p5), math.inf
+    for p2 in {clip(1, math.floor(e[1])), clip(1, math.floor(e[1]) + 1)}:
+        a2 = -angle(1, p2)
+        for p3 in {clip(2, math.floor(e[2])), clip(2, math.floor(e[2]) + 1)}:
+            a3 = a2 - angle(2, p3)
+            for p4 in {clip(3, math.floor(e[3])), clip(3, math.floor(e[3]) + 1)}:
+                ee = a3 - angle(3, p4) - 0.5 * math.pi
+                dr = L1 * math.cos(a2) + L2 * math.cos(a3) + Lt * math.cos(ee) - r_t
+                dz = L1 * math.sin(a2) + L2 * math.sin(a3) + Lt * math.sin(ee) - z_t
+                d = dr * dr + dz * dz
+                if d < best_d:
+                    best, best_d = (p1, p2, p3, p4, p5), d
+    return best
+
+
 def set_pose_target(position, pitch: float, pitch_range: tuple[float, float] | list[float], resolution: float,
                     current_pulses, roll: float = 0.0, profile: RobotProfile = JETARM,
-                    table_z: float = TABLE_Z) -> PoseTargetResult:
+                    table_z: float = TABLE_Z, fk_rounding: bool = True) -> PoseTargetResult:
     """Pulses for servos 1..5 that put the tool point at ``position`` (metres, world frame) at the first pitch
     of the search that has a solution, closest to ``current_pulses``; or unreachable with the reason
-    ("below the table", "out of reach", "joint limit")."""
+    ("below the table", "out of reach", "joint limit").
+
+    The chosen solution is exact (``angles_deg``, ``pulses_exact``); the integer ``pulses`` are the floor/ceil
+    choice whose tool point is closest to the target (:func:`integer_pulses_nearest_fk`), or the nearest
+    integers with ``fk_rounding=False``.
+    """
     p = _check_position(position)
     current = _check_pulses(current_pulses, profile)
     pitches = search_pitches(pitch, pitch_range, resolution)
@@ -158,7 +205,7 @@ def set_pose_target(position, pitch: float, pitch_range: tuple[float, float] | l
         cost = sum(abs(e - c) for e, c in zip(exact, current, strict=True))
         if cost < best_cost:
             best, best_exact, best_cost = sol, exact, cost
-    ints = consts.round_pulses_of(best_exact)
+    ints = integer_pulses_nearest_fk(best_exact, p, profile) if fk_rounding else consts.round_pulses_of(best_exact)
     return PoseTargetResult(
         reachable=True,
         pulses=tuple(ints),

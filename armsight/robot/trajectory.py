@@ -29,6 +29,7 @@ from armsight.robot.pose_target import (
     REASON_JOINT_LIMIT,
     REASON_OUT_OF_REACH,
     TABLE_Z,
+    integer_pulses_nearest_fk,
     set_pose_target,
 )
 from armsight.robot.profile import JETARM, PULSE_MAX, PULSE_MIN, RobotProfile
@@ -241,8 +242,11 @@ def plan_cartesian(current_pulses, target_position, target_pitch_deg: float, dur
     times = tau * duration_s
     limit = profile.max_speed_deg_per_s if max_joint_speed_deg_s is None else max_joint_speed_deg_s
     _check_speed(times, exact, limit, profile)
-    ints = arm_constants(profile).round_pulses(exact)
+    # integer pulses as the pose-target service sends them: the rounding whose tool point is closest
+    ints = np.empty((n + 1, 5), dtype=int)
     ints[0] = np.rint(start).astype(int)
+    for k in range(1, n + 1):
+        ints[k] = integer_pulses_nearest_fk(exact[k], positions[k], profile)
     return Plan(times_s=times, pulses_exact=exact, pulses=ints, positions=positions, pitches_deg=pitches,
                 gripper=gripper)
 

@@ -79,7 +79,9 @@ def test_result_hits_the_target_exactly_before_rounding_and_within_rounding_afte
     exact = forward_kinematics_pulses(res.pulses_exact)
     assert np.linalg.norm(exact.position - target) < 1e-9 and exact.pitch_deg == pytest.approx(80)
     rounded = forward_kinematics_pulses(res.pulses)
-    assert np.linalg.norm(rounded.position - target) < 3e-3  # half a pulse per joint
+    assert np.linalg.norm(rounded.position - target) < 1e-3  # the best floor/ceil choice of the pulses
+    plain = set_pose_target(target, 80, (-90, 90), 1, HOME, fk_rounding=False)
+    assert plain.pulses == tuple(round_pulses(np.array(res.pulses_exact)).tolist())
 
 
 def test_named_poses_come_back_unchanged():
@@ -122,6 +124,10 @@ def test_round_trip_on_random_reachable_targets(angles, current):
         return
     fk = forward_kinematics_pulses(res.pulses_exact)
     assert np.linalg.norm(fk.position - pos) < 1e-7  # 0.1 micrometre; the requirement is 0.1 mm
+    # the integer pulses sent: never further from the target than plain rounding, and within a millimetre
+    err_int = np.linalg.norm(forward_kinematics_pulses(res.pulses).position - pos)
+    err_nearest = np.linalg.norm(forward_kinematics_pulses(round_pulses(np.array(res.pulses_exact))).position - pos)
+    assert err_int <= err_nearest + 1e-12 and err_int < 1e-3
     lo, hi = integer_pulse_bounds()
     assert all(lo[i] <= p <= hi[i] for i, p in enumerate(res.pulses))
     assert JETARM.within_limits(JETARM.angles_deg(res.pulses))
