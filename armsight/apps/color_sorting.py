@@ -20,7 +20,6 @@ import math
 from collections import deque
 from collections.abc import Generator
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import cv2
@@ -29,7 +28,7 @@ import numpy as np
 from armsight.apps import flags
 from armsight.apps.base import App, AppContext, AppSpec
 from armsight.apps.pick_place import BLOCK_SIZE, NARROW_OPEN_PULSE, Manipulator, PickPlan, PlacePlan
-from armsight.apps.table_view import LABELS, MAPPINGS, TableConfig, TableView, read_table_config
+from armsight.apps.table_view import LABELS, TableConfig, TableView, add_table_arguments, table_config
 from armsight.errors import ConfigError, UnreachableError
 from armsight.graph import Graph
 from armsight.graph import names as N
@@ -68,6 +67,7 @@ class Settings:
     finish_when_done: bool = True
     idle_timeout: float = 1.5  # seconds at the observation pose with nothing to sort: done
     max_attempts: int = MAX_ATTEMPTS
+    max_blocks: int | None = None  # stop after this many blocks (positioning_clamp: one)
 
 
 def add_arguments(parser: Any) -> None:
@@ -75,11 +75,7 @@ def add_arguments(parser: Any) -> None:
                         help="labels to sort, comma-separated (default: all six)")
     parser.add_argument("--place", action="append", default=[], metavar="LABEL=X,Y,Z",
                         help="override a label's place position (block centre, metres); repeatable")
-    flags.add_lab_config(parser)
-    parser.add_argument("--transform", type=Path, default=None, help="transform.yaml (default: the shipped one)")
-    parser.add_argument("--calibration", type=Path, default=None, help="calibration.yaml")
-    parser.add_argument("--mapping", default="transform", choices=MAPPINGS,
-                        help="camera pose from transform.yaml (default) or from the arm's kinematics")
+    add_table_arguments(parser)
     parser.add_argument("--stable-frames", type=int, default=STABLE_FRAMES)
     parser.add_argument("--heartbeat-timeout", type=float, default=HEARTBEAT_TIMEOUT)
 
@@ -121,9 +117,7 @@ def settings(args: argparse.Namespace) -> Settings:
         places[label] = flags.floats(xyz, 3, "--place")  # type: ignore[assignment]
     if args.stable_frames < 1:
         raise ConfigError("must be at least 1", key="--stable-frames", value=args.stable_frames)
-    table = read_table_config(flags.config_file(args, "--lab-config", "lab_config.yaml"),
-                              flags.config_file(args, "--transform", "transform.yaml"),
-                              flags.config_file(args, "--calibration", "calibration.yaml"), args.mapping)
+    table = table_config(args)
     for t in targets:
         if t in ("red", "green", "blue"):
             table.lab.get(t)
@@ -157,9 +151,10 @@ class Track:
 
 class ColorSorting(App):
     video_window = "result_image"
+    node_name = "color_sorting"
 
     def __init__(self, graph: Graph, ctx: AppContext, s: Settings) -> None:
-        super().__init__(graph, ctx, "color_sorting")
+        super().__init__(graph, ctx, self.node_name)
         self.s = s
         self.arm = Manipulator(self)
         self.targets: tuple[str, ...] = s.targets
@@ -391,7 +386,11 @@ class ColorSorting(App):
             track, grasp = self.candidate
             self.candidate = None
             yield from self._handle(track.last, grasp)
+            self.tracks = {}  # seen before the arm moved: stale
             yield from self.arm.observe()
+            if self.s.max_blocks is not None and len(self.results) >= self.s.max_blocks:
+                self._finish_sorting()
+                return
 
     def _handle(self, o: Any, grasp: Grasp) -> Generator[Any, None, None]:
         spot = self._spot(o)

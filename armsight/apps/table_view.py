@@ -133,3 +133,21 @@ class TableView:
                 position=(float(top[0]), float(top[1]), float(top[2]) - BLOCK_TOP_HEIGHT / 2),
                 yaw_deg=yaw))
         return out
+
+
+def add_table_arguments(parser: Any) -> None:
+    """The configuration flags of the table-top apps."""
+    parser.add_argument("--lab-config", type=Path, default=None,
+                        help="lab_config.yaml (default: --config-dir's, else the vendor's defaults)")
+    parser.add_argument("--transform", type=Path, default=None, help="transform.yaml (default: the shipped one)")
+    parser.add_argument("--calibration", type=Path, default=None, help="calibration.yaml")
+    parser.add_argument("--mapping", default="transform", choices=MAPPINGS,
+                        help="camera pose from transform.yaml (default) or from the arm's kinematics")
+
+
+def table_config(args: Any) -> TableConfig:
+    from armsight.apps.flags import config_file
+
+    return read_table_config(config_file(args, "--lab-config", "lab_config.yaml"),
+                             config_file(args, "--transform", "transform.yaml"),
+                             config_file(args, "--calibration", "calibration.yaml"), args.mapping)

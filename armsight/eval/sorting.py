@@ -1,0 +1,147 @@
+"""colour sorting success over simulated scenes: armsight eval sorting --seeds 20 --json
+
+Each scene holds 6 colour blocks (two of each colour) and 3 tag blocks at seeded random positions and
+yaws, some pairs touching. ``color_sorting`` runs on it as ``armsight run color_sorting`` would, then the
+simulator's ground truth is read:
+
+- a block is placed correctly when it ends resting (still after another half second, on the table or on
+  another block) inside the 4 x 4 cm square around its label's place position;
+- knocked_out counts blocks that are neither placed correctly nor still inside the work area;
+- sim_seconds_per_block is the simulated time from one block's placement to the next (from the start for
+  the first); the median is over every placed block of every scene;
+- deterministic: seed 0 run twice gives identical results (every final block pose and every app event).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from armsight.apps import load_app
+from armsight.apps.color_sorting import PLACE_POSITIONS
+from armsight.bringup.launch import RunOptions, run_app
+from armsight.bringup.world import WorldOptions, open_world
+
+LABELS_9 = ["red", "red", "green", "green", "blue", "blue", "tag1", "tag2", "tag3"]
+PLACE_HALF = 0.02  # the 4 x 4 cm square around a place position
+WORK_AREA_CENTRE = (0.1655, 0.009)
+WORK_AREA_HALF = (0.065, 0.0835)
+BLOCK = 0.03
+REST_CHECK_S = 0.5
+REST_MOVE_M = 0.001
+REST_Z_TOL = 0.004
+SCENE_DURATION = 150.0
+
+
+@dataclass
+class SceneResult:
+    seed: int
+    blocks: int
+    placed_correctly: int
+    knocked_out: int
+    per_block_seconds: list[float]
+    sim_seconds: float
+    final: list[tuple[str, tuple[float, ...], float]]
+    events: list[dict[str, Any]]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--seeds", type=int, default=20, help="number of scenes (seeds 0..N-1)")
+    parser.add_argument("--first-seed", type=int, default=0)
+    parser.add_argument("--touching-pairs", type=int, default=2, help="touching pairs per scene")
+    parser.add_argument("--duration", type=float, default=SCENE_DURATION, help="simulated seconds per scene")
+    parser.add_argument("--json", action="store_true")
+
+
+def _app_settings() -> Any:
+    from armsight.cli.run import _common
+
+    spec = load_app("color_sorting")
+    parser = argparse.ArgumentParser()
+    _common(parser)
+    spec.add_arguments(parser)
+    return spec, spec.settings(parser.parse_args([]))
+
+
+def run_scene(seed: int, touching_pairs: int, duration: float, spec: Any = None, settings: Any = None
+              ) -> SceneResult:
+    from armsight.sim.scenario import ScenarioConfig
+
+    if spec is None:
+        spec, settings = _app_settings()
+    scenario = ScenarioConfig(seed=seed, labels=list(LABELS_9), touching_pairs=touching_pairs)
+    world = open_world(WorldOptions(robot="sim", seed=seed, scenario=scenario))
+    try:
+        res = run_app(spec, settings, world, RunOptions(duration=duration, quiet=True))
+        cell = world.sim
+        before = cell.ground_truth().blocks
+        cell.advance(REST_CHECK_S)
+        after = cell.ground_truth().blocks
+    finally:
+        world.close()
+    correct = knocked = 0
+    final = []
+    for b0, b1 in zip(before, after, strict=True):
+        p = np.asarray(b1.position, dtype=float)
+        final.append((b1.label, tuple(round(float(v), 6) for v in p), round(float(b1.yaw_deg), 4)))
+        px, py, pz = PLACE_POSITIONS[b1.label]
+        level = (p[2] - pz) / BLOCK
+        resting = (np.linalg.norm(p - np.asarray(b0.position)) < REST_MOVE_M
+                   and abs(level - round(level)) * BLOCK < REST_Z_TOL and round(level) >= 0)
+        if resting and abs(p[0] - px) <= PLACE_HALF and abs(p[1] - py) <= PLACE_HALF:
+            correct += 1
+        elif not (abs(p[0] - WORK_AREA_CENTRE[0]) <= WORK_AREA_HALF[0]
+                  and abs(p[1] - WORK_AREA_CENTRE[1]) <= WORK_AREA_HALF[1]):
+            knocked += 1
+    events = res.summary.get("results", [])
+    per_block = []
+    last = 0.0
+    for e in events:
+        if e["result"] == "placed":
+            per_block.append(round(e["t"] - last, 3))
+        last = e["t"]
+    return SceneResult(seed, len(after), correct, knocked, per_block, res.sim_seconds, final, events)
+
+
+def evaluate(seeds: int, first_seed: int = 0, touching_pairs: int = 2, duration: float = SCENE_DURATION,
+             progress: Any = None) -> dict[str, Any]:
+    spec, settings = _app_settings()
+    scenes = []
+    for seed in range(first_seed, first_seed + seeds):
+        r = run_scene(seed, touching_pairs, duration, spec, settings)
+        scenes.append(r)
+        if progress is not None:
+            progress(r)
+    again = run_scene(first_seed, touching_pairs, duration, spec, settings)
+    blocks = sum(s.blocks for s in scenes)
+    placed = sum(s.placed_correctly for s in scenes)
+    per_block = [t for s in scenes for t in s.per_block_seconds]
+    return {
+        "scenes": len(scenes),
+        "blocks": blocks,
+        "placed_correctly": placed,
+        "success_rate": round(placed / blocks, 4) if blocks else 0.0,
+        "sim_seconds_per_block_median": round(statistics.median(per_block), 3) if per_block else None,
+        "knocked_out": sum(s.knocked_out for s in scenes),
+        "deterministic": again.final == scenes[0].final and again.events == scenes[0].events,
+    }
+
+
+def main(args: argparse.Namespace) -> int:
+    def progress(r: SceneResult) -> None:
+        print(f"seed {r.seed}: {r.placed_correctly}/{r.blocks} placed correctly, {r.knocked_out} knocked out, "
+              f"{r.sim_seconds:.1f} s simulated", file=sys.stderr, flush=True)
+
+    out = evaluate(args.seeds, args.first_seed, args.touching_pairs, args.duration, progress)
+    if args.json:
+        print(json.dumps(out))
+    else:
+        for k, v in out.items():
+            print(f"{k}: {v}")
+    return 0
