@@ -69,7 +69,7 @@ FACE_HOME = (0.33, 0.0, 0.22)
 KEY_LIGHT_POS = (0.32, -0.30, 0.40)
 KEY_LIGHT_TARGET = (0.16, 0.01, 0.0)
 KEY_DIFFUSE = 0.72
-AMBIENT = 0.44  # carried by the key light: every extra light costs the software rasteriser per pixel
+AMBIENT = 0.44  # the headlight's, which lights everything alike (a spot's ambient stops at its cone)
 # The overview camera: in front of the arm and to its right, seeing the arm, the work area and the zones.
 OVERVIEW_POS = (0.50, -0.40, 0.42)
 OVERVIEW_TARGET = (0.10, 0.06, 0.06)
@@ -241,13 +241,15 @@ def build_model(profile: RobotProfile = JETARM, placements: list[BlockPlacement]
     if moving_target == "face":
         assets["face.png"] = png_bytes(face_image())
         textures.append('<texture name="tex_face" type="2d" file="face.png"/>')
-        textures.append('<material name="mat_face" texture="tex_face" specular="0" shininess="0"/>')
+        textures.append('<material name="mat_face" texture="tex_face" specular="0" shininess="0" emission="0.55"/>')
 
     cx, cy, _ = WORK_AREA_CENTRE
     ax, ay = WORK_AREA_SIZE
     bw = BORDER_WIDTH
     top = 0.0  # table top
     world = [
+        # A far wall, so a camera looking forward sees a room rather than black.
+        '<geom name="backdrop" class="decal" type="box" size="0.01 1.2 0.8" pos="0.95 0 0.6" rgba="0.78 0.8 0.82 1"/>',
         '<geom name="table" type="box" size="0.45 0.45 0.02" pos="0.1 0.05 -0.02" '
         f'rgba="{_f(TABLE_RGB)} 1" friction="0.8 0.005 0.0001" contype="1" conaffinity="1"/>',
         # The sheet: a black rectangle with the white work area on it (visual only, paper-thin).
@@ -318,7 +320,7 @@ def build_model(profile: RobotProfile = JETARM, placements: list[BlockPlacement]
   <visual>
     <quality shadowsize="0" offsamples="0"/>
     <global offwidth="{max(1024, (wide_canvas or (0, 0))[0])}" offheight="{max(768, (wide_canvas or (0, 0))[1])}"/>
-    <headlight active="0" ambient="0 0 0" diffuse="0 0 0" specular="0 0 0"/>
+    <headlight ambient="{AMBIENT} {AMBIENT} {AMBIENT}" diffuse="0 0 0" specular="0 0 0"/>
     <map znear="0.01" zfar="20"/>
   </visual>
   <statistic center="0.12 0.05 0.08" extent="0.6"/>
@@ -353,7 +355,6 @@ def build_model(profile: RobotProfile = JETARM, placements: list[BlockPlacement]
   </asset>
   <worldbody>
     <light name="key" pos="{_f(KEY_LIGHT_POS)}" dir="{_f(key_dir)}" diffuse="{KEY_DIFFUSE} {KEY_DIFFUSE} {KEY_DIFFUSE}"
-           ambient="{AMBIENT} {AMBIENT} {AMBIENT}"
            specular="0.05 0.05 0.05" cutoff="75" exponent="6" castshadow="false"/>
     {cameras}
     {chr(10).join('    ' + w for w in world).strip()}
