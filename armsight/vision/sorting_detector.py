@@ -90,6 +90,11 @@ class SortingDetector:
 
     def set_camera(self, camera: CameraModel) -> None:
         """Recompute the work-area region and the top-face plane (once per arm pose, not per frame)."""
+        old = self.camera
+        if old is not None and old.image_size == camera.image_size and np.array_equal(old.K, camera.K) and \
+                np.array_equal(old.T_world_cam, camera.T_world_cam) and \
+                np.array_equal(_d(old.D), _d(camera.D)):
+            return  # the same camera at the same pose: nothing to redo
         self.camera = camera
         self.roi = work_area_roi(camera.K, camera.T_world_cam, camera.image_size, camera.D,
                                  block_height=self.config.block_size, margin_px=self.config.roi_margin_px)
@@ -151,6 +156,10 @@ class SortingDetector:
                 res.append(Detection(name, (b.center[0] + ox, b.center[1] + oy), b.yaw_deg, b.corners + (ox, oy),
                                      b.area, split=len(blobs) > 1))
         return res
+
+
+def _d(D: np.ndarray | None) -> np.ndarray:
+    return np.zeros(5) if D is None else np.asarray(D, dtype=float).ravel()
 
 
 def _diag(corners: np.ndarray) -> tuple[float, float]:

@@ -36,6 +36,7 @@ class PlaneView:
     H_plane_img: np.ndarray  # its inverse
     ground: np.ndarray  # (2,) the camera centre's foot on the table, world x y
     cam_height: float  # camera centre's z
+    _distorted: bool = False
 
     @staticmethod
     def make(K: np.ndarray, T_world_cam: np.ndarray, height: float, D: np.ndarray | None = None) -> PlaneView:
@@ -45,11 +46,12 @@ class PlaneView:
         tcw = -Rcw @ T[:3, 3]
         H = K @ np.column_stack([Rcw[:, 0], Rcw[:, 1], Rcw[:, 2] * height + tcw])
         D = np.zeros(5) if D is None else np.asarray(D, dtype=float).ravel()
-        return PlaneView(K, D, T, float(height), H, np.linalg.inv(H), T[:2, 3].copy(), float(T[2, 3]))
+        return PlaneView(K, D, T, float(height), H, np.linalg.inv(H), T[:2, 3].copy(), float(T[2, 3]),
+                         bool(np.any(D != 0)))
 
     @property
     def distorted(self) -> bool:
-        return bool(np.any(self.D != 0))
+        return self._distorted
 
     def undistort(self, px: np.ndarray) -> np.ndarray:
         px = np.asarray(px, dtype=np.float64).reshape(-1, 2)
@@ -126,6 +128,7 @@ class _RectModel:
     """Support functions of a centred rectangle (half extents A, B) at every grid angle, precomputed."""
 
     def __init__(self, A: float, B: float, period_deg: float, step_deg: float) -> None:
+        self.A, self.B = A, B
         self.thetas = np.radians(np.arange(-period_deg / 2, period_deg / 2, step_deg))
         d = _PHI[None, :] - self.thetas[:, None]
         self.M = A * np.abs(np.cos(d)) + B * np.abs(np.sin(d))  # (G, N)
@@ -134,29 +137,51 @@ class _RectModel:
         self.P = _U.T * (2.0 / N_DIRECTIONS)  # (2, N)
         self.MP = self.M @ self.P.T  # (G, 2)
 
-    def fit(self, h: np.ndarray) -> tuple[np.ndarray, float, float]:
-        """Centre, angle (radians) and RMS misfit of the best rectangle for support values h (N,)."""
+    def fit(self, h: np.ndarray, around: int | None = None, half_window: int = 3
+            ) -> tuple[np.ndarray, float, float, int]:
+        """Centre, angle (radians), RMS misfit and grid index of the best rectangle for support values h (N,).
+
+        With ``around`` only the grid angles within ``half_window`` steps of that index are tried.
+        """
+        G = len(self.thetas)
+        if around is None:
+            # coarse pass over every 4th grid angle, then the fine grid around its best
+            coarse = np.arange(0, G, 4)
+            ch = self.P @ h
+            c = ch[None, :] - self.MP[coarse]
+            res = h[None, :] - self.M[coarse] - c @ _U.T
+            k = int(np.argmin(np.einsum("gn,gn->g", res, res)))
+            return self.fit(h, around=int(coarse[k]), half_window=4)
+        rows = (around + np.arange(-half_window, half_window + 1)) % G
+        M = self.M[rows]
+        MP = self.MP[rows]
         ch = self.P @ h  # centre if the model were zero
-        c = ch[None, :] - self.MP  # (G, 2) best centre per angle
-        res = h[None, :] - self.M - c @ _U.T
+        c = ch[None, :] - MP  # best centre per angle
+        res = h[None, :] - M - c @ _U.T
         sse = np.einsum("gn,gn->g", res, res)
-        G = len(sse)
-        i = int(np.argmin(sse))
-        y0, y1, y2 = sse[(i - 1) % G], sse[i], sse[(i + 1) % G]
+        k = int(np.argmin(sse))
+        n = len(sse)
+        if (k == 0 or k == n - 1) and half_window < 12:
+            # the best angle sits on the window's edge: move the window there
+            return self.fit(h, around=int(rows[k]), half_window=half_window + 2)
+        y0, y1, y2 = sse[(k - 1) % n], sse[k], sse[(k + 1) % n]
         den = y0 - 2 * y1 + y2
         t = 0.5 * (y0 - y2) / den if den > 0 else 0.0
         t = float(np.clip(t, -0.5, 0.5))
         # Linear interpolation of the centre between the neighbouring grid angles.
-        j = (i + 1) % G if t > 0 else (i - 1) % G
-        cc = c[i] + abs(t) * (c[j] - c[i])
-        return cc, float(self.thetas[i] + t * self.step), float(np.sqrt(max(y1, 0.0) / N_DIRECTIONS))
+        j = (k + 1) % n if t > 0 else (k - 1) % n
+        cc = c[k] + abs(t) * (c[j] - c[k])
+        i = int(rows[k])
+        return cc, float(self.thetas[i] + t * self.step), float(np.sqrt(max(y1, 0.0) / N_DIRECTIONS)), i
 
 
 class TopFaceFitter:
     """Fits top faces of ``side``-metre cubes to blob outlines: one block, or two touching face to face."""
 
     def __init__(self, side: float = 0.03, pair_gap: float = 0.0, step_deg: float = 0.5,
-                 edge_bias_px: float = 0.5) -> None:
+                 edge_bias_px: float = 0.5, sides: str = "interval") -> None:
+        # sides: "in_mask" (side faces fully in the mask), "out_of_mask" (only top faces), "interval" (either)
+        self.sides = sides
         self.side = side
         self.pair_gap = pair_gap
         self.edge_bias_px = edge_bias_px
@@ -170,16 +195,39 @@ class TopFaceFitter:
         hull = cv2.convexHull(pts).reshape(-1, 2)
         xy = view.to_plane(hull)
         mpp = view.metres_per_px(xy.mean(axis=0))
-        h = top_support(xy, view, outward=self.edge_bias_px * mpp)
-        c1, th1, r1 = self.single.fit(h)
+        hi = top_support(xy, view, outward=self.edge_bias_px * mpp, extruded=False)
+        lo = top_support(xy, view, outward=self.edge_bias_px * mpp, extruded=True)
+        if self.sides == "in_mask":
+            hi = lo
+        elif self.sides == "out_of_mask":
+            lo = hi
+        c1, th1, r1 = self._interval_fit(self.single, lo, hi)
         best = SquareFit(c1[None, :], _fold(th1, np.pi / 2), r1, 1)
         if max_count >= 2 and r1 > 1.0 * mpp:
-            c2, th2, r2 = self.pair.fit(h)
+            c2, th2, r2 = self._interval_fit(self.pair, lo, hi)
             if r2 < 0.5 * r1:
                 a = self.side / 2.0
                 e = np.array([np.cos(th2), np.sin(th2)]) * (a + self.pair_gap / 2.0)
                 best = SquareFit(np.stack([c2 + e, c2 - e]), _fold(th2, np.pi / 2), r2, 2)
         return best
+
+    def _interval_fit(self, model: _RectModel, lo: np.ndarray, hi: np.ndarray, iterations: int = 4
+                      ) -> tuple[np.ndarray, float, float]:
+        """Fit where each direction's top-face support is only known to lie in [lo, hi].
+
+        Toward the camera's foot the outline may or may not include the side faces (their shading decides
+        whether they pass the colour thresholds), so the top face's support there lies between the value that
+        assumes them fully in the mask (lo) and the raw outline (hi); away from it lo == hi, exactly. Alternate:
+        fit, then move each target to the nearest value its interval allows.
+        """
+        c, th, r, i = model.fit(lo)
+        if np.array_equal(lo, hi):
+            return c, th, r
+        for _ in range(iterations):
+            m = model.M[i] + _U @ c
+            target = np.clip(m, lo, hi)
+            c, th, r, i = model.fit(target, around=i)
+        return c, th, r
 
 
 def fit_top_faces(outline_px: np.ndarray, view: PlaneView, side: float, max_count: int = 2,

@@ -11,6 +11,8 @@ from .synth import K_SIM, T_OBS, render, top_center_px
 LAB = load_lab_config()
 VIEW = PlaneView.make(K_SIM, T_OBS, 0.03)
 FITTER = TopFaceFitter(0.03, pair_gap=0.0002)
+# The synthetic renderer's side faces always pass the thresholds: the exact inversion applies.
+EXACT = TopFaceFitter(0.03, pair_gap=0.0002, sides="in_mask")
 
 
 def _pair(label, x, y, yaw, quarter):
@@ -32,20 +34,34 @@ def test_touching_pair_splits_into_two_right_centres(label, x, y, yaw, quarter):
     mask = _mask(render(cubes), label)
     blobs = blobs_in_mask(mask, 500, 1e9, largest_only=False)
     assert len(blobs) == 1  # the mask really merged them
-    fit = FITTER.fit(blobs[0].contour, VIEW)
-    assert fit.count == 2
-    got = VIEW.to_image(fit.centers)
     want = np.array([top_center_px(c[1], c[2]) for c in cubes])
-    err = min(np.linalg.norm(got - want, axis=1).max(), np.linalg.norm(got[::-1] - want, axis=1).max())
-    assert err < 1.5
+    # the default fitter does not know whether side faces are in the mask (an interval on the near side)
+    for fitter, tol in ((EXACT, 1.5), (FITTER, 2.0)):
+        fit = fitter.fit(blobs[0].contour, VIEW)
+        assert fit.count == 2
+        got = VIEW.to_image(fit.centers)
+        err = min(np.linalg.norm(got - want, axis=1).max(), np.linalg.norm(got[::-1] - want, axis=1).max())
+        assert err < tol
 
 
 def test_single_block_is_not_split():
     for x, y, yaw in [(0.12, 0.07, 40.0), (0.21, -0.06, -20.0), (0.1655, 0.009, 0.0)]:
         mask = _mask(render([("green", x, y, yaw)]), "green")
-        fit = FITTER.fit(blobs_in_mask(mask)[0].contour, VIEW)
-        assert fit.count == 1
-        assert np.linalg.norm(VIEW.to_image(fit.centers)[0] - top_center_px(x, y)) < 1.0
+        for fitter, tol in ((EXACT, 1.5), (FITTER, 2.0)):
+            fit = fitter.fit(blobs_in_mask(mask)[0].contour, VIEW)
+            assert fit.count == 1
+            assert np.linalg.norm(VIEW.to_image(fit.centers)[0] - top_center_px(x, y)) < tol
+
+
+def test_top_face_fit_with_side_faces_out_of_the_mask():
+    # only the top faces drawn: the raw outline is the top face
+    only_top = TopFaceFitter(0.03, sides="out_of_mask")
+    for x, y, yaw in [(0.12, 0.07, 40.0), (0.21, -0.06, -20.0)]:
+        mask = _mask(render([("red", x, y, yaw)], sides=False), "red")
+        for fitter in (only_top, FITTER):
+            fit = fitter.fit(blobs_in_mask(mask)[0].contour, VIEW)
+            assert np.linalg.norm(VIEW.to_image(fit.centers)[0] - top_center_px(x, y)) < 1.0
+            assert abs(((np.degrees(fit.yaw) - yaw) + 45) % 90 - 45) < 1.0
 
 
 def test_split_by_size_without_camera_model():

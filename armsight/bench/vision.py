@@ -1,0 +1,228 @@
+"""sorting detection speed and accuracy against ground truth
+
+``armsight bench vision --json`` renders simulated wrist frames at the observation pose (fixed seeds; 3 to 9
+blocks, colours and tags; light and shade variation and sensor noise on; a touching pair in every third
+scene), keeps them in memory, then times the one-pass sorting detector (three colours, three tags, the
+work-area region computed per frame) and the course's own per-frame pipeline
+(:mod:`armsight.bench.seed_pipeline`) on one core, and scores the detector against the simulator's truth.
+
+Times: ``ms_per_frame_median`` and ``seed_pipeline_ms_per_frame_median`` are the CPU time of the detecting
+thread (``time.thread_time``) with OpenCV held to one thread, so that other processes on a shared machine do
+not inflate them; the wall-clock medians are reported beside them (``*_wall_median``).
+
+Scoring: a detection matches a true block of the same label whose top-face centre, projected with the
+true camera, lies within ``--match-px``; pairs are taken nearest first, one to one. Centre errors are in
+pixels to that projected top-face centre. Yaw errors compare the detection's image yaw with the image angle
+of the true top face's edge, modulo 90 degrees. ``touching_split_rate`` is the share of touching pairs of
+colour blocks (same label, centres less than 1.1 block sizes apart) of which both blocks were matched.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+SCENE_SEED_BASE = 4000
+OBSERVATION = (500, 520, 210, 50, 500)
+
+
+@dataclass
+class BenchFrame:
+    image: np.ndarray
+    K: np.ndarray
+    D: np.ndarray
+    T_world_cam: np.ndarray
+    size: tuple[int, int]
+    truth: list  # BlockTruth
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--frames", type=int, default=300, help="number of simulated frames (default 300)")
+    p.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    p.add_argument("--match-px", type=float, default=10.0, help="match gate in pixels (default 10)")
+    p.add_argument("--annotate", default=None, help="write an annotated PNG of the first frame here")
+    p.add_argument("--camera", choices=("truth", "fk"), default="fk",
+                   help="camera pose given to the detector: forward kinematics of the commanded pulses (the "
+                        "apps' view, default) or the simulator's true pose")
+
+
+def scene_config(i: int):
+    from armsight.sim.scenario import ScenarioConfig
+
+    rng = np.random.default_rng(SCENE_SEED_BASE + i)
+    n = int(rng.integers(3, 10))
+    pairs = 1 if (i % 3 == 0 and n >= 4) else 0
+    return ScenarioConfig(seed=SCENE_SEED_BASE + i, blocks=n, touching_pairs=pairs, light_variation=True,
+                          shade_variation=True, sensor_noise=True, overview_camera=False)
+
+
+def render_frames(n: int) -> list[BenchFrame]:
+    from armsight.errors import ConfigError
+    from armsight.sim.workcell import Workcell
+
+    frames = []
+    i = 0
+    while len(frames) < n:
+        cfg = scene_config(i)
+        i += 1
+        try:
+            cell = Workcell(cfg)
+        except ConfigError:  # a layout that does not fit: the next seed
+            continue
+        try:
+            cell.set_pose(list(OBSERVATION), gripper=200)
+            img = cell.render_wrist()
+            gt = cell.ground_truth()
+            info = cell.camera_info
+            frames.append(BenchFrame(img, np.asarray(gt.K, float), np.asarray(info.D, float),
+                                     np.asarray(gt.T_world_cam, float), (info.width, info.height), list(gt.blocks)))
+        finally:
+            cell.close()
+    return frames
+
+
+def _true_image_geometry(frame: BenchFrame) -> tuple[np.ndarray, np.ndarray]:
+    """Projected top-face centres (N, 2) and top-face image yaws (N,) of the true blocks."""
+    from armsight.vision.roi import project_world_points
+
+    pts = []
+    for b in frame.truth:
+        c, s = np.cos(np.radians(b.yaw_deg)), np.sin(np.radians(b.yaw_deg))
+        top = b.position + np.array([0.0, 0.0, b.size / 2])
+        pts += [top, top + 0.5 * b.size * np.array([c, s, 0.0])]
+    px = project_world_points(np.array(pts), frame.K, frame.T_world_cam, frame.D).reshape(-1, 2, 2)
+    d = px[:, 1] - px[:, 0]
+    return px[:, 0], np.degrees(np.arctan2(d[:, 1], d[:, 0]))
+
+
+def _fold90(a: np.ndarray | float) -> np.ndarray:
+    return (np.asarray(a) + 45.0) % 90.0 - 45.0
+
+
+def score(frames: list[BenchFrame], detections: list[list], match_px: float) -> dict:
+    tp = fp = fn = 0
+    cerr: list[float] = []
+    yerr: list[float] = []
+    pairs_total = pairs_split = 0
+    for frame, dets in zip(frames, detections, strict=True):
+        centers, yaws = _true_image_geometry(frame)
+        labels = [b.label for b in frame.truth]
+        cand = []
+        for ti, lab in enumerate(labels):
+            for di, d in enumerate(dets):
+                if d.label == lab:
+                    e = float(np.hypot(d.center[0] - centers[ti][0], d.center[1] - centers[ti][1]))
+                    if e <= match_px:
+                        cand.append((e, ti, di))
+        cand.sort()
+        t_used: dict[int, int] = {}
+        d_used: set[int] = set()
+        for e, ti, di in cand:
+            if ti in t_used or di in d_used:
+                continue
+            t_used[ti] = di
+            d_used.add(di)
+            cerr.append(e)
+            yerr.append(abs(float(_fold90(dets[di].yaw_deg - yaws[ti]))))
+        tp += len(t_used)
+        fn += len(labels) - len(t_used)
+        fp += len(dets) - len(d_used)
+        for i in range(len(labels)):
+            for j in range(i + 1, len(labels)):
+                bi, bj = frame.truth[i], frame.truth[j]
+                if labels[i] == labels[j] and not labels[i].startswith("tag") and \
+                        np.linalg.norm(bi.position[:2] - bj.position[:2]) < 1.1 * bi.size:
+                    pairs_total += 1
+                    pairs_split += int(i in t_used and j in t_used)
+    return {
+        "recall": tp / max(1, tp + fn),
+        "precision": tp / max(1, tp + fp),
+        "center_err_px_p95": float(np.percentile(cerr, 95)) if cerr else float("nan"),
+        "yaw_err_deg_p95": float(np.percentile(yerr, 95)) if yerr else float("nan"),
+        "touching_split_rate": pairs_split / pairs_total if pairs_total else float("nan"),
+        "_counts": {"true_blocks": tp + fn, "detections": tp + fp, "touching_pairs": pairs_total},
+    }
+
+
+def _camera_for(frame: BenchFrame, which: str):
+    from armsight.robot.kinematics import camera_pose_pulses
+    from armsight.vision.sorting_detector import CameraModel
+
+    T = frame.T_world_cam if which == "truth" else camera_pose_pulses(list(OBSERVATION))
+    return CameraModel(frame.K, T, frame.size, frame.D)
+
+
+def run(n_frames: int = 300, match_px: float = 10.0, camera: str = "fk", annotate: str | None = None,
+        frames: list[BenchFrame] | None = None) -> dict:
+    import cv2
+
+    from armsight.bench.seed_pipeline import SeedPipeline
+    from armsight.config.lab_config import default_lab_config_path, load_lab_config
+    from armsight.vision.sorting_detector import SortingDetector
+
+    cv2.setNumThreads(1)
+    frames = frames if frames is not None else render_frames(n_frames)
+    lab = load_lab_config()
+    det = SortingDetector(lab)
+    seed = SeedPipeline(default_lab_config_path(), frames[0].K)
+    ours_ms, seed_ms, ours_wall, seed_wall, results = [], [], [], [], []
+    for f in frames:  # warm-up: first calls allocate
+        det.set_camera(_camera_for(f, camera))
+        det.detect(f.image)
+        seed.detect(f.image)
+        break
+    for f in frames:
+        cam = _camera_for(f, camera)
+        w0, c0 = time.perf_counter(), time.thread_time()
+        det.set_camera(cam)  # the region and the top-face plane: part of the per-frame cost here
+        dets = det.detect(f.image)
+        ours_ms.append((time.thread_time() - c0) * 1e3)
+        ours_wall.append((time.perf_counter() - w0) * 1e3)
+        results.append(dets)
+        w0, c0 = time.perf_counter(), time.thread_time()
+        seed.detect(f.image)
+        seed_ms.append((time.thread_time() - c0) * 1e3)
+        seed_wall.append((time.perf_counter() - w0) * 1e3)
+    s = score(frames, results, match_px)
+    med, seed_med = statistics.median(ours_ms), statistics.median(seed_ms)
+    out = {"frames": len(frames), "ms_per_frame_median": round(med, 3),
+           "seed_pipeline_ms_per_frame_median": round(seed_med, 3), "speedup": round(seed_med / med, 2)}
+    out.update({k: (round(v, 4) if isinstance(v, float) else v) for k, v in s.items() if not k.startswith("_")})
+    out["ms_per_frame_wall_median"] = round(statistics.median(ours_wall), 3)
+    out["seed_pipeline_ms_per_frame_wall_median"] = round(statistics.median(seed_wall), 3)
+    out["_counts"] = s["_counts"]
+    if annotate:
+        cv2.imwrite(annotate, annotate_frame(frames[0], results[0]))
+    return out
+
+
+def annotate_frame(frame: BenchFrame, dets: list) -> np.ndarray:
+    import cv2
+
+    img = frame.image.copy()
+    centers, _ = _true_image_geometry(frame)
+    for c in centers:
+        cv2.circle(img, (int(round(c[0])), int(round(c[1]))), 3, (0, 255, 255), -1)
+    for d in dets:
+        cv2.polylines(img, [np.round(d.corners).astype(np.int32)], True, (255, 0, 255), 1)
+        p = (int(round(d.center[0])), int(round(d.center[1])))
+        cv2.drawMarker(img, p, (255, 0, 255), cv2.MARKER_CROSS, 9)
+        cv2.putText(img, d.label, (p[0] + 6, p[1] - 6), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (255, 255, 0), 1)
+    return img
+
+
+def main(args: argparse.Namespace) -> int:
+    res = run(args.frames, args.match_px, args.camera, args.annotate)
+    counts = res.pop("_counts")
+    if args.json:
+        print(json.dumps(res))
+    else:
+        for k, v in res.items():
+            print(f"{k:36s} {v}")
+        print(f"{'(true blocks / detections / touching pairs)':36s} {counts}")
+    return 0

@@ -1,0 +1,47 @@
+"""Vision on frames rendered by the simulated workcell (MuJoCo): tag pose, and the bench's scoring."""
+
+import numpy as np
+import pytest
+
+from armsight.geometry.transforms import invert_T, transform_points
+
+pytest.importorskip("armsight.sim.workcell")  # chooses the headless GL backend before mujoco loads
+
+
+@pytest.fixture(scope="module")
+def tag_scene():
+    from armsight.sim.scenario import ScenarioConfig
+    from armsight.sim.workcell import Workcell
+
+    cell = Workcell(ScenarioConfig(seed=11, labels=["tag1", "tag2", "tag3", "red"], overview_camera=False))
+    try:
+        cell.set_pose([500, 520, 210, 50, 500], gripper=200)
+        yield cell.render_wrist(), cell.ground_truth()
+    finally:
+        cell.close()
+
+
+def test_rendered_tag_pose_distance_within_one_percent(tag_scene):
+    from armsight.vision.apriltags import TagDetector
+
+    img, gt = tag_scene
+    dets = {d.id: d for d in TagDetector().detect(img, tag_size=0.025, K=gt.K)}
+    for b in gt.blocks:
+        if not b.label.startswith("tag"):
+            continue
+        d = dets[int(b.label[3:])]
+        top = b.position + np.array([0.0, 0.0, b.size / 2])
+        true = float(np.linalg.norm(transform_points(invert_T(gt.T_world_cam), top)))
+        assert abs(d.distance - true) / true < 0.01
+
+
+def test_bench_scoring_on_a_few_frames():
+    from armsight.bench.vision import render_frames, run
+
+    frames = render_frames(3)
+    out = run(frames=frames)
+    for key in ("frames", "ms_per_frame_median", "seed_pipeline_ms_per_frame_median", "speedup", "recall",
+                "precision", "center_err_px_p95", "yaw_err_deg_p95", "touching_split_rate"):
+        assert key in out
+    assert out["frames"] == 3
+    assert out["recall"] > 0.9 and out["precision"] > 0.9
