@@ -49,6 +49,18 @@ class TrackingState:
     records: list[TrackRecord] = field(default_factory=list)
 
 
+def search_window(points: np.ndarray, shape: tuple[int, ...], margin: float = 3.0, pad: int = 8,
+                  min_side: int = 16) -> tuple[int, int, int, int] | None:
+    """A window (x, y, w, h) ``margin`` times the size of ``points`` (N, 2 px) around their centre, clipped
+    to an image of ``shape``: where to look first for a target last seen there. None when it is too small."""
+    h, w = shape[:2]
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    c, half = (lo + hi) / 2, float((hi - lo).max()) * margin / 2 + pad
+    x0, y0 = int(max(0, c[0] - half)), int(max(0, c[1] - half))
+    x1, y1 = int(min(w, c[0] + half)), int(min(h, c[1] + half))
+    return (x0, y0, x1 - x0, y1 - y0) if x1 - x0 >= min_side and y1 - y0 >= min_side else None
+
+
 class TrackingApp(VisionApp):
     """Subclasses set ``tracker_settings`` and implement ``find``."""
 

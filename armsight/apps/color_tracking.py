@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from armsight.apps._tracking import Target, TrackingApp
+from armsight.apps._tracking import Target, TrackingApp, search_window
 from armsight.apps.base import AppContext, AppSpec
 from armsight.config.lab_config import LabRange, load_lab_config
 from armsight.control.pid import TAG_TRACKING_GAINS
@@ -24,6 +24,9 @@ from armsight.vision.color_detect import detect_color
 
 # Blobs smaller than this (px^2 at 640x480) are noise, not the block.
 MIN_AREA = 300.0
+# Around the last sighting, look first in a window this many times the blob's size (the whole image when
+# it is not there): the same answer for a lone target at a fraction of the cost.
+SEARCH_MARGIN = 3.0
 
 
 @dataclass(frozen=True)
@@ -40,12 +43,25 @@ class ColorTracking(TrackingApp):
         super().__init__(graph, ctx, "color_tracking", settings.tracker)
         self.settings = settings
         self.lab_range = settings.lab_range or load_lab_config().get(settings.color)
+        self._last: np.ndarray | None = None  # corners of the last sighting, full-image px
 
     def find(self, bgr: np.ndarray, stamp: float) -> Target | None:
-        blob = detect_color(bgr, self.lab_range, min_area=self.settings.min_area).blob
+        blob, offset = None, np.zeros(2)
+        if self._last is not None:
+            window = search_window(self._last, bgr.shape, SEARCH_MARGIN)
+            if window is not None:
+                x, y, w, h = window
+                blob = detect_color(bgr[y:y + h, x:x + w], self.lab_range, min_area=self.settings.min_area).blob
+                offset = np.array([x, y], dtype=float)
         if blob is None:
+            blob, offset = detect_color(bgr, self.lab_range, min_area=self.settings.min_area).blob, np.zeros(2)
+        if blob is None:
+            self._last = None
             return None
-        return Target(center=blob.center, corners=blob.corners, label=self.settings.color)
+        corners = blob.corners + offset
+        self._last = corners
+        cx, cy = blob.center
+        return Target(center=(cx + offset[0], cy + offset[1]), corners=corners, label=self.settings.color)
 
 
 def _add_arguments(parser: argparse.ArgumentParser) -> None:

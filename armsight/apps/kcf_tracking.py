@@ -5,7 +5,10 @@ of its resolution (half of each side), initialised from the chosen region, and t
 the image centre with the course's KCF gains (base P = 0.05, reach P = 0.00006). Loss is noticed when KCF
 says so or when its box leaves the image or changes size implausibly; the target is then re-selected by
 searching the frame for the region's first appearance (normalised cross-correlation) and KCF starts again
-there. ``~/set_roi`` (a string "X,Y,W,H") re-selects by hand, as the course's mouse selection does.
+there, or, for a target with a colour of its own, for the largest region of the region's hue and saturation
+(a histogram back-projection, which neither rotation nor a new background fools). The same colour model
+checks KCF every few frames: a box that no longer holds the target's colour has drifted and counts as lost.
+``~/set_roi`` (a string "X,Y,W,H") re-selects by hand, as the course's mouse selection does.
 """
 
 from __future__ import annotations
@@ -30,6 +33,16 @@ SCALE = 0.5  # per side: a quarter of the pixels
 RESELECT_SCORE = 0.6
 # A box that grows or shrinks by more than this factor against the chosen one counts as lost.
 MAX_SIZE_CHANGE = 2.0
+# While KCF holds the target, its latest look is remembered every this many frames (for re-selection), as
+# long as it still resembles the chosen region at least this well.
+REFRESH_FRAMES = 10
+REFRESH_SCORE = 0.5
+# The colour model: hue x saturation histogram of the region's inner part, over pixels with some colour.
+HIST_BINS = (30, 32)
+MIN_SATURATION, MIN_VALUE = 50, 40
+INNER = 0.6  # the central fraction of the region (per side) that holds the target, not its background
+MIN_COLOURED = 0.3  # the model exists only when this much of the inner part is coloured
+DRIFT_RATIO = 0.35  # a box whose colour match falls below this fraction of the first one has drifted
 
 
 def parse_roi(text: str) -> tuple[int, int, int, int]:
@@ -57,7 +70,11 @@ class KcfTracking(TrackingApp):
         self.settings = settings
         self.kcf: Any = None
         self.template: np.ndarray | None = None  # the chosen region's look, at the tracker's scale
+        self.recent: np.ndarray | None = None  # its latest look while tracked (same size)
+        self._since_refresh = 0
         self.size0: tuple[float, float] | None = None
+        self.hist: np.ndarray | None = None  # the colour model (None: the target has no colour of its own)
+        self.match0 = 0.0  # the colour match of the chosen region
         self.roi = settings.roi
         self.reselections = 0
         self.create_service(SetStringList, "~/set_roi", self._on_set_roi)
@@ -68,7 +85,7 @@ class KcfTracking(TrackingApp):
         except ConfigError as exc:
             resp.success, resp.message = False, str(exc)
             return resp
-        self.kcf = self.template = None
+        self.kcf = self.template = self.recent = self.hist = None
         resp.success = True
         return resp
 
@@ -91,17 +108,89 @@ class KcfTracking(TrackingApp):
             return None
         self.template = small[y:y + h, x:x + w].copy()
         self.size0 = (float(w), float(h))
+        self._colour_model(small, (x, y, w, h))
         return x, y, w, h
 
+    @staticmethod
+    def _inner(box: tuple[float, ...], shape: tuple[int, ...]) -> tuple[int, int, int, int]:
+        x, y, w, h = box
+        iw, ih = max(2, int(w * INNER)), max(2, int(h * INNER))
+        x0 = int(round(x + (w - iw) / 2))
+        y0 = int(round(y + (h - ih) / 2))
+        x0, y0 = min(max(0, x0), shape[1] - 1), min(max(0, y0), shape[0] - 1)
+        return x0, y0, min(iw, shape[1] - x0), min(ih, shape[0] - y0)
+
+    @staticmethod
+    def _hsv_mask(hsv: np.ndarray) -> np.ndarray:
+        return cv2.inRange(hsv, (0, MIN_SATURATION, MIN_VALUE), (180, 255, 255))
+
+    def _colour_model(self, small: np.ndarray, box: tuple[int, int, int, int]) -> None:
+        x, y, w, h = self._inner(box, small.shape)
+        hsv = cv2.cvtColor(small[y:y + h, x:x + w], cv2.COLOR_BGR2HSV)
+        mask = self._hsv_mask(hsv)
+        self.hist = None
+        if cv2.countNonZero(mask) < MIN_COLOURED * w * h:
+            return
+        hist = cv2.calcHist([hsv], [0, 1], mask, list(HIST_BINS), [0, 180, 0, 256])
+        self.hist = cv2.normalize(hist, None, 0, 255, cv2.NORM_MINMAX)
+        self.match0 = self._colour_match(small, box)
+
+    def _backproject(self, bgr: np.ndarray) -> np.ndarray:
+        hsv = cv2.cvtColor(bgr, cv2.COLOR_BGR2HSV)
+        prob = cv2.calcBackProject([hsv], [0, 1], self.hist, [0, 180, 0, 256], 1)
+        return cv2.bitwise_and(prob, self._hsv_mask(hsv))
+
+    def _colour_match(self, small: np.ndarray, box: tuple[float, ...]) -> float:
+        x, y, w, h = self._inner(box, small.shape)
+        return float(self._backproject(small[y:y + h, x:x + w]).mean()) if w > 0 and h > 0 else 0.0
+
+    def _drifted(self, small: np.ndarray, box: tuple[float, ...]) -> bool:
+        return self.hist is not None and self._colour_match(small, box) < DRIFT_RATIO * self.match0
+
     def _reselect(self, small: np.ndarray) -> tuple[int, int, int, int] | None:
-        if self.template is None:
+        """Search the frame for the target's latest look, then for the chosen one."""
+        for template in (self.recent, self.template):
+            if template is None:
+                continue
+            th, tw = template.shape[:2]
+            if th > small.shape[0] or tw > small.shape[1]:
+                continue
+            score = cv2.matchTemplate(small, template, cv2.TM_CCOEFF_NORMED)
+            _, best, _, (x, y) = cv2.minMaxLoc(score)
+            if best >= self.settings.reselect_score:
+                return x, y, tw, th
+        if self.hist is None or self.size0 is None:
             return None
+        # the largest region of the target's colour, at least a third of the chosen region's inner part
+        prob = self._backproject(small)
+        _, fg = cv2.threshold(prob, 32, 255, cv2.THRESH_BINARY)
+        fg = cv2.morphologyEx(fg, cv2.MORPH_OPEN, cv2.getStructuringElement(cv2.MORPH_RECT, (3, 3)))
+        n, _, stats, centroids = cv2.connectedComponentsWithStats(fg)
+        if n <= 1:
+            return None
+        k = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+        w0, h0 = self.size0
+        if stats[k, cv2.CC_STAT_AREA] < (w0 * INNER) * (h0 * INNER) / 3:
+            return None
+        cx, cy = centroids[k]
+        H, W = small.shape[:2]
+        x = min(max(0, int(round(cx - w0 / 2))), max(0, W - int(w0)))
+        y = min(max(0, int(round(cy - h0 / 2))), max(0, H - int(h0)))
+        return x, y, int(w0), int(h0)
+
+    def _refresh(self, small: np.ndarray, box: tuple[float, ...]) -> None:
+        self._since_refresh += 1
+        if self.template is None or self._since_refresh < REFRESH_FRAMES:
+            return
+        self._since_refresh = 0
         th, tw = self.template.shape[:2]
-        if th > small.shape[0] or tw > small.shape[1]:
-            return None
-        score = cv2.matchTemplate(small, self.template, cv2.TM_CCOEFF_NORMED)
-        _, best, _, (x, y) = cv2.minMaxLoc(score)
-        return (x, y, tw, th) if best >= self.settings.reselect_score else None
+        cx, cy = box[0] + box[2] / 2, box[1] + box[3] / 2
+        x, y = int(round(cx - tw / 2)), int(round(cy - th / 2))
+        if x < 0 or y < 0 or x + tw > small.shape[1] or y + th > small.shape[0]:
+            return
+        patch = small[y:y + th, x:x + tw]
+        if float(cv2.matchTemplate(patch, self.template, cv2.TM_CCOEFF_NORMED)[0, 0]) >= REFRESH_SCORE:
+            self.recent = patch.copy()
 
     def _plausible(self, box: tuple[float, ...], small: np.ndarray) -> bool:
         x, y, w, h = box
@@ -123,8 +212,10 @@ class KcfTracking(TrackingApp):
             box = start
         else:
             ok, b = self.kcf.update(small)
-            if ok and self._plausible(b, small):
+            if ok and self._plausible(b, small) and not (self._since_refresh + 1 >= REFRESH_FRAMES
+                                                         and self._drifted(small, b)):
                 box = b
+                self._refresh(small, b)
             else:
                 self.kcf = None
                 start = self._reselect(small)

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from armsight.apps._tracking import Target, TrackingApp
+from armsight.apps._tracking import Target, TrackingApp, search_window
 from armsight.apps.base import AppContext, AppSpec
 from armsight.control.pid import TAG_TRACKING_GAINS
 from armsight.control.tracking import TrackerSettings
@@ -38,18 +38,12 @@ class TagTracking(TrackingApp):
         self.detector = TagDetector(ids={settings.tag_id})
         self._last: np.ndarray | None = None  # corners of the last sighting
 
-    def _window(self, shape: tuple[int, ...]) -> tuple[int, int, int, int] | None:
-        if self._last is None:
-            return None
-        h, w = shape[:2]
-        lo, hi = self._last.min(axis=0), self._last.max(axis=0)
-        c, half = (lo + hi) / 2, (hi - lo).max() * SEARCH_MARGIN / 2 + 8
-        x0, y0 = int(max(0, c[0] - half)), int(max(0, c[1] - half))
-        x1, y1 = int(min(w, c[0] + half)), int(min(h, c[1] + half))
-        return (x0, y0, x1 - x0, y1 - y0) if x1 - x0 > 16 and y1 - y0 > 16 else None
-
     def find(self, bgr: np.ndarray, stamp: float) -> Target | None:
-        found = self.detector.detect(bgr, roi=self._window(bgr.shape)) if self._last is not None else []
+        found = []
+        if self._last is not None:
+            window = search_window(self._last, bgr.shape, SEARCH_MARGIN)
+            if window is not None:
+                found = self.detector.detect(bgr, roi=window)
         if not found:
             found = self.detector.detect(bgr)
         if not found:

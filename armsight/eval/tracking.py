@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -141,9 +142,25 @@ def _project_box(points_world: np.ndarray, T_world_cam: np.ndarray, K: np.ndarra
     return int(np.floor(lo[0])), int(np.floor(lo[1])), int(np.ceil(hi[0] - lo[0])), int(np.ceil(hi[1] - lo[1]))
 
 
+@dataclass
+class TrackingRun:
+    metrics: dict[str, Any]
+    app: Any  # the TrackingApp, with its per-frame records and events
+    probe: Probe
+
+
 def evaluate(app: str, path: str = "circle", speed: float = 0.05, radius: float = 0.04, duration: float = 20.0,
              settle: float = 2.0, seed: int = 0, app_args: list[str] | None = None,
              video: str | None = None) -> dict[str, Any]:
+    """The measured figures (see the module docstring)."""
+    return run_tracking(app, path, speed, radius, duration, settle, seed, app_args, video).metrics
+
+
+def run_tracking(app: str, path: str = "circle", speed: float = 0.05, radius: float = 0.04,
+                 duration: float = 20.0, settle: float = 2.0, seed: int = 0, app_args: list[str] | None = None,
+                 video: str | None = None, wrap_path: Callable[[Any], Any] | None = None) -> TrackingRun:
+    """Run and score one app; ``wrap_path`` may replace the scripted path by anything with ``pose(t)``
+    (given the path the arguments describe, e.g. to take the target out of view for a while)."""
     from armsight.apps import load_app
     from armsight.apps._tracking import TrackingApp
     from armsight.bringup.launch import RunOptions, run_app
@@ -178,7 +195,7 @@ def evaluate(app: str, path: str = "circle", speed: float = 0.05, radius: float 
         # the picture's centre, on the billboard's front (the side facing the arm, -x)
         centre, plane, target_offset = tuple(FACE_HOME), "upright", np.array([-0.002, 0.0, 0.0])
     path_spec = PathSpec(kind=path, speed=speed, size=radius, centre=centre, seed=seed, plane=plane)
-    carrier_path = CarrierPath(path_spec)
+    carrier_path: Any = CarrierPath(path_spec)
 
     if app == "kcf_tracking" and ns.roi is None:
         # The region a person would draw around the target in the first frame at the start pose.
@@ -187,6 +204,8 @@ def evaluate(app: str, path: str = "circle", speed: float = 0.05, radius: float 
         box = _project_box(p0 + corners, camera_pose_pulses(start), _sim_K())
         ns = parser.parse_args([*(app_args or []), "--roi", ",".join(str(v) for v in box)])
     settings = spec.settings(ns) if spec.settings is not None else None
+    if wrap_path is not None:
+        carrier_path = wrap_path(carrier_path)
 
     world = _open_world(scenario)
     try:
@@ -220,13 +239,14 @@ def evaluate(app: str, path: str = "circle", speed: float = 0.05, radius: float 
             lost += 1
     errs_a = np.array(errs)
     lat = np.array(probe.latencies_s) * 1e3
-    return {
+    metrics = {
         "frames": len(errs),
         "rms_err_px": round(float(np.sqrt(np.mean(errs_a ** 2))), 2) if len(errs) else None,
         "p95_err_px": round(float(np.percentile(errs_a, 95)), 2) if len(errs) else None,
         "lost_frames": lost,
         "latency_ms_median": round(float(np.median(lat)), 3) if len(lat) else None,
     }
+    return TrackingRun(metrics=metrics, app=app_obj, probe=probe)
 
 
 def _sim_K() -> np.ndarray:

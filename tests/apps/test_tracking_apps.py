@@ -1,0 +1,77 @@
+import argparse
+
+import numpy as np
+import pytest
+
+from armsight.apps import app_names, load_app
+from armsight.apps._tracking import search_window
+from armsight.apps.face_tracking import FACE_START_PULSES, load_cascade
+from armsight.apps.kcf_tracking import parse_roi
+from armsight.cli.main import main
+from armsight.errors import ConfigError
+from armsight.robot.kinematics import camera_pose_pulses
+from armsight.sim.model import FACE_HOME
+
+TRACKERS = ["color_tracking", "tag_tracking", "kcf_tracking", "face_tracking"]
+
+
+def _settings(name, argv):
+    spec = load_app(name)
+    parser = argparse.ArgumentParser()
+    spec.add_arguments(parser)
+    return spec.settings(parser.parse_args(argv))
+
+
+def test_the_trackers_are_registered():
+    assert set(TRACKERS) <= set(app_names())
+    assert "_tracking" not in app_names()
+
+
+def test_flags_are_validated():
+    assert _settings("color_tracking", ["--color", "green"]).lab_range.name == "green"
+    with pytest.raises(ConfigError):
+        _settings("color_tracking", ["--color", "purple"])
+    assert _settings("tag_tracking", ["--tag-id", "2"]).tag_id == 2
+    with pytest.raises(ConfigError):
+        _settings("tag_tracking", ["--tag-id", "-1"])
+    assert _settings("kcf_tracking", ["--roi", "10,20,30,40"]).roi == (10, 20, 30, 40)
+    for bad in ("10,20,30", "a,b,c,d", "10,20,4,4", "-5,0,20,20"):
+        with pytest.raises(ConfigError):
+            parse_roi(bad)
+
+
+def test_course_gains_and_limits_are_the_defaults():
+    tag = _settings("tag_tracking", []).tracker
+    kcf = _settings("kcf_tracking", []).tracker
+    assert (tag.gains.base.P, tag.gains.height.P) == (0.092, 0.00008)
+    assert (kcf.gains.base.P, kcf.gains.height.P) == (0.05, 0.00006)
+    assert tag.base_pulse_range == (200, 800)
+    face = _settings("face_tracking", []).tracker
+    assert face.y_axis == "height" and face.height_range_m == (0.23, 0.30)
+
+
+def test_face_start_pose_looks_at_the_simulated_face():
+    T = camera_pose_pulses(FACE_START_PULSES)
+    d = np.asarray(FACE_HOME) - T[:3, 3]
+    miss = np.linalg.norm(d - (d @ T[:3, 2]) * T[:3, 2])
+    assert miss < 0.01 and d @ T[:3, 2] > 0.2
+
+
+def test_haar_cascade_ships_with_opencv():
+    assert not load_cascade().empty()
+
+
+def test_search_window_is_clipped_and_centred():
+    pts = np.array([[100.0, 100.0], [120.0, 120.0]])
+    x, y, w, h = search_window(pts, (480, 640), margin=3.0, pad=0)
+    assert (x + w / 2, y + h / 2) == (110, 110) and w == 60
+    x, y, w, h = search_window(np.array([[0.0, 0.0], [10.0, 10.0]]), (480, 640), pad=0)
+    assert x == 0 and y == 0
+    assert search_window(np.array([[700.0, 500.0], [710.0, 510.0]]), (480, 640)) is None
+
+
+def test_eval_cli_rejects_a_non_tracking_app(capsys):
+    with pytest.raises(SystemExit):
+        main(["eval", "tracking", "--app", "color_sorting"])
+    assert main(["eval", "tracking", "--app", "color_tracking", "--duration", "1", "--settle", "2"]) == 2
+    assert "settle" in capsys.readouterr().err
