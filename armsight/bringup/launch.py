@@ -39,6 +39,7 @@ class RunOptions:
     camera_fps: float = CAMERA_FPS
     video_fps: float = VIDEO_FPS
     config_dir: Path | None = None
+    has_arm: bool = True  # False with --robot none: no servo controller or kinematics nodes
     stdout: TextIO | None = None
     stderr: TextIO | None = None
 
@@ -81,7 +82,7 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
 
     graph = Graph(world.clock, log_sink=log_sink)
     camera = CameraNode(graph, world, fps=options.camera_fps, on_end=lambda: graph.shutdown("camera ended"))
-    if world.bus is not None:
+    if options.has_arm and world.bus is not None:
         ServoControllerNode(graph, world)
         KinematicsNode(graph, world)
     ctx = AppContext(profile=world.profile, is_sim=world.is_sim, emit=emit, config_dir=options.config_dir)
@@ -104,7 +105,7 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
         if recorder is not None:
             recorder.close()
     sim_seconds = world.clock.now() - start
-    summary = {**app.summary(), "sim_seconds": round(sim_seconds, 3),
+    summary = {**app.summary(), ("sim_seconds" if world.is_sim else "seconds"): round(sim_seconds, 3),
                "ended": graph.shutdown_reason or "duration"}
     files: list[Path] = []
     if options.out is not None:
@@ -155,6 +156,8 @@ def launch(spec: AppSpec, settings: Any, world_options: WorldOptions, options: R
     if spec.needs_arm and world_options.robot == "none":
         raise ConfigError(f"{spec.name} moves the arm; give --sim or --robot board:PORT", key="--robot",
                           value="none")
+    if world_options.robot == "none":
+        options = replace(options, has_arm=False)
     world = open_world(world_options)
     try:
         return run_app(spec, settings, world, options)

@@ -1,0 +1,94 @@
+"""Colour sorting end to end in the simulator: small scenes, a few simulated seconds each."""
+
+import argparse
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from armsight.apps import load_app
+from armsight.apps.base import AppSpec
+from armsight.apps.color_sorting import PLACE_POSITIONS, ColorSorting
+from armsight.bringup.launch import RunOptions, run_app
+from armsight.bringup.world import WorldOptions, open_world
+from armsight.cli.run import _common
+from armsight.graph.messages import SetBool, SetStringList, Trigger
+
+pytestmark = pytest.mark.e2e
+
+
+def sorting_settings(**changes):
+    spec = load_app("color_sorting")
+    parser = argparse.ArgumentParser()
+    _common(parser)
+    spec.add_arguments(parser)
+    return replace(spec.settings(parser.parse_args([])), **changes)
+
+
+def sim(labels, seed=0, **kw):
+    from armsight.sim.scenario import ScenarioConfig
+
+    return open_world(WorldOptions(robot="sim", seed=seed, scenario=ScenarioConfig(seed=seed, labels=labels, **kw)))
+
+
+def test_three_blocks_are_sorted_onto_their_place_positions(capsys):
+    world = sim(["red", "green", "tag1"])
+    try:
+        res = run_app(load_app("color_sorting"), sorting_settings(), world, RunOptions(duration=40.0))
+        blocks = world.sim.ground_truth().blocks
+    finally:
+        world.close()
+    assert res.summary["placed"] == 3 and res.summary["ended"] == "done"
+    for b in blocks:
+        px, py, pz = PLACE_POSITIONS[b.label]
+        assert abs(b.position[0] - px) < 0.02 and abs(b.position[1] - py) < 0.02, b
+        assert abs(b.position[2] - pz) < 0.004, b
+    out = capsys.readouterr().out
+    assert "block 1 of 3" in out and "block 3 of 3" in out and "done: 3 placed, 0 skipped" in out
+
+
+class Driven(ColorSorting):
+    """The sorting node driven through its services, as the course's app drives it."""
+
+    script: list = []
+
+    def start(self):
+        super().start()
+        for name, req in self.script:
+            resp = self.graph.call_service(f"/color_sorting/{name}", req)
+            assert resp.success, (name, resp.message)
+
+
+def driven_spec(script):
+    cls = type("DrivenNow", (Driven,), {"script": script})
+    return AppSpec("color_sorting", "driven", lambda g, ctx, s: cls(g, ctx, s))
+
+
+def test_set_target_red_moves_only_red():
+    world = sim(["red", "green", "blue"], seed=1)
+    before = {b.label: b.position.copy() for b in world.sim.ground_truth().blocks}
+    script = [("enter", Trigger.Request()), ("set_target", SetStringList.Request(["red"])),
+              ("enable_sorting", SetBool.Request(True))]
+    try:
+        res = run_app(driven_spec(script), sorting_settings(autostart=False), world,
+                      RunOptions(duration=30.0, quiet=True))
+        after = {b.label: b.position for b in world.sim.ground_truth().blocks}
+    finally:
+        world.close()
+    assert [r["label"] for r in res.summary["results"]] == ["red"]
+    px, py, _ = PLACE_POSITIONS["red"]
+    assert np.hypot(after["red"][0] - px, after["red"][1] - py) < 0.02
+    for label in ("green", "blue"):
+        assert np.linalg.norm(after[label] - before[label]) < 0.001, label
+
+
+def test_the_app_exits_when_the_heartbeat_stops():
+    world = sim([])
+    script = [("enter", Trigger.Request()), ("heartbeat", SetBool.Request(True))]
+    try:
+        res = run_app(driven_spec(script), sorting_settings(autostart=False, heartbeat_timeout=2.0), world,
+                      RunOptions(duration=20.0, quiet=True))
+    finally:
+        world.close()
+    assert res.summary["ended"] == "heartbeat lost"
+    assert 2.0 <= res.sim_seconds < 2.5
