@@ -46,7 +46,8 @@ def blur_to_lab(bgr: np.ndarray) -> np.ndarray:
 def color_mask(lab: np.ndarray, lab_range: LabRange) -> np.ndarray:
     """inRange, then erode and dilate 3x3 (an opening that drops single-pixel noise)."""
     mask = cv2.inRange(lab, lab_range.lower_array, lab_range.upper_array)
-    return cv2.dilate(cv2.erode(mask, KERNEL), KERNEL)
+    # MORPH_OPEN is erode then dilate with the same kernel, in one call
+    return cv2.morphologyEx(mask, cv2.MORPH_OPEN, KERNEL)
 
 
 def blobs_in_mask(mask: np.ndarray, min_area: float = 0.0, max_area: float = float("inf"),

@@ -138,14 +138,14 @@ class SortingDetector:
             if not lo <= per_area <= hi:
                 return []
             res = []
-            for c in fit.centers:
-                sq = square_corners(c, fit.yaw, self.config.block_size)
+            for c, yaw in zip(fit.centers, fit.yaws, strict=True):
+                sq = square_corners(c, yaw, self.config.block_size)
                 px = self.view.to_image(np.vstack([c, sq]))
                 d = px[2] - px[1]  # the square's local +x edge, in the image
                 yaw_img = float(normalize_yaw_deg(np.degrees(np.arctan2(d[1], d[0]))))
                 res.append(Detection(name, (float(px[0, 0]), float(px[0, 1])), yaw_img, px[1:], per_area,
                                      np.array([c[0], c[1], self.view.height]),
-                                     float(np.degrees(fit.yaw)), split=fit.count > 1))
+                                     float(np.degrees(yaw)), split=fit.count > 1))
             return res
         blobs = [blob]
         if self.config.split_touching:

@@ -96,9 +96,14 @@ class SquareFit:
     """Fitted rectangles of known size on the top plane: centres (k, 2), yaw (radians, world), residual."""
 
     centers: np.ndarray  # (k, 2) world x y of each block's top-face centre
-    yaw: float  # radians, the rectangle's x edge direction in the world, folded into [-pi/4, pi/4)
-    rms: float  # metres, RMS misfit of the support function
+    yaws: np.ndarray  # (k,) radians, each square's x edge direction in the world, folded into [-pi/4, pi/4)
+    rms: float  # metres, RMS distance of the fitted outline from what the blob allows
     count: int
+    kind: str = "single"  # "single", "pair" (face to face, one yaw) or "two" (two squares, own yaws)
+
+    @property
+    def yaw(self) -> float:
+        return float(self.yaws[0])
 
 
 def _directions(n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -201,18 +206,63 @@ class TopFaceFitter:
             hi = lo
         elif self.sides == "out_of_mask":
             lo = hi
-        c1, th1, r1 = self._interval_fit(self.single, lo, hi)
-        best = SquareFit(c1[None, :], _fold(th1, np.pi / 2), r1, 1)
-        if max_count >= 2 and r1 > 1.0 * mpp:
-            c2, th2, r2 = self._interval_fit(self.pair, lo, hi)
-            if r2 < 0.5 * r1:
-                a = self.side / 2.0
-                e = np.array([np.cos(th2), np.sin(th2)]) * (a + self.pair_gap / 2.0)
-                best = SquareFit(np.stack([c2 + e, c2 - e]), _fold(th2, np.pi / 2), r2, 2)
-        return best
+        c1, th1, _ = self._interval_fit(self.single, lo, hi)
+        r1 = _misfit(_rect_support(self.single, c1, th1), lo, hi)
+        best = SquareFit(c1[None, :], np.array([_fold(th1, np.pi / 2)]), r1, 1)
+        if max_count < 2 or r1 <= 1.0 * mpp:
+            return best
+        a = self.side / 2.0
+        c2, th2, _ = self._interval_fit(self.pair, lo, hi)
+        e = np.array([np.cos(th2), np.sin(th2)]) * (a + self.pair_gap / 2.0)
+        pair_c = np.stack([c2 + e, c2 - e])
+        r2 = _misfit(_rect_support(self.pair, c2, th2), lo, hi)
+        cands = [SquareFit(pair_c, np.full(2, _fold(th2, np.pi / 2)), r2, 2, "pair")]
+        if r2 > 1.0 * mpp:
+            # Not face to face: two neighbours whose outlines merged (side faces bridge a small gap), each
+            # with its own yaw. Start from the pair's centres, split the outline between them, fit each.
+            two = self._two_squares(view.to_plane(np.asarray(outline_px, dtype=float).reshape(-1, 2)), view,
+                                    mpp, pair_c, lo, hi)
+            if two is not None:
+                cands.append(two)
+        alt = min(cands, key=lambda f: f.rms)
+        return alt if alt.rms < 0.5 * r1 else best
 
-    def _interval_fit(self, model: _RectModel, lo: np.ndarray, hi: np.ndarray, iterations: int = 4
-                      ) -> tuple[np.ndarray, float, float]:
+    def _two_squares(self, xy: np.ndarray, view: PlaneView, mpp: float, centres: np.ndarray, lo: np.ndarray,
+                     hi: np.ndarray, rounds: int = 2) -> SquareFit | None:
+        out_c, out_th = centres.copy(), np.zeros(2)
+        for _ in range(rounds):
+            d = out_c[1] - out_c[0]
+            dist = float(np.linalg.norm(d))
+            if dist < 1e-6:
+                return None
+            n = d / dist
+            mid = (out_c[0] + out_c[1]) / 2.0
+            far = (xy - mid) @ n > 0
+            new_c, new_th = [], []
+            for pts, nk in ((xy[~far], n), (xy[far], -n)):
+                if len(pts) < 8:
+                    return None
+                hk = top_support(pts, view, outward=self.edge_bias_px * mpp, extruded=False)
+                lk = top_support(pts, view, outward=self.edge_bias_px * mpp, extruded=True)
+                if self.sides == "in_mask":
+                    hk = lk
+                elif self.sides == "out_of_mask":
+                    lk = hk
+                # Directions facing the other block see the cut, not this block's edge: leave them free.
+                free = (_U @ nk) > np.cos(np.radians(50.0))
+                start = hk.copy()
+                lk, hk = np.where(free, -np.inf, lk), np.where(free, np.inf, hk)
+                c, th, _ = self._interval_fit(self.single, lk, hk, start=start)
+                new_c.append(c)
+                new_th.append(th)
+            out_c, out_th = np.array(new_c), np.array(new_th)
+        union = np.maximum(_rect_support(self.single, out_c[0], out_th[0]),
+                           _rect_support(self.single, out_c[1], out_th[1]))
+        r = _misfit(union, lo, hi)
+        return SquareFit(out_c, np.array([_fold(t, np.pi / 2) for t in out_th]), r, 2, "two")
+
+    def _interval_fit(self, model: _RectModel, lo: np.ndarray, hi: np.ndarray, iterations: int = 3,
+                      start: np.ndarray | None = None) -> tuple[np.ndarray, float, float]:
         """Fit where each direction's top-face support is only known to lie in [lo, hi].
 
         Toward the camera's foot the outline may or may not include the side faces (their shading decides
@@ -220,14 +270,24 @@ class TopFaceFitter:
         assumes them fully in the mask (lo) and the raw outline (hi); away from it lo == hi, exactly. Alternate:
         fit, then move each target to the nearest value its interval allows.
         """
-        c, th, r, i = model.fit(lo)
-        if np.array_equal(lo, hi):
+        c, th, r, i = model.fit(lo if start is None else start)
+        if start is None and np.array_equal(lo, hi):
             return c, th, r
         for _ in range(iterations):
             m = model.M[i] + _U @ c
             target = np.clip(m, lo, hi)
             c, th, r, i = model.fit(target, around=i)
         return c, th, r
+
+
+def _rect_support(model: _RectModel, c: np.ndarray, th: float) -> np.ndarray:
+    d = _PHI - th
+    return model.A * np.abs(np.cos(d)) + model.B * np.abs(np.sin(d)) + _U @ c
+
+
+def _misfit(support: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:
+    """RMS distance (m) of a model's support function from the interval the outline allows."""
+    return float(np.sqrt(np.mean((support - np.clip(support, lo, hi)) ** 2)))
 
 
 def fit_top_faces(outline_px: np.ndarray, view: PlaneView, side: float, max_count: int = 2,
