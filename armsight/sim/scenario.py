@@ -22,8 +22,9 @@ BLOCK_SIZE = 0.03  # edge of every cube, metres
 WORK_AREA_CENTRE = (0.1655, 0.009, 0.0)
 WORK_AREA_SIZE = (0.13, 0.167)
 # Blocks keep this far from the white area's edge and from each other (except touching pairs).
-EDGE_MARGIN = 0.004
-MIN_GAP = 0.004
+EDGE_MARGIN = 0.003
+MIN_GAP = 0.003
+CANDIDATES = 6  # valid spots compared per block
 # Touching pairs are laid this far apart so the solver starts without penetration.
 TOUCH_GAP = 0.0002
 
@@ -115,10 +116,11 @@ def _inside_work_area(poly: np.ndarray) -> bool:
     return bool(np.all(np.abs(poly[:, 0] - cx) <= hx) and np.all(np.abs(poly[:, 1] - cy) <= hy))
 
 
-def _yaw_for(label: str, rng: np.random.Generator) -> float:
+def _yaw_for(label: str, rng: np.random.Generator, spread: float = 45.0) -> float:
     # A plain cube looks the same every 90 degrees, so its yaw is drawn (and reported) in [-45, 45); a tag
-    # block's tag makes the full turn meaningful.
-    return float(rng.uniform(-45.0, 45.0) if label in COLOR_LABELS else rng.uniform(-180.0, 180.0))
+    # block's tag makes the full turn meaningful. A smaller spread keeps yaws near a quarter turn.
+    base = 0.0 if label in COLOR_LABELS else 90.0 * int(rng.integers(-2, 2))
+    return float((base + rng.uniform(-spread, spread) + 180.0) % 360.0 - 180.0)
 
 
 def _choose_labels(cfg: ScenarioConfig, rng: np.random.Generator) -> tuple[list[str], list[tuple[int, int]]]:
@@ -158,24 +160,93 @@ def _choose_labels(cfg: ScenarioConfig, rng: np.random.Generator) -> tuple[list[
     return labels, pairs
 
 
-def layout_blocks(cfg: ScenarioConfig, restarts: int = 40, tries_per_block: int = 400) -> list[BlockPlacement]:
+def layout_blocks(cfg: ScenarioConfig, restarts: int = 8, tries_per_block: int = 300) -> list[BlockPlacement]:
     """Random non-overlapping placements fully inside the white work area, seeded by ``cfg.seed``."""
     cfg.validate()
     rng = np.random.default_rng(cfg.seed)
     labels, pairs = _choose_labels(cfg, rng)
-    for _ in range(restarts):
+    placed = None
+    for attempt in range(restarts):
         # Greedy placement can paint itself into a corner; then start over (still from the same stream).
-        placed = _try_layout(labels, pairs, rng, tries_per_block)
+        # Crowded scenes pack only with yaws near a quarter turn, so later attempts narrow the spread.
+        spread = 45.0 if attempt < restarts // 2 else 12.0
+        placed = _try_layout(labels, pairs, rng, tries_per_block, spread)
         if placed is not None:
-            half = BLOCK_SIZE / 2
-            return [BlockPlacement(name=f"block{i}_{lab}", label=lab, position=(placed[i][0], placed[i][1], half),
-                                   yaw_deg=placed[i][2]) for i, lab in enumerate(labels)]
-    raise ConfigError("could not lay the blocks out without overlap; use fewer blocks", key="blocks",
-                      value=len(labels))
+            break
+    if placed is None:
+        # Still jammed (9 or more blocks): one block per cell of a grid over the area, jittered.
+        placed = _grid_layout(labels, pairs, rng)
+    half = BLOCK_SIZE / 2
+    return [BlockPlacement(name=f"block{i}_{lab}", label=lab, position=(placed[i][0], placed[i][1], half),
+                           yaw_deg=placed[i][2]) for i, lab in enumerate(labels)]
+
+
+def _inside_rect(poly: np.ndarray, x0: float, x1: float, y0: float, y1: float) -> bool:
+    return bool(np.all(poly[:, 0] >= x0) and np.all(poly[:, 0] <= x1) and np.all(poly[:, 1] >= y0)
+                and np.all(poly[:, 1] <= y1))
+
+
+def _grid_layout(labels: list[str], pairs: list[tuple[int, int]], rng: np.random.Generator,
+                 nx: int = 3, ny: int = 4) -> dict[int, tuple[float, float, float, np.ndarray]]:
+    """Blocks in the cells of an nx x ny grid (a touching pair spans two neighbouring cells); no two cells
+    overlap, so neither do the blocks."""
+    partner = {i: j for i, j in pairs}
+    in_pair_second = {j for _, j in pairs}
+    half = BLOCK_SIZE / 2
+    cx, cy, _ = WORK_AREA_CENTRE
+    x_lo, y_lo = cx - WORK_AREA_SIZE[0] / 2 + EDGE_MARGIN, cy - WORK_AREA_SIZE[1] / 2 + EDGE_MARGIN
+    wx = (WORK_AREA_SIZE[0] - 2 * EDGE_MARGIN) / nx
+    wy = (WORK_AREA_SIZE[1] - 2 * EDGE_MARGIN) / ny
+    if len(labels) > nx * ny:
+        raise ConfigError(f"at most {nx * ny} blocks fit the work area", key="blocks", value=len(labels))
+    free = {(ix, iy) for ix in range(nx) for iy in range(ny)}
+    placed: dict[int, tuple[float, float, float, np.ndarray]] = {}
+    g = MIN_GAP / 2
+
+    def fit(idxs: list[int], x0: float, x1: float, y0: float, y1: float, along_x: bool) -> None:
+        for k in range(60):
+            spread = 14.0 if k < 50 else 0.0
+            yaw = _yaw_for(labels[idxs[0]], rng, spread)
+            ux, uy = float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1))
+            if len(idxs) == 2:
+                # The pair's own axis runs along the two cells; the blocks share a face across the cell edge.
+                dev = yaw - 90.0 * round(yaw / 90.0)  # any quarter turn of a square shows a face
+                ang = math.radians(dev) + (0.0 if along_x else math.pi / 2)
+                d = (BLOCK_SIZE + TOUCH_GAP) / 2
+                centres = [(ux - d * math.cos(ang), uy - d * math.sin(ang)),
+                           (ux + d * math.cos(ang), uy + d * math.sin(ang))]
+            else:
+                centres = [(ux, uy)]
+            if k == 59:
+                centres = [((x0 + x1) / 2 + (c[0] - ux), (y0 + y1) / 2 + (c[1] - uy)) for c in centres]
+            yaws = [yaw] + ([yaw if labels[idxs[1]] in COLOR_LABELS else
+                             float((yaw + 90.0 * int(rng.integers(0, 4)) + 180.0) % 360.0 - 180.0)]
+                            if len(idxs) == 2 else [])
+            polys = [_square(px, py, math.radians(w), half) for (px, py), w in zip(centres, yaws, strict=True)]
+            if all(_inside_rect(p, x0 + g, x1 - g, y0 + g, y1 - g) for p in polys) or k == 59:
+                for i, (px, py), w, p in zip(idxs, centres, yaws, polys, strict=True):
+                    placed[i] = (px, py, w, p)
+                return
+
+    for i, j in pairs:
+        options = sorted(((ix, iy), (ix + dx, iy + dy)) for (ix, iy) in free for dx, dy in ((1, 0), (0, 1))
+                         if (ix + dx, iy + dy) in free)
+        if not options:
+            raise ConfigError("too many touching pairs for the work area", key="touching_pairs", value=len(pairs))
+        a, b = options[int(rng.integers(0, len(options)))]
+        free -= {a, b}
+        fit([i, j], x_lo + min(a[0], b[0]) * wx, x_lo + (max(a[0], b[0]) + 1) * wx,
+            y_lo + min(a[1], b[1]) * wy, y_lo + (max(a[1], b[1]) + 1) * wy, along_x=a[1] == b[1])
+    cells = sorted(free)
+    order = rng.permutation(len(cells))
+    singles = [i for i in range(len(labels)) if i not in partner and i not in in_pair_second]
+    for i, c in zip(singles, (cells[k] for k in order), strict=False):
+        fit([i], x_lo + c[0] * wx, x_lo + (c[0] + 1) * wx, y_lo + c[1] * wy, y_lo + (c[1] + 1) * wy, True)
+    return placed
 
 
 def _try_layout(labels: list[str], pairs: list[tuple[int, int]], rng: np.random.Generator,
-                tries: int) -> dict[int, tuple[float, float, float, np.ndarray]] | None:
+                tries: int, spread: float) -> dict[int, tuple[float, float, float, np.ndarray]] | None:
     partner = {i: j for i, j in pairs}
     in_pair_second = {j for _, j in pairs}
     half = BLOCK_SIZE / 2
@@ -186,8 +257,12 @@ def _try_layout(labels: list[str], pairs: list[tuple[int, int]], rng: np.random.
     order = [i for i, _ in pairs] + [i for i in range(len(labels)) if i not in partner and i not in in_pair_second]
     for i in order:
         lab = labels[i]
+        # Of a few valid spots, the one farthest from the blocks already down: random sequential placement
+        # jams long before the area is full, and keeping clear of the others leaves room for the rest.
+        best: tuple[float, list, list] | None = None
+        found = 0
         for _ in range(tries):
-            yaw = _yaw_for(lab, rng)
+            yaw = _yaw_for(lab, rng, spread)
             x = float(rng.uniform(cx - hx, cx + hx))
             y = float(rng.uniform(cy - hy, cy + hy))
             units = [(i, x, y, yaw)]
@@ -206,9 +281,15 @@ def _try_layout(labels: list[str], pairs: list[tuple[int, int]], rng: np.random.
                 continue
             if any(_collides(p, (ux, uy), placed) for p, (_, ux, uy, _) in zip(polys, units, strict=True)):
                 continue
-            for (idx, ux, uy, uyaw), p in zip(units, polys, strict=True):
-                placed[idx] = (ux, uy, uyaw, p)
-            break
-        else:
+            clearance = min((math.hypot(ux - qx, uy - qy) for _, ux, uy, _ in units
+                             for qx, qy, _, _ in placed.values()), default=0.0)
+            if best is None or clearance > best[0]:
+                best = (clearance, units, polys)
+            found += 1
+            if found >= CANDIDATES or not placed:
+                break
+        if best is None:
             return None
+        for (idx, ux, uy, uyaw), p in zip(best[1], best[2], strict=True):
+            placed[idx] = (ux, uy, uyaw, p)
     return placed

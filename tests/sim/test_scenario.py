@@ -25,27 +25,28 @@ def _polys(placements):
     return [_square(p.position[0], p.position[1], np.radians(p.yaw_deg), BLOCK_SIZE / 2) for p in placements]
 
 
-@pytest.mark.parametrize("seed", range(8))
-def test_layout_is_inside_the_work_area_and_without_overlap(seed):
-    placements = layout_blocks(ScenarioConfig(seed=seed, blocks=8))
-    assert len(placements) == 8
+@pytest.mark.parametrize(("seed", "blocks", "pairs"), [(s, 8, 0) for s in range(6)] + [(0, 12, 2), (1, 12, 0)])
+def test_layout_is_inside_the_work_area_and_without_overlap(seed, blocks, pairs):
+    placements = layout_blocks(ScenarioConfig(seed=seed, blocks=blocks, touching_pairs=pairs))
+    assert len(placements) == blocks
     polys = _polys(placements)
     cx, cy, _ = WORK_AREA_CENTRE
     for poly in polys:
         assert np.all(np.abs(poly[:, 0] - cx) < WORK_AREA_SIZE[0] / 2)
         assert np.all(np.abs(poly[:, 1] - cy) < WORK_AREA_SIZE[1] / 2)
+    touching = {(2 * k, 2 * k + 1) for k in range(pairs)}
     for i in range(len(polys)):
         for j in range(i + 1, len(polys)):
-            assert _separated(polys[i], polys[j], 0.001)
+            assert _separated(polys[i], polys[j], 0.0001 if (i, j) in touching else 0.002)
 
 
 def test_six_blocks_hold_every_label_once():
     assert sorted(p.label for p in layout_blocks(ScenarioConfig(seed=5, blocks=6))) == sorted(LABELS)
 
 
-@pytest.mark.parametrize("seed", range(5))
-def test_touching_pairs_are_same_label_face_to_face(seed):
-    placements = layout_blocks(ScenarioConfig(seed=seed, blocks=6, touching_pairs=2))
+@pytest.mark.parametrize(("seed", "blocks"), [(s, 6) for s in range(4)] + [(0, 11)])
+def test_touching_pairs_are_same_label_face_to_face(seed, blocks):
+    placements = layout_blocks(ScenarioConfig(seed=seed, blocks=blocks, touching_pairs=2))
     for a, b in ((placements[0], placements[1]), (placements[2], placements[3])):
         assert a.label == b.label
         d = np.subtract(b.position, a.position)[:2]
