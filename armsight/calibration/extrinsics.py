@@ -1,0 +1,144 @@
+"""The calibration tag at the observation pose -> transform.yaml (the vendor's format) and a hand-camera estimate.
+
+The vendor's procedure, which this follows: at the observation pose, detect the calibration tag (tag36h11,
+lying at the work-area centre) in several frames, solvePnP on its corners -> T_cam_tag (``extristric``);
+``white_area_pose_world`` is the tag's position found through forward kinematics and the hand-camera
+transform, T_world_tool T_tool_cam T_cam_tag (written with an identity rotation, as the vendor's files
+carry it). Ours on top: knowing where the tag was laid (the work-area centre, turned 180 degrees about z),
+the hand-camera transform that explains the observation, T_tool_cam = T_world_tool^-1 T_world_tag
+T_cam_tag^-1, written as ``hand2cam_tf_matrix``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from armsight.config.transform_file import R_WORLD_TAG_VENDOR, TransformConfig
+from armsight.errors import ArmsightError
+from armsight.geometry.camera_model import CameraModel
+from armsight.geometry.transforms import invert_T, make_T, rpy_from_R
+from armsight.geometry.work_area import WORK_AREA_CENTRE
+from armsight.robot.kinematics import camera_pose_pulses, forward_kinematics_pulses
+from armsight.robot.profile import JETARM, RobotProfile
+from armsight.vision.apriltags import TagDetector, tag_pose
+
+# The simulator's calibration tag (armsight.sim.CALIBRATION_TAG_ID / _SIZE); a real sheet may differ.
+DEFAULT_TAG_ID = 100
+DEFAULT_TAG_SIZE = 0.05
+
+
+class TagNotFound(ArmsightError):
+    """The calibration tag was not seen (or not in enough frames)."""
+
+
+def nominal_T_world_tag(height: float = 0.0, centre: tuple[float, float] = WORK_AREA_CENTRE[:2]) -> np.ndarray:
+    """Where the calibration tag is laid: the work-area centre, turned 180 degrees about z."""
+    return make_T(R_WORLD_TAG_VENDOR, [centre[0], centre[1], height])
+
+
+def nominal_transform(profile: RobotProfile = JETARM, tag_height: float = 0.0) -> TransformConfig:
+    """The transform.yaml an exact arm and camera mount would produce (the shipped default)."""
+    T_world_cam = camera_pose_pulses(profile.poses.observation, profile)
+    T_world_tag = nominal_T_world_tag(tag_height)
+    T_cam_tag = np.round(invert_T(T_world_cam) @ T_world_tag, 12) + 0.0  # + 0.0: no "-0.0" in the file
+    return TransformConfig.from_tag_pose(T_cam_tag, T_world_tag[:3, 3], hand2cam_tf_matrix=profile.T_tool_cam)
+
+
+@dataclass
+class TagObservation:
+    corners: np.ndarray  # (4, 2) px, mean over the frames, ArUco order
+    frames: int
+    spread_px: float  # largest standard deviation of a corner coordinate over the frames
+
+
+def observe_tag(images: list[np.ndarray], tag_id: int = DEFAULT_TAG_ID, detector: TagDetector | None = None,
+                min_frames: int = 3) -> TagObservation:
+    """The tag's corners averaged over the frames where it is the only tag with that id."""
+    det = detector or TagDetector(ids={tag_id})
+    seen = []
+    for img in images:
+        tags = [t for t in det.detect(img) if t.id == tag_id]
+        if len(tags) == 1:
+            seen.append(tags[0].corners)
+    if len(seen) < min_frames:
+        raise TagNotFound(f"calibration tag {tag_id} seen in {len(seen)} of {len(images)} frames; need "
+                          f"{min_frames}. Is it on the work-area centre and in view at the observation pose?")
+    c = np.array(seen)
+    return TagObservation(corners=c.mean(axis=0), frames=len(seen), spread_px=float(c.std(axis=0).max()))
+
+
+@dataclass
+class ExtrinsicsResult:
+    transform: TransformConfig
+    T_cam_tag: np.ndarray
+    reprojection_px: float
+    pulses: list[int]
+    T_world_tool: np.ndarray
+    hand_camera: np.ndarray  # our T_tool_cam estimate
+    observation: TagObservation
+
+    def summary(self) -> dict:
+        t = self.T_cam_tag[:3, 3]
+        roll, pitch, yaw = rpy_from_R(self.T_cam_tag[:3, :3])
+        d = self.hand_camera
+        return {
+            "tag_in_camera_m": [round(float(x), 6) for x in t],
+            "tag_in_camera_rpy_deg": [round(float(np.degrees(a)), 4) for a in (roll, pitch, yaw)],
+            "white_area_world_m": [round(float(x), 6) for x in self.transform.white_area_pose_world[:3, 3]],
+            "reprojection_px": round(self.reprojection_px, 4),
+            "frames": self.observation.frames,
+            "corner_spread_px": round(self.observation.spread_px, 4),
+            "pulses": self.pulses,
+            "hand_camera_translation_m": [round(float(x), 6) for x in d[:3, 3]],
+        }
+
+
+def extrinsics_from_observation(obs: TagObservation, camera: CameraModel, pulses: list[int], tag_size: float,
+                                profile: RobotProfile = JETARM, T_tool_cam: np.ndarray | None = None,
+                                T_world_tag: np.ndarray | None = None) -> ExtrinsicsResult:
+    """solvePnP on the observed corners, then the vendor's file and our hand-camera estimate."""
+    T_cam_tag, err = tag_pose(obs.corners, tag_size, camera.K, camera.D)
+    T_world_tool = forward_kinematics_pulses(pulses, profile).T_world_tool
+    T_tc = profile.T_tool_cam if T_tool_cam is None else np.asarray(T_tool_cam, dtype=float)
+    white_area_t = (T_world_tool @ T_tc @ T_cam_tag)[:3, 3]
+    T_wt = nominal_T_world_tag() if T_world_tag is None else np.asarray(T_world_tag, dtype=float)
+    hand_camera = invert_T(T_world_tool) @ T_wt @ invert_T(T_cam_tag)
+    transform = TransformConfig.from_tag_pose(T_cam_tag, white_area_t, hand2cam_tf_matrix=hand_camera)
+    return ExtrinsicsResult(transform=transform, T_cam_tag=T_cam_tag, reprojection_px=err, pulses=list(pulses),
+                            T_world_tool=T_world_tool, hand_camera=hand_camera, observation=obs)
+
+
+def move_and_settle(world, pulses: list[int] | tuple[int, ...], gripper: int | None = None, duration_s: float = 1.5,
+                    settle_s: float = 0.5) -> list[int]:
+    """Move the arm (through the world's servo bus), wait on the world's clock, read the pulses back."""
+    profile = world.profile
+    targets = [(sid, int(p)) for sid, p in zip(profile.arm_servo_ids, pulses, strict=True)]
+    if gripper is not None:
+        targets.append((profile.gripper.servo_id, int(gripper)))
+    world.bus.move(duration_s, targets)
+    world.clock.sleep(duration_s + settle_s)
+    back = world.bus.read_positions(list(profile.arm_servo_ids))
+    return [int(back[sid]) for sid in profile.arm_servo_ids]
+
+
+def grab_frames(world, n: int, interval_s: float = 1 / 30) -> list[np.ndarray]:
+    frames = []
+    for _ in range(n):
+        f = world.camera.read()
+        if f is None:
+            break
+        frames.append(f.image)
+        world.clock.sleep(interval_s)
+    return frames
+
+
+def run_extrinsics(world, tag_id: int = DEFAULT_TAG_ID, tag_size: float = DEFAULT_TAG_SIZE, frames: int = 10,
+                   T_tool_cam: np.ndarray | None = None, T_world_tag: np.ndarray | None = None) -> ExtrinsicsResult:
+    """Go to the observation pose, watch the tag for ``frames`` frames, solve."""
+    profile = world.profile
+    pulses = move_and_settle(world, profile.poses.observation, gripper=profile.poses.gripper_open)
+    obs = observe_tag(grab_frames(world, frames), tag_id, min_frames=min(3, frames))
+    camera = CameraModel.from_camera_info(world.camera_info)
+    return extrinsics_from_observation(obs, camera, pulses, tag_size, profile, T_tool_cam, T_world_tag)

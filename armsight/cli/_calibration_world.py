@@ -1,0 +1,28 @@
+"""World flags shared by the calibration commands (they move the arm: the simulator or the board)."""
+
+from __future__ import annotations
+
+import argparse
+
+from armsight.bringup.world import World, WorldOptions, open_world
+from armsight.errors import ConfigError
+
+
+def add_world_arguments(parser: argparse.ArgumentParser) -> None:
+    world = parser.add_argument_group("world")
+    world.add_argument("--robot", default="sim", help="'sim' (default) or 'board:/dev/rrc'")
+    world.add_argument("--camera", default=None, help="the real arm's camera: usb:0, file:PATH")
+    world.add_argument("--camera-info", default=None, help="camera_info YAML of a real camera")
+    world.add_argument("--seed", type=int, default=0, help="simulated scene seed")
+
+
+def open_calibration_world(args: argparse.Namespace, scenario=None) -> World:
+    """The world the command runs in; under the simulator ``scenario`` (a ScenarioConfig) sets the scene."""
+    if args.robot == "none":
+        raise ConfigError("calibration moves the arm; use --robot sim or board:PORT", key="--robot", value="none")
+    if args.robot == "sim" and scenario is None:
+        from armsight.sim.scenario import ScenarioConfig
+
+        scenario = ScenarioConfig(seed=args.seed)
+    return open_world(WorldOptions(robot=args.robot, camera=args.camera, camera_info=args.camera_info,
+                                   seed=args.seed, scenario=scenario if args.robot == "sim" else None))

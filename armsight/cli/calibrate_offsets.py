@@ -1,0 +1,100 @@
+"""blocks at known points -> calibration.yaml: armsight calibrate offsets [--robot sim|board:PORT]
+
+At the observation pose, detects the blocks' top faces, maps them with the vendor's method (transform.yaml,
+plane at the block top, no correction), matches them to the known points and fits per axis
+``true = scale * mapped + offset``; writes calibration.yaml with that ``pixel`` section, keeping the
+``kinematics`` and ``depth`` sections of ``--calibration`` (default: identity). Under the simulator the
+known points are the blocks' true centres in ``--scenes`` seeded layouts; on the real arm give them with
+``--known "x,y;x,y;..."`` (block centres in metres, world frame).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from armsight.calibration.offsets import fit_axis_correction, match_nearest, measure_blocks
+from armsight.cli._calibration_world import add_world_arguments, open_calibration_world
+from armsight.config.calibration_file import read_calibration, write_calibration
+from armsight.config.transform_file import read_transform
+from armsight.errors import ConfigError
+
+BLOCK_TOP = 0.03
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_world_arguments(parser)
+    parser.add_argument("--transform", default=None, help="transform.yaml (default: the shipped one)")
+    parser.add_argument("--calibration", default=None, help="calibration.yaml whose other sections to keep")
+    parser.add_argument("--known", default=None, metavar="X,Y;X,Y", help="known block centres (real arm)")
+    parser.add_argument("--scenes", type=int, default=3, help="simulated layouts to use (default 3)")
+    parser.add_argument("--blocks", type=int, default=8, help="blocks per simulated layout (default 8)")
+    parser.add_argument("--no-scale", action="store_true", help="fit offsets only (scale stays 1)")
+    parser.add_argument("--out", type=Path, default=Path("calibration.yaml"), help="calibration.yaml to write")
+    parser.add_argument("--json", action="store_true", help="print JSON")
+
+
+def _known(text: str) -> np.ndarray:
+    try:
+        pts = [[float(v) for v in p.split(",")] for p in text.split(";") if p.strip()]
+    except ValueError:
+        raise ConfigError("expected X,Y;X,Y;... in metres", key="--known", value=text) from None
+    if not pts or any(len(p) != 2 for p in pts):
+        raise ConfigError("expected X,Y;X,Y;... in metres", key="--known", value=text)
+    return np.array([[x, y, BLOCK_TOP] for x, y in pts])
+
+
+def main(args: argparse.Namespace) -> int:
+    transform = read_transform(args.transform)
+    base = read_calibration(args.calibration)
+    measured, known = [], []
+    if args.robot == "sim":
+        from armsight.sim.scenario import ScenarioConfig
+
+        if args.known is not None:
+            raise ConfigError("under the simulator the known points are its ground truth; drop --known",
+                              key="--known", value=args.known)
+        for k in range(args.scenes):
+            scenario = ScenarioConfig(seed=args.seed + k, blocks=args.blocks, overview_camera=False)
+            world = open_calibration_world(args, scenario)
+            try:
+                found = measure_blocks(world, transform, BLOCK_TOP)
+                truth = np.array([[*b.position[:2], BLOCK_TOP] for b in world.sim.ground_truth().blocks])
+            finally:
+                world.close()
+            m = np.array([p for _, p in found]).reshape(-1, 3)
+            for i, j in match_nearest(m, truth):
+                measured.append(m[i])
+                known.append(truth[j])
+    else:
+        if args.known is None:
+            raise ConfigError("on the real arm say where the blocks are", key="--known")
+        truth = _known(args.known)
+        world = open_calibration_world(args)
+        try:
+            found = measure_blocks(world, transform, BLOCK_TOP)
+        finally:
+            world.close()
+        m = np.array([p for _, p in found]).reshape(-1, 3)
+        for i, j in match_nearest(m, truth):
+            measured.append(m[i])
+            known.append(truth[j])
+    fit = fit_axis_correction(np.array(measured).reshape(-1, 3), np.array(known).reshape(-1, 3),
+                              fit_scale=not args.no_scale)
+    base.pixel = fit.correction
+    write_calibration(args.out, base, header=(
+        f"armsight calibrate offsets: {fit.pairs} blocks; RMS {fit.rms_before_mm:.3f} mm before, "
+        f"{fit.rms_after_mm:.3f} mm after the pixel correction"))
+    summary = {"blocks": fit.pairs, "rms_before_mm": round(fit.rms_before_mm, 4),
+               "rms_after_mm": round(fit.rms_after_mm, 4),
+               "pixel": {"offset": [round(float(v), 6) for v in fit.correction.offset],
+                         "scale": [round(float(v), 6) for v in fit.correction.scale]}, "out": str(args.out)}
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(f"{fit.pairs} blocks: RMS {fit.rms_before_mm:.3f} mm before, {fit.rms_after_mm:.3f} mm after")
+        print(f"pixel offset {summary['pixel']['offset']} scale {summary['pixel']['scale']}; wrote {args.out}")
+    return 0

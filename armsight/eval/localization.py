@@ -1,0 +1,143 @@
+"""pixel-to-world error over simulated scenes: armsight eval localization --seeds 20 --json
+
+1. ``calibrate extrinsics`` in the simulator (the calibration tag switched on, no blocks): transform.yaml.
+2. For each seed a layout of ``--blocks`` blocks (colours and tag blocks; light and shade variation and
+   sensor noise on): at the observation pose the vision package's sorting detector finds each block's
+   top-face centre pixel (given the calibrated camera pose), and the pixel is mapped to the world on the
+   plane of the block tops (z = 0.03) with the calibrated transform (:class:`TableMapping.from_transform`,
+   the exact ray-plane intersection).
+3. Each detection is matched to the nearest true block of its label (within ``--gate`` m); the error is
+   the horizontal distance to that block's true centre.
+
+Reported: ``blocks`` (matched), ``median_err_mm``, ``p95_err_mm``, ``max_err_mm``, ``naive_median_err_mm``
+(the same pixels mapped onto the table plane z = 0, no height correction), and beside them
+``vendor_median_err_mm`` / ``vendor_p95_err_mm`` (the vendor's method on the same transform.yaml),
+``missed`` (true blocks without a detection), ``extra`` (detections without a block) and the calibration's
+reprojection error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+
+from armsight.errors import ConfigError
+
+BLOCK_TOP = 0.03
+SEED_BASE = 7000
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--seeds", type=int, default=20, help="simulated layouts (default 20)")
+    parser.add_argument("--blocks", type=int, default=6, help="blocks per layout (default 6)")
+    parser.add_argument("--seed-base", type=int, default=SEED_BASE, help="first layout's seed")
+    parser.add_argument("--gate", type=float, default=0.02, help="match gate, m (default 0.02)")
+    parser.add_argument("--clean", action="store_true", help="no light/shade variation, no sensor noise")
+    parser.add_argument("--json", action="store_true", help="print JSON")
+
+
+def _stats(errs: list[float]) -> tuple[float, float, float]:
+    a = np.asarray(errs, dtype=float) * 1000
+    if len(a) == 0:
+        return float("nan"), float("nan"), float("nan")
+    return float(np.median(a)), float(np.percentile(a, 95)), float(a.max())
+
+
+def calibrate_in_sim(seed: int = 0):
+    """What ``armsight calibrate extrinsics`` does under the simulator; returns its result."""
+    from armsight.bringup.world import WorldOptions, open_world
+    from armsight.calibration.extrinsics import nominal_T_world_tag, run_extrinsics
+    from armsight.cli.calibrate_extrinsics import sim_tag_height
+    from armsight.sim.scenario import ScenarioConfig
+
+    world = open_world(WorldOptions(robot="sim", scenario=ScenarioConfig(
+        seed=seed, blocks=0, calibration_tag=True, overview_camera=False)))
+    try:
+        return run_extrinsics(world, T_world_tag=nominal_T_world_tag(sim_tag_height(world)))
+    finally:
+        world.close()
+
+
+def evaluate(seeds: int = 20, blocks: int = 6, seed_base: int = SEED_BASE, gate: float = 0.02,
+             variation: bool = True) -> dict:
+    from armsight.bringup.world import WorldOptions, open_world
+    from armsight.calibration.extrinsics import grab_frames, move_and_settle
+    from armsight.calibration.offsets import block_top_pixels, match_nearest
+    from armsight.geometry.camera_model import CameraModel
+    from armsight.geometry.table_mapping import TableMapping, VendorTableMapping
+    from armsight.sim.scenario import ScenarioConfig
+    from armsight.vision.sorting_detector import SortingDetector
+
+    cal = calibrate_in_sim()
+    transform = cal.transform
+    detector = SortingDetector()
+    errs: list[float] = []
+    naive: list[float] = []
+    vendor: list[float] = []
+    missed = extra = scenes = 0
+    k = 0
+    while scenes < seeds:
+        scenario = ScenarioConfig(seed=seed_base + k, blocks=blocks, light_variation=variation,
+                                  shade_variation=variation, sensor_noise=variation, overview_camera=False)
+        k += 1
+        try:
+            world = open_world(WorldOptions(robot="sim", scenario=scenario))
+        except ConfigError:  # a layout that does not fit the work area: the next seed
+            continue
+        scenes += 1
+        try:
+            profile = world.profile
+            move_and_settle(world, profile.poses.observation, gripper=profile.poses.gripper_open)
+            image = grab_frames(world, 1)[0]
+            truth = world.sim.ground_truth().blocks
+        finally:
+            world.close()
+        camera = CameraModel.from_camera_info(world.camera_info)
+        exact = TableMapping.from_transform(camera, transform)
+        vend = VendorTableMapping(camera, transform)
+        found = block_top_pixels(image, camera, transform.T_world_cam, detector)
+        for label in {b.label for b in truth} | {lab for lab, _ in found}:
+            true_xy = np.array([b.position for b in truth if b.label == label]).reshape(-1, 3)
+            px = np.array([p for lab, p in found if lab == label]).reshape(-1, 2)
+            mapped = exact.pixel_to_world(px, BLOCK_TOP) if len(px) else np.zeros((0, 3))
+            pairs = match_nearest(mapped, true_xy, gate)
+            missed += len(true_xy) - len(pairs)
+            extra += len(px) - len(pairs)
+            if not pairs:
+                continue
+            i, j = map(list, zip(*pairs, strict=True))
+            t = true_xy[j, :2]
+            errs.extend(np.linalg.norm(mapped[i, :2] - t, axis=1))
+            naive.extend(np.linalg.norm(exact.pixel_to_world(px[i], 0.0)[:, :2] - t, axis=1))
+            vendor.extend(np.linalg.norm(vend.pixel_to_world(px[i], BLOCK_TOP)[:, :2] - t, axis=1))
+    med, p95, mx = _stats(errs)
+    vmed, vp95, _ = _stats(vendor)
+    return {
+        "blocks": len(errs),
+        "median_err_mm": round(med, 3),
+        "p95_err_mm": round(p95, 3),
+        "max_err_mm": round(mx, 3),
+        "naive_median_err_mm": round(_stats(naive)[0], 3),
+        "vendor_median_err_mm": round(vmed, 3),
+        "vendor_p95_err_mm": round(vp95, 3),
+        "missed": missed,
+        "extra": extra,
+        "scenes": scenes,
+        "calibration_reprojection_px": round(cal.reprojection_px, 4),
+    }
+
+
+def main(args: argparse.Namespace) -> int:
+    if args.seeds < 1 or args.blocks < 1:
+        raise ConfigError("need at least one seed and one block", key="--seeds/--blocks",
+                          value=(args.seeds, args.blocks))
+    res = evaluate(args.seeds, args.blocks, args.seed_base, args.gate, variation=not args.clean)
+    if args.json:
+        print(json.dumps(res))
+    else:
+        print(f"{res['blocks']} blocks in {res['scenes']} scenes: median {res['median_err_mm']} mm, "
+              f"p95 {res['p95_err_mm']} mm, max {res['max_err_mm']} mm; without the height correction "
+              f"median {res['naive_median_err_mm']} mm; the vendor's method median {res['vendor_median_err_mm']} mm")
+    return 0
