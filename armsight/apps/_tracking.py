@@ -10,9 +10,9 @@ and the first frame that finds the target again is reported as re-acquired.
 
 from __future__ import annotations
 
-from collections.abc import Generator, Sequence
+from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeVar
 
 import cv2
 import numpy as np
@@ -22,6 +22,8 @@ from armsight.apps.vision_app import VisionApp
 from armsight.control.tracking import ArmTracker, TrackerSettings
 from armsight.graph import Graph
 from armsight.graph.messages import Header, Image
+
+T = TypeVar("T")
 
 
 @dataclass(frozen=True)
@@ -59,6 +61,30 @@ def search_window(points: np.ndarray, shape: tuple[int, ...], margin: float = 3.
     x0, y0 = int(max(0, c[0] - half)), int(max(0, c[1] - half))
     x1, y1 = int(min(w, c[0] + half)), int(min(h, c[1] + half))
     return (x0, y0, x1 - x0, y1 - y0) if x1 - x0 >= min_side and y1 - y0 >= min_side else None
+
+
+class LastSighting:
+    """Where the target was last seen (``points``, N x 2 px): ``search`` looks in a window ``margin`` times
+    its size around there first and in the whole image only when that finds nothing, the same answer for a
+    lone target at a fraction of the cost. ``detect(window)`` gets the window (x, y, w, h), or None for the
+    whole image, and returns the find or None; the caller sets ``points`` from what it keeps."""
+
+    def __init__(self, margin: float) -> None:
+        self.margin = margin
+        self.points: np.ndarray | None = None
+
+    def search(self, shape: tuple[int, ...], detect: Callable[[tuple[int, int, int, int] | None], T | None]
+               ) -> T | None:
+        if self.points is not None:
+            window = search_window(self.points, shape, self.margin)
+            if window is not None:
+                found = detect(window)
+                if found is not None:
+                    return found
+        found = detect(None)
+        if found is None:
+            self.points = None
+        return found
 
 
 class TrackingApp(VisionApp):

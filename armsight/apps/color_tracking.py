@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from armsight.apps._tracking import Target, TrackingApp, search_window
+from armsight.apps._tracking import LastSighting, Target, TrackingApp
 from armsight.apps.base import AppContext, AppSpec
 from armsight.config.lab_config import LabRange, load_lab_config
 from armsight.control.pid import TAG_TRACKING_GAINS
@@ -24,8 +24,7 @@ from armsight.vision.color_detect import detect_color
 
 # Blobs smaller than this (px^2 at 640x480) are noise, not the block.
 MIN_AREA = 300.0
-# Around the last sighting, look first in a window this many times the blob's size (the whole image when
-# it is not there): the same answer for a lone target at a fraction of the cost.
+# Around the last sighting, look first in a window this many times the blob's size (LastSighting).
 SEARCH_MARGIN = 3.0
 
 
@@ -43,25 +42,21 @@ class ColorTracking(TrackingApp):
         super().__init__(graph, ctx, "color_tracking", settings.tracker)
         self.settings = settings
         self.lab_range = settings.lab_range or load_lab_config().get(settings.color)
-        self._last: np.ndarray | None = None  # corners of the last sighting, full-image px
+        self.last = LastSighting(SEARCH_MARGIN)
 
     def find(self, bgr: np.ndarray, stamp: float) -> Target | None:
-        blob, offset = None, np.zeros(2)
-        if self._last is not None:
-            window = search_window(self._last, bgr.shape, SEARCH_MARGIN)
-            if window is not None:
-                x, y, w, h = window
-                blob = detect_color(bgr[y:y + h, x:x + w], self.lab_range, min_area=self.settings.min_area).blob
-                offset = np.array([x, y], dtype=float)
-        if blob is None:
-            blob, offset = detect_color(bgr, self.lab_range, min_area=self.settings.min_area).blob, np.zeros(2)
-        if blob is None:
-            self._last = None
-            return None
-        corners = blob.corners + offset
-        self._last = corners
-        cx, cy = blob.center
-        return Target(center=(cx + offset[0], cy + offset[1]), corners=corners, label=self.settings.color)
+        def detect(window: tuple[int, int, int, int] | None) -> Target | None:
+            x, y, w, h = window or (0, 0, bgr.shape[1], bgr.shape[0])
+            blob = detect_color(bgr[y:y + h, x:x + w], self.lab_range, min_area=self.settings.min_area).blob
+            if blob is None:
+                return None
+            return Target(center=(blob.center[0] + x, blob.center[1] + y), corners=blob.corners + (x, y),
+                          label=self.settings.color)
+
+        target = self.last.search(bgr.shape, detect)
+        if target is not None:
+            self.last.points = target.corners
+        return target
 
 
 def _add_arguments(parser: argparse.ArgumentParser) -> None:

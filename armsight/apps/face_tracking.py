@@ -15,7 +15,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from armsight.apps._tracking import Target, TrackingApp, search_window
+from armsight.apps._tracking import LastSighting, Target, TrackingApp
 from armsight.apps.base import AppContext, AppSpec
 from armsight.control.pid import TAG_TRACKING_GAINS
 from armsight.control.tracking import TrackerSettings
@@ -24,7 +24,7 @@ from armsight.graph import Graph
 
 CASCADE = "haarcascade_frontalface_default.xml"
 SCALE = 0.5
-# Around the last face, look first in a window this many times its size (the whole frame when it is not there).
+# Around the last face, look first in a window this many times its size (LastSighting).
 SEARCH_MARGIN = 2.0
 # The face stands upright in front of the arm, so (as in the course) the camera looks forward: the tool at
 # about (0.13, 0, 0.25) m, tilted 22 degrees down, looking at a point 0.3 m ahead at 0.22 m height. The y
@@ -54,33 +54,32 @@ class FaceTracking(TrackingApp):
         super().__init__(graph, ctx, "face_tracking", settings.tracker)
         self.settings = settings
         self.cascade = load_cascade()
-        self._last: np.ndarray | None = None  # corners of the last face, at the detection scale
-
-    def _faces(self, gray: np.ndarray, offset: tuple[int, int] = (0, 0), min_side: int = 0
-               ) -> list[tuple[float, ...]]:
-        m = max(8, int(self.settings.min_face_px * self.settings.scale), min_side)
-        faces = self.cascade.detectMultiScale(gray, scaleFactor=1.15, minNeighbors=4, minSize=(m, m))
-        return [(x + offset[0], y + offset[1], w, h) for x, y, w, h in faces]
+        self.last = LastSighting(SEARCH_MARGIN)  # at the detection scale
 
     def find(self, bgr: np.ndarray, stamp: float) -> Target | None:
         s = self.settings.scale
         gray = cv2.cvtColor(cv2.resize(bgr, None, fx=s, fy=s, interpolation=cv2.INTER_AREA), cv2.COLOR_BGR2GRAY)
-        faces = []
-        if self._last is not None:
-            window = search_window(self._last, gray.shape, SEARCH_MARGIN)
-            if window is not None:
-                x, y, w, h = window
+        min_side = max(8, int(self.settings.min_face_px * s))
+
+        def detect(window: tuple[int, int, int, int] | None) -> tuple[float, ...] | None:
+            x, y, w, h = window or (0, 0, gray.shape[1], gray.shape[0])
+            m = min_side
+            if window is not None and self.last.points is not None:
                 # a face seen a frame ago has about the same size: skip the scales far below it
-                side = int(0.7 * float((self._last[1] - self._last[0]).min()))
-                faces = self._faces(gray[y:y + h, x:x + w], (x, y), side)
-        if not faces:
-            faces = self._faces(gray)
-        if not faces:
-            self._last = None
+                m = max(m, int(0.7 * float(np.ptp(self.last.points, axis=0).min())))
+            faces = self.cascade.detectMultiScale(gray[y:y + h, x:x + w], scaleFactor=1.15, minNeighbors=4,
+                                                  minSize=(m, m))
+            if len(faces) == 0:
+                return None
+            fx, fy, fw, fh = max(faces, key=lambda f: f[2] * f[3])
+            return float(fx + x), float(fy + y), float(fw), float(fh)
+
+        face = self.last.search(gray.shape, detect)
+        if face is None:
             return None
-        fx, fy, fw, fh = max(faces, key=lambda f: f[2] * f[3])
-        self._last = np.array([[fx, fy], [fx + fw, fy + fh]], dtype=float)
-        x, y, w, h = (float(v) / s for v in (fx, fy, fw, fh))
+        fx, fy, fw, fh = face
+        self.last.points = np.array([[fx, fy], [fx + fw, fy + fh]])
+        x, y, w, h = (v / s for v in face)
         return Target(center=(x + w / 2, y + h / 2), box=(x, y, w, h), label="face")
 
 

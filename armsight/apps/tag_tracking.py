@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from armsight.apps._tracking import Target, TrackingApp, search_window
+from armsight.apps._tracking import LastSighting, Target, TrackingApp
 from armsight.apps.base import AppContext, AppSpec
 from armsight.control.pid import TAG_TRACKING_GAINS
 from armsight.control.tracking import TrackerSettings
@@ -36,22 +36,17 @@ class TagTracking(TrackingApp):
         super().__init__(graph, ctx, "tag_tracking", settings.tracker)
         self.settings = settings
         self.detector = TagDetector(ids={settings.tag_id})
-        self._last: np.ndarray | None = None  # corners of the last sighting
+        self.last = LastSighting(SEARCH_MARGIN)
 
     def find(self, bgr: np.ndarray, stamp: float) -> Target | None:
-        found = []
-        if self._last is not None:
-            window = search_window(self._last, bgr.shape, SEARCH_MARGIN)
-            if window is not None:
-                found = self.detector.detect(bgr, roi=window)
-        if not found:
-            found = self.detector.detect(bgr)
-        if not found:
-            self._last = None
-            return None
-        tag = found[0]
-        self._last = tag.corners
-        return Target(center=tag.center, corners=tag.corners, label=tag.label)
+        def detect(window: tuple[int, int, int, int] | None) -> Target | None:
+            found = self.detector.detect(bgr, roi=window)
+            return Target(center=found[0].center, corners=found[0].corners, label=found[0].label) if found else None
+
+        target = self.last.search(bgr.shape, detect)
+        if target is not None:
+            self.last.points = target.corners
+        return target
 
 
 def _add_arguments(parser: argparse.ArgumentParser) -> None:
