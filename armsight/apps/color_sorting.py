@@ -27,7 +27,7 @@ import numpy as np
 
 from armsight.apps import flags
 from armsight.apps.base import App, AppContext, AppSpec
-from armsight.apps.pick_place import BLOCK_SIZE, NARROW_OPEN_PULSE, Manipulator, PickPlan, PlacePlan
+from armsight.apps.pick_place import BLOCK_SIZE, NARROW_OPEN_PULSES, Manipulator, PickPlan, PlacePlan
 from armsight.apps.table_view import LABELS, TableConfig, TableView, add_table_arguments, table_config
 from armsight.errors import ConfigError, UnreachableError
 from armsight.graph import Graph
@@ -46,12 +46,14 @@ STABLE_FRAMES = 10
 STABLE_MM = 5.0
 # Gripper footprints on the table (along the fingers' travel, across it) with the opening that goes with
 # each: first the vendor's 0.09 x 0.015 m with the gripper wide open; when both of its orientations touch a
-# neighbour, our addition: a gripper opened only to 4 cm (a 3 cm cube with 5 mm to spare on each side)
-# sweeps 0.06 m. Only when neither fits is the block left for now.
-FOOTPRINTS: tuple[tuple[float, float, int | None], ...] = ((0.09, 0.015, None), (0.06, 0.015, NARROW_OPEN_PULSE))
+# neighbour, our addition: the gripper opened less (about 4 cm, then 3.6 cm, for a 3 cm cube) sweeps less.
+# Only when none fits is the block left for now.
+FOOTPRINTS: tuple[tuple[float, float, int | None], ...] = (
+    (0.09, 0.015, None), (0.06, 0.015, NARROW_OPEN_PULSES[0]), (0.05, 0.015, NARROW_OPEN_PULSES[1]))
 HEARTBEAT_TIMEOUT = 5.0
 MAX_ATTEMPTS = 3
 MAX_STACK = 3  # blocks of one label piled on its place position
+RETRY_RADIUS = 0.05  # a block of the same label this near where one slipped is that block
 DRAW_BGR = {"red": (0, 0, 255), "green": (0, 200, 0), "blue": (255, 0, 0)}
 
 
@@ -170,7 +172,9 @@ class ColorSorting(App):
         self.candidate: tuple[Track, Grasp] | None = None  # a stable block and a free grasp: pick it
         self.blocked_labels: list[str] = []
         self.stacks: dict[str, int] = {label: 0 for label in LABELS}
-        self.attempts: dict[tuple[str, int, int], int] = {}
+        # Blocks that slipped: picked again as the same block when one of their label lies near (a dropped
+        # block lands close to where it was taken from). Each: (label, xy, block number, attempts so far).
+        self.retries: list[tuple[str, tuple[float, float], int, int]] = []
         self.skipped_spots: dict[tuple[str, int, int], str] = {}
         self.results: list[dict[str, Any]] = []
         self.blocks_seen = 0
@@ -392,12 +396,20 @@ class ColorSorting(App):
                 self._finish_sorting()
                 return
 
+    def _block_number(self, o: Any) -> tuple[int, int]:
+        """(block number, attempt) for a block about to be picked: a retry of one that slipped nearby, or
+        the next block."""
+        for i, (label, xy, block, attempts) in enumerate(self.retries):
+            if label == o.label and math.dist(xy, o.position[:2]) < RETRY_RADIUS:
+                del self.retries[i]
+                return block, attempts + 1
+        self.block_no += 1
+        return self.block_no, 1
+
     def _handle(self, o: Any, grasp: Grasp) -> Generator[Any, None, None]:
         spot = self._spot(o)
-        attempt = self.attempts.get(spot, 0) + 1
-        self.attempts[spot] = attempt
-        if attempt == 1:
-            self.block_no += 1
+        block, attempt = self._block_number(o)
+        total = self._total(block)
         label = o.label
         position = self.s.table.calibration.kinematics.apply(np.asarray(o.position, dtype=float))
         pick = self.arm.plan_pick(position, grasp.finger_yaw, grasp.open_pulse)
@@ -407,44 +419,47 @@ class ColorSorting(App):
         where = f"({o.position[0]:.3f}, {o.position[1]:.3f})"
         if isinstance(pick, str) or isinstance(place, str):
             why = pick if isinstance(pick, str) else place
-            self._skip(spot, label, where, f"unreachable: {why}")
+            self._skip(spot, block, total, label, where, f"unreachable: {why}")
             return
         assert isinstance(pick, PickPlan) and isinstance(place, PlacePlan)
-        self.report(f"block {self.block_no} of {self._total()}: {label} at {where}, grasp yaw {grasp.finger_yaw:.0f}"
+        self.report(f"block {block} of {total}: {label} at {where}, grasp yaw {grasp.finger_yaw:.0f}"
                     + (f" (attempt {attempt})" if attempt > 1 else ""),
-                    event="pick", block=self.block_no, of=self._total(), label=label,
+                    event="pick", block=block, of=total, label=label,
                     position=[round(v, 4) for v in o.position], attempt=attempt)
         held = yield from self.arm.pick(pick)
+        if held:
+            held = yield from self.arm.place(place)
         if not held:
             yield from self.arm.gripper(self.profile.gripper.open_pulse, 0.25, 0.05)
             if attempt >= self.s.max_attempts:
-                self._skip(spot, label, where, f"slipped {attempt} times")
+                self._skip(spot, block, total, label, where, f"slipped {attempt} times")
             else:
-                self.report(f"block {self.block_no}: {label} slipped from the gripper; trying again",
-                            event="slipped", block=self.block_no, label=label, attempt=attempt)
+                self.retries.append((label, (o.position[0], o.position[1]), block, attempt))
+                self.report(f"block {block}: {label} slipped from the gripper; trying again",
+                            event="slipped", block=block, label=label, attempt=attempt)
             return
-        yield from self.arm.place(place)
         self.stacks[label] += 1
-        self.results.append({"block": self.block_no, "label": label, "result": "placed",
+        self.results.append({"block": block, "label": label, "result": "placed",
                              "from": [round(v, 4) for v in o.position],
                              "to": [round(v, 4) for v in place_at.tolist()], "attempts": attempt,
                              "t": round(self.get_clock().now(), 3)})
-        self.report(f"block {self.block_no} of {self._total()}: {label} placed", event="placed",
-                    block=self.block_no, of=self._total(), label=label, attempts=attempt)
+        self.report(f"block {block} of {total}: {label} placed", event="placed", block=block, of=total,
+                    label=label, attempts=attempt)
 
-    def _skip(self, spot: tuple[str, int, int], label: str, where: str, why: str) -> None:
+    def _skip(self, spot: tuple[str, int, int], block: int, total: int, label: str, where: str, why: str) -> None:
         self.skipped_spots[spot] = why
-        self.results.append({"block": self.block_no, "label": label, "result": "skipped", "reason": why,
+        self.results.append({"block": block, "label": label, "result": "skipped", "reason": why,
                              "t": round(self.get_clock().now(), 3)})
         self.get_logger().warning(f"skipping {label} at {where}: {why}")
-        self.report(f"block {self.block_no} of {self._total()}: {label} skipped ({why})", event="skipped",
-                    block=self.block_no, of=self._total(), label=label, reason=why)
+        self.report(f"block {block} of {total}: {label} skipped ({why})", event="skipped", block=block,
+                    of=total, label=label, reason=why)
 
-    def _total(self) -> int:
-        """Blocks known so far: those handled plus those in view and still to sort."""
+    def _total(self, current: int) -> int:
+        """Blocks known so far: the ones numbered, plus those in view still to sort (the block being
+        picked is in view too)."""
         waiting = sum(1 for t in self.tracks.values()
-                      if t.label in self.targets and self._spot(t.last) not in self.attempts)
-        self.blocks_seen = max(self.blocks_seen, self.block_no + waiting)
+                      if t.label in self.targets and self._spot(t.last) not in self.skipped_spots)
+        self.blocks_seen = max(self.blocks_seen, self.block_no + waiting - 1, current)
         return self.blocks_seen
 
     def _finish_sorting(self) -> None:

@@ -22,7 +22,8 @@ LIFT_HEIGHT = 0.08  # tool height while carrying: a held block clears every bloc
 PLACE_ABOVE = 0.03
 PLACE_CLEARANCE = 0.003  # the held block's bottom this far above where it will rest, when let go
 CLOSED_PULSE = 540  # firm hold on a 3 cm cube
-NARROW_OPEN_PULSE = 367  # our choice: about 4 cm between the fingers, for a block with close neighbours
+# Our choice, for a block with close neighbours: about 4 cm and 3.6 cm between the fingers.
+NARROW_OPEN_PULSES = (367, 400)
 # A gripper read back this close to its closed command holds nothing (on a cube the fingers stop at the
 # cube's faces, far more open than the command).
 EMPTY_MARGIN = 30
@@ -135,8 +136,10 @@ class Manipulator:
         yield duration + settle
 
     def holding(self) -> bool:
+        """The gripper reading says a cube is between the fingers: they stopped well short of their closed
+        command, and well past open."""
         g = self.app.read_pulses().get(self.profile.gripper.servo_id)
-        return g is not None and g < CLOSED_PULSE - EMPTY_MARGIN
+        return g is not None and self.profile.gripper.open_pulse + EMPTY_MARGIN < g < CLOSED_PULSE - EMPTY_MARGIN
 
     def pick(self, plan: PickPlan) -> Generator[float, None, Any]:
         """Approach, lower, close, lift. Returns whether the gripper holds something after the lift."""
@@ -148,15 +151,20 @@ class Manipulator:
         yield from self._move(plan.lift, SLOW_DEG_PER_S, 0.35, settle=0.05)
         return self.holding()
 
-    def place(self, plan: PlacePlan) -> Generator[float, None, None]:
-        """Carry above the place position at carrying height, lower, open, rise, gripper back to open, and
-        back up to carrying height (the open fingers then pass over every placed block)."""
+    def place(self, plan: PlacePlan) -> Generator[float, None, bool]:
+        """Carry above the place position at carrying height, check the block is still held, lower, open,
+        rise, gripper back to open, and back up to carrying height (the open fingers then pass over every
+        placed block). Returns False, without lowering, when the block was lost on the way."""
         g = self.profile.gripper
         yield from self._move(plan.transit, FAST_DEG_PER_S, 0.5, settle=0.05)
+        if not self.holding():
+            yield from self.gripper(g.open_pulse, 0.25, 0.0)
+            return False
         yield from self._move(plan.above, SLOW_DEG_PER_S, 0.2, settle=0.05)
         yield from self._move(plan.release, SLOW_DEG_PER_S, 0.3, settle=0.05)
         yield from self.gripper(g.open_pulse, 0.25, 0.1)
         yield from self._move(plan.transit, SLOW_DEG_PER_S, 0.3, settle=0.0)
+        return True
 
     def observe(self, settle: float = 0.25) -> Generator[float, None, None]:
         poses = self.profile.poses

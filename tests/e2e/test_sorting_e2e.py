@@ -92,3 +92,33 @@ def test_the_app_exits_when_the_heartbeat_stops():
         world.close()
     assert res.summary["ended"] == "heartbeat lost"
     assert 2.0 <= res.sim_seconds < 2.5
+
+
+def test_a_block_that_slips_is_noticed_and_picked_again(monkeypatch, capsys):
+    from armsight.apps import pick_place
+
+    real = pick_place.Manipulator.holding
+    calls = []
+
+    def first_grasp_slips(self):
+        calls.append(1)
+        if len(calls) == 1:
+            # The block drops out right after the lift; the fingers then close on nothing.
+            self.app.move_gripper(0.1, self.profile.gripper.open_pulse)
+            self.app.graph.clock.sleep(0.4)
+            self.app.move_gripper(0.2, pick_place.CLOSED_PULSE)
+            self.app.graph.clock.sleep(0.4)
+        return real(self)
+
+    monkeypatch.setattr(pick_place.Manipulator, "holding", first_grasp_slips)
+    world = sim(["blue"], seed=2)
+    try:
+        res = run_app(load_app("color_sorting"), sorting_settings(), world, RunOptions(duration=30.0))
+        block = world.sim.ground_truth().blocks[0]
+    finally:
+        world.close()
+    out = capsys.readouterr().out
+    assert "slipped from the gripper; trying again" in out and "(attempt 2)" in out
+    assert res.summary["placed"] == 1 and res.summary["results"][0]["attempts"] == 2
+    px, py, _ = PLACE_POSITIONS["blue"]
+    assert np.hypot(block.position[0] - px, block.position[1] - py) < 0.02
