@@ -22,11 +22,12 @@ from armsight.geometry.transforms import invert_T, make_T, rpy_from_R
 from armsight.geometry.work_area import WORK_AREA_CENTRE
 from armsight.robot.kinematics import camera_pose_pulses, forward_kinematics_pulses
 from armsight.robot.profile import JETARM, RobotProfile
+from armsight.sim import CALIBRATION_TAG_ID, CALIBRATION_TAG_SIZE  # constants only: mujoco is not imported
 from armsight.vision.apriltags import TagDetector, tag_pose
 
-# The simulator's calibration tag (armsight.sim.CALIBRATION_TAG_ID / _SIZE); a real sheet may differ.
-DEFAULT_TAG_ID = 100
-DEFAULT_TAG_SIZE = 0.05
+# The simulator's calibration tag; a real sheet may carry another id and size.
+DEFAULT_TAG_ID = CALIBRATION_TAG_ID
+DEFAULT_TAG_SIZE = CALIBRATION_TAG_SIZE
 
 
 class TagNotFound(ArmsightError):

@@ -25,10 +25,11 @@ from armsight.calibration.extrinsics import (
     nominal_T_world_tag,
     observe_tag,
 )
+from armsight.config.camera_info_file import load_camera_info
 from armsight.errors import ArmsightError
 from armsight.geometry.camera_model import CameraModel
 from armsight.geometry.table_mapping import world_to_pixel
-from armsight.geometry.transforms import make_T, transform_points
+from armsight.geometry.transforms import make_T, rotation_angle_deg, transform_points
 from armsight.robot.kinematics import camera_pose_pulses, forward_kinematics_pulses
 from armsight.robot.profile import JETARM, RobotProfile
 from armsight.vision.apriltags import tag_object_points, tag_pose
@@ -53,7 +54,7 @@ def hand_eye_poses(profile: RobotProfile = JETARM, offsets=POSE_OFFSETS, tag_siz
                    margin_px: float = 40.0, camera: CameraModel | None = None) -> list[tuple[int, ...]]:
     """The observation pose plus offsets, keeping those inside the joint limits where the nominal tag projects
     well inside the image."""
-    cam = camera or CameraModel.pinhole(450, 450, 320, 240, 640, 480)
+    cam = camera or CameraModel.from_camera_info(load_camera_info())
     corners = transform_points(nominal_T_world_tag(), tag_object_points(tag_size))
     out = []
     for off in offsets:
@@ -92,11 +93,6 @@ def _mean_rotation(Rs: np.ndarray) -> np.ndarray:
         U[:, -1] *= -1
         R = U @ Vt
     return R
-
-
-def _angle_deg(Ra: np.ndarray, Rb: np.ndarray) -> float:
-    c = (np.trace(Ra.T @ Rb) - 1.0) / 2.0
-    return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
 
 
 def _exp(v: np.ndarray) -> np.ndarray:
@@ -170,7 +166,7 @@ def solve_hand_eye(T_world_tool: list[np.ndarray], T_cam_tag: list[np.ndarray], 
     pos = tags[:, :3, 3]
     spread = float(np.sqrt(np.mean(np.sum((pos - pos.mean(axis=0)) ** 2, axis=1)))) * 1000
     R_mean = _mean_rotation(tags[:, :3, :3])
-    rot = float(np.sqrt(np.mean([_angle_deg(T[:3, :3], R_mean) ** 2 for T in tags])))
+    rot = float(np.sqrt(np.mean([rotation_angle_deg(T[:3, :3], R_mean) ** 2 for T in tags])))
     return HandEyeResult(T_tool_cam=X, method=name, poses=len(T_world_tool), position_spread_mm=spread,
                          rotation_spread_deg=rot, reprojection_px=reproj, T_world_tag=T_world_tag,
                          per_method=per_method)

@@ -22,6 +22,7 @@ from armsight.cli._calibration_world import add_world_arguments, open_calibratio
 from armsight.config.transform_file import read_transform, write_transform
 from armsight.config.yaml_io import write_yaml
 from armsight.errors import ConfigError
+from armsight.geometry.transforms import rotation_angle_deg
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -51,8 +52,7 @@ def main(args: argparse.Namespace) -> int:
             T_true = np.linalg.inv(world.sim.T_world_tool()) @ world.sim.T_world_cam()
             truth = {"translation_err_mm": round(float(np.linalg.norm(res.T_tool_cam[:3, 3] - T_true[:3, 3])) * 1000,
                                                  4),
-                     "rotation_err_deg": round(float(np.degrees(np.arccos(np.clip(
-                         (np.trace(res.T_tool_cam[:3, :3].T @ T_true[:3, :3]) - 1) / 2, -1, 1)))), 4)}
+                     "rotation_err_deg": round(rotation_angle_deg(res.T_tool_cam[:3, :3], T_true[:3, :3]), 4)}
     finally:
         world.close()
     residuals = res.residuals()

@@ -114,7 +114,7 @@ def _undistort_vendor(xy_d: np.ndarray, d: np.ndarray, max_iter: int, tol: float
     return out.reshape(xy_d.shape)
 
 
-def _as_points(p: np.ndarray | list, dim: int) -> tuple[np.ndarray, bool]:
+def as_points(p: np.ndarray | list, dim: int) -> tuple[np.ndarray, bool]:
     """(N, dim) float array and whether the input was a single point."""
     a = np.asarray(p, dtype=float)
     if a.shape == (dim,):
@@ -210,7 +210,7 @@ class CameraModel:
     # ---- the lens ----------------------------------------------------------------------------------
     def distort_points(self, uv_ideal: np.ndarray | list) -> np.ndarray:
         """Pixels an ideal pinhole camera with this K would see -> the pixels this (distorting) camera sees."""
-        uv, single = _as_points(uv_ideal, 2)
+        uv, single = as_points(uv_ideal, 2)
         out = self._to_pixels(distort_normalized(self._to_normalized(uv), self.D)) if self.has_distortion \
             else uv.copy()
         return out[0] if single else out
@@ -218,7 +218,7 @@ class CameraModel:
     def undistort_points(self, uv: np.ndarray | list, method: str = "newton") -> np.ndarray:
         """Observed pixels -> the pixels an ideal pinhole camera with the same K would see (the inverse of
         :meth:`distort_points`). ``method="vendor"`` reproduces the vendor's USB-camera iteration."""
-        uv, single = _as_points(uv, 2)
+        uv, single = as_points(uv, 2)
         out = self._to_pixels(undistort_normalized(self._to_normalized(uv), self.D, method)) \
             if self.has_distortion else uv.copy()
         return out[0] if single else out
@@ -227,7 +227,7 @@ class CameraModel:
     def project(self, p_cam: np.ndarray | list) -> np.ndarray:
         """Points in the camera frame (3,) or (N, 3) -> pixels (2,) or (N, 2), lens included.
         Points at or behind the camera (Z <= 0) give NaN."""
-        p, single = _as_points(p_cam, 3)
+        p, single = as_points(p_cam, 3)
         z = p[:, 2]
         with np.errstate(divide="ignore", invalid="ignore"):
             xy = p[:, :2] / z[:, None]
@@ -240,7 +240,7 @@ class CameraModel:
     def unproject(self, uv: np.ndarray | list, method: str = "newton", normalize: bool = False) -> np.ndarray:
         """Pixels (2,) or (N, 2) -> rays in the camera frame (3,) or (N, 3): (x, y, 1) through the ideal
         normalised point, or unit vectors when ``normalize``. The lens is undone first."""
-        uv, single = _as_points(uv, 2)
+        uv, single = as_points(uv, 2)
         xy = self._to_normalized(uv)
         if self.has_distortion:
             xy = undistort_normalized(xy, self.D, method)

@@ -24,7 +24,7 @@ import numpy as np
 
 from armsight.config.calibration_file import AxisCorrection, CalibrationConfig
 from armsight.config.transform_file import TransformConfig
-from armsight.geometry.camera_model import CameraModel, _as_points
+from armsight.geometry.camera_model import CameraModel, as_points
 from armsight.geometry.transforms import invert_T, make_T, transform_points
 from armsight.robot.kinematics import camera_pose_pulses
 from armsight.robot.profile import JETARM, RobotProfile
@@ -41,7 +41,7 @@ def ray_plane_intersection(origin: np.ndarray, directions: np.ndarray, plane_poi
     ``directions`` (3,) or (N, 3); returns (3,) or (N, 3). Rays parallel to the plane or meeting it behind
     the origin give NaN.
     """
-    d, single = _as_points(directions, 3)
+    d, single = as_points(directions, 3)
     o = np.asarray(origin, dtype=float).reshape(3)
     n = np.asarray(plane_normal, dtype=float).reshape(3)
     denom = d @ n
@@ -57,7 +57,7 @@ def ray_plane_intersection(origin: np.ndarray, directions: np.ndarray, plane_poi
 def pixel_to_world(uv: np.ndarray | list, camera: CameraModel, T_world_cam: np.ndarray, height: float = 0.0,
                    method: str = "newton") -> np.ndarray:
     """Pixels (2,) or (N, 2) -> points (3,) or (N, 3) on the world plane z = ``height``."""
-    uv_a, single = _as_points(uv, 2)
+    uv_a, single = as_points(uv, 2)
     rays_cam = camera.unproject(uv_a, method=method)
     T = np.asarray(T_world_cam, dtype=float)
     out = ray_plane_intersection(T[:3, 3], rays_cam @ T[:3, :3].T, [0.0, 0.0, height], [0.0, 0.0, 1.0])
@@ -123,7 +123,7 @@ def extrinsic_plane_shift(tvec: np.ndarray, rmat: np.ndarray, delta_z: float) ->
 def vendor_pixels_to_world(uv: np.ndarray | list, K: np.ndarray, T_cam_plane: np.ndarray) -> np.ndarray:
     """The vendor's ``pixels_to_world``: pinhole rays (K only, no lens) meet the plane z = 0 of the frame
     whose pose in the camera is ``T_cam_plane``; returns points (N, 3) in that frame."""
-    uv_a, single = _as_points(uv, 2)
+    uv_a, single = as_points(uv, 2)
     T = np.asarray(T_cam_plane, dtype=float)
     invR = np.linalg.inv(T[:3, :3])
     R_inv_T = invR @ T[:3, 3]
@@ -136,7 +136,7 @@ def vendor_pixels_to_world(uv: np.ndarray | list, K: np.ndarray, T_cam_plane: np
 
 def vendor_world_to_pixels(points: np.ndarray | list, K: np.ndarray, T_cam_plane: np.ndarray) -> np.ndarray:
     """The vendor's ``world_to_pixels``: points in the plane's frame -> pinhole pixels (no lens)."""
-    p, single = _as_points(points, 3)
+    p, single = as_points(points, 3)
     T = np.asarray(T_cam_plane, dtype=float)
     cam = p @ T[:3, :3].T + T[:3, 3]
     h = cam @ np.asarray(K, dtype=float).T
@@ -178,7 +178,7 @@ class VendorTableMapping:
                        undistort: bool | None = None) -> np.ndarray:
         """Pixels (2,) or (N, 2) -> world points (3,) or (N, 3) with z = ``height``, the vendor's way.
         ``undistort`` None: only when the camera model has distortion (the vendor's USB-camera path)."""
-        uv_a, single = _as_points(uv, 2)
+        uv_a, single = as_points(uv, 2)
         local = vendor_pixels_to_world(self._pinhole_pixels(uv_a, undistort), self.camera.K,
                                        self.T_cam_plane(height))
         p = np.empty_like(local)
@@ -193,7 +193,7 @@ class VendorTableMapping:
 
     def world_to_pixel(self, p_world: np.ndarray | list, correct: bool = True) -> np.ndarray:
         """The inverse of :meth:`pixel_to_world` (z of each point is its plane's height); lens included."""
-        p, single = _as_points(p_world, 3)
+        p, single = as_points(p_world, 3)
         if correct:
             p = self.correction.invert(p)
         local = p - self.transform.white_area_pose_world[:3, 3]

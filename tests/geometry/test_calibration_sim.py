@@ -11,11 +11,7 @@ from armsight.calibration.offsets import fit_axis_correction, match_nearest
 from armsight.config.transform_file import read_transform, write_transform
 from armsight.geometry.camera_model import CameraModel
 from armsight.geometry.table_mapping import TableMapping, VendorTableMapping, world_to_pixel
-from armsight.geometry.transforms import invert_T
-
-
-def _angle_deg(Ra, Rb):
-    return float(np.degrees(np.arccos(np.clip((np.trace(Ra.T @ Rb) - 1) / 2, -1, 1))))
+from armsight.geometry.transforms import invert_T, rotation_angle_deg
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +33,7 @@ def test_extrinsics_find_the_tag_where_it_is(tag_world, tmp_path):
     res = run_extrinsics(tag_world, T_world_tag=nominal_T_world_tag(h))
     T_true = invert_T(tag_world.sim.T_world_cam()) @ nominal_T_world_tag(h)
     assert np.linalg.norm(res.T_cam_tag[:3, 3] - T_true[:3, 3]) < 0.002
-    assert _angle_deg(res.T_cam_tag[:3, :3], T_true[:3, :3]) < 2.0  # one 5 cm tag: about a degree
+    assert rotation_angle_deg(res.T_cam_tag[:3, :3], T_true[:3, :3]) < 2.0  # one 5 cm tag: about a degree
     assert res.reprojection_px < 0.5
     # white_area_pose_world through forward kinematics lands on the work-area centre
     assert res.transform.white_area_pose_world[:3, 3] == pytest.approx([0.1655, 0.009, h], abs=0.001)
@@ -61,7 +57,7 @@ def test_hand_eye_recovers_the_camera_mount(tag_world):
     T_true = invert_T(tag_world.sim.T_world_tool()) @ tag_world.sim.T_world_cam()
     assert res.poses >= 6 and len(used) == res.poses
     assert np.linalg.norm(res.T_tool_cam[:3, 3] - T_true[:3, 3]) < 0.002
-    assert _angle_deg(res.T_tool_cam[:3, :3], T_true[:3, :3]) < 0.5
+    assert rotation_angle_deg(res.T_tool_cam[:3, :3], T_true[:3, :3]) < 0.5
     assert res.reprojection_px < 0.5 and res.position_spread_mm < 1.0
 
 
