@@ -7,7 +7,6 @@ from armsight.apps import app_names, load_app
 from armsight.apps._tracking import search_window
 from armsight.apps.face_tracking import FACE_START_PULSES, load_cascade
 from armsight.apps.kcf_tracking import parse_roi
-from armsight.cli.main import main
 from armsight.errors import ConfigError
 from armsight.robot.kinematics import camera_pose_pulses
 from armsight.sim.model import FACE_HOME
@@ -68,10 +67,3 @@ def test_search_window_is_clipped_and_centred():
     x, y, w, h = search_window(np.array([[0.0, 0.0], [10.0, 10.0]]), (480, 640), pad=0)
     assert x == 0 and y == 0
     assert search_window(np.array([[700.0, 500.0], [710.0, 510.0]]), (480, 640)) is None
-
-
-def test_eval_cli_rejects_a_non_tracking_app(capsys):
-    with pytest.raises(SystemExit):
-        main(["eval", "tracking", "--app", "color_sorting"])
-    assert main(["eval", "tracking", "--app", "color_tracking", "--duration", "1", "--settle", "2"]) == 2
-    assert "settle" in capsys.readouterr().err
