@@ -22,9 +22,12 @@ BLOCK_SIZE = 0.03  # edge of every cube, metres
 WORK_AREA_CENTRE = (0.1655, 0.009, 0.0)
 WORK_AREA_SIZE = (0.13, 0.167)
 # Blocks keep this far from the white area's edge and from each other (except touching pairs).
-EDGE_MARGIN = 0.003
-MIN_GAP = 0.003
-CANDIDATES = 6  # valid spots compared per block
+EDGE_MARGIN = 0.004
+MIN_GAP = 0.004
+# Crowded scenes (that the plain draw above cannot place) pack with these, comparing a few spots per block.
+CROWDED_MARGIN = 0.003
+CROWDED_GAP = 0.003
+CROWDED_CANDIDATES = 6
 # Touching pairs are laid this far apart so the solver starts without penetration.
 TOUCH_GAP = 0.0002
 
@@ -100,25 +103,27 @@ _CIRCUM = BLOCK_SIZE / 2 * math.sqrt(2.0)
 
 
 def _collides(poly: np.ndarray, centre: tuple[float, float],
-              placed: dict[int, tuple[float, float, float, np.ndarray]]) -> bool:
+              placed: dict[int, tuple[float, float, float, np.ndarray]], gap: float = MIN_GAP) -> bool:
     for qx, qy, _, qpoly in placed.values():
         dist = math.hypot(centre[0] - qx, centre[1] - qy)
-        if dist >= 2 * _CIRCUM + MIN_GAP:
+        if dist >= 2 * _CIRCUM + gap:
             continue  # far apart whatever the yaws
-        if dist < BLOCK_SIZE + MIN_GAP or not _separated(poly, qpoly, MIN_GAP):
+        if dist < BLOCK_SIZE + gap or not _separated(poly, qpoly, gap):
             return True
     return False
 
 
-def _inside_work_area(poly: np.ndarray) -> bool:
+def _inside_work_area(poly: np.ndarray, margin: float = EDGE_MARGIN) -> bool:
     cx, cy, _ = WORK_AREA_CENTRE
-    hx, hy = WORK_AREA_SIZE[0] / 2 - EDGE_MARGIN, WORK_AREA_SIZE[1] / 2 - EDGE_MARGIN
+    hx, hy = WORK_AREA_SIZE[0] / 2 - margin, WORK_AREA_SIZE[1] / 2 - margin
     return bool(np.all(np.abs(poly[:, 0] - cx) <= hx) and np.all(np.abs(poly[:, 1] - cy) <= hy))
 
 
-def _yaw_for(label: str, rng: np.random.Generator, spread: float = 45.0) -> float:
+def _yaw_for(label: str, rng: np.random.Generator, spread: float | None = None) -> float:
     # A plain cube looks the same every 90 degrees, so its yaw is drawn (and reported) in [-45, 45); a tag
-    # block's tag makes the full turn meaningful. A smaller spread keeps yaws near a quarter turn.
+    # block's tag makes the full turn meaningful. A spread keeps yaws that close to a quarter turn.
+    if spread is None:
+        return float(rng.uniform(-45.0, 45.0) if label in COLOR_LABELS else rng.uniform(-180.0, 180.0))
     base = 0.0 if label in COLOR_LABELS else 90.0 * int(rng.integers(-2, 2))
     return float((base + rng.uniform(-spread, spread) + 180.0) % 360.0 - 180.0)
 
@@ -160,17 +165,21 @@ def _choose_labels(cfg: ScenarioConfig, rng: np.random.Generator) -> tuple[list[
     return labels, pairs
 
 
-def layout_blocks(cfg: ScenarioConfig, restarts: int = 8, tries_per_block: int = 300) -> list[BlockPlacement]:
+def layout_blocks(cfg: ScenarioConfig, restarts: int = 40, crowded_restarts: int = 8,
+                  tries_per_block: int = 400) -> list[BlockPlacement]:
     """Random non-overlapping placements fully inside the white work area, seeded by ``cfg.seed``."""
     cfg.validate()
     rng = np.random.default_rng(cfg.seed)
     labels, pairs = _choose_labels(cfg, rng)
     placed = None
-    for attempt in range(restarts):
+    for attempt in range(restarts + crowded_restarts):
         # Greedy placement can paint itself into a corner; then start over (still from the same stream).
-        # Crowded scenes pack only with yaws near a quarter turn, so later attempts narrow the spread.
-        spread = 45.0 if attempt < restarts // 2 else 12.0
-        placed = _try_layout(labels, pairs, rng, tries_per_block, spread)
+        # Crowded scenes pack only with yaws near a quarter turn, tighter gaps and a choice of spots.
+        crowded = attempt >= restarts
+        placed = _try_layout(labels, pairs, rng, tries_per_block, spread=12.0 if crowded else None,
+                             candidates=CROWDED_CANDIDATES if crowded else 1,
+                             gap=CROWDED_GAP if crowded else MIN_GAP,
+                             margin=CROWDED_MARGIN if crowded else EDGE_MARGIN)
         if placed is not None:
             break
     if placed is None:
@@ -194,14 +203,14 @@ def _grid_layout(labels: list[str], pairs: list[tuple[int, int]], rng: np.random
     in_pair_second = {j for _, j in pairs}
     half = BLOCK_SIZE / 2
     cx, cy, _ = WORK_AREA_CENTRE
-    x_lo, y_lo = cx - WORK_AREA_SIZE[0] / 2 + EDGE_MARGIN, cy - WORK_AREA_SIZE[1] / 2 + EDGE_MARGIN
-    wx = (WORK_AREA_SIZE[0] - 2 * EDGE_MARGIN) / nx
-    wy = (WORK_AREA_SIZE[1] - 2 * EDGE_MARGIN) / ny
+    x_lo, y_lo = cx - WORK_AREA_SIZE[0] / 2 + CROWDED_MARGIN, cy - WORK_AREA_SIZE[1] / 2 + CROWDED_MARGIN
+    wx = (WORK_AREA_SIZE[0] - 2 * CROWDED_MARGIN) / nx
+    wy = (WORK_AREA_SIZE[1] - 2 * CROWDED_MARGIN) / ny
     if len(labels) > nx * ny:
         raise ConfigError(f"at most {nx * ny} blocks fit the work area", key="blocks", value=len(labels))
     free = {(ix, iy) for ix in range(nx) for iy in range(ny)}
     placed: dict[int, tuple[float, float, float, np.ndarray]] = {}
-    g = MIN_GAP / 2
+    g = CROWDED_GAP / 2
 
     def fit(idxs: list[int], x0: float, x1: float, y0: float, y1: float, along_x: bool) -> None:
         for k in range(60):
@@ -246,7 +255,8 @@ def _grid_layout(labels: list[str], pairs: list[tuple[int, int]], rng: np.random
 
 
 def _try_layout(labels: list[str], pairs: list[tuple[int, int]], rng: np.random.Generator,
-                tries: int, spread: float) -> dict[int, tuple[float, float, float, np.ndarray]] | None:
+                tries: int, spread: float | None, candidates: int, gap: float, margin: float
+                ) -> dict[int, tuple[float, float, float, np.ndarray]] | None:
     partner = {i: j for i, j in pairs}
     in_pair_second = {j for _, j in pairs}
     half = BLOCK_SIZE / 2
@@ -277,16 +287,16 @@ def _try_layout(labels: list[str], pairs: list[tuple[int, int]], rng: np.random.
                     yaw_j = float((yaw + 90.0 * int(rng.integers(0, 4)) + 180.0) % 360.0 - 180.0)
                 units.append((j, x + d * float(np.cos(ang)), y + d * float(np.sin(ang)), yaw_j))
             polys = [_square(ux, uy, np.radians(uyaw), half) for _, ux, uy, uyaw in units]
-            if not all(_inside_work_area(p) for p in polys):
+            if not all(_inside_work_area(p, margin) for p in polys):
                 continue
-            if any(_collides(p, (ux, uy), placed) for p, (_, ux, uy, _) in zip(polys, units, strict=True)):
+            if any(_collides(p, (ux, uy), placed, gap) for p, (_, ux, uy, _) in zip(polys, units, strict=True)):
                 continue
             clearance = min((math.hypot(ux - qx, uy - qy) for _, ux, uy, _ in units
                              for qx, qy, _, _ in placed.values()), default=0.0)
             if best is None or clearance > best[0]:
                 best = (clearance, units, polys)
             found += 1
-            if found >= CANDIDATES or not placed:
+            if found >= candidates or not placed:
                 break
         if best is None:
             return None
