@@ -204,27 +204,26 @@ class KcfTracking(TrackingApp):
     def find(self, bgr: np.ndarray, stamp: float) -> Target | None:
         small = self._small(bgr)
         box: tuple[float, ...] | None = None
-        if self.kcf is None:
-            start = self._select(small) if self.template is None else self._reselect(small)
-            if start is None:
-                return None
-            self._start(small, start)
-            box = start
-        else:
+        if self.kcf is not None:
             ok, b = self.kcf.update(small)
             if ok and self._plausible(b, small) and not (self._since_refresh + 1 >= REFRESH_FRAMES
                                                          and self._drifted(small, b)):
                 box = b
                 self._refresh(small, b)
             else:
-                self.kcf = None
+                self.kcf = None  # lost: re-select below
+        if box is None:
+            if self.template is None:
+                start = self._select(small)
+            else:
                 start = self._reselect(small)
-                if start is None:
-                    return None
-                self.reselections += 1
-                self.report(f"kcf_tracking: re-selected the target at t={stamp:.2f}s", event="reselected")
-                self._start(small, start)
-                box = start
+                if start is not None:
+                    self.reselections += 1
+                    self.report(f"kcf_tracking: re-selected the target at t={stamp:.2f}s", event="reselected")
+            if start is None:
+                return None
+            self._start(small, start)
+            box = start
         s = self.settings.scale
         x, y, w, h = (float(v) / s for v in box)
         return Target(center=(x + w / 2, y + h / 2), box=(x, y, w, h), label="KCF")

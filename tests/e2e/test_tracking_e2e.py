@@ -48,6 +48,8 @@ def test_target_leaving_the_view_is_reported_lost_and_reacquired(app):
     assert 25 <= run.metrics["lost_frames"] <= 33
     last = [r.center is not None for r in st.records[-30:]]
     assert all(last)
+    if app == "kcf_tracking":
+        assert run.app.reselections >= 1  # KCF was started again on the returned target
     # back on target: the still target is centred again by the end
     final = run.probe.truth[-1][2]
     assert np.hypot(final[0] - 320, final[1] - 240) < 30
