@@ -127,10 +127,13 @@ class WristCamera:
         self._cell = cell
         self._seq = 0
         self.frame_rate = FRAME_RATE
+        # The true camera pose when the last frame was taken (ground truth for that frame).
+        self.last_T_world_cam: np.ndarray | None = None
 
     def read(self) -> Frame:
         image = self._cell.render_wrist()
         self._seq += 1
+        self.last_T_world_cam = self._cell.T_world_cam()
         return Frame(image=image, info=self._cell.camera_info, stamp=self._cell.now(), seq=self._seq)
 
     def close(self) -> None:

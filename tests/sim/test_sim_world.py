@@ -14,6 +14,7 @@ def test_sim_world_starts_at_the_observation_pose_with_the_gripper_open():
         t0 = world.clock.now()
         frame = world.camera.read()
         assert frame.image.shape == (480, 640, 3) and frame.stamp == t0 and frame.seq == 1
+        assert (world.camera.last_T_world_cam == world.sim.ground_truth().T_world_cam).all()
         world.clock.sleep(0.5)
         assert world.clock.now() - t0 == pytest.approx(0.5)
         assert world.camera.read().seq == 2
