@@ -26,3 +26,12 @@ def open_calibration_world(args: argparse.Namespace, scenario=None) -> World:
         scenario = ScenarioConfig(seed=args.seed)
     return open_world(WorldOptions(robot=args.robot, camera=args.camera, camera_info=args.camera_info,
                                    seed=args.seed, scenario=scenario if args.robot == "sim" else None))
+
+
+def tag_scenario(args: argparse.Namespace):
+    """Under the simulator: the calibration tag switched on, no blocks. None on the real arm."""
+    if args.robot != "sim":
+        return None
+    from armsight.sim.scenario import ScenarioConfig
+
+    return ScenarioConfig(seed=args.seed, blocks=0, calibration_tag=True, overview_camera=False)

@@ -16,7 +16,7 @@ import json
 from pathlib import Path
 
 from armsight.calibration.extrinsics import DEFAULT_TAG_ID, DEFAULT_TAG_SIZE, nominal_T_world_tag, run_extrinsics
-from armsight.cli._calibration_world import add_world_arguments, open_calibration_world
+from armsight.cli._calibration_world import add_world_arguments, open_calibration_world, tag_scenario
 from armsight.config.transform_file import read_hand_camera, read_transform, write_transform
 from armsight.errors import ConfigError
 
@@ -47,13 +47,8 @@ def sim_tag_height(world) -> float:
 def main(args: argparse.Namespace) -> int:
     if args.frames < 1:
         raise ConfigError("need at least one frame", key="--frames", value=args.frames)
-    scenario = None
-    if args.robot == "sim":
-        from armsight.sim.scenario import ScenarioConfig
-
-        scenario = ScenarioConfig(seed=args.seed, blocks=0, calibration_tag=True, overview_camera=False)
     T_tool_cam = read_hand_camera(args.hand_eye) if args.hand_eye else None
-    world = open_calibration_world(args, scenario)
+    world = open_calibration_world(args, tag_scenario(args))
     try:
         height = args.tag_height if args.tag_height is not None else (sim_tag_height(world) if world.is_sim else 0.0)
         res = run_extrinsics(world, args.tag_id, args.tag_size, args.frames, T_tool_cam=T_tool_cam,

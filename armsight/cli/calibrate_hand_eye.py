@@ -18,7 +18,7 @@ import numpy as np
 
 from armsight.calibration.extrinsics import DEFAULT_TAG_ID, DEFAULT_TAG_SIZE
 from armsight.calibration.hand_eye import run_hand_eye
-from armsight.cli._calibration_world import add_world_arguments, open_calibration_world
+from armsight.cli._calibration_world import add_world_arguments, open_calibration_world, tag_scenario
 from armsight.config.transform_file import read_transform, write_transform
 from armsight.config.yaml_io import write_yaml
 from armsight.errors import ConfigError
@@ -38,13 +38,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def main(args: argparse.Namespace) -> int:
     if args.frames < 1:
         raise ConfigError("need at least one frame", key="--frames", value=args.frames)
-    scenario = None
-    if args.robot == "sim":
-        from armsight.sim.scenario import ScenarioConfig
-
-        scenario = ScenarioConfig(seed=args.seed, blocks=0, calibration_tag=True, overview_camera=False)
     tf = read_transform(args.transform) if args.transform is not None else None  # fail before moving
-    world = open_calibration_world(args, scenario)
+    world = open_calibration_world(args, tag_scenario(args))
     try:
         res, used = run_hand_eye(world, args.tag_id, args.tag_size, args.frames)
         truth = None

@@ -51,29 +51,8 @@ def main(args: argparse.Namespace) -> int:
     transform = read_transform(args.transform)
     base = read_calibration(args.calibration)
     measured, known = [], []
-    if args.robot == "sim":
-        from armsight.sim.scenario import ScenarioConfig
 
-        if args.known is not None:
-            raise ConfigError("under the simulator the known points are its ground truth; drop --known",
-                              key="--known", value=args.known)
-        for k in range(args.scenes):
-            scenario = ScenarioConfig(seed=args.seed + k, blocks=args.blocks, overview_camera=False)
-            world = open_calibration_world(args, scenario)
-            try:
-                found = measure_blocks(world, transform, BLOCK_TOP)
-                truth = np.array([[*b.position[:2], BLOCK_TOP] for b in world.sim.ground_truth().blocks])
-            finally:
-                world.close()
-            m = np.array([p for _, p in found]).reshape(-1, 3)
-            for i, j in match_nearest(m, truth):
-                measured.append(m[i])
-                known.append(truth[j])
-    else:
-        if args.known is None:
-            raise ConfigError("on the real arm say where the blocks are", key="--known")
-        truth = _known(args.known)
-        world = open_calibration_world(args)
+    def observe(world, truth: np.ndarray) -> None:
         try:
             found = measure_blocks(world, transform, BLOCK_TOP)
         finally:
@@ -82,6 +61,22 @@ def main(args: argparse.Namespace) -> int:
         for i, j in match_nearest(m, truth):
             measured.append(m[i])
             known.append(truth[j])
+
+    if args.robot == "sim":
+        from armsight.sim.scenario import ScenarioConfig
+
+        if args.known is not None:
+            raise ConfigError("under the simulator the known points are its ground truth; drop --known",
+                              key="--known", value=args.known)
+        for k in range(args.scenes):
+            world = open_calibration_world(args, ScenarioConfig(seed=args.seed + k, blocks=args.blocks,
+                                                                overview_camera=False))
+            observe(world, np.array([[*b.position[:2], BLOCK_TOP] for b in world.sim.ground_truth().blocks]))
+    else:
+        if args.known is None:
+            raise ConfigError("on the real arm say where the blocks are", key="--known")
+        truth = _known(args.known)
+        observe(open_calibration_world(args), truth)
     fit = fit_axis_correction(np.array(measured).reshape(-1, 3), np.array(known).reshape(-1, 3),
                               fit_scale=not args.no_scale)
     base.pixel = fit.correction

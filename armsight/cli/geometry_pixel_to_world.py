@@ -16,22 +16,13 @@ from __future__ import annotations
 import argparse
 import json
 
+from armsight.cli._kinematics_args import numbers
 from armsight.config.calibration_file import read_calibration
 from armsight.config.camera_info_file import load_camera_info
 from armsight.config.transform_file import read_hand_camera, read_transform
 from armsight.errors import ConfigError
 from armsight.geometry.camera_model import CameraModel
 from armsight.geometry.table_mapping import TableMapping, VendorTableMapping
-
-
-def _floats(text: str, n: int, flag: str) -> list[float]:
-    try:
-        vals = [float(x) for x in text.split(",")]
-    except ValueError:
-        raise ConfigError(f"expected {n} comma-separated numbers", key=flag, value=text) from None
-    if len(vals) != n:
-        raise ConfigError(f"expected {n} comma-separated numbers", key=flag, value=text)
-    return vals
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -48,7 +39,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    u, v = _floats(args.pixel, 2, "--pixel")
+    u, v = numbers(args.pixel, 2, "--pixel")
     camera = CameraModel.from_camera_info(load_camera_info(args.camera_info))
     if args.transform is not None:
         if args.hand_eye is not None:
@@ -58,7 +49,7 @@ def main(args: argparse.Namespace) -> int:
     else:
         if args.calibration is not None:
             raise ConfigError("--calibration goes with --transform", key="--calibration", value=args.calibration)
-        pulses = _floats(args.pulses, 5, "--pulses")
+        pulses = numbers(args.pulses, 5, "--pulses")
         T_tool_cam = read_hand_camera(args.hand_eye) if args.hand_eye else None
         world = TableMapping.from_pulses(camera, pulses, T_tool_cam=T_tool_cam).pixel_to_world([u, v], args.height)
     if not all(map(lambda x: x == x, world)):  # NaN: the ray never meets the plane
