@@ -176,14 +176,17 @@ def run(n_frames: int = 300, match_px: float = 10.0, camera: str = "fk", annotat
         det.detect(f.image)
         seed.detect(f.image)
         break
+    # Each pipeline runs over all frames in its own loop, as it would in an app (interleaving them would let
+    # one evict the other's tables from the caches between frames).
     for f in frames:
         cam = _camera_for(f, camera)
         w0, c0 = time.perf_counter(), time.thread_time()
-        det.set_camera(cam)  # the region and the top-face plane: part of the per-frame cost here
+        det.set_camera(cam)  # the region and the top-face plane (a no-op while the pose is unchanged)
         dets = det.detect(f.image)
         ours_ms.append((time.thread_time() - c0) * 1e3)
         ours_wall.append((time.perf_counter() - w0) * 1e3)
         results.append(dets)
+    for f in frames:
         w0, c0 = time.perf_counter(), time.thread_time()
         seed.detect(f.image)
         seed_ms.append((time.thread_time() - c0) * 1e3)

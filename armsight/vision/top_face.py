@@ -57,8 +57,9 @@ class PlaneView:
         px = np.asarray(px, dtype=np.float64).reshape(-1, 2)
         if not self.distorted:
             return px
-        return cv2.undistortPointsIter(px.reshape(-1, 1, 2), self.K, self.D, None, self.K,
-                                       (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 20, 1e-6)).reshape(-1, 2)
+        # iterate to convergence: the USB camera's k1 = -0.47 is far too strong for the default 5 iterations
+        return cv2.undistortPoints(px.reshape(-1, 1, 2), self.K, self.D, P=self.K,
+                                   criteria=(cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 40, 1e-9)).reshape(-1, 2)
 
     def distort(self, px: np.ndarray) -> np.ndarray:
         px = np.asarray(px, dtype=np.float64).reshape(-1, 2)
@@ -81,6 +82,13 @@ class PlaneView:
         xy = np.asarray(xy, dtype=float).reshape(-1, 2)
         q = np.column_stack([xy, np.ones(len(xy))]) @ self.H_img_plane.T
         return self.distort(q[:, :2] / q[:, 2:3])
+
+    def metres_per_px_fast(self, xy: np.ndarray) -> float:
+        """Depth over focal length at ``xy``: the plane's metres per pixel for a plane facing the camera, which
+        ours nearly is (good to a few percent; used for half-pixel edge corrections)."""
+        Rcw = self.T_world_cam[:3, :3].T
+        z = float(Rcw[2] @ (np.array([xy[0], xy[1], self.height]) - self.T_world_cam[:3, 3]))
+        return z / float(self.K[0, 0])
 
     def metres_per_px(self, xy: np.ndarray) -> float:
         """Plane metres per image pixel near ``xy`` (how far one pixel reaches on the plane)."""
@@ -127,6 +135,14 @@ def top_support(outline_xy: np.ndarray, view: PlaneView, outward: float = 0.0, e
     s0 = (view.cam_height - view.height) / view.cam_height
     hG = _U @ view.ground
     return np.where(hS >= hG, hS, (hS - (1.0 - s0) * hG) / s0)
+
+
+def _supports(xy: np.ndarray, view: PlaneView, outward: float) -> tuple[np.ndarray, np.ndarray]:
+    """(raw, extrusion-inverted) support functions of an outline: the interval's two ends."""
+    hS = (xy @ _U.T).max(axis=0) + outward
+    s0 = (view.cam_height - view.height) / view.cam_height
+    hG = _U @ view.ground
+    return hS, np.where(hS >= hG, hS, (hS - (1.0 - s0) * hG) / s0)
 
 
 class _RectModel:
@@ -199,9 +215,8 @@ class TopFaceFitter:
         pts = np.asarray(outline_px, dtype=np.float32).reshape(-1, 1, 2)
         hull = cv2.convexHull(pts).reshape(-1, 2)
         xy = view.to_plane(hull)
-        mpp = view.metres_per_px(xy.mean(axis=0))
-        hi = top_support(xy, view, outward=self.edge_bias_px * mpp, extruded=False)
-        lo = top_support(xy, view, outward=self.edge_bias_px * mpp, extruded=True)
+        mpp = view.metres_per_px_fast(xy[0])
+        hi, lo = _supports(xy, view, self.edge_bias_px * mpp)
         if self.sides == "in_mask":
             hi = lo
         elif self.sides == "out_of_mask":
@@ -242,8 +257,7 @@ class TopFaceFitter:
             for pts, nk in ((xy[~far], n), (xy[far], -n)):
                 if len(pts) < 8:
                     return None
-                hk = top_support(pts, view, outward=self.edge_bias_px * mpp, extruded=False)
-                lk = top_support(pts, view, outward=self.edge_bias_px * mpp, extruded=True)
+                hk, lk = _supports(pts, view, self.edge_bias_px * mpp)
                 if self.sides == "in_mask":
                     hk = lk
                 elif self.sides == "out_of_mask":
@@ -276,7 +290,7 @@ class TopFaceFitter:
         for _ in range(iterations):
             m = model.M[i] + _U @ c
             target = np.clip(m, lo, hi)
-            c, th, r, i = model.fit(target, around=i)
+            c, th, r, i = model.fit(target, around=i, half_window=2)
         return c, th, r
 
 
