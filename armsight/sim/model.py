@@ -46,6 +46,7 @@ FINGER_WIDTH = 0.022
 
 TAG_BLOCK_TAG_SIZE = 0.025
 HIDDEN_GROUP = 5  # no camera renders this geom group
+CALIBRATION_TAG_Z = 0.0006  # height of the calibration tag's printed face above the table
 BORDER_WIDTH = 0.012
 PLACE_ZONES = {  # block centres of the sorting app's place positions (jetarm.md)
     "red": (0.064, 0.23), "green": (-0.006, 0.23), "blue": (-0.076, 0.23),
@@ -259,7 +260,7 @@ def build_model(profile: RobotProfile = JETARM, placements: list[BlockPlacement]
         f'pos="{cx} {cy} {top + 0.0003:.6f}" rgba="0.94 0.94 0.94 1"/>',
         # The calibration tag: its tag frame x axis points to world -x (turned 180 degrees about z).
         f'<geom name="calibration_tag" class="decal" type="box" size="{calib_face / 2:.6f} {calib_face / 2:.6f} '
-        f'0.0001" pos="{cx} {cy} {top + 0.0005:.6f}" quat="0 0 0 1" material="mat_calib" '
+        f'0.0001" pos="{cx} {cy} {CALIBRATION_TAG_Z - 0.0001:.6f}" quat="0 0 0 1" material="mat_calib" '
         f'group="{0 if calibration_tag else HIDDEN_GROUP}"/>',
     ]
     for label, (px, py) in PLACE_ZONES.items():

@@ -31,6 +31,7 @@ from armsight.sim import model as mdl  # noqa: E402
 from armsight.sim.scenario import (  # noqa: E402
     BLOCK_SIZE,
     COLOR_LABELS,
+    WORK_AREA_CENTRE,
     BlockPlacement,
     ScenarioConfig,
     layout_blocks,
@@ -470,6 +471,13 @@ class Workcell:
         self.data.qvel[vadr:vadr + 6] = 0.0
         mujoco.mj_forward(m, self.data)
         self._last_render = None
+
+    def T_world_calibration_tag(self) -> np.ndarray:
+        """The calibration tag's frame (OpenCV/AprilTag convention, z out of the tag) in the world frame:
+        at the work-area centre, turned 180 degrees about z (x to world -x, y to world -y)."""
+        cx, cy, _ = WORK_AREA_CENTRE
+        return np.array([[-1.0, 0.0, 0.0, cx], [0.0, -1.0, 0.0, cy], [0.0, 0.0, 1.0, mdl.CALIBRATION_TAG_Z],
+                         [0.0, 0.0, 0.0, 1.0]])
 
     def set_calibration_tag(self, visible: bool) -> None:
         self.model.geom_group[self._calib_geom] = 0 if visible else mdl.HIDDEN_GROUP

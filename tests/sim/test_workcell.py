@@ -183,6 +183,14 @@ def test_calibration_tag_is_seen_where_it_lies(lens_distortion):
         rvec, _ = cv2.Rodrigues(T_cam_world[:3, :3])
         expected, _ = cv2.projectPoints(_calibration_tag_corners_world(), rvec, T_cam_world[:3, 3], info.K, info.D)
         np.testing.assert_allclose(corners[0][0], expected.reshape(4, 2), atol=0.5)
+        # solvePnP on the detected corners recovers the tag's true pose in the camera frame.
+        s = CALIBRATION_TAG_SIZE / 2
+        obj = np.array([[-s, s, 0], [s, s, 0], [s, -s, 0], [-s, -s, 0]])
+        ok, rv, tv = cv2.solvePnP(obj, corners[0][0], info.K, info.D, flags=cv2.SOLVEPNP_IPPE_SQUARE)
+        T_cam_tag = T_cam_world @ w.T_world_calibration_tag()
+        assert ok and np.linalg.norm(tv.ravel() - T_cam_tag[:3, 3]) < 0.001
+        # (A tenth of a pixel on a 100-pixel tag tilts the recovered plane by a degree or two.)
+        np.testing.assert_allclose(cv2.Rodrigues(rv)[0], T_cam_tag[:3, :3], atol=0.06)
         w.set_calibration_tag(False)
         _, ids, _ = det.detectMarkers(w.render_wrist())
         assert ids is None or CALIBRATION_TAG_ID not in ids.ravel()
