@@ -80,6 +80,7 @@ class SortingDetector:
         self.lab = lab or load_lab_config()
         self.ranges = self.lab.select(list(self.config.colors))
         ids = {int(t[3:]) for t in self.config.tags}
+        self._tag_ids = ids
         self.tags = TagDetector(self.config.tag_params or default_parameters(), ids=ids) if ids else None
         self.fitter = TopFaceFitter(self.config.block_size, pair_gap=0.0002)
         self.camera: CameraModel | None = None
@@ -99,6 +100,22 @@ class SortingDetector:
         self.roi = work_area_roi(camera.K, camera.T_world_cam, camera.image_size, camera.D,
                                  block_height=self.config.block_size, margin_px=self.config.roi_margin_px)
         self.view = PlaneView.make(camera.K, camera.T_world_cam, self.config.block_size, camera.D)
+        if self._tag_ids and self.config.tag_params is None:
+            self.tags = TagDetector(self._tag_parameters(), ids=self._tag_ids)
+
+    def _tag_parameters(self):
+        """The detector's parameters with the marker perimeter bounded by what a tag on a block top can
+        measure in this region (from the camera model): fewer candidate quads to decode."""
+        assert self.view is not None and self.roi is not None
+        corners = self.view.to_plane(self.roi.polygon)
+        mpp = [self.view.metres_per_px_fast(c) for c in corners]
+        side_lo, side_hi = self.config.tag_size / max(mpp), self.config.tag_size / min(mpp)
+        longest = float(max(self.roi.w, self.roi.h))
+        p = default_parameters()
+        # perimeters between 0.6x the smallest and 1.6x the largest expected (tilt, lens, pose changes)
+        p.minMarkerPerimeterRate = 0.6 * 4 * side_lo / longest
+        p.maxMarkerPerimeterRate = max(1.6 * 4 * side_hi / longest, p.minMarkerPerimeterRate + 0.1)
+        return p
 
     def detect(self, bgr: np.ndarray) -> list[Detection]:
         cfg = self.config
