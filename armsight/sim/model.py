@@ -180,7 +180,7 @@ def _arm_xml(profile: RobotProfile, wide_canvas: tuple[int, int] | None = None) 
                   <site name="tool_site" size="0.003" rgba="1 1 0 1" group="4"/>
                   <camera name="wrist" pos="{_f(T_tc[:3, 3])}" quat="{_f(cam_quat)}" {_intrinsics(WIDTH, HEIGHT)}/>
                   {wide_cam}
-                  <body name="camera_housing" pos="{_f(T_tc[:3, 3])}">
+                  <body name="camera_housing" pos="{_f(T_tc[:3, 3])}" gravcomp="1">
                     <geom class="arm" type="box" size="0.012 0.03 0.01" pos="-0.014 0 0.004" group="2"/>
                   </body>
                   <geom class="gripper" type="box" size="0.012 0.036 0.012" pos="{-L.tool + 0.012:.6f} 0 0"/>
