@@ -242,3 +242,14 @@ def test_grasp_at_540_holds_a_lifted_cube():
         assert np.linalg.norm(block_in_tool() - held) < 0.002
     finally:
         w.close()
+
+
+def test_the_model_follows_another_profile_too():
+    rail = JETARM.with_sliding_rail()
+    w = Workcell(ScenarioConfig(seed=0, blocks=0, overview_camera=False), profile=rail)
+    try:
+        a = rail.angles_deg(rail.poses.observation)
+        np.testing.assert_allclose(w.joint_angles_deg(), a, atol=0.01)
+        np.testing.assert_allclose(w.T_world_cam(), camera_pose(a, rail), atol=1e-4)
+    finally:
+        w.close()
