@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from armsight.sim.gl_backend import check_renderable, ensure_gl_backend
 
@@ -495,4 +495,4 @@ class Workcell:
         self.close()
 
 
-__all__ = ["BlockTruth", "GroundTruth", "SimClock", "SimServoBus", "WristCamera", "Workcell", "field"]
+__all__ = ["BlockTruth", "GroundTruth", "SimClock", "SimServoBus", "WristCamera", "Workcell"]
