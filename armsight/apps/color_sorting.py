@@ -49,7 +49,7 @@ STABLE_MM = 5.0
 # neighbour, our addition: the gripper opened less (about 4 cm, then 3.6 cm, for a 3 cm cube) sweeps less.
 # Only when none fits is the block left for now.
 FOOTPRINTS: tuple[tuple[float, float, int | None], ...] = (
-    (0.09, 0.015, None), (0.06, 0.015, NARROW_OPEN_PULSES[0]), (0.05, 0.015, NARROW_OPEN_PULSES[1]))
+    (0.09, 0.015, None), (0.062, 0.015, NARROW_OPEN_PULSES[0]), (0.054, 0.015, NARROW_OPEN_PULSES[1]))
 HEARTBEAT_TIMEOUT = 5.0
 MAX_ATTEMPTS = 3
 MAX_STACK = 3  # blocks of one label piled on its place position

@@ -18,7 +18,7 @@ from armsight.apps.base import App
 BLOCK_SIZE = 0.03
 APPROACH_ABOVE_TOP = 0.01  # the tool arrives this far above the block's top
 GRASP_DEPTH = 0.02  # ... then lowers this far below the top (1 cm + 2 cm in all)
-LIFT_HEIGHT = 0.08  # tool height while carrying: a held block clears every block on the table
+LIFT_HEIGHT = 0.12  # tool height while carrying: even a block held low clears a stack of three
 PLACE_ABOVE = 0.03
 PLACE_CLEARANCE = 0.003  # the held block's bottom this far above where it will rest, when let go
 CLOSED_PULSE = 540  # firm hold on a 3 cm cube
@@ -27,6 +27,10 @@ NARROW_OPEN_PULSES = (367, 400)
 # A gripper read back this close to its closed command holds nothing (on a cube the fingers stop at the
 # cube's faces, far more open than the command).
 EMPTY_MARGIN = 30
+# Our choice (the course picks at 80): the tool as near vertical as the arm allows, so that tilted fingers
+# never reach over a touching neighbour; the search steps down from 90 where vertical is out of reach.
+GRASP_PITCH = 90.0
+GRASP_PITCH_RANGE = (45.0, 90.0)
 FAST_DEG_PER_S = 160.0
 SLOW_DEG_PER_S = 90.0
 
@@ -57,7 +61,7 @@ class PickPlan:
     above: Pose
     grasp: Pose
     lift: Pose
-    roll: float
+    finger_yaw: float
     open_pulse: int | None = None  # the gripper's opening on the way down (None: wide open)
 
 
@@ -66,7 +70,7 @@ class PlacePlan:
     transit: Pose  # above the place position at carrying height: the held block clears everything
     above: Pose
     release: Pose
-    roll: float
+    finger_yaw: float
 
 
 class Manipulator:
@@ -78,17 +82,21 @@ class Manipulator:
 
     # ---- planning (no motion) ----------------------------------------------------------------------
 
-    def _solve(self, p: Sequence[float], roll: float, pitch: float | None = None) -> Pose | str:
-        resp = self.app.solve(p, pitch, roll=roll)
-        if not resp.success:
-            return f"{resp.message or 'unreachable'} at {tuple(round(v, 3) for v in p)}"
-        return Pose(tuple(resp.pulses), resp.pitch)
-
-    def _roll(self, xy: Sequence[float], finger_yaw_deg: float | None, pitch: float) -> float:
+    def _solve(self, p: Sequence[float], finger_yaw_deg: float | None) -> Pose | str:
+        """The tool at ``p`` as near vertical as the arm allows, the wrist turned so the fingers close along
+        ``finger_yaw_deg`` (world); a reason string when unreachable."""
+        first = self.app.solve(p, GRASP_PITCH, pitch_range=GRASP_PITCH_RANGE)
+        if not first.success:
+            return f"{first.message or 'unreachable'} at {tuple(round(v, 3) for v in p)}"
         if finger_yaw_deg is None:
-            return 0.0
-        base_yaw = math.degrees(math.atan2(xy[1], xy[0]))
-        return roll_for_finger_yaw(finger_yaw_deg, base_yaw, pitch)
+            return Pose(tuple(first.pulses), first.pitch)
+        # The roll that lays the fingers along the yaw depends on the pitch found; the roll does not change
+        # where the tool is, so the second answer keeps the first one's pitch.
+        roll = roll_for_finger_yaw(finger_yaw_deg, math.degrees(math.atan2(p[1], p[0])), first.pitch)
+        resp = self.app.solve(p, first.pitch, pitch_range=(first.pitch, first.pitch), roll=roll)
+        if not resp.success:
+            return f"{resp.message or 'unreachable'} at {tuple(round(v, 3) for v in p)} with roll {roll:.0f}"
+        return Pose(tuple(resp.pulses), resp.pitch)
 
     def plan_pick(self, block_centre: Sequence[float], finger_yaw_deg: float | None,
                   open_pulse: int | None = None) -> PickPlan | str:
@@ -96,16 +104,14 @@ class Manipulator:
         ``finger_yaw_deg`` (world); a reason string when any pose is unreachable."""
         x, y, zc = (float(v) for v in block_centre)
         top = zc + BLOCK_SIZE / 2
-        pitch = self.profile.poses.pick_pitch_deg
-        roll = self._roll((x, y), finger_yaw_deg, pitch)
-        poses = [self._solve((x, y, top + APPROACH_ABOVE_TOP), roll),
-                 self._solve((x, y, top - GRASP_DEPTH), roll),
-                 self._solve((x, y, max(LIFT_HEIGHT, top + APPROACH_ABOVE_TOP)), roll)]
+        poses = [self._solve((x, y, top + APPROACH_ABOVE_TOP), finger_yaw_deg),
+                 self._solve((x, y, top - GRASP_DEPTH), finger_yaw_deg),
+                 self._solve((x, y, max(LIFT_HEIGHT, top + APPROACH_ABOVE_TOP)), finger_yaw_deg)]
         for p in poses:
             if isinstance(p, str):
                 return p
         above, grasp, lift = poses
-        return PickPlan(above, grasp, lift, roll, open_pulse)  # type: ignore[arg-type]
+        return PickPlan(above, grasp, lift, finger_yaw_deg or 0.0, open_pulse)  # type: ignore[arg-type]
 
     def plan_place(self, place_centre: Sequence[float], finger_yaw_deg: float | None = 0.0) -> PlacePlan | str:
         """Poses to set a held cube down with its centre at ``place_centre``."""
@@ -113,15 +119,13 @@ class Manipulator:
         # Held GRASP_DEPTH below its top, the cube's centre is this far above the tool point.
         centre_above_tool = GRASP_DEPTH - BLOCK_SIZE / 2
         release_z = zc - centre_above_tool + PLACE_CLEARANCE
-        pitch = self.profile.poses.pick_pitch_deg
-        roll = self._roll((x, y), finger_yaw_deg, pitch)
-        poses = [self._solve((x, y, max(LIFT_HEIGHT, release_z + PLACE_ABOVE)), roll),
-                 self._solve((x, y, release_z + PLACE_ABOVE), roll),
-                 self._solve((x, y, release_z), roll)]
+        poses = [self._solve((x, y, max(LIFT_HEIGHT, release_z + PLACE_ABOVE)), finger_yaw_deg),
+                 self._solve((x, y, release_z + PLACE_ABOVE), finger_yaw_deg),
+                 self._solve((x, y, release_z), finger_yaw_deg)]
         for p in poses:
             if isinstance(p, str):
                 return p
-        return PlacePlan(*poses, roll)  # type: ignore[arg-type]
+        return PlacePlan(*poses, finger_yaw_deg or 0.0)  # type: ignore[arg-type]
 
     # ---- motion (task steps) -----------------------------------------------------------------------
 

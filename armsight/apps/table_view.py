@@ -108,6 +108,7 @@ class TableView:
                                           tags=tuple(t for t in self.labels if t in TAG_LABELS))
         camera = sd.CameraModel(K=self.camera.K, T_world_cam=self.T_world_cam, image_size=self.size,
                                 D=self.camera.D if self.camera.has_distortion else None)
+        self._tag_size = config.tag_size
         return sd.SortingDetector(self.cfg.lab, camera, config)
 
     @property
@@ -124,12 +125,17 @@ class TableView:
             if d.p_world is None:
                 continue
             top = correction.apply(np.asarray(d.p_world, dtype=float))
+            corners = np.asarray(d.corners, dtype=float).reshape(-1, 2)
+            if d.is_tag:
+                # The block's top face, not the smaller tag printed on it: what a gripper would touch.
+                c = np.asarray(d.center, dtype=float)
+                corners = c + (corners - c) * (BLOCK_TOP_HEIGHT / self._tag_size)
             yaw = (float(d.world_yaw_deg) + 45.0) % 90.0 - 45.0 if d.world_yaw_deg is not None else 0.0
             out.append(ObjectInfo(
                 label=d.label, kind="tag" if d.is_tag else "color",
                 center_px=(float(d.center[0]), float(d.center[1])), size_px=(0.0, 0.0),
                 angle_deg=float(d.yaw_deg),
-                corners_px=tuple((float(a), float(b)) for a, b in np.asarray(d.corners).reshape(-1, 2)),
+                corners_px=tuple((float(a), float(b)) for a, b in corners),
                 position=(float(top[0]), float(top[1]), float(top[2]) - BLOCK_TOP_HEIGHT / 2),
                 yaw_deg=yaw))
         return out
