@@ -127,8 +127,16 @@ class SortingDetector:
         lo, hi = cfg.area_range
         for r in self.ranges:
             mask = color_mask(lab, r)
-            for blob in blobs_in_mask(mask, cfg.min_contour_area, float("inf"), largest_only=False):
-                out.extend(self._color_detections(r.name, blob, (ox, oy), lo, hi))
+            if self.view is None:
+                for blob in blobs_in_mask(mask, cfg.min_contour_area, float("inf"), largest_only=False):
+                    out.extend(self._blob_detections(r.name, blob, (ox, oy), lo, hi))
+                continue
+            # With a camera model only the outline matters: no rectangle per contour.
+            contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+            for contour in contours:
+                area = cv2.contourArea(contour)
+                if area >= cfg.min_contour_area:
+                    out.extend(self._fitted_detections(r.name, contour, area, (ox, oy), lo, hi))
         if self.tags is not None:
             for t in self.tags.detect(lab[:, :, 0]):
                 corners = t.corners + (ox, oy)
@@ -146,24 +154,29 @@ class SortingDetector:
                 out.append(Detection(f"tag{t.id}", c, yaw, corners, area, pw, wy, tag_id=t.id))
         return out
 
-    def _color_detections(self, name: str, blob, offset: tuple[int, int], lo: float, hi: float) -> list[Detection]:
+    def _fitted_detections(self, name: str, contour: np.ndarray, area: float, offset: tuple[int, int], lo: float,
+                           hi: float) -> list[Detection]:
+        """Top faces fitted to one outline (one block, or two whose outlines merged)."""
+        assert self.view is not None
+        pts = contour.reshape(-1, 2) + offset
+        fit = self.fitter.fit(pts, self.view, max_count=2 if self.config.split_touching else 1)
+        per_area = area / fit.count
+        if not lo <= per_area <= hi:
+            return []
+        res = []
+        for c, yaw in zip(fit.centers, fit.yaws, strict=True):
+            sq = square_corners(c, yaw, self.config.block_size)
+            px = self.view.to_image(np.vstack([c, sq]))
+            d = px[2] - px[1]  # the square's local +x edge, in the image
+            yaw_img = float(normalize_yaw_deg(np.degrees(np.arctan2(d[1], d[0]))))
+            res.append(Detection(name, (float(px[0, 0]), float(px[0, 1])), yaw_img, px[1:], per_area,
+                                 np.array([c[0], c[1], self.view.height]),
+                                 float(np.degrees(yaw)), split=fit.count > 1))
+        return res
+
+    def _blob_detections(self, name: str, blob, offset: tuple[int, int], lo: float, hi: float) -> list[Detection]:
+        """Without a camera model: the course's rectangles, a blob of two blocks' area halved."""
         ox, oy = offset
-        if self.view is not None:
-            contour = blob.contour.reshape(-1, 2) + (ox, oy)
-            fit = self.fitter.fit(contour, self.view, max_count=2 if self.config.split_touching else 1)
-            per_area = blob.area / fit.count
-            if not lo <= per_area <= hi:
-                return []
-            res = []
-            for c, yaw in zip(fit.centers, fit.yaws, strict=True):
-                sq = square_corners(c, yaw, self.config.block_size)
-                px = self.view.to_image(np.vstack([c, sq]))
-                d = px[2] - px[1]  # the square's local +x edge, in the image
-                yaw_img = float(normalize_yaw_deg(np.degrees(np.arctan2(d[1], d[0]))))
-                res.append(Detection(name, (float(px[0, 0]), float(px[0, 1])), yaw_img, px[1:], per_area,
-                                     np.array([c[0], c[1], self.view.height]),
-                                     float(np.degrees(yaw)), split=fit.count > 1))
-            return res
         blobs = [blob]
         if self.config.split_touching:
             blobs = split_by_size(blob, single_area_px=0.5 * (lo + hi))

@@ -287,10 +287,13 @@ class TopFaceFitter:
         c, th, r, i = model.fit(lo if start is None else start)
         if start is None and np.array_equal(lo, hi):
             return c, th, r
+        # The angle settles in the first fit; iterate the (linear) centre at that grid angle, then refine both.
+        Mi = model.M[i]
         for _ in range(iterations):
-            m = model.M[i] + _U @ c
-            target = np.clip(m, lo, hi)
-            c, th, r, i = model.fit(target, around=i, half_window=2)
+            target = np.clip(Mi + _U @ c, lo, hi)
+            c = model.P @ (target - Mi)
+        target = np.clip(Mi + _U @ c, lo, hi)
+        c, th, r, _ = model.fit(target, around=i, half_window=2)
         return c, th, r
 
 
