@@ -45,11 +45,18 @@ PLACE_POSITIONS: dict[str, tuple[float, float, float]] = {
 STABLE_FRAMES = 10
 STABLE_MM = 5.0
 # Gripper footprints on the table (along the fingers' travel, across it) with the opening that goes with
-# each: first the vendor's 0.09 x 0.015 m with the gripper wide open; when both of its orientations touch a
-# neighbour, our addition: the gripper opened less (about 4 cm, then 3.6 cm, for a 3 cm cube) sweeps less.
-# Only when none fits is the block left for now.
+# each. First the vendor's 0.09 m with the gripper wide open; when both of its orientations touch a
+# neighbour, our addition: the gripper opened less (4, 3.6, then 3.4 cm for a 3 cm cube) sweeps less. Across
+# the travel we use the fingers' width (22 mm pads, plus 1 mm each side) where the vendor has 0.015 m: a
+# narrower footprint lets a pad's edge land on a neighbour's corner. Only when none fits is the block left
+# for now.
+FINGER_WIDTH_M = 0.024
+# (turn in degrees, slide in units of GRASP_SHIFT_M across the closing axis), in order of preference.
+GRASP_VARIANTS = ((0.0, 0), (0.0, 1), (0.0, -1), (8.0, 0), (-8.0, 0))
+GRASP_SHIFT_M = 0.004
 FOOTPRINTS: tuple[tuple[float, float, int | None], ...] = (
-    (0.09, 0.015, None), (0.062, 0.015, NARROW_OPEN_PULSES[0]), (0.054, 0.015, NARROW_OPEN_PULSES[1]))
+    (0.09, FINGER_WIDTH_M, None), (0.062, FINGER_WIDTH_M, NARROW_OPEN_PULSES[0]),
+    (0.054, FINGER_WIDTH_M, NARROW_OPEN_PULSES[1]), (0.05, FINGER_WIDTH_M, NARROW_OPEN_PULSES[2]))
 HEARTBEAT_TIMEOUT = 5.0
 MAX_ATTEMPTS = 3
 MAX_STACK = 3  # blocks of one label piled on its place position
@@ -133,6 +140,7 @@ class Grasp:
     finger_yaw: float  # world yaw of the fingers' closing direction, degrees
     open_pulse: int | None  # gripper opening on the way down (None: wide open)
     footprint: tuple[float, float]
+    offset: tuple[float, float] = (0.0, 0.0)  # world shift of the grasp point from the block's centre (m)
 
 
 @dataclass
@@ -321,21 +329,33 @@ class ColorSorting(App):
 
     def _free_grasp(self, o: Any, objects: list[Any]) -> Grasp | None:
         """The vendor's rule: the gripper's footprint (in pixels at the block) at the block's angle and at
-        +90 degrees; keep the one that touches no neighbour (see FOOTPRINTS). None when none is free."""
+        +90 degrees; keep the one that touches no neighbour (see FOOTPRINTS). Before giving up on a footprint
+        size, our addition: the same footprint slid a few millimetres along the faces it grips, or turned a
+        few degrees (the pads still close flat on the faces). None when nothing is free."""
         assert self.view is not None
         top = np.array([o.position[0], o.position[1], o.position[2] + BLOCK_SIZE / 2])
+        centre = np.asarray(o.center_px, dtype=float)
+        shift_px = self.view.pixel_length(GRASP_SHIFT_M, top)
         for along_m, across_m, open_pulse in FOOTPRINTS:
             length = self.view.pixel_length(along_m, top)
             width = self.view.pixel_length(across_m, top)
             neighbours = [np.asarray(n.corners_px, dtype=np.float32) for n in objects
                           if n is not o and n.corners_px and math.dist(n.center_px, o.center_px) < length]
-            for extra in (0.0, 90.0):
-                angle = o.angle_deg + extra
-                rect = cv2.boxPoints(((o.center_px[0], o.center_px[1]), (length, width), angle))
-                if not any(_polygons_touch(rect.astype(np.float32), n) for n in neighbours):
+            for turn, slide in GRASP_VARIANTS:
+                for extra in (0.0, 90.0):
+                    angle = o.angle_deg + extra + turn
+                    a = math.radians(angle)
+                    c = centre + slide * shift_px * np.array([-math.sin(a), math.cos(a)])
+                    rect = cv2.boxPoints(((c[0], c[1]), (length, width), angle)).astype(np.float32)
+                    if any(_polygons_touch(rect, n) for n in neighbours):
+                        continue
                     # The footprint's long axis is the fingers' travel: their closing direction on the table.
-                    return Grasp(self.view.world_yaw_of_image_direction(o.center_px, angle), open_pulse,
-                                 (along_m, across_m))
+                    offset = (0.0, 0.0)
+                    if slide:
+                        pw = self.view.pixel_to_world(np.stack([centre, c]), top[2])
+                        offset = (float(pw[1, 0] - pw[0, 0]), float(pw[1, 1] - pw[0, 1]))
+                    return Grasp(self.view.world_yaw_of_image_direction(tuple(c), angle), open_pulse,
+                                 (along_m, across_m), offset)
         return None
 
     def _draw(self, msg: Image, objects: list[Any]) -> None:
@@ -352,6 +372,7 @@ class ColorSorting(App):
             cv2.putText(out, o.label, (cx - 14, cy - 6), cv2.FONT_HERSHEY_SIMPLEX, 0.45, colour, 1, cv2.LINE_AA)
         cv2.putText(out, f"placed {self.placed}  skipped {self.skipped}", (10, 22), cv2.FONT_HERSHEY_SIMPLEX,
                     0.6, (255, 255, 255), 2, cv2.LINE_AA)
+        self.show("BGR", msg.data)
         self.show("result_image", out)
         header = Header(msg.header.stamp, msg.header.frame_id)
         self._result_pub.publish(Image(header, out))
@@ -412,6 +433,7 @@ class ColorSorting(App):
         total = self._total(block)
         label = o.label
         position = self.s.table.calibration.kinematics.apply(np.asarray(o.position, dtype=float))
+        position = position + [grasp.offset[0], grasp.offset[1], 0.0]
         pick = self.arm.plan_pick(position, grasp.finger_yaw, grasp.open_pulse)
         stack = self.stacks[label]
         place_at = np.array(self.s.places[label], dtype=float) + [0.0, 0.0, stack * BLOCK_SIZE]

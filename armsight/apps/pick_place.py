@@ -22,8 +22,8 @@ LIFT_HEIGHT = 0.12  # tool height while carrying: even a block held low clears a
 PLACE_ABOVE = 0.03
 PLACE_CLEARANCE = 0.003  # the held block's bottom this far above where it will rest, when let go
 CLOSED_PULSE = 540  # firm hold on a 3 cm cube
-# Our choice, for a block with close neighbours: about 4 cm and 3.6 cm between the fingers.
-NARROW_OPEN_PULSES = (367, 400)
+# Our choice, for a block with close neighbours: about 4, 3.6 and 3.4 cm between the fingers.
+NARROW_OPEN_PULSES = (367, 400, 417)
 # A gripper read back this close to its closed command holds nothing (on a cube the fingers stop at the
 # cube's faces, far more open than the command).
 EMPTY_MARGIN = 30
