@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from armsight.config.yaml_io import to_plain
 from armsight.errors import UnreachableError
 from armsight.graph import Graph, Node
 from armsight.graph import names as N
@@ -161,11 +162,4 @@ class App(Node):
 
 
 def json_line(record: dict[str, Any]) -> str:
-    def default(o: Any) -> Any:
-        if isinstance(o, np.generic):
-            return o.item()
-        if isinstance(o, np.ndarray):
-            return o.tolist()
-        return str(o)
-
-    return json.dumps(record, default=default, sort_keys=False)
+    return json.dumps(to_plain(record), default=str)

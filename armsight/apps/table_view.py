@@ -82,11 +82,6 @@ class TableView:
             return self._vendor.pixel_to_world(uv, height)
         return self._exact.pixel_to_world(uv, height)
 
-    def world_to_pixel(self, p: np.ndarray | list) -> np.ndarray:
-        if self._vendor is not None:
-            return self._vendor.world_to_pixel(p)
-        return self._exact.world_to_pixel(p)
-
     def pixel_length(self, length: float, at: np.ndarray | list) -> float:
         return self._exact.pixel_length(length, at)
 

@@ -21,6 +21,7 @@ from armsight.apps.base import App, AppContext, AppSpec, json_line
 from armsight.bringup.nodes import CAMERA_FPS, CameraNode, KinematicsNode, ServoControllerNode
 from armsight.bringup.recording import VideoRecorder, write_windows
 from armsight.bringup.world import World, WorldOptions, open_world
+from armsight.config.yaml_io import to_plain
 from armsight.errors import ConfigError
 from armsight.graph import Graph, LogRecord
 
@@ -114,7 +115,7 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
         folder = Path(folder)
         folder.mkdir(parents=True, exist_ok=True)
         path = folder / "summary.json"
-        path.write_text(json.dumps(summary, indent=2, default=_plain) + "\n")
+        path.write_text(json.dumps(to_plain(summary), indent=2, default=str) + "\n")
         files.append(path)
     if recorder is not None and recorder.frames:
         files.append(recorder.path)
@@ -136,16 +137,6 @@ def _recorder(path: Path, fps: float, app: App, camera: CameraNode, world: World
     if world.sim is not None and hasattr(world.sim, "render_overview"):
         right = world.sim.render_overview
     return VideoRecorder(path, fps, left, right)
-
-
-def _plain(o: Any) -> Any:
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, Path):
-        return str(o)
-    raise TypeError(f"not JSON: {type(o).__name__}")
 
 
 def launch(spec: AppSpec, settings: Any, world_options: WorldOptions, options: RunOptions,

@@ -20,6 +20,7 @@ from armsight.graph.messages import (
     ServosPosition,
     SetPoseTarget,
 )
+from armsight.robot.pose_target import SetPoseTargetRequest, handle_set_pose_target
 
 CAMERA_FPS = 30.0
 
@@ -92,20 +93,25 @@ class ServoControllerNode(Node):
 
 
 class KinematicsNode(Node):
-    """``/kinematics/set_pose_target``: the KINEMATICS engineer's pose-target search
-    (:func:`armsight.robot.pose_target.set_pose_target`) from the servos' current pulses."""
+    """``/kinematics/set_pose_target``: the kinematics service's handler
+    (:func:`armsight.robot.pose_target.handle_set_pose_target`) from the servos' read-back pulses. Unlike the
+    vendor's service it does not move the arm: the caller sends the pulses it gets."""
 
     def __init__(self, graph: Graph, world: World) -> None:
         super().__init__(graph, "kinematics")
         self.world = world
         self.create_service(SetPoseTarget, N.SET_POSE_TARGET, self._on_request)
 
-    def _current(self) -> list[int]:
+    def _on_request(self, req: SetPoseTarget.Request, resp: SetPoseTarget.Response) -> Any:
         ids = self.world.profile.arm_servo_ids
         got = self.world.bus.read_positions(list(ids))
-        return [int(got[i]) for i in ids]
-
-    def _on_request(self, req: SetPoseTarget.Request, resp: SetPoseTarget.Response) -> Any:
-        from armsight.bringup.kinematics_adapter import solve_pose_target
-
-        return solve_pose_target(req, self._current(), self.world.profile, resp)
+        answer = handle_set_pose_target(
+            SetPoseTargetRequest(position=list(req.position), pitch=req.pitch, pitch_range=list(req.pitch_range),
+                                 resolution=req.resolution, duration=0.0, roll=req.roll),
+            [int(got[i]) for i in ids], self.world.profile)
+        resp.success = answer.success
+        resp.pulses = list(answer.pulse)
+        resp.current_pulses = list(answer.current_pulse)
+        resp.pitch = float(answer.rpy[1]) if answer.success else 0.0
+        resp.message = answer.reason
+        return resp

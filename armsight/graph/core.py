@@ -16,7 +16,7 @@ from __future__ import annotations
 import heapq
 import itertools
 from collections import deque
-from collections.abc import Callable, Generator, Iterable
+from collections.abc import Callable, Generator
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -518,7 +518,3 @@ class Graph:
         self.log.append(record)
         if self.log_sink is not None:
             self.log_sink(record)
-
-    def destroy_all(self, nodes: Iterable[Node] | None = None) -> None:
-        for node in list(nodes if nodes is not None else self._nodes.values()):
-            node.destroy_node()
