@@ -7,10 +7,15 @@ homography. There the top face is a square of known side, and each height z of t
 and the top maps to the same square shrunk toward the camera's ground point ``G`` by
 ``s(z) = (Cz - h) / (Cz - z)``. The silhouette is the union of those squares, so its support function in
 any direction u is ``max(hQ(u), s0 hQ(u) + (1 - s0) <G, u>)`` with ``s0 = s(0)``. That is strictly
-increasing in the top square's support ``hQ(u)``, so it can be inverted direction by direction: the outline
-gives the top face's support function exactly, whether or not the side faces made it into the mask. From
-it a square (or a 1x2 rectangle: two blocks touching face to face) of known size is fitted by least squares
-over the angle; the centre's fit is linear.
+increasing in the top square's support ``hQ(u)``, so it can be inverted direction by direction.
+
+Whether a side face made it into the colour mask depends on its shading (the vendor's thresholds pass some
+and not others), so toward the camera's foot the top face's support is only known to lie between the
+inverted value (sides in the mask) and the raw outline's (sides out); away from it both are the same, exactly.
+A square of the known side is fitted to that interval (alternating least squares; the angle by a grid search
+refined by a parabola, the centre linearly). A blob that one square does not explain is tried as two: a
+face-to-face pair (a 1x2 rectangle, one yaw) and two neighbours whose outlines merged (the outline cut
+between them, each square fitted with the cut's directions left free); the best explanation wins.
 
 Everything is in metres on the top plane; pixels come back by the plane's homography (and the lens
 distortion, when there is one).

@@ -3,9 +3,9 @@
 The vendor separates block tops with HED (a CNN). Two classical ways are here, both using the known block
 size:
 
-- with a camera model (the sorting path): :class:`armsight.vision.top_face.TopFaceFitter` fits one square or
-  a face-to-face pair of squares of the known size to the blob's outline on the top-face plane and keeps
-  the count that explains the outline; the pair's centres come out exact (see ``top_face``'s docstring).
+- with a camera model (the sorting path): :class:`armsight.vision.top_face.TopFaceFitter` fits one square, a
+  face-to-face pair, or two neighbours with their own yaws, all of the known size, to the blob's outline on
+  the top-face plane and keeps what explains the outline (see ``top_face``'s docstring).
 - without one (any image, e.g. the recognition apps): :func:`split_by_size` compares the blob's area with
   the expected area of one block at that point and cuts a blob of about twice that area across the long
   axis of its minimum-area rectangle; :func:`split_by_watershed` separates blocks that meet at a corner or
