@@ -189,7 +189,6 @@ class ColorSorting(App):
         self.block_no = 0
         self._task = None
         self._heartbeat_timer = None
-        self._idle_since: float | None = None
         self._image_sub = None
         self.create_subscription(CameraInfo, N.CAMERA_INFO, self._on_info)
         self._result_pub = self.create_publisher(Image, "~/image_result")
