@@ -14,7 +14,15 @@ module of this package that has a ``SPEC`` (helper modules simply have none). ``
   :class:`armsight.errors.ConfigError` for bad input (it prints in one line, before anything moves);
 - ``needs_arm``: False for the vision-only apps (they run with ``--camera file:PATH`` and no robot);
 - ``default_duration``: simulated seconds when ``--duration`` is not given;
-- ``scenario(args) -> dict``: ScenarioConfig fields of the app's default simulated scene.
+- ``scenario(args) -> dict``: ScenarioConfig fields of the app's default simulated scene;
+- ``records_by_default``: without ``--out``/``--video`` the run still leaves ``runs/<UTC time>/summary.json``
+  and ``video.mp4`` (colour sorting, the README's main command).
+
+Helpers apps build on (they have no ``SPEC``): :mod:`~armsight.apps.base` (``App``, ``AppSpec``,
+``AppContext``), :mod:`~armsight.apps.vision_app` (observation pose, then every frame to ``on_image``),
+:mod:`~armsight.apps.table_app` and :mod:`~armsight.apps.table_view` (the work area seen from the
+observation pose: pixel <-> table, ROI, one-pass detection), :mod:`~armsight.apps.pick_place` (the pick and
+place recipe, solved through the kinematics service before moving) and :mod:`~armsight.apps.flags`.
 
 What an app gets and does
 -------------------------
