@@ -484,6 +484,12 @@ class ColorSorting(App):
         return self.blocks_seen
 
     def _finish_sorting(self) -> None:
+        # A block that slipped and was never seen near there again fell out of the work area: lost.
+        for label, xy, block, _ in self.retries:
+            where = f"({xy[0]:.3f}, {xy[1]:.3f})"
+            self._skip((label, int(round(xy[0] * 100)), int(round(xy[1] * 100))), block, self.blocks_seen, label,
+                       where, "lost: not seen again after it slipped")
+        self.retries = []
         left = [t.label for t in self.tracks.values() if t.label in self.targets]
         text = f"done: {self.placed} placed, {self.skipped} skipped"
         if left:

@@ -122,3 +122,33 @@ def test_a_block_that_slips_is_noticed_and_picked_again(monkeypatch, capsys):
     assert res.summary["placed"] == 1 and res.summary["results"][0]["attempts"] == 2
     px, py, _ = PLACE_POSITIONS["blue"]
     assert np.hypot(block.position[0] - px, block.position[1] - py) < 0.02
+
+
+def test_a_block_lost_after_slipping_is_skipped_with_the_reason(monkeypatch, capsys):
+    import mujoco
+
+    from armsight.apps import pick_place
+
+    world = sim(["green"], seed=3)
+    cell = world.sim
+    real = pick_place.Manipulator.holding
+
+    def drops_out_of_reach(self):
+        # The block falls off the table's work area while lifted (moved there directly in the simulator).
+        name = cell.ground_truth().blocks[0].name
+        adr = cell.model.jnt_qposadr[cell.model.body(name).jntadr[0]]
+        cell.data.qpos[adr:adr + 3] = (0.32, -0.2, 0.015)
+        mujoco.mj_forward(cell.model, cell.data)
+        self.app.move_gripper(0.2, pick_place.CLOSED_PULSE)
+        cell.advance(0.3)
+        return real(self)
+
+    monkeypatch.setattr(pick_place.Manipulator, "holding", drops_out_of_reach)
+    try:
+        res = run_app(load_app("color_sorting"), sorting_settings(), world, RunOptions(duration=20.0))
+    finally:
+        world.close()
+    assert res.summary["placed"] == 0 and res.summary["ended"] == "done"
+    assert res.summary["results"][0]["result"] == "skipped"
+    assert "lost" in res.summary["results"][0]["reason"]
+    assert "green skipped (lost" in capsys.readouterr().out
