@@ -324,7 +324,36 @@ class ColorSorting(App):
                 self.blocked_labels.append(t.label)
                 continue
             return t, grasp
+        waiting = [t for t in self.tracks.values()
+                   if t.label in self.targets and self._spot(t.last) not in self.skipped_spots]
+        if stable and len(stable) == len(waiting):
+            # Every block left is hemmed in: rather than stop, try the grasp that touches its neighbours
+            # least. Should a finger come down on one, the arm backs off before closing (and the nudge often
+            # frees the way); a block keeps its attempts across tries.
+            forced = min((self._least_touching_grasp(t.last, objects), t.index, t) for t in stable)
+            self.get_logger().info(f"every block is hemmed in; trying {forced[2].label} where it touches least")
+            return forced[2], forced[0][1]
         return None
+
+    def _least_touching_grasp(self, o: Any, objects: list[Any]) -> tuple[float, Grasp]:
+        """(overlap in px^2, grasp) of the narrowest footprint's orientation that overlaps neighbours least."""
+        assert self.view is not None
+        top = np.array([o.position[0], o.position[1], o.position[2] + BLOCK_SIZE / 2])
+        along_m, across_m, open_pulse = FOOTPRINTS[-1]
+        length = self.view.pixel_length(along_m, top)
+        width = self.view.pixel_length(across_m, top)
+        best: tuple[float, Grasp] | None = None
+        for extra in (0.0, 90.0):
+            angle = o.angle_deg + extra
+            rect = cv2.boxPoints(((o.center_px[0], o.center_px[1]), (length, width), angle)).astype(np.float32)
+            area = sum(_overlap(rect, np.asarray(n.corners_px, dtype=np.float32)) for n in objects
+                       if n is not o and n.corners_px)
+            grasp = Grasp(self.view.world_yaw_of_image_direction(o.center_px, angle), open_pulse,
+                          (along_m, across_m))
+            if best is None or area < best[0]:
+                best = (area, grasp)
+        assert best is not None
+        return best
 
     def _free_grasp(self, o: Any, objects: list[Any]) -> Grasp | None:
         """The vendor's rule: the gripper's footprint (in pixels at the block) at the block's angle and at
@@ -447,17 +476,20 @@ class ColorSorting(App):
                     + (f" (attempt {attempt})" if attempt > 1 else ""),
                     event="pick", block=block, of=total, label=label,
                     position=[round(v, 4) for v in o.position], attempt=attempt)
-        held = yield from self.arm.pick(pick)
-        if held:
-            held = yield from self.arm.place(place)
-        if not held:
+        outcome = yield from self.arm.pick(pick)
+        if outcome == "held":
+            placed = yield from self.arm.place(place)
+            outcome = "held" if placed else "slipped"
+        if outcome != "held":
             yield from self.arm.gripper(self.profile.gripper.open_pulse, 0.25, 0.05)
+            what = {"slipped": "slipped from the gripper", "blocked": "could not be reached: a finger met "
+                    "something on the way down"}[outcome]
             if attempt >= self.s.max_attempts:
-                self._skip(spot, block, total, label, where, f"slipped {attempt} times")
+                self._skip(spot, block, total, label, where, f"{outcome} {attempt} times")
             else:
                 self.retries.append((label, (o.position[0], o.position[1]), block, attempt))
-                self.report(f"block {block}: {label} slipped from the gripper; trying again",
-                            event="slipped", block=block, label=label, attempt=attempt)
+                self.report(f"block {block}: {label} {what}; trying again", event=outcome, block=block,
+                            label=label, attempt=attempt)
             return
         self.stacks[label] += 1
         self.results.append({"block": block, "label": label, "result": "placed",
@@ -503,9 +535,13 @@ class ColorSorting(App):
                 "results": self.results}
 
 
-def _polygons_touch(a: np.ndarray, b: np.ndarray) -> bool:
+def _overlap(a: np.ndarray, b: np.ndarray) -> float:
     area, _ = cv2.intersectConvexConvex(a.reshape(-1, 1, 2), b.reshape(-1, 1, 2))
-    return area > 0.0
+    return float(area)
+
+
+def _polygons_touch(a: np.ndarray, b: np.ndarray) -> bool:
+    return _overlap(a, b) > 0.0
 
 
 def _scenario(args: argparse.Namespace) -> dict[str, Any]:

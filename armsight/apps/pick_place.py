@@ -11,9 +11,11 @@ from __future__ import annotations
 import math
 from collections.abc import Generator, Sequence
 from dataclasses import dataclass
-from typing import Any
+
+import numpy as np
 
 from armsight.apps.base import App
+from armsight.robot.kinematics import forward_kinematics_pulses
 
 BLOCK_SIZE = 0.03
 APPROACH_ABOVE_TOP = 0.01  # the tool arrives this far above the block's top
@@ -31,6 +33,7 @@ EMPTY_MARGIN = 30
 # never reach over a touching neighbour; the search steps down from 90 where vertical is out of reach.
 GRASP_PITCH = 90.0
 GRASP_PITCH_RANGE = (45.0, 90.0)
+REACH_TOLERANCE = 0.005  # metres between the commanded and the read-back tool point at the grasp
 FAST_DEG_PER_S = 160.0
 SLOW_DEG_PER_S = 90.0
 
@@ -145,15 +148,29 @@ class Manipulator:
         g = self.app.read_pulses().get(self.profile.gripper.servo_id)
         return g is not None and self.profile.gripper.open_pulse + EMPTY_MARGIN < g < CLOSED_PULSE - EMPTY_MARGIN
 
-    def pick(self, plan: PickPlan) -> Generator[float, None, Any]:
-        """Approach, lower, close, lift. Returns whether the gripper holds something after the lift."""
+    def reached(self, pose: Pose, tolerance: float = REACH_TOLERANCE) -> bool:
+        """The arm, read back, put the tool where ``pose`` puts it: nothing stopped it on the way down."""
+        now = self.app.arm_pulses()
+        if now is None:
+            return True
+        err = forward_kinematics_pulses(now, self.profile).position - \
+            forward_kinematics_pulses(list(pose.pulses), self.profile).position
+        return bool(np.linalg.norm(err) <= tolerance)
+
+    def pick(self, plan: PickPlan) -> Generator[float, None, str]:
+        """Approach, lower, close, lift. Returns "held" (the gripper reads a cube after the lift), "slipped"
+        (it closed on nothing), or "blocked" (a finger came down on something before the grasp height: the
+        arm goes back up without closing)."""
         g = self.profile.gripper
         opening = g.open_pulse if plan.open_pulse is None else plan.open_pulse
         yield from self._move(plan.above, FAST_DEG_PER_S, 0.4, gripper=opening, settle=0.1)
         yield from self._move(plan.grasp, SLOW_DEG_PER_S, 0.35, settle=0.05)
+        if not self.reached(plan.grasp):
+            yield from self._move(plan.above, SLOW_DEG_PER_S, 0.3, settle=0.0)
+            return "blocked"
         yield from self.gripper(CLOSED_PULSE, 0.3, 0.15)
         yield from self._move(plan.lift, SLOW_DEG_PER_S, 0.35, settle=0.05)
-        return self.holding()
+        return "held" if self.holding() else "slipped"
 
     def place(self, plan: PlacePlan) -> Generator[float, None, bool]:
         """Carry above the place position at carrying height, check the block is still held, lower, open,
