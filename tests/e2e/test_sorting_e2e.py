@@ -152,3 +152,26 @@ def test_a_block_lost_after_slipping_is_skipped_with_the_reason(monkeypatch, cap
     assert res.summary["results"][0]["result"] == "skipped"
     assert "lost" in res.summary["results"][0]["reason"]
     assert "green skipped (lost" in capsys.readouterr().out
+
+
+def test_a_descent_stopped_short_backs_off_without_closing_and_tries_again(monkeypatch, capsys):
+    from armsight.apps import pick_place
+
+    real = pick_place.Manipulator.reached
+    calls = []
+
+    def first_descent_blocked(self, pose, *a, **k):
+        calls.append(self.app.read_pulses()[10])
+        return False if len(calls) == 1 else real(self, pose, *a, **k)
+
+    monkeypatch.setattr(pick_place.Manipulator, "reached", first_descent_blocked)
+    world = sim(["red"], seed=4)
+    try:
+        res = run_app(load_app("color_sorting"), sorting_settings(), world, RunOptions(duration=30.0))
+    finally:
+        world.close()
+    out = capsys.readouterr().out
+    assert "a finger met something on the way down; trying again" in out
+    assert res.summary["placed"] == 1 and res.summary["results"][0]["attempts"] == 2
+    # The gripper was still open when the descent was judged: it never closed on the first try.
+    assert calls[0] < pick_place.CLOSED_PULSE - pick_place.EMPTY_MARGIN
