@@ -88,14 +88,14 @@ def render_frames(n: int) -> list[BenchFrame]:
 
 def _true_image_geometry(frame: BenchFrame) -> tuple[np.ndarray, np.ndarray]:
     """Projected top-face centres (N, 2) and top-face image yaws (N,) of the true blocks."""
-    from armsight.vision.roi import project_world_points
+    from armsight.geometry.table_mapping import world_to_pixel
 
     pts = []
     for b in frame.truth:
         c, s = np.cos(np.radians(b.yaw_deg)), np.sin(np.radians(b.yaw_deg))
         top = b.position + np.array([0.0, 0.0, b.size / 2])
         pts += [top, top + 0.5 * b.size * np.array([c, s, 0.0])]
-    px = project_world_points(np.array(pts), frame.K, frame.T_world_cam, frame.D).reshape(-1, 2, 2)
+    px = world_to_pixel(np.array(pts), _lens(frame), frame.T_world_cam).reshape(-1, 2, 2)
     d = px[:, 1] - px[:, 0]
     return px[:, 0], np.degrees(np.arctan2(d[:, 1], d[:, 0]))
 
@@ -149,12 +149,18 @@ def score(frames: list[BenchFrame], detections: list[list], match_px: float) -> 
     }
 
 
+def _lens(frame: BenchFrame):
+    from armsight.geometry.camera_model import CameraModel
+
+    return CameraModel(K=frame.K, D=frame.D, width=frame.size[0], height=frame.size[1])
+
+
 def _camera_for(frame: BenchFrame, which: str):
+    from armsight.geometry.table_mapping import TableMapping
     from armsight.robot.kinematics import camera_pose_pulses
-    from armsight.vision.sorting_detector import CameraModel
 
     T = frame.T_world_cam if which == "truth" else camera_pose_pulses(list(OBSERVATION))
-    return CameraModel(frame.K, T, frame.size, frame.D)
+    return TableMapping(_lens(frame), T)
 
 
 def run(n_frames: int = 300, match_px: float = 10.0, camera: str = "fk", annotate: str | None = None,

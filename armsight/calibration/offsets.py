@@ -73,12 +73,11 @@ def block_top_pixels(image: np.ndarray, camera, T_world_cam: np.ndarray, detecto
     ``camera`` is a :class:`armsight.geometry.camera_model.CameraModel`; ``T_world_cam`` the pose the
     detector's top-face fit assumes (the calibrated one).
     """
-    from armsight.vision.sorting_detector import CameraModel as DetectorCamera
+    from armsight.geometry.table_mapping import TableMapping
     from armsight.vision.sorting_detector import SortingDetector
 
     det = detector or SortingDetector()
-    det.set_camera(DetectorCamera(K=camera.K, T_world_cam=T_world_cam, image_size=(camera.width, camera.height),
-                                  D=camera.D))
+    det.set_camera(TableMapping(camera, T_world_cam))
     return [(d.label, np.array(d.center, dtype=float)) for d in det.detect(image)]
 
 

@@ -152,6 +152,10 @@ class CameraModel:
         object.__setattr__(self, "D", D)
         object.__setattr__(self, "width", int(self.width))
         object.__setattr__(self, "height", int(self.height))
+        # Asked on every projection: worked out once (K and D are read-only from here on).
+        object.__setattr__(self, "_distorted", bool(np.any(D != 0)))
+        object.__setattr__(self, "_fx_s_cx_fy_cy", (float(K[0, 0]), float(K[0, 1]), float(K[0, 2]),
+                                                    float(K[1, 1]), float(K[1, 2])))
 
     # ---- construction ------------------------------------------------------------------------------
     @classmethod
@@ -192,20 +196,23 @@ class CameraModel:
 
     @property
     def has_distortion(self) -> bool:
-        return bool(np.any(self.D != 0))
+        return self._distorted
 
     # ---- pixels <-> normalised ---------------------------------------------------------------------
     def _to_normalized(self, uv: np.ndarray) -> np.ndarray:
-        K = self.K
-        y = (uv[:, 1] - K[1, 2]) / K[1, 1]
-        x = (uv[:, 0] - K[0, 2] - K[0, 1] * y) / K[0, 0]
-        return np.stack([x, y], axis=-1)
+        fx, s, cx, fy, cy = self._fx_s_cx_fy_cy
+        out = np.empty((len(uv), 2))
+        y = out[:, 1]
+        np.divide(uv[:, 1] - cy, fy, out=y)
+        np.divide(uv[:, 0] - cx - s * y, fx, out=out[:, 0])
+        return out
 
     def _to_pixels(self, xy: np.ndarray) -> np.ndarray:
-        K = self.K
-        u = K[0, 0] * xy[:, 0] + K[0, 1] * xy[:, 1] + K[0, 2]
-        v = K[1, 1] * xy[:, 1] + K[1, 2]
-        return np.stack([u, v], axis=-1)
+        fx, s, cx, fy, cy = self._fx_s_cx_fy_cy
+        out = np.empty((len(xy), 2))
+        out[:, 0] = fx * xy[:, 0] + s * xy[:, 1] + cx
+        out[:, 1] = fy * xy[:, 1] + cy
+        return out
 
     # ---- the lens ----------------------------------------------------------------------------------
     def distort_points(self, uv_ideal: np.ndarray | list) -> np.ndarray:

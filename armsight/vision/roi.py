@@ -1,17 +1,18 @@
 """The work area's image region: where the sorting app looks for blocks.
 
 The white work area's four corners, raised by the block height (a block's top face is what the camera sees
-farthest out), are projected with the camera model; the region is their bounding box plus a margin, clipped
-to the image. Takes K, D and T_world_cam as arrays so that any camera model (simulated, calibrated, or the
-vendor's transform.yaml turned into a pose) can feed it.
+farthest out), are projected with the camera and its pose (a :class:`armsight.geometry.table_mapping.TableMapping`:
+simulated, calibrated, or the vendor's transform.yaml turned into a pose); the region is their bounding box
+plus a margin, clipped to the image.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
+
+from armsight.geometry.table_mapping import TableMapping
 
 # The white rectangle (shared/jetarm.md): 0.13 m along x by 0.167 m along y, centred at (0.1655, 0.009, 0).
 WORK_AREA_CENTER = (0.1655, 0.009, 0.0)
@@ -26,16 +27,6 @@ def work_area_corners(center: tuple[float, float, float] = WORK_AREA_CENTER,
     hx, hy = size[0] / 2.0, size[1] / 2.0
     return np.array([[cx - hx, cy - hy, cz], [cx + hx, cy - hy, cz], [cx + hx, cy + hy, cz],
                      [cx - hx, cy + hy, cz]])
-
-
-def project_world_points(p_world: np.ndarray, K: np.ndarray, T_world_cam: np.ndarray,
-                         D: np.ndarray | None = None) -> np.ndarray:
-    """(N, 2) pixels of world points (N, 3) through the camera (cv2.projectPoints, with distortion)."""
-    T_cam_world = np.linalg.inv(np.asarray(T_world_cam, dtype=float))
-    rvec, _ = cv2.Rodrigues(T_cam_world[:3, :3])
-    px, _ = cv2.projectPoints(np.asarray(p_world, dtype=float).reshape(-1, 1, 3), rvec, T_cam_world[:3, 3],
-                              np.asarray(K, dtype=float), np.zeros(5) if D is None else np.asarray(D, float))
-    return px.reshape(-1, 2)
 
 
 @dataclass(frozen=True)
@@ -63,15 +54,14 @@ class Roi:
         return image[self.y:self.y + self.h, self.x:self.x + self.w]
 
 
-def work_area_roi(K: np.ndarray, T_world_cam: np.ndarray, image_size: tuple[int, int],
-                  D: np.ndarray | None = None, corners_world: np.ndarray | None = None,
+def work_area_roi(mapping: TableMapping, corners_world: np.ndarray | None = None,
                   block_height: float = BLOCK_HEIGHT, margin_px: int = 8) -> Roi:
     """The region that holds the work area raised by ``block_height`` (and the area itself at table height,
-    so a block's lower side faces are kept as well). ``image_size`` is (width, height)."""
+    so a block's lower side faces are kept as well), clipped to the camera's image."""
     c = work_area_corners() if corners_world is None else np.asarray(corners_world, dtype=float)
     raised = c + np.array([0.0, 0.0, block_height])
-    px = project_world_points(np.vstack([c, raised]), K, T_world_cam, D)
-    W, H = image_size
+    px = mapping.world_to_pixel(np.vstack([c, raised]))
+    W, H = mapping.camera.width, mapping.camera.height
     x0 = int(np.clip(np.floor(px[:, 0].min()) - margin_px, 0, W))
     y0 = int(np.clip(np.floor(px[:, 1].min()) - margin_px, 0, H))
     x1 = int(np.clip(np.ceil(px[:, 0].max()) + margin_px + 1, 0, W))

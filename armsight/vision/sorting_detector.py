@@ -2,9 +2,10 @@
 
 Per frame: crop the work-area region (:mod:`armsight.vision.roi`), blur and convert it to LAB once, then
 per colour ``inRange`` + erode/dilate + external contours (the course's recognition), and the tags from the
-same LAB image's L channel. With a camera model each colour blob's top face is located exactly and touching
-pairs are split (:mod:`armsight.vision.top_face`); without one, blobs are reported as the course reports
-them (minimum-area rectangle) and touching pairs are split by their area (:mod:`armsight.vision.touching`).
+same LAB image's L channel. With a camera model (a :class:`armsight.geometry.table_mapping.TableMapping`: the
+camera and its pose) each colour blob's top face is located exactly and touching pairs are split
+(:mod:`armsight.vision.top_face`); without one, blobs are reported as the course reports them (minimum-area
+rectangle) and touching pairs are split by their area (:mod:`armsight.vision.touching`).
 
 Every detection's ``center`` is the block's TOP-face centre in image pixels, its ``yaw_deg`` the top face's
 image angle folded into [-45, 45) (see :mod:`armsight.vision.blob`), its ``corners`` the top face's four
@@ -19,6 +20,8 @@ import cv2
 import numpy as np
 
 from armsight.config.lab_config import LabConfig, load_lab_config
+from armsight.geometry import camera_model
+from armsight.geometry.table_mapping import TableMapping
 from armsight.vision.apriltags import SORTING_TAG_SIZE, TagDetector, default_parameters
 from armsight.vision.blob import normalize_yaw_deg
 from armsight.vision.color_detect import SORTING_AREA_RANGE, blobs_in_mask, blur_to_lab, color_mask
@@ -61,20 +64,24 @@ class SortingDetectorConfig:
     tag_params: object | None = field(default=None, repr=False)
 
 
-@dataclass
-class CameraModel:
-    """What the detector needs of the camera: intrinsics, distortion, image size and its pose now."""
+def _legacy_camera(K: np.ndarray, T_world_cam: np.ndarray, image_size: tuple[int, int],
+                   D: np.ndarray | None = None) -> TableMapping:
+    """The detector's former ``CameraModel(K, T_world_cam, image_size, D)``, now a :class:`TableMapping`
+    (the geometry's camera model and its pose). ``image_size`` is (width, height)."""
+    w, h = image_size
+    camera = camera_model.CameraModel(K=K, D=np.zeros(5) if D is None else D, width=w, height=h)
+    return TableMapping(camera, T_world_cam)
 
-    K: np.ndarray
-    T_world_cam: np.ndarray
-    image_size: tuple[int, int]  # (width, height)
-    D: np.ndarray | None = None
+
+# Deprecated: the old name (it clashed with the geometry's CameraModel), kept importable until
+# apps/table_view.py builds a TableMapping itself.
+CameraModel = _legacy_camera
 
 
 class SortingDetector:
     """``detect(bgr)`` -> list of :class:`Detection`, colours first (in config order), then tags by id."""
 
-    def __init__(self, lab: LabConfig | None = None, camera: CameraModel | None = None,
+    def __init__(self, lab: LabConfig | None = None, camera: TableMapping | None = None,
                  config: SortingDetectorConfig | None = None) -> None:
         self.config = config or SortingDetectorConfig()
         self.lab = lab or load_lab_config()
@@ -83,23 +90,19 @@ class SortingDetector:
         self._tag_ids = ids
         self.tags = TagDetector(self.config.tag_params or default_parameters(), ids=ids) if ids else None
         self.fitter = TopFaceFitter(self.config.block_size, pair_gap=0.0002)
-        self.camera: CameraModel | None = None
+        self.camera: TableMapping | None = None
         self.roi: Roi | None = None
         self.view: PlaneView | None = None
         if camera is not None:
             self.set_camera(camera)
 
-    def set_camera(self, camera: CameraModel) -> None:
+    def set_camera(self, camera: TableMapping) -> None:
         """Recompute the work-area region and the top-face plane (once per arm pose, not per frame)."""
-        old = self.camera
-        if old is not None and old.image_size == camera.image_size and np.array_equal(old.K, camera.K) and \
-                np.array_equal(old.T_world_cam, camera.T_world_cam) and \
-                np.array_equal(_d(old.D), _d(camera.D)):
+        if self.camera is not None and _same_camera(self.camera, camera):
             return  # the same camera at the same pose: nothing to redo
         self.camera = camera
-        self.roi = work_area_roi(camera.K, camera.T_world_cam, camera.image_size, camera.D,
-                                 block_height=self.config.block_size, margin_px=self.config.roi_margin_px)
-        self.view = PlaneView.make(camera.K, camera.T_world_cam, self.config.block_size, camera.D)
+        self.roi = work_area_roi(camera, block_height=self.config.block_size, margin_px=self.config.roi_margin_px)
+        self.view = PlaneView.make(camera, self.config.block_size)
         if self._tag_ids and self.config.tag_params is None:
             self.tags = TagDetector(self._tag_parameters(), ids=self._tag_ids)
 
@@ -188,8 +191,17 @@ class SortingDetector:
         return res
 
 
-def _d(D: np.ndarray | None) -> np.ndarray:
-    return np.zeros(5) if D is None else np.asarray(D, dtype=float).ravel()
+def _same_camera(a: TableMapping, b: TableMapping) -> bool:
+    ca, cb = a.camera, b.camera
+    return (ca.width, ca.height) == (cb.width, cb.height) and np.array_equal(ca.K, cb.K) and \
+        np.array_equal(_d(ca.D), _d(cb.D)) and np.array_equal(a.T_world_cam, b.T_world_cam)
+
+
+def _d(D: np.ndarray) -> np.ndarray:
+    """D padded to 5 coefficients: no distortion compares equal however it is written."""
+    d = np.zeros(max(5, len(D)))
+    d[: len(D)] = D
+    return d
 
 
 def _diag(corners: np.ndarray) -> tuple[float, float]:

@@ -2,9 +2,9 @@
 
 The camera sees a block's top face and some of its side faces, so the centre of the whole blob is off the
 top face's centre by up to half the visible side (several pixels near the image edge). The geometry fixes
-it exactly: map the blob's outline onto the plane of the top faces (z = block height) with the plane's
-homography. There the top face is a square of known side, and each height z of the cube between the table
-and the top maps to the same square shrunk toward the camera's ground point ``G`` by
+it exactly: map the blob's outline onto the plane of the top faces (z = block height), each pixel's ray
+meeting that plane. There the top face is a square of known side, and each height z of the cube between the
+table and the top maps to the same square shrunk toward the camera's ground point ``G`` by
 ``s(z) = (Cz - h) / (Cz - z)``. The silhouette is the union of those squares, so its support function in
 any direction u is ``max(hQ(u), s0 hQ(u) + (1 - s0) <G, u>)`` with ``s0 = s(0)``. That is strictly
 increasing in the top square's support ``hQ(u)``, so it can be inverted direction by direction.
@@ -17,8 +17,8 @@ refined by a parabola, the centre linearly). A blob that one square does not exp
 face-to-face pair (a 1x2 rectangle, one yaw) and two neighbours whose outlines merged (the outline cut
 between them, each square fitted with the cut's directions left free); the best explanation wins.
 
-Everything is in metres on the top plane; pixels come back by the plane's homography (and the lens
-distortion, when there is one).
+Everything is in metres on the top plane; pixels map to it and back by ray-plane intersection
+(:mod:`armsight.geometry.table_mapping`, the lens included).
 """
 
 from __future__ import annotations
@@ -28,72 +28,53 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from armsight.geometry.table_mapping import TableMapping
 
-@dataclass(frozen=True)
+
+@dataclass(frozen=True, eq=False)
 class PlaneView:
-    """A camera looking at the table-parallel plane z = ``height``: pixels <-> plane points (metres)."""
+    """A posed camera looking at the table-parallel plane z = ``height``: pixels <-> plane points (metres).
 
-    K: np.ndarray
-    D: np.ndarray
-    T_world_cam: np.ndarray
+    The mapping itself is :mod:`armsight.geometry.table_mapping`'s (ray-plane intersection, the lens undone
+    first; and back through the lens); this adds what the top-face fit needs of the camera's position."""
+
+    mapping: TableMapping
     height: float
-    H_img_plane: np.ndarray  # 3x3, plane (x, y, 1) -> undistorted pixel
-    H_plane_img: np.ndarray  # its inverse
-    ground: np.ndarray  # (2,) the camera centre's foot on the table, world x y
-    cam_height: float  # camera centre's z
-    _distorted: bool = False
 
     @staticmethod
-    def make(K: np.ndarray, T_world_cam: np.ndarray, height: float, D: np.ndarray | None = None) -> PlaneView:
-        K = np.asarray(K, dtype=float)
-        T = np.asarray(T_world_cam, dtype=float)
-        Rcw = T[:3, :3].T
-        tcw = -Rcw @ T[:3, 3]
-        H = K @ np.column_stack([Rcw[:, 0], Rcw[:, 1], Rcw[:, 2] * height + tcw])
-        D = np.zeros(5) if D is None else np.asarray(D, dtype=float).ravel()
-        return PlaneView(K, D, T, float(height), H, np.linalg.inv(H), T[:2, 3].copy(), float(T[2, 3]),
-                         bool(np.any(D != 0)))
+    def make(mapping: TableMapping, height: float) -> PlaneView:
+        return PlaneView(mapping, float(height))
 
     @property
-    def distorted(self) -> bool:
-        return self._distorted
+    def T_world_cam(self) -> np.ndarray:
+        return self.mapping.T_world_cam
 
-    def undistort(self, px: np.ndarray) -> np.ndarray:
-        px = np.asarray(px, dtype=np.float64).reshape(-1, 2)
-        if not self.distorted:
-            return px
-        # iterate to convergence: the USB camera's k1 = -0.47 is far too strong for the default 5 iterations
-        return cv2.undistortPoints(px.reshape(-1, 1, 2), self.K, self.D, P=self.K,
-                                   criteria=(cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 40, 1e-9)).reshape(-1, 2)
+    @property
+    def ground(self) -> np.ndarray:
+        """(2,) the camera centre's foot on the table, world x y."""
+        return np.asarray(self.mapping.T_world_cam, dtype=float)[:2, 3]
 
-    def distort(self, px: np.ndarray) -> np.ndarray:
-        px = np.asarray(px, dtype=np.float64).reshape(-1, 2)
-        if not self.distorted:
-            return px
-        Kinv = np.linalg.inv(self.K)
-        n = np.column_stack([px, np.ones(len(px))]) @ Kinv.T
-        pts = np.column_stack([n[:, 0], n[:, 1], np.ones(len(px))])
-        out, _ = cv2.projectPoints(pts.reshape(-1, 1, 3), np.zeros(3), np.zeros(3), self.K, self.D)
-        return out.reshape(-1, 2)
+    @property
+    def cam_height(self) -> float:
+        """The camera centre's z."""
+        return float(self.mapping.T_world_cam[2, 3])
 
     def to_plane(self, px: np.ndarray) -> np.ndarray:
         """(N, 2) image pixels -> (N, 2) world x y on the plane."""
-        u = self.undistort(px)
-        q = np.column_stack([u, np.ones(len(u))]) @ self.H_plane_img.T
-        return q[:, :2] / q[:, 2:3]
+        uv = np.asarray(px, dtype=float).reshape(-1, 2)
+        return self.mapping.pixel_to_world(uv, self.height)[:, :2]
 
     def to_image(self, xy: np.ndarray) -> np.ndarray:
         """(N, 2) plane points -> (N, 2) image pixels (distorted when the camera has distortion)."""
         xy = np.asarray(xy, dtype=float).reshape(-1, 2)
-        q = np.column_stack([xy, np.ones(len(xy))]) @ self.H_img_plane.T
-        return self.distort(q[:, :2] / q[:, 2:3])
+        return self.mapping.world_to_pixel(np.column_stack([xy, np.full(len(xy), self.height)]))
 
     def metres_per_px_fast(self, xy: np.ndarray) -> float:
         """Depth over focal length at ``xy``: the plane's metres per pixel for a plane facing the camera, which
         ours nearly is (good to a few percent; used for half-pixel edge corrections)."""
-        Rcw = self.T_world_cam[:3, :3].T
-        z = float(Rcw[2] @ (np.array([xy[0], xy[1], self.height]) - self.T_world_cam[:3, 3]))
-        return z / float(self.K[0, 0])
+        T = self.mapping.T_world_cam
+        z = float(T[:3, 2] @ (np.array([xy[0], xy[1], self.height]) - T[:3, 3]))
+        return z / self.mapping.camera.fx
 
     def metres_per_px(self, xy: np.ndarray) -> float:
         """Plane metres per image pixel near ``xy`` (how far one pixel reaches on the plane)."""

@@ -5,8 +5,9 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from armsight.geometry.camera_model import CameraModel
+from armsight.geometry.table_mapping import TableMapping, world_to_pixel
 from armsight.robot.kinematics import camera_pose_pulses
-from armsight.vision.roi import project_world_points
 
 K_SIM = np.array([[450.0, 0.0, 320.0], [0.0, 450.0, 240.0], [0.0, 0.0, 1.0]])
 T_OBS = camera_pose_pulses([500, 520, 210, 50, 500])
@@ -16,6 +17,18 @@ COLORS = {  # (top, side) BGR: the top is lit from above, the sides are darker
     "blue": ((190, 80, 30), (130, 55, 20)),
     "tag": ((235, 235, 235), (170, 170, 170)),
 }
+
+
+def sim_view(T_world_cam: np.ndarray = T_OBS, D: np.ndarray | None = None, K: np.ndarray = K_SIM,
+             size: tuple[int, int] = (640, 480)) -> TableMapping:
+    """The simulated wrist camera (optionally with a lens) at a pose."""
+    return TableMapping(CameraModel(K=K, D=np.zeros(5) if D is None else D, width=size[0], height=size[1]),
+                        T_world_cam)
+
+
+def project(p_world: np.ndarray, K: np.ndarray = K_SIM, T_world_cam: np.ndarray = T_OBS) -> np.ndarray:
+    """(N, 2) pinhole pixels of world points (N, 3)."""
+    return world_to_pixel(p_world, CameraModel(K=K, D=np.zeros(5), width=640, height=480), T_world_cam)
 
 
 def tag_face(tag_id: int, tag_size: float = 0.025, face: float = 0.03, px_per_m: float = 8000.0) -> np.ndarray:
@@ -47,7 +60,7 @@ def render(cubes: list[tuple[str, float, float, float]], K: np.ndarray = K_SIM, 
     for label, x, y, yaw in order:
         top, side = COLORS["tag" if label.startswith("tag") else label]
         P = cube_corners(x, y, yaw)
-        px = project_world_points(P, K, T_world_cam)
+        px = project(P, K, T_world_cam)
         faces = []
         if sides:
             for i in range(4):
@@ -76,4 +89,4 @@ def render(cubes: list[tuple[str, float, float, float]], K: np.ndarray = K_SIM, 
 
 
 def top_center_px(x: float, y: float, K: np.ndarray = K_SIM, T_world_cam: np.ndarray = T_OBS) -> np.ndarray:
-    return project_world_points(np.array([[x, y, 0.03]]), K, T_world_cam)[0]
+    return project(np.array([[x, y, 0.03]]), K, T_world_cam)[0]

@@ -1,8 +1,8 @@
 import numpy as np
 
-from armsight.vision.sorting_detector import CameraModel, SortingDetector, SortingDetectorConfig
+from armsight.vision.sorting_detector import SortingDetector, SortingDetectorConfig
 
-from .synth import K_SIM, T_OBS, render, top_center_px
+from .synth import K_SIM, T_OBS, render, sim_view, top_center_px
 
 _A = np.radians(20.0 - 90.0)
 SCENE = [("red", 0.13, 0.055, 10.0), ("green", 0.205, -0.055, -30.0), ("blue", 0.21, 0.065, 40.0),
@@ -21,7 +21,7 @@ def _match(dets, scene):
 
 
 def test_one_pass_finds_colours_tags_and_touching_pair():
-    det = SortingDetector(camera=CameraModel(K_SIM, T_OBS, (640, 480)))
+    det = SortingDetector(camera=sim_view())
     dets = det.detect(render(SCENE))
     assert len(dets) == len(SCENE)
     assert (_match(dets, SCENE) < 2.0).all()
@@ -40,10 +40,10 @@ def test_one_pass_finds_colours_tags_and_touching_pair():
 
 def test_requested_labels_only_and_area_gate():
     cfg = SortingDetectorConfig(colors=("red",), tags=("tag3",))
-    det = SortingDetector(camera=CameraModel(K_SIM, T_OBS, (640, 480)), config=cfg)
+    det = SortingDetector(camera=sim_view(), config=cfg)
     labels = sorted(d.label for d in det.detect(render(SCENE)))
     assert labels == ["red", "tag3"]
-    tiny = SortingDetector(camera=CameraModel(K_SIM, T_OBS, (640, 480)),
+    tiny = SortingDetector(camera=sim_view(),
                            config=SortingDetectorConfig(area_range=(500.0, 1000.0), tags=()))
     assert tiny.detect(render(SCENE)) == []
 
@@ -54,3 +54,13 @@ def test_without_camera_model_reports_blob_rectangles():
     assert sorted(d.label for d in dets) == ["blue", "green", "red"]
     assert (_match(dets, SCENE[:3]) < 12.0).all()  # whole-blob centres: off by the visible side faces
     assert all(d.p_world is None for d in dets)
+
+
+def test_the_old_camera_constructor_still_builds_the_same_camera():
+    from armsight.vision.sorting_detector import CameraModel as OldCameraModel
+
+    img = render(SCENE)
+    old = SortingDetector(camera=OldCameraModel(K=K_SIM, T_world_cam=T_OBS, image_size=(640, 480), D=None))
+    new = SortingDetector(camera=sim_view())
+    assert old.roi.box == new.roi.box
+    assert [(d.label, d.center) for d in old.detect(img)] == [(d.label, d.center) for d in new.detect(img)]

@@ -6,10 +6,10 @@ from armsight.vision.color_detect import blobs_in_mask, blur_to_lab, color_mask
 from armsight.vision.top_face import PlaneView, TopFaceFitter
 from armsight.vision.touching import split_by_size, split_by_watershed
 
-from .synth import K_SIM, T_OBS, render, top_center_px
+from .synth import render, sim_view, top_center_px
 
 LAB = load_lab_config()
-VIEW = PlaneView.make(K_SIM, T_OBS, 0.03)
+VIEW = PlaneView.make(sim_view(), 0.03)
 FITTER = TopFaceFitter(0.03, pair_gap=0.0002)
 # The synthetic renderer's side faces always pass the thresholds: the exact inversion applies.
 EXACT = TopFaceFitter(0.03, pair_gap=0.0002, sides="in_mask")
