@@ -10,13 +10,12 @@ import numpy as np
 from armsight.apps import flags
 from armsight.apps.base import AppContext, AppSpec
 from armsight.apps.color_threshold import Settings, settings
+from armsight.apps.table_view import LABEL_BGR
 from armsight.apps.vision_app import VisionApp
 from armsight.graph import Graph
 from armsight.graph import names as N
 from armsight.graph.messages import Header, Image, ObjectInfo, ObjectsInfo
 from armsight.vision.color_detect import detect_color
-
-DRAW_BGR = {"red": (0, 0, 255), "green": (0, 255, 0), "blue": (255, 0, 0)}
 
 
 class ColorRecognition(VisionApp):
@@ -38,7 +37,7 @@ class ColorRecognition(VisionApp):
         blob = result.blob
         if blob is not None:
             self.found += 1
-            colour = DRAW_BGR.get(self.s.color, (0, 255, 255))
+            colour = LABEL_BGR.get(self.s.color, (0, 255, 255))
             cv2.drawContours(out, [np.intp(blob.corners)], -1, colour, 2)
             cv2.circle(out, blob.center_int, 4, colour, -1)
             x, y = blob.center

@@ -28,7 +28,14 @@ import numpy as np
 from armsight.apps import flags
 from armsight.apps.base import App, AppContext, AppSpec
 from armsight.apps.pick_place import BLOCK_SIZE, NARROW_OPEN_PULSES, Manipulator, PickPlan, PlacePlan
-from armsight.apps.table_view import LABELS, TableConfig, TableView, add_table_arguments, table_config
+from armsight.apps.table_view import (
+    LABELS,
+    TableConfig,
+    TableView,
+    add_table_arguments,
+    draw_objects,
+    table_config,
+)
 from armsight.errors import ConfigError, UnreachableError
 from armsight.graph import Graph
 from armsight.graph import names as N
@@ -61,7 +68,6 @@ HEARTBEAT_TIMEOUT = 5.0
 MAX_ATTEMPTS = 3
 MAX_STACK = 3  # blocks of one label piled on its place position
 RETRY_RADIUS = 0.05  # a block of the same label this near where one slipped is that block
-DRAW_BGR = {"red": (0, 0, 255), "green": (0, 200, 0), "blue": (255, 0, 0)}
 
 
 @dataclass(frozen=True)
@@ -392,12 +398,7 @@ class ColorSorting(App):
             x, y, w, h = self.view.roi.box
             cv2.rectangle(out, (x, y), (x + w, y + h), (0, 255, 255), 1)
         chosen = self.candidate[0].last if self.candidate is not None else None
-        for o in objects:
-            colour = DRAW_BGR.get(o.label, (255, 0, 255))
-            pts = np.asarray(o.corners_px, dtype=np.int32).reshape(-1, 1, 2)
-            cv2.polylines(out, [pts], True, colour, 3 if o is chosen else 1)
-            cx, cy = int(o.center_px[0]), int(o.center_px[1])
-            cv2.putText(out, o.label, (cx - 14, cy - 6), cv2.FONT_HERSHEY_SIMPLEX, 0.45, colour, 1, cv2.LINE_AA)
+        out = draw_objects(out, objects, bold=chosen)
         cv2.putText(out, f"placed {self.placed}  skipped {self.skipped}", (10, 22), cv2.FONT_HERSHEY_SIMPLEX,
                     0.6, (255, 255, 255), 2, cv2.LINE_AA)
         self.show("BGR", msg.data)

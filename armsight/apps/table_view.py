@@ -157,3 +157,26 @@ def table_config(args: Any) -> TableConfig:
     return read_table_config(config_file(args, "--lab-config", "lab_config.yaml"),
                              config_file(args, "--transform", "transform.yaml"),
                              config_file(args, "--calibration", "calibration.yaml"), args.mapping)
+
+
+LABEL_BGR = {"red": (0, 0, 255), "green": (0, 200, 0), "blue": (255, 0, 0)}
+TAG_BGR = (255, 0, 255)
+
+
+def draw_objects(bgr: np.ndarray, objects: list[ObjectInfo], text: dict[int, str] | None = None,
+                 bold: ObjectInfo | None = None) -> np.ndarray:
+    """A copy of ``bgr`` with each object's top face outlined in its label's colour, its centre and a caption
+    (``text[i]``, else the label); ``bold`` drawn thicker."""
+    import cv2
+
+    out = bgr.copy()
+    for i, o in enumerate(objects):
+        colour = LABEL_BGR.get(o.label, TAG_BGR)
+        pts = np.asarray(o.corners_px, dtype=np.int32).reshape(-1, 1, 2)
+        cv2.polylines(out, [pts], True, colour, 3 if o is bold else 2)
+        cx, cy = int(round(o.center_px[0])), int(round(o.center_px[1]))
+        cv2.circle(out, (cx, cy), 3, colour, -1)
+        caption = text.get(i, o.label) if text else o.label
+        cv2.putText(out, caption, (cx - 30, cy - 8), cv2.FONT_HERSHEY_SIMPLEX, 0.4, colour, 1, cv2.LINE_AA)
+    return out
+
