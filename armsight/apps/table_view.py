@@ -101,15 +101,8 @@ class TableView:
 
         config = sd.SortingDetectorConfig(colors=tuple(c for c in self.labels if c in COLOR_LABELS),
                                           tags=tuple(t for t in self.labels if t in TAG_LABELS))
-        legacy = getattr(sd, "CameraModel", None)
-        if legacy is not None and "T_world_cam" in getattr(legacy, "__dataclass_fields__", {}):
-            # The detector's first interface: intrinsics and pose as arrays.
-            camera: Any = legacy(K=self.camera.K, T_world_cam=self.T_world_cam, image_size=self.size,
-                                 D=self.camera.D if self.camera.has_distortion else None)
-        else:
-            camera = TableMapping(self.camera, self.T_world_cam)
         self._tag_size = config.tag_size
-        return sd.SortingDetector(self.cfg.lab, camera, config)
+        return sd.SortingDetector(self.cfg.lab, self._exact, config)
 
     @property
     def roi(self) -> Any:
