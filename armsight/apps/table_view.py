@@ -1,8 +1,9 @@
 """What the table-top apps see at the observation pose: the pixel <-> table mapping, the work area's ROI and
 one-pass block detection, wired from the GEOMETRY and VISION modules (no algorithm of its own).
 
-``mapping="transform"`` uses the calibrated transform.yaml the vendor's way (valid at the observation pose);
-``mapping="kinematics"`` puts the camera where forward kinematics of the read-back pulses says it is.
+``mapping="transform"`` puts the camera where the calibrated transform.yaml says it is at the observation pose
+(and applies calibration.yaml's pixel correction to block positions); ``mapping="kinematics"`` puts it where
+forward kinematics of the read-back pulses says.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import numpy as np
 
 from armsight.errors import ConfigError
 from armsight.geometry.camera_model import CameraModel
-from armsight.geometry.table_mapping import BLOCK_TOP_HEIGHT, TableMapping, VendorTableMapping
+from armsight.geometry.table_mapping import BLOCK_TOP_HEIGHT, TableMapping
 from armsight.graph.messages import ObjectInfo
 from armsight.robot.profile import RobotProfile
 
@@ -58,32 +59,24 @@ class TableView:
                  labels: tuple[str, ...] = LABELS) -> None:
         self.cfg = cfg
         self.camera = CameraModel.from_camera_info(camera_info)
-        self.size = (int(camera_info.width), int(camera_info.height))
         if cfg.mapping == "kinematics":
             if pulses is None:
                 raise ConfigError("the kinematics mapping needs servo positions read back", key="--mapping",
                                   value=cfg.mapping)
-            self._exact = TableMapping.from_pulses(self.camera, pulses, profile)
-            self._vendor = None
-            self.T_world_cam = self._exact.T_world_cam
+            self.mapping = TableMapping.from_pulses(self.camera, pulses, profile)
         else:
-            self._vendor = VendorTableMapping(self.camera, cfg.transform, cfg.calibration)
-            self._exact = TableMapping.from_transform(self.camera, cfg.transform)
-            self.T_world_cam = self._exact.T_world_cam
+            self.mapping = TableMapping.from_transform(self.camera, cfg.transform)
+        self.T_world_cam = self.mapping.T_world_cam
         self.labels = labels
-        self.color_ranges = [cfg.lab.get(c) for c in labels if c in COLOR_LABELS]
-        self.tag_ids = {int(t[3:]) for t in labels if t in TAG_LABELS}
         self._detector = self._make_detector()
 
     # ---- geometry ------------------------------------------------------------------------------------
 
     def pixel_to_world(self, uv: np.ndarray | list, height: float = BLOCK_TOP_HEIGHT) -> np.ndarray:
-        if self._vendor is not None:
-            return self._vendor.pixel_to_world(uv, height)
-        return self._exact.pixel_to_world(uv, height)
+        return self.mapping.pixel_to_world(uv, height)
 
     def pixel_length(self, length: float, at: np.ndarray | list) -> float:
-        return self._exact.pixel_length(length, at)
+        return self.mapping.pixel_length(length, at)
 
     def world_yaw_of_image_direction(self, center_px: tuple[float, float], angle_deg: float,
                                      height: float = BLOCK_TOP_HEIGHT, step_px: float = 20.0) -> float:
@@ -102,7 +95,7 @@ class TableView:
         config = sd.SortingDetectorConfig(colors=tuple(c for c in self.labels if c in COLOR_LABELS),
                                           tags=tuple(t for t in self.labels if t in TAG_LABELS))
         self._tag_size = config.tag_size
-        return sd.SortingDetector(self.cfg.lab, self._exact, config)
+        return sd.SortingDetector(self.cfg.lab, self.mapping, config)
 
     @property
     def roi(self) -> Any:
