@@ -140,6 +140,11 @@ def add_table_arguments(parser: Any) -> None:
 def table_config(args: Any) -> TableConfig:
     from armsight.apps.flags import config_file
 
+    no_arm = getattr(args, "camera", None) is not None and getattr(args, "robot", None) in (None, "none")
+    if args.mapping == "kinematics" and no_arm:
+        raise ConfigError("the kinematics mapping reads the arm's pulses; without an arm use --mapping transform",
+                          key="--mapping", value=args.mapping)
+
     return read_table_config(config_file(args, "--lab-config", "lab_config.yaml"),
                              config_file(args, "--transform", "transform.yaml"),
                              config_file(args, "--calibration", "calibration.yaml"), args.mapping)

@@ -24,6 +24,7 @@ def no_world(monkeypatch):
     (["run", "path_planning", "--target", "0.6,0,0.05,80"], ["unreachable", "nothing moved"]),
     (["run", "path_planning", "--target", "0.1,0"], ["--target", "4 comma-separated"]),
     (["run", "no_such_app"], ["unknown app"]),
+    (["run", "object_pose", "--camera", "file:x.png", "--mapping", "kinematics"], ["--mapping", "without an arm"]),
 ])
 def test_bad_setting_is_one_line_before_anything_moves(argv, words, no_world, capsys):
     assert main(argv) == 2
