@@ -27,7 +27,15 @@ import numpy as np
 
 from armsight.apps import flags
 from armsight.apps.base import App, AppContext, AppSpec
-from armsight.apps.pick_place import BLOCK_SIZE, NARROW_OPEN_PULSES, Manipulator, PickPlan, PlacePlan
+from armsight.apps.pick_place import (
+    BLOCK_SIZE,
+    NARROW_OPEN_PULSES,
+    Manipulator,
+    PickPlan,
+    PlacePlan,
+    place_tool_heights,
+    reachable_from,
+)
 from armsight.apps.table_view import (
     LABELS,
     TableConfig,
@@ -40,7 +48,6 @@ from armsight.errors import ConfigError, UnreachableError
 from armsight.graph import Graph
 from armsight.graph import names as N
 from armsight.graph.messages import CameraInfo, Header, Image, ObjectsInfo, SetBool, SetStringList, Trigger
-from armsight.robot.pose_target import set_pose_target
 from armsight.robot.profile import JETARM
 from armsight.vision.association import IndexKeeper
 
@@ -104,22 +111,16 @@ def parse_targets(text: str | list[str]) -> tuple[str, ...]:
 
 
 def check_places_reachable(places: dict[str, tuple[float, float, float]], labels: tuple[str, ...]) -> None:
-    """Every place position (at the stack's heights) and the point above it must be reachable."""
-    from armsight.apps.pick_place import GRASP_DEPTH, PLACE_ABOVE, PLACE_CLEARANCE
-
-    poses = JETARM.poses
+    """Every place position, at each height of its stack, must be reachable (checked before anything moves)."""
+    observation = JETARM.poses.observation
     for label in labels:
         x, y, z = places[label]
         for k in range(MAX_STACK):
-            zc = z + k * BLOCK_SIZE
-            release = zc - (GRASP_DEPTH - BLOCK_SIZE / 2) + PLACE_CLEARANCE
-            for tz in (release, release + PLACE_ABOVE):
-                res = set_pose_target((x, y, tz), poses.pick_pitch_deg, poses.pitch_range_deg, 1.0,
-                                      current_pulses=list(poses.observation))
-                if not res.reachable:
-                    raise UnreachableError(
-                        f"place position of {label} {places[label]} is unreachable ({res.reason} at height "
-                        f"{tz:.3f}); nothing moved")
+            for tz in place_tool_heights(z + k * BLOCK_SIZE):
+                why = reachable_from(observation, (x, y, tz), JETARM)
+                if why is not None:
+                    raise UnreachableError(f"place position of {label} {places[label]} is unreachable ({why} "
+                                           f"at tool height {tz:.3f}); nothing moved")
 
 
 def settings(args: argparse.Namespace) -> Settings:

@@ -16,6 +16,8 @@ import numpy as np
 
 from armsight.apps.base import App
 from armsight.robot.kinematics import forward_kinematics_pulses
+from armsight.robot.pose_target import set_pose_target
+from armsight.robot.profile import RobotProfile
 
 BLOCK_SIZE = 0.03
 APPROACH_ABOVE_TOP = 0.01  # the tool arrives this far above the block's top
@@ -76,6 +78,21 @@ class PlacePlan:
     finger_yaw: float
 
 
+def place_tool_heights(block_centre_z: float) -> tuple[float, float, float]:
+    """Tool heights of a place whose block centre ends at ``block_centre_z``: carrying (transit), above the
+    spot, and the release."""
+    # Held GRASP_DEPTH below its top, the cube's centre is this far above the tool point.
+    release = block_centre_z - (GRASP_DEPTH - BLOCK_SIZE / 2) + PLACE_CLEARANCE
+    return max(LIFT_HEIGHT, release + PLACE_ABOVE), release + PLACE_ABOVE, release
+
+
+def reachable_from(pulses: Sequence[int], p: Sequence[float], profile: RobotProfile) -> str | None:
+    """None when the tool can reach ``p`` with the grasp pitch search, else the reason (no motion)."""
+    res = set_pose_target(list(p), GRASP_PITCH, GRASP_PITCH_RANGE, 1.0, current_pulses=list(pulses),
+                          profile=profile)
+    return None if res.reachable else res.reason
+
+
 class Manipulator:
     """Plans and runs picks and places for an :class:`App` through its kinematics client and servo topic."""
 
@@ -119,12 +136,7 @@ class Manipulator:
     def plan_place(self, place_centre: Sequence[float], finger_yaw_deg: float | None = 0.0) -> PlacePlan | str:
         """Poses to set a held cube down with its centre at ``place_centre``."""
         x, y, zc = (float(v) for v in place_centre)
-        # Held GRASP_DEPTH below its top, the cube's centre is this far above the tool point.
-        centre_above_tool = GRASP_DEPTH - BLOCK_SIZE / 2
-        release_z = zc - centre_above_tool + PLACE_CLEARANCE
-        poses = [self._solve((x, y, max(LIFT_HEIGHT, release_z + PLACE_ABOVE)), finger_yaw_deg),
-                 self._solve((x, y, release_z + PLACE_ABOVE), finger_yaw_deg),
-                 self._solve((x, y, release_z), finger_yaw_deg)]
+        poses = [self._solve((x, y, z), finger_yaw_deg) for z in place_tool_heights(zc)]
         for p in poses:
             if isinstance(p, str):
                 return p
