@@ -27,13 +27,13 @@ import numpy as np
 
 from armsight.config.yaml_io import homogeneous, matrix, number_list, read_yaml, require, rotation, write_yaml
 from armsight.geometry.transforms import invert_T, make_T, rot_z
-from armsight.geometry.work_area import WORK_AREA_SIZE
+from armsight.geometry.work_area import WORK_AREA_HALF_SIZE
 
 KNOWN_KEYS = ("extristric", "corners", "white_area_pose_world", "white_area_pose_cam", "plane",
               "hand2cam_tf_matrix")
 # The tag (solvePnP) frame relative to the world, as the vendor's "negate x and y" assumes.
 R_WORLD_TAG_VENDOR = rot_z(np.pi)
-WHITE_AREA_HALF_SIZE = (WORK_AREA_SIZE[0] / 2, WORK_AREA_SIZE[1] / 2)  # along the tag's x and y, metres
+WHITE_AREA_HALF_SIZE = WORK_AREA_HALF_SIZE  # along the tag's x and y, metres
 
 
 def default_transform_path() -> Path:

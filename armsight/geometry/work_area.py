@@ -1,7 +1,43 @@
-"""The white work area on the table (jetarm.md): 0.13 m along x by 0.167 m along y, centred at
-(0.1655, 0.009, 0) in the world frame. The calibration tag sits at its centre."""
+"""The white work area on the table and the sorting app's place positions (jetarm.md), in the world frame.
+
+The white rectangle is 0.13 m along x by 0.167 m along y, centred at (0.1655, 0.009, 0); the calibration
+tag sits at its centre. Everything that draws, lays out, crops to or scores against the work area takes
+these numbers from here.
+"""
 
 from __future__ import annotations
 
+import numpy as np
+
 WORK_AREA_CENTRE = (0.1655, 0.009, 0.0)
-WORK_AREA_SIZE = (0.13, 0.167)
+WORK_AREA_SIZE = (0.13, 0.167)  # along x, along y
+WORK_AREA_HALF_SIZE = (WORK_AREA_SIZE[0] / 2, WORK_AREA_SIZE[1] / 2)
+WORK_AREA_BORDER = 0.012  # width of the black border around the white rectangle (as the simulator draws it)
+
+# Where the sorting app sets each block down: x, y, z of the block's centre.
+PLACE_POSITIONS: dict[str, tuple[float, float, float]] = {
+    "red": (0.064, 0.23, 0.015),
+    "green": (-0.006, 0.23, 0.015),
+    "blue": (-0.076, 0.23, 0.015),
+    "tag1": (-0.076, 0.16, 0.015),
+    "tag2": (-0.006, 0.16, 0.015),
+    "tag3": (0.064, 0.16, 0.015),
+}
+
+
+def work_area_corners(centre: tuple[float, float, float] = WORK_AREA_CENTRE,
+                      size: tuple[float, float] = WORK_AREA_SIZE) -> np.ndarray:
+    """(4, 3) world corners of the work area, counter-clockwise seen from above."""
+    cx, cy, cz = centre
+    hx, hy = size[0] / 2.0, size[1] / 2.0
+    return np.array([[cx - hx, cy - hy, cz], [cx + hx, cy - hy, cz], [cx + hx, cy + hy, cz],
+                     [cx - hx, cy + hy, cz]])
+
+
+def in_work_area(xy: np.ndarray | tuple[float, float], margin: float = 0.0) -> bool:
+    """Whether every point of ``xy`` ((2,) or (N, 2), world x y) lies at least ``margin`` inside the white area
+    (a negative margin allows that far outside)."""
+    p = np.atleast_2d(np.asarray(xy, dtype=float))
+    cx, cy, _ = WORK_AREA_CENTRE
+    hx, hy = WORK_AREA_HALF_SIZE[0] - margin, WORK_AREA_HALF_SIZE[1] - margin
+    return bool(np.all(np.abs(p[:, 0] - cx) <= hx) and np.all(np.abs(p[:, 1] - cy) <= hy))

@@ -16,21 +16,12 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from armsight.geometry.work_area import PLACE_POSITIONS, WORK_AREA_CENTRE, WORK_AREA_SIZE
 from armsight.robot.ik import ik_batch
 from armsight.robot.pose_target import TABLE_Z, search_pitches
 from armsight.robot.profile import JETARM, LIMIT_TOLERANCE_DEG, RobotProfile
 
 PICK_Z = 0.015  # a 3 cm cube's centre, where the fingers close
-WORK_AREA_CENTRE = (0.1655, 0.009)
-WORK_AREA_SIZE = (0.13, 0.167)  # along x, along y
-PLACE_POSITIONS: dict[str, tuple[float, float, float]] = {
-    "red": (0.064, 0.23, 0.015),
-    "green": (-0.006, 0.23, 0.015),
-    "blue": (-0.076, 0.23, 0.015),
-    "tag1": (-0.076, 0.16, 0.015),
-    "tag2": (-0.006, 0.16, 0.015),
-    "tag3": (0.064, 0.16, 0.015),
-}
 
 # Region classes of the map
 UNREACHABLE_OUT_OF_REACH = 0
@@ -192,7 +183,7 @@ def draw_workspace(m: WorkspaceMap, profile: RobotProfile = JETARM) -> tuple[np.
     cv2.putText(img, "y (left)", (6, oy - 8), font, 0.45, (50, 50, 50), 1, cv2.LINE_AA)
 
     # work area
-    cx, cy = WORK_AREA_CENTRE
+    cx, cy, _ = WORK_AREA_CENTRE
     sx, sy = WORK_AREA_SIZE
     p1 = m.pixel(cx + sx / 2, cy + sy / 2)
     p2 = m.pixel(cx - sx / 2, cy - sy / 2)
@@ -246,7 +237,8 @@ def draw_workspace(m: WorkspaceMap, profile: RobotProfile = JETARM) -> tuple[np.
         cv2.putText(panel, _LABELS[k], (40, yy), font, 0.42, (30, 30, 30), 1, cv2.LINE_AA)
     y2 = y1 + 26 * 4 + 10
     cv2.rectangle(panel, (12, y2 - 12), (32, y2 + 4), (20, 20, 20), 2)
-    cv2.putText(panel, "work area 0.13 x 0.167 m", (40, y2), font, 0.42, (30, 30, 30), 1, cv2.LINE_AA)
+    area = f"work area {WORK_AREA_SIZE[0]:g} x {WORK_AREA_SIZE[1]:g} m"
+    cv2.putText(panel, area, (40, y2), font, 0.42, (30, 30, 30), 1, cv2.LINE_AA)
     cv2.rectangle(panel, (12, y2 + 14), (32, y2 + 30), _PLACE_BGR["red"], -1)
     cv2.putText(panel, "place positions (colour / tag)", (40, y2 + 28), font, 0.42, (30, 30, 30), 1,
                 cv2.LINE_AA)

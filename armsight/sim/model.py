@@ -16,13 +16,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from armsight.geometry.work_area import PLACE_POSITIONS, WORK_AREA_BORDER, WORK_AREA_CENTRE, WORK_AREA_SIZE
 from armsight.robot.profile import JETARM, LIMIT_TOLERANCE_DEG, RobotProfile
 from armsight.sim import CALIBRATION_TAG_ID, CALIBRATION_TAG_SIZE
 from armsight.sim.scenario import (
     BLOCK_SIZE,
     COLOR_LABELS,
-    WORK_AREA_CENTRE,
-    WORK_AREA_SIZE,
     BlockPlacement,
     tag_id,
 )
@@ -47,11 +46,7 @@ FINGER_WIDTH = 0.022
 TAG_BLOCK_TAG_SIZE = 0.025
 HIDDEN_GROUP = 5  # no camera renders this geom group
 CALIBRATION_TAG_Z = 0.0006  # height of the calibration tag's printed face above the table
-BORDER_WIDTH = 0.012
-PLACE_ZONES = {  # block centres of the sorting app's place positions (jetarm.md)
-    "red": (0.064, 0.23), "green": (-0.006, 0.23), "blue": (-0.076, 0.23),
-    "tag1": (-0.076, 0.16), "tag2": (-0.006, 0.16), "tag3": (0.064, 0.16),
-}
+PLACE_ZONES = {label: (x, y) for label, (x, y, _) in PLACE_POSITIONS.items()}  # outlined on the sheet
 # Colours as MuJoCo rgb; lit top faces render (8-bit OpenCV LAB) near the middle of the vendor thresholds.
 BLOCK_RGB = {
     "red": (0.616, 0.204, 0.090),
@@ -62,7 +57,7 @@ TAG_BLOCK_RGB = (0.93, 0.93, 0.93)
 TABLE_RGB = (0.435, 0.337, 0.216)
 ARM_RGB = (0.06, 0.06, 0.065)
 SERVO_RGB = (0.12, 0.12, 0.13)
-CARRIER_HOME = (0.1655, 0.009, 0.015)
+CARRIER_HOME = (WORK_AREA_CENTRE[0], WORK_AREA_CENTRE[1], BLOCK_SIZE / 2)  # a cube resting at the centre
 FACE_HOME = (0.33, 0.0, 0.22)
 
 # Light: one spot key light from the front right plus ambient, so a lit table falls off gently (about
@@ -246,7 +241,7 @@ def build_model(profile: RobotProfile = JETARM, placements: list[BlockPlacement]
 
     cx, cy, _ = WORK_AREA_CENTRE
     ax, ay = WORK_AREA_SIZE
-    bw = BORDER_WIDTH
+    bw = WORK_AREA_BORDER
     top = 0.0  # table top
     world = [
         # A far wall, so a camera looking forward sees a room rather than black.

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from armsight.errors import ConfigError
+from armsight.geometry.work_area import WORK_AREA_CENTRE, WORK_AREA_SIZE, in_work_area
 
 COLOR_LABELS = ("red", "green", "blue")
 TAG_LABELS = ("tag1", "tag2", "tag3")
@@ -18,9 +19,6 @@ LABELS = COLOR_LABELS + TAG_LABELS
 MOVING_TARGETS = LABELS + ("face",)
 
 BLOCK_SIZE = 0.03  # edge of every cube, metres
-# The white work area (jetarm.md): 0.13 m along x, 0.167 m along y, centred here on the table.
-WORK_AREA_CENTRE = (0.1655, 0.009, 0.0)
-WORK_AREA_SIZE = (0.13, 0.167)
 # Blocks keep this far from the white area's edge and from each other (except touching pairs).
 EDGE_MARGIN = 0.004
 MIN_GAP = 0.004
@@ -111,12 +109,6 @@ def _collides(poly: np.ndarray, centre: tuple[float, float],
         if dist < BLOCK_SIZE + gap or not _separated(poly, qpoly, gap):
             return True
     return False
-
-
-def _inside_work_area(poly: np.ndarray, margin: float = EDGE_MARGIN) -> bool:
-    cx, cy, _ = WORK_AREA_CENTRE
-    hx, hy = WORK_AREA_SIZE[0] / 2 - margin, WORK_AREA_SIZE[1] / 2 - margin
-    return bool(np.all(np.abs(poly[:, 0] - cx) <= hx) and np.all(np.abs(poly[:, 1] - cy) <= hy))
 
 
 def _yaw_for(label: str, rng: np.random.Generator, spread: float | None = None) -> float:
@@ -287,7 +279,7 @@ def _try_layout(labels: list[str], pairs: list[tuple[int, int]], rng: np.random.
                     yaw_j = float((yaw + 90.0 * int(rng.integers(0, 4)) + 180.0) % 360.0 - 180.0)
                 units.append((j, x + d * float(np.cos(ang)), y + d * float(np.sin(ang)), yaw_j))
             polys = [_square(ux, uy, np.radians(uyaw), half) for _, ux, uy, uyaw in units]
-            if not all(_inside_work_area(p, margin) for p in polys):
+            if not all(in_work_area(p, margin) for p in polys):
                 continue
             if any(_collides(p, (ux, uy), placed, gap) for p, (_, ux, uy, _) in zip(polys, units, strict=True)):
                 continue

@@ -20,6 +20,7 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from armsight.errors import ConfigError  # noqa: E402
+from armsight.geometry.work_area import WORK_AREA_CENTRE  # noqa: E402
 from armsight.robot.profile import (  # noqa: E402
     DEG_PER_PULSE,
     JETARM,
@@ -31,7 +32,6 @@ from armsight.sim import model as mdl  # noqa: E402
 from armsight.sim.scenario import (  # noqa: E402
     BLOCK_SIZE,
     COLOR_LABELS,
-    WORK_AREA_CENTRE,
     BlockPlacement,
     ScenarioConfig,
     layout_blocks,

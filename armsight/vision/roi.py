@@ -12,21 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armsight.geometry.table_mapping import TableMapping
-
-# The white rectangle (shared/jetarm.md): 0.13 m along x by 0.167 m along y, centred at (0.1655, 0.009, 0).
-WORK_AREA_CENTER = (0.1655, 0.009, 0.0)
-WORK_AREA_SIZE = (0.13, 0.167)
-BLOCK_HEIGHT = 0.03
-
-
-def work_area_corners(center: tuple[float, float, float] = WORK_AREA_CENTER,
-                      size: tuple[float, float] = WORK_AREA_SIZE) -> np.ndarray:
-    """(4, 3) world corners of the work area, counter-clockwise seen from above."""
-    cx, cy, cz = center
-    hx, hy = size[0] / 2.0, size[1] / 2.0
-    return np.array([[cx - hx, cy - hy, cz], [cx + hx, cy - hy, cz], [cx + hx, cy + hy, cz],
-                     [cx - hx, cy + hy, cz]])
+from armsight.geometry.table_mapping import BLOCK_TOP_HEIGHT, TableMapping
+from armsight.geometry.work_area import work_area_corners
 
 
 @dataclass(frozen=True)
@@ -55,7 +42,7 @@ class Roi:
 
 
 def work_area_roi(mapping: TableMapping, corners_world: np.ndarray | None = None,
-                  block_height: float = BLOCK_HEIGHT, margin_px: int = 8) -> Roi:
+                  block_height: float = BLOCK_TOP_HEIGHT, margin_px: int = 8) -> Roi:
     """The region that holds the work area raised by ``block_height`` (and the area itself at table height,
     so a block's lower side faces are kept as well), clipped to the camera's image."""
     c = work_area_corners() if corners_world is None else np.asarray(corners_world, dtype=float)

@@ -21,11 +21,11 @@ import numpy as np
 
 from armsight.config.lab_config import LabConfig, load_lab_config
 from armsight.geometry import camera_model
-from armsight.geometry.table_mapping import TableMapping
+from armsight.geometry.table_mapping import BLOCK_TOP_HEIGHT, TableMapping
 from armsight.vision.apriltags import SORTING_TAG_SIZE, TagDetector, default_parameters
 from armsight.vision.blob import normalize_yaw_deg
 from armsight.vision.color_detect import SORTING_AREA_RANGE, blobs_in_mask, blur_to_lab, color_mask
-from armsight.vision.roi import BLOCK_HEIGHT, Roi, work_area_roi
+from armsight.vision.roi import Roi, work_area_roi
 from armsight.vision.top_face import PlaneView, TopFaceFitter, square_corners
 from armsight.vision.touching import split_by_size
 
@@ -55,7 +55,7 @@ class SortingDetectorConfig:
     colors: tuple[str, ...] = COLOR_LABELS
     tags: tuple[str, ...] = TAG_LABELS
     area_range: tuple[float, float] = SORTING_AREA_RANGE  # per block, px
-    block_size: float = BLOCK_HEIGHT  # m, cube edge
+    block_size: float = BLOCK_TOP_HEIGHT  # m, cube edge
     tag_size: float = SORTING_TAG_SIZE  # m
     roi_margin_px: int = 8
     split_touching: bool = True

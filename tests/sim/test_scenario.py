@@ -7,12 +7,11 @@ import numpy as np
 import pytest
 
 from armsight.errors import ConfigError
+from armsight.geometry.work_area import WORK_AREA_CENTRE, WORK_AREA_SIZE
 from armsight.sim.colors import VENDOR_THRESHOLDS
 from armsight.sim.scenario import (
     BLOCK_SIZE,
     LABELS,
-    WORK_AREA_CENTRE,
-    WORK_AREA_SIZE,
     ScenarioConfig,
     _separated,
     _square,

@@ -8,10 +8,11 @@ import cv2
 import numpy as np
 import pytest
 
+from armsight.geometry.work_area import WORK_AREA_CENTRE
 from armsight.robot.kinematics import camera_pose, fk_T_world_tool
 from armsight.robot.profile import JETARM
 from armsight.sim import CALIBRATION_TAG_ID, CALIBRATION_TAG_SIZE
-from armsight.sim.scenario import WORK_AREA_CENTRE, ScenarioConfig
+from armsight.sim.scenario import ScenarioConfig
 from armsight.sim.workcell import Workcell
 
 # Vendor default LAB thresholds (jetarm.md), 8-bit OpenCV LAB.
