@@ -22,8 +22,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
+from armsight.config.yaml_io import dump_yaml, read_yaml
 from armsight.errors import ConfigError
 
 ROOT_KEY = "/**"
@@ -152,31 +152,12 @@ def parse_lab_config(doc: Any, source: str = "<lab_config>") -> LabConfig:
 def load_lab_config(path: str | Path | None = None) -> LabConfig:
     """Read a ``lab_config.yaml`` (the shipped vendor defaults when ``path`` is None)."""
     p = Path(path) if path is not None else default_lab_config_path()
-    try:
-        text = p.read_text()
-    except OSError as exc:
-        raise ConfigError(f"cannot read: {exc.strerror}", file=str(p)) from None
-    try:
-        doc = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"not valid YAML: {exc}".splitlines()[0], file=str(p)) from None
-    return parse_lab_config(doc, str(p))
-
-
-class _FlowListDumper(yaml.SafeDumper):
-    """Lists of scalars in flow style (``[9, 146, 146]``), as the vendor writes them."""
-
-
-def _represent_list(dumper: yaml.SafeDumper, data: list) -> yaml.Node:
-    flow = all(not isinstance(x, list | dict) for x in data)
-    return dumper.represent_sequence("tag:yaml.org,2002:seq", data, flow_style=flow)
-
-
-_FlowListDumper.add_representer(list, _represent_list)
+    return parse_lab_config(read_yaml(p), str(p))
 
 
 def dump_lab_config(cfg: LabConfig) -> str:
-    return yaml.dump(cfg.to_document(), Dumper=_FlowListDumper, sort_keys=False, default_flow_style=False)
+    """The file's text: lists of scalars in flow style (``[9, 146, 146]``), as the vendor writes them."""
+    return dump_yaml(cfg.to_document())
 
 
 def save_lab_config(cfg: LabConfig, path: str | Path) -> None:
