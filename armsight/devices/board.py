@@ -26,25 +26,8 @@ from typing import Any
 
 import serial
 
-from armsight.devices.protocol import (
-    BROADCAST_ID,
-    BatteryReport,
-    Buzzer,
-    FrameDecoder,
-    Led,
-    ProtocolError,
-    ServoMove,
-    ServoRead,
-    ServoReply,
-    ServoSaveOffset,
-    ServoSetAngleLimit,
-    ServoSetOffset,
-    ServoStop,
-    ServoTorque,
-    ServoWriteId,
-    Sub,
-    decode_reply,
-)
+from armsight.devices import protocol as proto
+from armsight.devices.protocol import BROADCAST_ID, FrameDecoder, ServoRead, ServoReply, Sub
 from armsight.errors import ConfigError, DeviceError
 from armsight.robot.profile import JETARM, PULSE_MAX, PULSE_MIN
 
@@ -144,7 +127,7 @@ class BoardServoBus:
                 log.warning("servo %d: pulse %g clamped to %d (the board takes %d..%d)", sid, p, q, PULSE_MIN,
                             PULSE_MAX)
             positions.append((int(sid), q))
-        self._send(ServoMove(int(round(clamped * 1000)), tuple(positions)).encode())
+        self._send(proto.ServoMove(int(round(clamped * 1000)), tuple(positions)).encode())
         self.stats.moves += 1
 
     def read_positions(self, servo_ids: Sequence[int]) -> dict[int, int]:
@@ -152,7 +135,7 @@ class BoardServoBus:
 
     def stop(self) -> None:
         """Stop every servo of ``servo_ids`` where it is."""
-        self._send(ServoStop(self.servo_ids).encode())
+        self._send(proto.ServoStop(self.servo_ids).encode())
 
     # --- more of the board ------------------------------------------------------------------------
 
@@ -179,25 +162,25 @@ class BoardServoBus:
         return int(self._read(Sub.READ_ID, servo_id))
 
     def set_torque(self, servo_id: int, on: bool) -> None:
-        self._send(ServoTorque(servo_id, on).encode())
+        self._send(proto.ServoTorque(servo_id, on).encode())
 
     def write_id(self, servo_id: int, new_id: int) -> None:
-        self._send(ServoWriteId(servo_id, new_id).encode())
+        self._send(proto.ServoWriteId(servo_id, new_id).encode())
 
     def set_offset(self, servo_id: int, offset: int) -> None:
-        self._send(ServoSetOffset(servo_id, offset).encode())
+        self._send(proto.ServoSetOffset(servo_id, offset).encode())
 
     def save_offset(self, servo_id: int) -> None:
-        self._send(ServoSaveOffset(servo_id).encode())
+        self._send(proto.ServoSaveOffset(servo_id).encode())
 
     def set_angle_limits(self, servo_id: int, low: int, high: int) -> None:
-        self._send(ServoSetAngleLimit(servo_id, low, high).encode())
+        self._send(proto.ServoSetAngleLimit(servo_id, low, high).encode())
 
     def beep(self, freq_hz: int = 1900, on_s: float = 0.05, off_s: float = 0.01, repeat: int = 1) -> None:
-        self._send(Buzzer(int(freq_hz), int(round(on_s * 1000)), int(round(off_s * 1000)), int(repeat)).encode())
+        self._send(proto.Buzzer(int(freq_hz), int(round(on_s * 1000)), int(round(off_s * 1000)), int(repeat)).encode())
 
     def blink(self, on_s: float = 0.1, off_s: float = 0.1, repeat: int = 1, led_id: int = 1) -> None:
-        self._send(Led(int(led_id), int(round(on_s * 1000)), int(round(off_s * 1000)), int(repeat)).encode())
+        self._send(proto.Led(int(led_id), int(round(on_s * 1000)), int(round(off_s * 1000)), int(repeat)).encode())
 
     # --- lifecycle --------------------------------------------------------------------------------
 
@@ -233,7 +216,7 @@ class BoardServoBus:
             log.warning("interrupted: stopping the servos")
             try:
                 # Straight to the port, without the lock: the interrupted code may hold it.
-                self._ser.write(ServoStop(self.servo_ids).encode())
+                self._ser.write(proto.ServoStop(self.servo_ids).encode())
                 self._ser.flush()
             except (serial.SerialException, OSError) as exc:
                 log.warning("could not stop the servos on %s: %s", self.port, exc)
@@ -311,11 +294,11 @@ class BoardServoBus:
                 packets = []
             for packet in packets:
                 try:
-                    reply = decode_reply(packet)
-                except ProtocolError as exc:
+                    reply = proto.decode_reply(packet)
+                except proto.ProtocolError as exc:
                     log.debug("board: ignoring %s", exc)
                     continue
-                if isinstance(reply, BatteryReport):
+                if isinstance(reply, proto.BatteryReport):
                     self.battery_mv = reply.millivolts
                 elif found is None and want(reply):
                     found = reply

@@ -32,27 +32,8 @@ from collections import deque
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
-from armsight.devices.protocol import (
-    BROADCAST_ID,
-    BatteryReport,
-    Buzzer,
-    Command,
-    FrameDecoder,
-    Led,
-    Packet,
-    ProtocolError,
-    ServoMove,
-    ServoRead,
-    ServoReply,
-    ServoSaveOffset,
-    ServoSetAngleLimit,
-    ServoSetOffset,
-    ServoStop,
-    ServoTorque,
-    ServoWriteId,
-    Sub,
-    decode_command,
-)
+from armsight.devices import protocol as proto
+from armsight.devices.protocol import BROADCAST_ID, Buzzer, Command, FrameDecoder, Led, Packet, ServoRead, Sub
 from armsight.robot.profile import DEG_PER_PULSE, JETARM, RobotProfile
 
 log = logging.getLogger(__name__)
@@ -217,8 +198,8 @@ class BoardEmulator:
     def _handle_packets(self, packets: list[Packet]) -> None:
         for packet in packets:
             try:
-                command = decode_command(packet)
-            except ProtocolError as exc:
+                command = proto.decode_command(packet)
+            except proto.ProtocolError as exc:
                 self.bad_commands += 1
                 log.debug("emulator: ignoring %s", exc)
                 continue
@@ -231,7 +212,7 @@ class BoardEmulator:
             self._send_due(now)
             if self.battery_period_s and now >= self._next_battery:
                 self._next_battery = now + self.battery_period_s
-                self._write(BatteryReport(self.battery_mv).encode())
+                self._write(proto.BatteryReport(self.battery_mv).encode())
             if self.decoder.pending and now - last_rx >= IDLE_FLUSH_S:
                 # The line went quiet in the middle of a "frame": its header was noise. Look past it.
                 self._handle_packets(self.decoder.flush())
@@ -264,36 +245,36 @@ class BoardEmulator:
             self.received += 1
             self.commands.append(command)
             t = self.clock()
-            if isinstance(command, ServoMove):
+            if isinstance(command, proto.ServoMove):
                 for sid, pos in command.positions:
                     if sid in self.servos:
                         self.servos[sid].move(pos, command.duration_ms / 1000.0, t, self.max_speed_pulse_per_s)
-            elif isinstance(command, ServoStop):
+            elif isinstance(command, proto.ServoStop):
                 for sid in command.servo_ids:
                     if sid in self.servos:
                         self.servos[sid].hold(t)
             elif isinstance(command, ServoRead):
                 self._answer(command, t)
-            elif isinstance(command, ServoTorque):
+            elif isinstance(command, proto.ServoTorque):
                 s = self.servos.get(command.servo_id)
                 if s is not None:
                     if not command.on:
                         s.hold(t)
                     s.torque = command.on
-            elif isinstance(command, ServoWriteId):
+            elif isinstance(command, proto.ServoWriteId):
                 old = self._resolve(command.servo_id)
                 if old is not None and command.new_id not in self.servos:
                     s = self.servos.pop(old)
                     s.servo_id = command.new_id
                     self.servos[command.new_id] = s
-            elif isinstance(command, ServoSetOffset):
+            elif isinstance(command, proto.ServoSetOffset):
                 if command.servo_id in self.servos:
                     self.servos[command.servo_id].offset = max(-125, min(125, command.offset))
-            elif isinstance(command, ServoSaveOffset):
+            elif isinstance(command, proto.ServoSaveOffset):
                 if command.servo_id in self.servos:
                     s = self.servos[command.servo_id]
                     s.saved_offset = s.offset
-            elif isinstance(command, ServoSetAngleLimit):
+            elif isinstance(command, proto.ServoSetAngleLimit):
                 if command.servo_id in self.servos and command.low < command.high:
                     self.servos[command.servo_id].angle_limits = (command.low, command.high)
             elif isinstance(command, Buzzer):
@@ -312,7 +293,7 @@ class BoardEmulator:
         sid = self._resolve(read.servo_id)
         if sid is None:
             zero: int | tuple[int, int] = (0, 0) if read.sub == Sub.READ_ANGLE_LIMIT else 0
-            self._reply(ServoReply(read.servo_id, read.sub, STATUS_NO_ANSWER, zero).encode())
+            self._reply(proto.ServoReply(read.servo_id, read.sub, STATUS_NO_ANSWER, zero).encode())
             return
         s = self.servos[sid]
         value: int | tuple[int, int]
@@ -328,7 +309,7 @@ class BoardEmulator:
             value = s.offset
         else:
             value = s.angle_limits
-        self._reply(ServoReply(read.servo_id, read.sub, 0, value).encode())
+        self._reply(proto.ServoReply(read.servo_id, read.sub, 0, value).encode())
 
     def _reply(self, frame: bytes) -> None:
         f, rng = self.faults, self._rng
