@@ -22,7 +22,6 @@ Three measurements, all over pseudo-terminals:
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import random
 import statistics
@@ -30,6 +29,7 @@ import threading
 import time
 import tty
 
+from armsight.cli.output import print_figures
 from armsight.devices.protocol import (
     MAX_FUNC,
     FrameDecoder,
@@ -244,11 +244,7 @@ def run(moves: int = 2000, reads: int = 500, fuzz_frames: int = 100_000, seed: i
 
 def main(args: argparse.Namespace) -> int:
     result = run(args.moves, args.reads, args.fuzz_frames, args.seed)
-    if args.json:
-        print(json.dumps(result))
-    else:
-        for k, v in result.items():
-            print(f"{k}: {v}")
+    print_figures(result, args.json)
     ok = result["fuzz_valid_decoded"] == result["fuzz_valid_sent"]
     if not ok:
         print("FAIL: the decoder lost valid frames", flush=True)

@@ -20,12 +20,12 @@ pulse step, not by the IK.
 from __future__ import annotations
 
 import argparse
-import json
 import time
 import warnings
 
 import numpy as np
 
+from armsight.cli.output import print_figures
 from armsight.robot.kinematics import fk_position_pitch
 from armsight.robot.pose_target import round_pulses, set_pose_target
 from armsight.robot.profile import JETARM, RobotProfile
@@ -205,9 +205,5 @@ def run(n_targets: int = 1000, seed: int = 0, repeat: int = 5, with_ikpy: bool =
 def main(args: argparse.Namespace) -> int:
     out = run(args.targets, args.seed, args.repeat, with_ikpy=not args.no_ikpy,
               any_pitch_set=not args.no_any_pitch_set)
-    if args.json:
-        print(json.dumps(out))
-    else:
-        for k, v in out.items():
-            print(f"{k:40s} {v}")
+    print_figures(out, args.json, width=40)
     return 0

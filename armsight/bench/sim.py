@@ -9,9 +9,10 @@ per wall second while the arm moves between the course's poses and the wrist cam
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import time
+
+from armsight.cli.output import print_figures
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -100,9 +101,5 @@ def run(seconds: float = 10.0, seed: int = 0) -> dict:
 def main(args: argparse.Namespace) -> int:
     _one_core()
     result = run(args.seconds, args.seed)
-    if args.json:
-        print(json.dumps(result))
-    else:
-        for k, v in result.items():
-            print(f"{k}: {v}")
+    print_figures(result, args.json)
     return 0

@@ -20,12 +20,13 @@ colour blocks (same label, centres less than 1.1 block sizes apart) of which bot
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
 import time
 from dataclasses import dataclass
 
 import numpy as np
+
+from armsight.cli.output import print_figures
 
 SCENE_SEED_BASE = 4000
 OBSERVATION = (500, 520, 210, 50, 500)
@@ -228,10 +229,7 @@ def annotate_frame(frame: BenchFrame, dets: list) -> np.ndarray:
 def main(args: argparse.Namespace) -> int:
     res = run(args.frames, args.match_px, args.camera, args.annotate)
     counts = res.pop("_counts")
-    if args.json:
-        print(json.dumps(res))
-    else:
-        for k, v in res.items():
-            print(f"{k:36s} {v}")
+    print_figures(res, args.json, width=36)
+    if not args.json:
         print(f"{'(true blocks / detections / touching pairs)':36s} {counts}")
     return 0

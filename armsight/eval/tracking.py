@@ -18,7 +18,6 @@ target's top face; the face's upright path is centred where the face start pose 
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
@@ -27,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from armsight.cli.output import print_figures
 from armsight.errors import ConfigError
 
 TABLE_APPS = ("color_tracking", "tag_tracking", "kcf_tracking")
@@ -258,9 +258,5 @@ def _sim_K() -> np.ndarray:
 def main(args: argparse.Namespace) -> int:
     result = evaluate(args.app, path=args.path, speed=args.speed, radius=args.radius, duration=args.duration,
                       settle=args.settle, seed=args.seed, app_args=args.app_args, video=args.video)
-    if args.json:
-        print(json.dumps(result))
-    else:
-        for k, v in result.items():
-            print(f"{k}: {v}")
+    print_figures(result, args.json)
     return 0
