@@ -45,17 +45,13 @@ from armsight.apps.table_view import (
     table_config,
 )
 from armsight.errors import ConfigError, UnreachableError
+from armsight.geometry.work_area import PLACE_POSITIONS  # block centres; blocks of one label stack up
 from armsight.graph import Graph
 from armsight.graph import names as N
 from armsight.graph.messages import CameraInfo, Header, Image, ObjectsInfo, SetBool, SetStringList, Trigger
 from armsight.robot.profile import JETARM
 from armsight.vision.association import IndexKeeper
 
-# Place positions of the block centres (jetarm.md); blocks of one label stack up.
-PLACE_POSITIONS: dict[str, tuple[float, float, float]] = {
-    "red": (0.064, 0.23, 0.015), "green": (-0.006, 0.23, 0.015), "blue": (-0.076, 0.23, 0.015),
-    "tag1": (-0.076, 0.16, 0.015), "tag2": (-0.006, 0.16, 0.015), "tag3": (0.064, 0.16, 0.015),
-}
 STABLE_FRAMES = 10
 STABLE_MM = 5.0
 # Gripper footprints on the table (along the fingers' travel, across it) with the opening that goes with

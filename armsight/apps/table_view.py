@@ -19,10 +19,9 @@ from armsight.geometry.camera_model import CameraModel
 from armsight.geometry.table_mapping import BLOCK_TOP_HEIGHT, TableMapping
 from armsight.graph.messages import ObjectInfo
 from armsight.robot.profile import RobotProfile
+from armsight.vision.sorting_detector import COLOR_LABELS, TAG_LABELS
 
 MAPPINGS = ("transform", "kinematics")
-COLOR_LABELS = ("red", "green", "blue")
-TAG_LABELS = ("tag1", "tag2", "tag3")
 LABELS = COLOR_LABELS + TAG_LABELS
 
 

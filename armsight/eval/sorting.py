@@ -24,14 +24,12 @@ from typing import Any
 import numpy as np
 
 from armsight.apps import load_app
-from armsight.apps.color_sorting import PLACE_POSITIONS
 from armsight.bringup.launch import RunOptions, run_app
 from armsight.bringup.world import WorldOptions, open_world
+from armsight.geometry.work_area import PLACE_POSITIONS, in_work_area
 
 LABELS_9 = ["red", "red", "green", "green", "blue", "blue", "tag1", "tag2", "tag3"]
 PLACE_HALF = 0.02  # the 4 x 4 cm square around a place position
-WORK_AREA_CENTRE = (0.1655, 0.009)
-WORK_AREA_HALF = (0.065, 0.0835)
 BLOCK = 0.03
 REST_CHECK_S = 0.5
 REST_MOVE_M = 0.001
@@ -96,8 +94,7 @@ def run_scene(seed: int, touching_pairs: int, duration: float, spec: Any = None,
                    and abs(level - round(level)) * BLOCK < REST_Z_TOL and round(level) >= 0)
         if resting and abs(p[0] - px) <= PLACE_HALF and abs(p[1] - py) <= PLACE_HALF:
             correct += 1
-        elif not (abs(p[0] - WORK_AREA_CENTRE[0]) <= WORK_AREA_HALF[0]
-                  and abs(p[1] - WORK_AREA_CENTRE[1]) <= WORK_AREA_HALF[1]):
+        elif not in_work_area(p[:2]):
             knocked += 1
     events = res.summary.get("results", [])
     per_block = []
