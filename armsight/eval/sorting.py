@@ -15,7 +15,6 @@ simulator's ground truth is read:
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
 import sys
 from dataclasses import dataclass
@@ -26,6 +25,7 @@ import numpy as np
 from armsight.apps import load_app
 from armsight.bringup.launch import RunOptions, run_app
 from armsight.bringup.world import WorldOptions, open_world
+from armsight.cli.output import print_figures
 from armsight.geometry.work_area import PLACE_POSITIONS, in_work_area
 
 LABELS_9 = ["red", "red", "green", "green", "blue", "blue", "tag1", "tag2", "tag3"]
@@ -135,10 +135,5 @@ def main(args: argparse.Namespace) -> int:
         print(f"seed {r.seed}: {r.placed_correctly}/{r.blocks} placed correctly, {r.knocked_out} knocked out, "
               f"{r.sim_seconds:.1f} s simulated", file=sys.stderr, flush=True)
 
-    out = evaluate(args.seeds, args.first_seed, args.touching_pairs, args.duration, progress)
-    if args.json:
-        print(json.dumps(out))
-    else:
-        for k, v in out.items():
-            print(f"{k}: {v}")
+    print_figures(evaluate(args.seeds, args.first_seed, args.touching_pairs, args.duration, progress), args.json)
     return 0
