@@ -20,7 +20,6 @@ import cv2
 import numpy as np
 
 from armsight.config.lab_config import LabConfig, load_lab_config
-from armsight.geometry import camera_model
 from armsight.geometry.table_mapping import BLOCK_TOP_HEIGHT, TableMapping
 from armsight.vision.apriltags import SORTING_TAG_SIZE, TagDetector, default_parameters
 from armsight.vision.blob import normalize_yaw_deg
@@ -62,20 +61,6 @@ class SortingDetectorConfig:
     # Lower bound (px) for a contour to be considered at all; blocks well under the sorting gate are noise.
     min_contour_area: float = 150.0
     tag_params: object | None = field(default=None, repr=False)
-
-
-def _legacy_camera(K: np.ndarray, T_world_cam: np.ndarray, image_size: tuple[int, int],
-                   D: np.ndarray | None = None) -> TableMapping:
-    """The detector's former ``CameraModel(K, T_world_cam, image_size, D)``, now a :class:`TableMapping`
-    (the geometry's camera model and its pose). ``image_size`` is (width, height)."""
-    w, h = image_size
-    camera = camera_model.CameraModel(K=K, D=np.zeros(5) if D is None else D, width=w, height=h)
-    return TableMapping(camera, T_world_cam)
-
-
-# Deprecated: the old name (it clashed with the geometry's CameraModel), kept importable until
-# apps/table_view.py builds a TableMapping itself.
-CameraModel = _legacy_camera
 
 
 class SortingDetector:

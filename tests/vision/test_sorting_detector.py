@@ -2,7 +2,7 @@ import numpy as np
 
 from armsight.vision.sorting_detector import SortingDetector, SortingDetectorConfig
 
-from .synth import K_SIM, T_OBS, render, sim_view, top_center_px
+from .synth import render, sim_view, top_center_px
 
 _A = np.radians(20.0 - 90.0)
 SCENE = [("red", 0.13, 0.055, 10.0), ("green", 0.205, -0.055, -30.0), ("blue", 0.21, 0.065, 40.0),
@@ -55,12 +55,3 @@ def test_without_camera_model_reports_blob_rectangles():
     assert (_match(dets, SCENE[:3]) < 12.0).all()  # whole-blob centres: off by the visible side faces
     assert all(d.p_world is None for d in dets)
 
-
-def test_the_old_camera_constructor_still_builds_the_same_camera():
-    from armsight.vision.sorting_detector import CameraModel as OldCameraModel
-
-    img = render(SCENE)
-    old = SortingDetector(camera=OldCameraModel(K=K_SIM, T_world_cam=T_OBS, image_size=(640, 480), D=None))
-    new = SortingDetector(camera=sim_view())
-    assert old.roi.box == new.roi.box
-    assert [(d.label, d.center) for d in old.detect(img)] == [(d.label, d.center) for d in new.detect(img)]
