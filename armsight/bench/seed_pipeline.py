@@ -39,6 +39,29 @@ class SeedPipeline:
         self.detector = Detector(families="tag36h11", nthreads=1, quad_decimate=1.0)
         self.kernel = np.ones((3, 3), np.uint8)
 
+    def close(self) -> None:
+        """Free the AprilTag detector in the order its C library needs.
+
+        pupil_apriltags' ``Detector.__del__`` destroys the tag families before the detector, whose destroy
+        then walks the freed families (a use-after-free valgrind shows, pupil-labs/apriltags#39): it aborted
+        the bench now and then with "corrupted size vs. prev_size". Destroying the detector first, then the
+        families, and disarming ``__del__`` avoids it.
+        """
+        d = getattr(self, "detector", None)
+        if d is None or getattr(d, "tag_detector_ptr", None) is None:
+            return
+        d.libc.apriltag_detector_destroy.restype = None
+        d.libc.apriltag_detector_destroy(d.tag_detector_ptr)
+        d.tag_detector_ptr = None
+        d.libc.tag36h11_destroy.restype = None
+        for family in d.tag_families.values():
+            d.libc.tag36h11_destroy(family)
+        d.tag_families = {}
+        self.detector = None
+
+    def __del__(self) -> None:
+        self.close()
+
     def detect(self, bgr: np.ndarray) -> list[SeedDetection]:
         with open(self.path) as f:
             ranges = yaml.safe_load(f)["/**"]["ros__parameters"]["color_range_list"]

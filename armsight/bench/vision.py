@@ -198,6 +198,7 @@ def run(n_frames: int = 300, match_px: float = 10.0, camera: str = "fk", annotat
         seed.detect(f.image)
         seed_ms.append((time.thread_time() - c0) * 1e3)
         seed_wall.append((time.perf_counter() - w0) * 1e3)
+    seed.close()
     s = score(frames, results, match_px)
     med, seed_med = statistics.median(ours_ms), statistics.median(seed_ms)
     out = {"frames": len(frames), "ms_per_frame_median": round(med, 3),
