@@ -140,8 +140,12 @@ def _recorder(path: Path, fps: float, app: App, camera: CameraNode, world: World
 
 
 def launch(spec: AppSpec, settings: Any, world_options: WorldOptions, options: RunOptions,
-           args: Any = None) -> RunResult:
-    """Open the world for ``spec`` (its default scene under the simulator), run, close."""
+           args: Any = None, target_path: Any = None) -> RunResult:
+    """Open the world for ``spec`` (its default scene under the simulator), run, close.
+
+    ``target_path`` (an :class:`armsight.sim.moving_target.PathSpec`, from
+    :func:`armsight.bringup.moving_target.target_plan`) moves the scene's moving target along it with the
+    sim clock, from when the app starts tracking; it is ignored when the world has no such target."""
     if world_options.robot == "sim" and world_options.scenario is None:
         world_options = replace(world_options, scenario=scenario_for(spec, args, world_options.seed))
     if spec.needs_arm and world_options.robot == "none":
@@ -151,6 +155,10 @@ def launch(spec: AppSpec, settings: Any, world_options: WorldOptions, options: R
         options = replace(options, has_arm=False)
     world = open_world(world_options)
     try:
+        if target_path is not None and world.sim is not None and getattr(world.sim.scenario, "moving_target", None):
+            from armsight.bringup.moving_target import drive_carrier
+
+            spec, _ = drive_carrier(world, spec, target_path)
         return run_app(spec, settings, world, options)
     finally:
         world.close()

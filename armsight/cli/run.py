@@ -1,16 +1,20 @@
 """run an app of the course: armsight run NAME [--sim | --camera SOURCE --robot ROBOT] [app flags]
 
 ``armsight run NAME --help`` lists the app's own flags. Apps are the modules of :mod:`armsight.apps`.
+Under the simulator the tracking apps' target moves: ``--path {circle,figure8,random_walk,stop_and_go,still}``
+(default circle), ``--speed`` m/s (0.05), ``--radius`` m (0.04); on a real robot these are ignored with a warning.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from armsight.apps import load_app
 from armsight.bringup.launch import RunOptions, default_run_dir, launch
+from armsight.bringup.moving_target import TRACKING_APPS, add_path_arguments, apply_sim_defaults, plan_from_args
 from armsight.bringup.world import WorldOptions
 from armsight.errors import ConfigError
 
@@ -60,19 +64,29 @@ def main(args: argparse.Namespace) -> int:
     _common(full)
     if spec.add_arguments is not None:
         spec.add_arguments(full.add_argument_group(spec.name))
+    tracker = spec.name in TRACKING_APPS
+    if tracker:
+        add_path_arguments(full.add_argument_group("moving target (simulator only)"))
     ns = full.parse_args(args.rest, namespace=argparse.Namespace(**{
         k: v for k, v in vars(args).items() if k not in ("name", "rest", "_module", "group", "command")}))
     if ns.duration is not None and ns.duration <= 0:
         raise ConfigError("must be positive", key="--duration", value=ns.duration)
     # Every setting is checked before the world opens: nothing moves on bad input.
-    settings = spec.settings(ns) if spec.settings is not None else None
     wopts = world_options(ns, spec.needs_arm)
+    plan = None
+    if tracker:
+        plan, warning = plan_from_args(spec.name, ns, is_sim=wopts.robot == "sim")
+        if warning:
+            print(f"armsight: warning: {warning}", file=sys.stderr, flush=True)
+        if plan is not None:
+            apply_sim_defaults(plan, ns)
+    settings = spec.settings(ns) if spec.settings is not None else None
     run_dir = None
     if spec.records_by_default and ns.out is None:
         run_dir = default_run_dir()
     options = RunOptions(duration=ns.duration, json=ns.json, out=ns.out, video=ns.video, run_dir=run_dir,
                          verbose=ns.verbose, config_dir=ns.config_dir)
-    result = launch(spec, settings, wopts, options, args=ns)
+    result = launch(spec, settings, wopts, options, args=ns, target_path=None if plan is None else plan.path)
     if ns.json:
         print(json.dumps({"summary": result.summary}, default=str), flush=True)
     else:

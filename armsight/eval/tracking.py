@@ -11,8 +11,9 @@ Runs a tracking app in the simulated workcell with its target on a scripted carr
   command it causes (the servo bus receiving the move), over every frame that caused one.
 
 The carrier waits at the path's start while the arm goes to the tracking start pose, then its path clock
-starts with the app's tracking. Table paths are centred where the start pose's optical axis meets the
-target's top face; the face's upright path is centred where the face start pose looks.
+starts with the app's tracking. Which path for which app (table paths centred where the start pose's optical
+axis meets the target's top face, the face's upright path where the face start pose looks, KCF's default
+region) is :func:`armsight.bringup.moving_target.target_plan`, the same one ``armsight run`` uses.
 """
 
 from __future__ import annotations
@@ -26,11 +27,12 @@ from typing import Any
 
 import numpy as np
 
+from armsight.bringup.moving_target import TABLE_APPS, apply_sim_defaults, target_plan
+from armsight.bringup.moving_target import TRACKING_APPS as APPS
 from armsight.cli.output import print_figures
 from armsight.errors import ConfigError
 
-TABLE_APPS = ("color_tracking", "tag_tracking", "kcf_tracking")
-APPS = TABLE_APPS + ("face_tracking",)
+__all__ = ["APPS", "TABLE_APPS", "evaluate", "run_tracking"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -134,14 +136,6 @@ def _open_world(scenario: Any) -> Any:
     return open_world(WorldOptions(robot="sim", seed=scenario.seed, scenario=scenario))
 
 
-def _project_box(points_world: np.ndarray, T_world_cam: np.ndarray, K: np.ndarray) -> tuple[int, int, int, int]:
-    p_cam = (points_world - T_world_cam[:3, 3]) @ T_world_cam[:3, :3]
-    uv = p_cam @ K.T
-    uv = uv[:, :2] / uv[:, 2:3]
-    lo, hi = uv.min(axis=0), uv.max(axis=0)
-    return int(np.floor(lo[0])), int(np.floor(lo[1])), int(np.ceil(hi[0] - lo[0])), int(np.ceil(hi[1] - lo[1]))
-
-
 @dataclass
 class TrackingRun:
     metrics: dict[str, Any]
@@ -164,15 +158,14 @@ def run_tracking(app: str, path: str = "circle", speed: float = 0.05, radius: fl
     from armsight.apps import load_app
     from armsight.apps._tracking import TrackingApp
     from armsight.bringup.launch import RunOptions, run_app
-    from armsight.robot.kinematics import camera_pose_pulses
-    from armsight.robot.profile import JETARM
-    from armsight.sim.moving_target import CarrierDriver, CarrierPath, PathSpec, tracking_plane_centre
-    from armsight.sim.scenario import BLOCK_SIZE, ScenarioConfig
+    from armsight.sim.moving_target import CarrierDriver, CarrierPath
+    from armsight.sim.scenario import ScenarioConfig
 
     if app not in APPS:
         raise ConfigError(f"not a tracking app; use one of {', '.join(APPS)}", key="--app", value=app)
     if duration <= 0 or settle < 0 or settle >= duration:
         raise ConfigError("need duration > settle >= 0", key="--duration/--settle", value=(duration, settle))
+    plan = target_plan(app, path=path, speed=speed, radius=radius, seed=seed)
     spec = load_app(app)
     parser = argparse.ArgumentParser(prog=f"armsight eval tracking --app {app} --")
     if spec.add_arguments is not None:
@@ -180,29 +173,9 @@ def run_tracking(app: str, path: str = "circle", speed: float = 0.05, radius: fl
     ns = parser.parse_args(list(app_args or []))
     fields = spec.scenario(ns) if spec.scenario is not None else {}
     scenario = ScenarioConfig(**{**fields, "seed": seed, "overview_camera": video is not None})
-
-    half = BLOCK_SIZE / 2
-    if app in TABLE_APPS:
-        start = JETARM.poses.home
-        top = tracking_plane_centre(BLOCK_SIZE, start)  # where the start view's axis meets the top face
-        centre = (float(top[0]), float(top[1]), half)
-        plane, target_offset = "table", np.array([0.0, 0.0, half])
-    else:
-        from armsight.apps.face_tracking import FACE_START_PULSES
-        from armsight.sim.model import FACE_HOME
-
-        start = FACE_START_PULSES
-        # the picture's centre, on the billboard's front (the side facing the arm, -x)
-        centre, plane, target_offset = tuple(FACE_HOME), "upright", np.array([-0.002, 0.0, 0.0])
-    path_spec = PathSpec(kind=path, speed=speed, size=radius, centre=centre, seed=seed, plane=plane)
-    carrier_path: Any = CarrierPath(path_spec)
-
-    if app == "kcf_tracking" and ns.roi is None:
-        # The region a person would draw around the target in the first frame at the start pose.
-        p0 = carrier_path.pose(0.0).position
-        corners = np.array([[sx, sy, sz] for sx in (-half, half) for sy in (-half, half) for sz in (-half, half)])
-        box = _project_box(p0 + corners, camera_pose_pulses(start), _sim_K())
-        ns = parser.parse_args([*(app_args or []), "--roi", ",".join(str(v) for v in box)])
+    apply_sim_defaults(plan, ns)
+    target_offset = plan.target_offset
+    carrier_path: Any = CarrierPath(plan.path)
     settings = spec.settings(ns) if spec.settings is not None else None
     if wrap_path is not None:
         carrier_path = wrap_path(carrier_path)
@@ -247,12 +220,6 @@ def run_tracking(app: str, path: str = "circle", speed: float = 0.05, radius: fl
         "latency_ms_median": round(float(np.median(lat)), 3) if len(lat) else None,
     }
     return TrackingRun(metrics=metrics, app=app_obj, probe=probe)
-
-
-def _sim_K() -> np.ndarray:
-    from armsight.sim import model as mdl
-
-    return np.array([[mdl.FX, 0.0, mdl.CX], [0.0, mdl.FY, mdl.CY], [0.0, 0.0, 1.0]])
 
 
 def main(args: argparse.Namespace) -> int:

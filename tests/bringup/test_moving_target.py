@@ -1,0 +1,180 @@
+"""The tracking apps' moving target: one path plan for run and eval, and `armsight run` moving it."""
+
+import argparse
+import json
+
+import numpy as np
+import pytest
+
+from armsight.apps.face_tracking import FACE_START_PULSES
+from armsight.bringup import launch as launch_module
+from armsight.bringup.moving_target import (
+    TRACKING_APPS,
+    apply_sim_defaults,
+    default_roi,
+    plan_from_args,
+    project_box,
+    sim_K,
+    target_plan,
+)
+from armsight.cli.main import main
+from armsight.errors import ConfigError
+from armsight.robot.kinematics import camera_pose_pulses
+from armsight.robot.profile import JETARM
+from armsight.sim.model import FACE_HOME
+from armsight.sim.moving_target import CarrierPath
+from armsight.sim.scenario import BLOCK_SIZE
+
+
+def _project(p_world, T, K):
+    p_cam = T[:3, :3].T @ (np.asarray(p_world) - T[:3, 3])
+    uv = K @ p_cam
+    return uv[:2] / uv[2]
+
+
+def test_project_box_bounds_the_projected_points():
+    K = np.array([[450.0, 0, 320], [0, 450.0, 240], [0, 0, 1]])
+    T = np.eye(4)  # camera at the origin looking along +z
+    pts = np.array([[-0.01, -0.01, 0.2], [0.01, 0.01, 0.2]])
+    assert project_box(pts, T, K) == (297, 217, 45, 45)
+
+
+@pytest.mark.parametrize("app", ["color_tracking", "tag_tracking", "kcf_tracking"])
+def test_table_paths_are_centred_on_the_start_view_at_block_top_height(app):
+    plan = target_plan(app, radius=0.03)
+    assert plan.path.plane == "table" and plan.path.size == 0.03
+    assert tuple(plan.start_pulses) == tuple(JETARM.poses.home)
+    top = np.asarray(plan.path.centre) + plan.target_offset
+    assert top[2] == pytest.approx(BLOCK_SIZE)
+    # the path's centre (the top face) is seen at the image centre from the start pose
+    u, v = _project(top, camera_pose_pulses(plan.start_pulses), sim_K())
+    assert (u, v) == (pytest.approx(320, abs=0.5), pytest.approx(240, abs=0.5))
+
+
+def test_face_path_is_upright_around_the_face_home():
+    plan = target_plan("face_tracking")
+    assert plan.path.plane == "upright" and plan.path.centre == tuple(FACE_HOME)
+    assert plan.start_pulses == FACE_START_PULSES
+
+
+def test_still_stands_at_the_path_start():
+    path = CarrierPath(target_plan("color_tracking", path="still").path)
+    assert not path.moving(3.0)
+    np.testing.assert_allclose(path.pose(5.0).position, path.pose(0.0).position)
+
+
+def test_bad_plans_name_the_flag():
+    for kwargs, key in [({"app": "color_sorting"}, "--app"), ({"path": "zigzag"}, "--path"),
+                        ({"speed": -0.1}, "--speed"), ({"speed": float("nan")}, "--speed"),
+                        ({"radius": 0.0}, "--radius")]:
+        with pytest.raises(ConfigError) as exc:
+            target_plan(**{"app": "color_tracking", **kwargs})
+        assert exc.value.key == key
+
+
+def test_kcf_gets_the_target_box_as_its_region_and_others_nothing():
+    plan = target_plan("kcf_tracking")
+    ns = argparse.Namespace(roi=None)
+    apply_sim_defaults(plan, ns)
+    x, y, w, h = (int(v) for v in ns.roi.split(","))
+    assert x == default_roi(plan)[0]
+    top = CarrierPath(plan.path).pose(0.0).position + plan.target_offset
+    u, v = _project(top, camera_pose_pulses(plan.start_pulses), sim_K())
+    assert x < u < x + w and y < v < y + h
+    given = argparse.Namespace(roi="1,2,30,40")
+    apply_sim_defaults(plan, given)
+    assert given.roi == "1,2,30,40"
+    other = argparse.Namespace(roi=None)
+    apply_sim_defaults(target_plan("color_tracking"), other)
+    assert other.roi is None
+
+
+def test_path_flags_are_ignored_with_a_warning_off_the_simulator():
+    ns = argparse.Namespace(path="figure8", speed=None, radius=0.02, seed=0)
+    plan, warning = plan_from_args("color_tracking", ns, is_sim=False)
+    assert plan is None and "--path" in warning and "--radius" in warning and "--speed" not in warning
+    assert plan_from_args("color_tracking", argparse.Namespace(path=None, speed=None, radius=None),
+                          is_sim=False) == (None, None)
+    plan, warning = plan_from_args("color_tracking", ns, is_sim=True)
+    assert warning is None and plan.path.kind == "figure8" and plan.path.size == 0.02 and plan.path.speed == 0.05
+
+
+@pytest.fixture
+def truth(monkeypatch):
+    """Per frame of the run's wrist camera: the ground truth just after the carrier was moved for it."""
+    records = []
+    real_open = launch_module.open_world
+
+    class Recording:
+        def __init__(self, inner, cell):
+            self.inner, self.cell = inner, cell
+
+        def read(self):
+            frame = self.inner.read()
+            records.append(self.cell.ground_truth())
+            return frame
+
+        def close(self):
+            self.inner.close()
+
+        def __getattr__(self, name):
+            return getattr(self.inner, name)
+
+    def open_world(options):
+        world = real_open(options)
+        world.camera = Recording(world.camera, world.sim)
+        return world
+
+    monkeypatch.setattr(launch_module, "open_world", open_world)
+    return records
+
+
+def _summary(out):
+    return json.loads(out.strip().splitlines()[-1])["summary"]
+
+
+def test_run_moves_the_target_and_the_app_follows_it(truth, capsys):
+    assert main(["run", "color_tracking", "--duration", "4", "--json"]) == 0
+    summary = _summary(capsys.readouterr().out)
+    assert summary["acquisitions"] == 1 and summary["losses"] == 0 and summary["frames"] > 30
+    plan = target_plan("color_tracking")
+    start, end = truth[0].target.position, truth[-1].target.position
+    # it waited at the path's start while the arm went to the start pose, then went round the circle
+    np.testing.assert_allclose(start, CarrierPath(plan.path).pose(0.0).position, atol=1e-6)
+    assert np.linalg.norm(end - start) > 0.03
+    centre = np.asarray(plan.path.centre)
+    for gt in truth[::10]:
+        assert np.hypot(*(gt.target.position - centre)[:2]) == pytest.approx(plan.path.size, abs=1e-3)
+    # and the camera kept it near the image centre, where a camera still at the start pose would not
+    u, v = _project(end + plan.target_offset, truth[-1].T_world_cam, truth[-1].K)
+    assert np.hypot(u - 320, v - 240) < 60
+    u0, v0 = _project(end + plan.target_offset, camera_pose_pulses(plan.start_pulses), sim_K())
+    assert np.hypot(u0 - 320, v0 - 240) > 80
+
+
+def test_kcf_run_without_a_region_tracks_the_target(truth, capsys):
+    assert main(["run", "kcf_tracking", "--duration", "3.5", "--json"]) == 0
+    summary = _summary(capsys.readouterr().out)
+    assert summary["acquisitions"] == 1 and summary["losses"] == 0 and summary["lost_frames"] == 0
+    assert np.linalg.norm(truth[-1].target.position - truth[0].target.position) > 0.03
+
+
+def test_still_target_does_not_move(truth, capsys):
+    assert main(["run", "color_tracking", "--duration", "2", "--path", "still"]) == 0
+    np.testing.assert_allclose(truth[-1].target.position, truth[0].target.position)
+
+
+def test_bad_path_flags_are_one_line_errors(capsys):
+    assert main(["run", "color_tracking", "--speed", "-1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--speed" in err
+    assert main(["run", "tag_tracking", "--radius", "0"]) == 2
+    assert "--radius" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["run", "color_tracking", "--path", "zigzag"])
+
+
+def test_only_trackers_take_path_flags(capsys):
+    assert set(TRACKING_APPS) == {"color_tracking", "tag_tracking", "kcf_tracking", "face_tracking"}
+    with pytest.raises(SystemExit):
+        main(["run", "camera_view", "--path", "circle"])
