@@ -1,9 +1,9 @@
-"""Chessboard views for intrinsic calibration, rendered through the exact camera model.
+"""Chessboard views for intrinsic calibration: the board, and views of it rendered by the simulator.
 
-The simulated workcell has no chessboard (:func:`workcell_has_chessboard` asks its scenario options), so
-the views are rendered here: for every output pixel, 4x4 sub-pixel samples are turned into rays with the
-camera model (lens included), intersected with the board's plane, and shaded black or white by the square
-they hit; the samples are averaged (anti-aliasing). This is a ray caster, not a warp of a flat picture.
+The simulated workcell can hold a chessboard plate (``ScenarioConfig(chessboard=True)``) on a mocap body.
+:func:`render_workcell_views` turns the wrist camera to look level along world +x (the arm held up, as a
+person would hold a board in front of the real camera; at the observation pose the board would sink into
+the table) and poses the board in front of it at varied distances and tilts, the whole board in view.
 """
 
 from __future__ import annotations
@@ -15,6 +15,10 @@ import numpy as np
 from armsight.geometry.camera_model import CameraModel
 from armsight.geometry.transforms import make_T, rot_x, rot_y, rot_z
 
+# The wrist camera at 0.41 m above the table, looking level along world +x: nothing but the far wall behind
+# a board 0.2-0.4 m in front of it.
+BOARD_VIEW_PULSES = (500, 500, 500, 125, 500)
+
 
 @dataclasses.dataclass(frozen=True)
 class Board:
@@ -23,7 +27,6 @@ class Board:
     cols: int = 9
     rows: int = 6
     square: float = 0.025
-    margin_squares: float = 1.0  # white border around the squares
 
     @classmethod
     def parse(cls, text: str, square: float) -> Board:
@@ -59,72 +62,74 @@ def workcell_has_chessboard() -> bool:
     return "chessboard" in {f.name for f in dataclasses.fields(ScenarioConfig)}
 
 
-def _shade(camera: CameraModel, uv: np.ndarray, T_cam_board: np.ndarray, board: Board,
-           background: float) -> np.ndarray:
-    """Grey level where each pixel position's ray meets the board (background when it misses)."""
-    R, t = T_cam_board[:3, :3], T_cam_board[:3, 3]
-    n = R[:, 2]  # the board's normal in the camera frame
-    rays = camera.unproject(uv)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        depth = (t @ n) / (rays @ n)
-    p = (rays * depth[:, None] - t) @ R  # board frame
-    x, y, s = p[:, 0], p[:, 1], board.square
-    m = board.margin_squares
-    inside = (depth > 0) & (x >= -(1 + m) * s) & (x < (board.cols + m) * s) & \
-        (y >= -(1 + m) * s) & (y < (board.rows + m) * s)
-    squares = (x >= -s) & (x < board.cols * s) & (y >= -s) & (y < board.rows * s)
-    black = squares & ((np.floor(x / s) + np.floor(y / s)) % 2 == 0)
-    return np.where(inside, np.where(black, 20.0, 235.0), background)
+def random_board_poses(camera: CameraModel, board: Board, n: int, seed: int = 0,
+                       distance: tuple[float, float] = (0.2, 0.35), max_tilt_deg: float = 35.0,
+                       border_squares: float = 0.5, margin_px: float = 6.0) -> list[np.ndarray]:
+    """``n`` varied T_cam_board (board centre ``distance`` along a ray near the optical axis, tilted up to
+    ``max_tilt_deg`` about its x and y axes, any turn about its normal) with the squares and
+    ``border_squares`` of their white margin inside the image, ``margin_px`` clear of its edges.
 
-
-def render_board(camera: CameraModel, T_cam_board: np.ndarray, board: Board, samples: int = 4,
-                 background: int = 90) -> np.ndarray:
-    """A grey image (uint8, height x width) of the board at ``T_cam_board``, seen through ``camera``.
-
-    Each pixel is the mean of ``samples`` x ``samples`` rays spread over its area. Where the four corners
-    of a pixel see the same shade the pixel is uniform and that shade is used without casting the rest.
+    Near the short end of ``distance`` only the views facing the camera fit (a 9x6 board of 25 mm squares
+    and half a square of margin is 0.275 m wide; the simulated camera sees 0.284 m at 0.2 m).
     """
-    h, w = camera.height, camera.width
-    bg = float(background)
-    v, u = np.mgrid[0:h + 1, 0:w + 1].astype(float) - 0.5  # pixel corners
-    corner = _shade(camera, np.stack([u.ravel(), v.ravel()], axis=1), T_cam_board, board, bg).reshape(h + 1, w + 1)
-    out = corner[:-1, :-1].copy()
-    mixed = (corner[:-1, :-1] != corner[1:, :-1]) | (corner[:-1, :-1] != corner[:-1, 1:]) | \
-        (corner[:-1, :-1] != corner[1:, 1:])
-    rows, cols = np.nonzero(mixed)
-    if len(rows):
-        offs = (np.arange(samples) + 0.5) / samples - 0.5
-        acc = np.zeros(len(rows))
-        for dy in offs:
-            for dx in offs:
-                acc += _shade(camera, np.stack([cols + dx, rows + dy], axis=1), T_cam_board, board, bg)
-        out[rows, cols] = acc / samples**2
-    return np.clip(np.round(out), 0, 255).astype(np.uint8)
-
-
-def random_board_poses(camera: CameraModel, board: Board, n: int, seed: int = 0, distance: tuple[float, float]
-                       = (0.25, 0.45), max_tilt_deg: float = 35.0, margin_px: float = 25.0) -> list[np.ndarray]:
-    """``n`` varied T_cam_board with the whole board (and its margin) inside the image."""
     rng = np.random.default_rng(seed)
-    s = board.square
-    outline = np.array([[-s, -s, 0], [board.cols * s, -s, 0], [board.cols * s, board.rows * s, 0],
-                        [-s, board.rows * s, 0]], dtype=float)
+    s, b = board.square, board.square * border_squares
+    x0, x1, y0, y1 = -s - b, board.cols * s + b, -s - b, board.rows * s + b
+    edge = np.linspace(0.0, 1.0, 9)[:, None]  # points along each edge: a distorted edge bows outward
+    outline = np.concatenate([[[x0, y0]] + edge * [x1 - x0, 0], [[x1, y0]] + edge * [0, y1 - y0],
+                              [[x1, y1]] - edge * [x1 - x0, 0], [[x0, y1]] - edge * [0, y1 - y0]])
+    outline = np.column_stack([outline, np.zeros(len(outline))])
     poses: list[np.ndarray] = []
-    while len(poses) < n:
+    for _ in range(10000 * n):
+        if len(poses) == n:
+            break
         R = rot_z(rng.uniform(-np.pi, np.pi)) @ rot_x(np.radians(rng.uniform(-max_tilt_deg, max_tilt_deg))) @ \
             rot_y(np.radians(rng.uniform(-max_tilt_deg, max_tilt_deg)))
-        d = rng.uniform(*distance)
-        aim = np.array([rng.uniform(-0.25, 0.25), rng.uniform(-0.2, 0.2), 1.0])
-        centre_cam = d * aim / np.linalg.norm(aim)
+        aim = np.array([rng.uniform(-0.15, 0.15), rng.uniform(-0.12, 0.12), 1.0])
+        centre_cam = rng.uniform(*distance) * aim / np.linalg.norm(aim)
         T = make_T(R, centre_cam - R @ board.centre)
         corners_cam = outline @ R.T + T[:3, 3]
-        if np.any(corners_cam[:, 2] <= 0.05):
-            continue
-        px = camera.project(corners_cam)
-        if np.all(camera.in_image(px, margin=margin_px)):
+        if np.all(corners_cam[:, 2] > 0.05) and np.all(camera.in_image(camera.project(corners_cam), margin=margin_px)):
             poses.append(T)
+    if len(poses) < n:
+        from armsight.errors import ConfigError
+
+        raise ConfigError("the board does not fit the image at these distances", key="distance", value=distance)
     return poses
 
 
-def render_views(camera: CameraModel, board: Board, n: int = 15, seed: int = 0) -> list[np.ndarray]:
-    return [render_board(camera, T, board) for T in random_board_poses(camera, board, n, seed)]
+def render_workcell_views(cell, board: Board, n: int, seed: int = 0) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """``n`` wrist-camera renders (name, BGR image, true T_cam_board) of the workcell's chessboard.
+
+    ``cell`` is a :class:`armsight.sim.workcell.Workcell` whose scenario has ``chessboard=True`` with this
+    board's pattern and square. The arm goes to :data:`BOARD_VIEW_PULSES`; each view poses the board at
+    ``T_world_cam @ T_cam_board`` with poses from :func:`random_board_poses` (through the sim's lens).
+    """
+    from armsight.errors import ConfigError
+
+    sc = cell.scenario
+    if not sc.chessboard or tuple(sc.chessboard_pattern) != board.pattern_size or \
+            not np.isclose(sc.chessboard_square, board.square):
+        raise ConfigError(f"the workcell's chessboard is not the {board.cols}x{board.rows} board of "
+                          f"{board.square} m squares", key="chessboard",
+                          value=(sc.chessboard, sc.chessboard_pattern, sc.chessboard_square))
+    cell.set_pose(BOARD_VIEW_PULSES)
+    T_world_cam = cell.T_world_cam()
+    views = []
+    for i, T_cam_board in enumerate(random_board_poses(CameraModel.from_camera_info(cell.camera_info), board, n,
+                                                       seed)):
+        cell.set_board_pose(T_world_cam @ T_cam_board)
+        views.append((f"sim_view_{i:03d}", cell.render_wrist().copy(), T_cam_board))
+    return views
+
+
+def render_sim_views(board: Board, n: int, seed: int = 0, lens_distortion: bool = False
+                     ) -> tuple[list[tuple[str, np.ndarray, np.ndarray]], CameraModel]:
+    """Open a workcell holding ``board`` (no blocks), render ``n`` views, close it; also the sim's true camera."""
+    from armsight.sim.scenario import ScenarioConfig
+    from armsight.sim.workcell import Workcell
+
+    scenario = ScenarioConfig(seed=seed, blocks=0, overview_camera=False, lens_distortion=lens_distortion,
+                              chessboard=True, chessboard_pattern=board.pattern_size, chessboard_square=board.square)
+    with Workcell(scenario) as cell:
+        return render_workcell_views(cell, board, n, seed), CameraModel.from_camera_info(cell.camera_info)

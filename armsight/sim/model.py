@@ -25,7 +25,7 @@ from armsight.sim.scenario import (
     BlockPlacement,
     tag_id,
 )
-from armsight.sim.textures import face_image, png_bytes, tag_image
+from armsight.sim.textures import chessboard_image, face_image, png_bytes, tag_image
 
 TIMESTEP = 0.002
 WIDTH, HEIGHT = 640, 480
@@ -59,6 +59,14 @@ ARM_RGB = (0.06, 0.06, 0.065)
 SERVO_RGB = (0.12, 0.12, 0.13)
 CARRIER_HOME = (WORK_AREA_CENTRE[0], WORK_AREA_CENTRE[1], BLOCK_SIZE / 2)  # a cube resting at the centre
 FACE_HOME = (0.33, 0.0, 0.22)
+# The chessboard plate: its frame is OpenCV's board frame (origin at the first inner corner, x along a row of
+# corners, y down the columns, z into the plate, away from its printed face). At home it stands upright in
+# front of the arm, face toward world -x, out of the observation pose's view.
+CHESSBOARD_MARGIN_SQUARES = 1.0
+CHESSBOARD_THICKNESS = 0.002
+CHESSBOARD_HOME = (0.5, 0.1, 0.35)
+CHESSBOARD_HOME_R = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+CHESSBOARD_MAX_TEXELS = 4096  # texture edge
 
 # Light: one spot key light from the front right plus ambient, so a lit table falls off gently (about
 # 10 %) across the work area instead of being uniformly bright.
@@ -214,14 +222,39 @@ def _outline(name: str, cx: float, cy: float, sx: float, sy: float, w: float, z:
     return "\n    ".join(parts)
 
 
+def _chessboard_xml(pattern: tuple[int, int], square: float, assets: dict[str, bytes], textures: list[str]) -> str:
+    """A mocap body ``chessboard`` (frame: the board frame, see CHESSBOARD_HOME) holding the printed plate."""
+    cols, rows = pattern
+    m = CHESSBOARD_MARGIN_SQUARES
+    across = max(cols + 1 + 2 * m, rows + 1 + 2 * m)
+    texels = 128
+    while texels > 8 and texels * across > CHESSBOARD_MAX_TEXELS:
+        texels //= 2
+    assets["chessboard.png"] = png_bytes(chessboard_image(cols, rows, m, texels))
+    textures.append('<texture name="tex_chessboard" type="2d" file="chessboard.png"/>')
+    # Emission keeps a plate that faces away from the key light readable, as a lit sheet of paper would be.
+    textures.append('<material name="mat_chessboard" texture="tex_chessboard" specular="0" shininess="0" '
+                    'emission="0.45"/>')
+    hx, hy = (cols + 1 + 2 * m) * square / 2, (rows + 1 + 2 * m) * square / 2
+    centre = ((cols - 1) * square / 2, (rows - 1) * square / 2, CHESSBOARD_THICKNESS / 2)
+    # The box's +z face carries the texture upright (image columns along local +x, rows along local -y):
+    # turned half a turn about x, local +z faces the camera (board -z) and image rows run along board +y.
+    quat = _quat_from_R(CHESSBOARD_HOME_R)
+    return (f'<body name="chessboard" mocap="true" pos="{_f(CHESSBOARD_HOME)}" quat="{_f(quat)}">'
+            f'<geom name="chessboard_plate" class="decal" type="box" size="{hx:.9g} {hy:.9g} '
+            f'{CHESSBOARD_THICKNESS / 2:.9g}" pos="{_f(centre)}" quat="0 1 0 0" material="mat_chessboard"/></body>')
+
+
 def build_model(profile: RobotProfile = JETARM, placements: list[BlockPlacement] | tuple = (),
                 block_rgb: dict[str, tuple[float, float, float]] | None = None,
                 calibration_tag: bool = False, moving_target: str | None = None,
-                overview_camera: bool = True, wide_canvas: tuple[int, int] | None = None) -> BuiltModel:
+                overview_camera: bool = True, wide_canvas: tuple[int, int] | None = None,
+                chessboard: tuple[int, int] | None = None, chessboard_square: float = 0.025) -> BuiltModel:
     """MJCF text and its texture assets for the arm, the table and the given blocks.
 
     ``block_rgb`` overrides colours per block name (shade variation); the calibration tag is always in
-    the model and ``calibration_tag`` only sets whether it starts visible.
+    the model and ``calibration_tag`` only sets whether it starts visible. ``chessboard`` (inner corners
+    cols, rows) adds the posable chessboard plate with ``chessboard_square`` squares.
     """
     block_rgb = block_rgb or {}
     assets: dict[str, bytes] = {}
@@ -294,6 +327,8 @@ def build_model(profile: RobotProfile = JETARM, placements: list[BlockPlacement]
                        f'<geom name="carrier_tag" class="decal" type="box" size="{h} {h} 0.0001" '
                        f'pos="0 0 {h + 0.0001:.6f}" material="mat_tag{tag_id(moving_target)}"/></body>')
 
+    board = "" if chessboard is None else _chessboard_xml(chessboard, chessboard_square, assets, textures)
+
     key_dir = np.asarray(KEY_LIGHT_TARGET) - np.asarray(KEY_LIGHT_POS)
     key_dir /= np.linalg.norm(key_dir)
     cameras = ""
@@ -357,6 +392,7 @@ def build_model(profile: RobotProfile = JETARM, placements: list[BlockPlacement]
     {_arm_xml(profile, wide_canvas)}
     {chr(10).join('    ' + b for b in blocks).strip()}
     {carrier}
+    {board}
   </worldbody>
   <contact>
     <exclude body1="finger_left" body2="finger_right"/>

@@ -53,6 +53,10 @@ class ScenarioConfig:
     lens_distortion: bool = False
     moving_target: str | None = None  # "red"/"green"/"blue"/"tag1".."tag3"/"face" on a scripted carrier
     overview_camera: bool = True
+    # A flat chessboard plate on its own mocap body, posed with Workcell.set_board_pose (intrinsic calibration).
+    chessboard: bool = False
+    chessboard_pattern: tuple[int, int] = (9, 6)  # inner corners, cols x rows
+    chessboard_square: float = 0.025  # square edge, metres
 
     def validate(self) -> None:
         if self.labels is None and not (0 <= self.blocks <= 12):
@@ -67,6 +71,12 @@ class ScenarioConfig:
         if self.moving_target is not None and self.moving_target not in MOVING_TARGETS:
             raise ConfigError(f"unknown moving target; use one of {', '.join(MOVING_TARGETS)}",
                               key="moving_target", value=self.moving_target)
+        if self.chessboard:
+            cols, rows = self.chessboard_pattern
+            if cols < 2 or rows < 2 or not 0 < self.chessboard_square <= 0.1:
+                raise ConfigError("a chessboard needs at least 2x2 inner corners and squares of 0..0.1 m",
+                                  key="chessboard_pattern/chessboard_square",
+                                  value=(self.chessboard_pattern, self.chessboard_square))
 
 
 @dataclass(frozen=True)

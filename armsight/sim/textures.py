@@ -1,4 +1,5 @@
-"""Textures drawn at build time (never downloaded): AprilTags with their white margin, and a face photo.
+"""Textures drawn at build time (never downloaded): AprilTags with their white margin, a chessboard, and a face
+photo.
 
 Every function returns PNG bytes for MuJoCo's asset table. In a 2D texture on a box face the image's
 columns run along the face's local +x and its rows along local -y (the image appears upright when the face
@@ -28,6 +29,29 @@ def tag_image(tag_id: int, tag_size: float, face_size: float, cell_px: int = 24)
     face_px = tag_px + 2 * margin
     img = np.full((face_px, face_px), 255, np.uint8)
     img[margin:margin + tag_px, margin:margin + tag_px] = tag
+    return img
+
+
+def chessboard_image(cols: int, rows: int, margin_squares: float = 1.0, texels_per_square: int = 128,
+                     black: int = 20, white: int = 235) -> np.ndarray:
+    """A grey chessboard of ``cols`` x ``rows`` inner corners ((cols+1) x (rows+1) squares), the top-left square
+    black, in a white margin ``margin_squares`` wide.
+
+    Square edges fall on texel edges and the texels per square are a power of two, so MuJoCo's mipmaps (each
+    level averages 2x2 texels) keep every edge on a texel edge down to one texel per square: the filtered
+    edge is a symmetric ramp and a corner stays where it is drawn.
+    """
+    if cols < 2 or rows < 2:
+        raise ConfigError("a chessboard needs at least 2x2 inner corners", key="pattern", value=(cols, rows))
+    if texels_per_square < 1 or texels_per_square & (texels_per_square - 1):
+        raise ConfigError("texels per square must be a power of two", key="texels_per_square",
+                          value=texels_per_square)
+    t = texels_per_square
+    m = int(round(margin_squares * t))
+    j, i = np.mgrid[0:rows + 1, 0:cols + 1]
+    squares = np.where((i + j) % 2 == 0, black, white).astype(np.uint8)
+    img = np.full(((rows + 1) * t + 2 * m, (cols + 1) * t + 2 * m), white, np.uint8)
+    img[m:m + (rows + 1) * t, m:m + (cols + 1) * t] = np.kron(squares, np.ones((t, t), np.uint8))
     return img
 
 

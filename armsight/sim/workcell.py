@@ -154,7 +154,9 @@ class Workcell:
         built = mdl.build_model(profile, self.placements, block_rgb=block_rgb,
                                 calibration_tag=scenario.calibration_tag, moving_target=scenario.moving_target,
                                 overview_camera=scenario.overview_camera,
-                                wide_canvas=self._distortion.canvas if self._distortion else None)
+                                wide_canvas=self._distortion.canvas if self._distortion else None,
+                                chessboard=tuple(scenario.chessboard_pattern) if scenario.chessboard else None,
+                                chessboard_square=scenario.chessboard_square)
         self.xml = built.xml
         self.model = mujoco.MjModel.from_xml_string(built.xml, assets=built.assets)
         self.data = mujoco.MjData(self.model)
@@ -184,6 +186,7 @@ class Workcell:
         self._block_names = {p.name for p in self.placements}
         self._carrier_mocap = m.body_mocapid[m.body("carrier").id] if scenario.moving_target else -1
         self._calib_geom = m.geom("calibration_tag").id
+        self._board_mocap = m.body_mocapid[m.body("chessboard").id] if scenario.chessboard else -1
         self._renderers: dict[str, mujoco.Renderer] = {}
         self._wrist_opt = mujoco.MjvOption()
         self._wrist_opt.geomgroup[2] = 0  # the gripper would only clip the bottom edge of the wrist view
@@ -457,6 +460,30 @@ class Workcell:
         h = math.radians(yaw_deg) / 2
         self.data.mocap_quat[self._carrier_mocap] = (math.cos(h), 0.0, 0.0, math.sin(h))
         self._last_render = None
+
+    def set_board_pose(self, T_world_board: np.ndarray) -> None:
+        """Pose the chessboard plate (a mocap body) now. Board frame: OpenCV's, origin at the first inner
+        corner, x along a row of corners, y down the columns, z into the plate (away from its printed face)."""
+        if self._board_mocap < 0:
+            raise ConfigError("this scenario has no chessboard", key="chessboard", value=False)
+        T = np.asarray(T_world_board, dtype=float)
+        R = T[:3, :3] if T.shape == (4, 4) else np.zeros((3, 3))
+        if not np.allclose(R.T @ R, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
+            raise ConfigError("T_world_board must be a 4x4 rigid transform", key="T_world_board", value=T.tolist())
+        self.data.mocap_pos[self._board_mocap] = T[:3, 3]
+        self.data.mocap_quat[self._board_mocap] = mdl._quat_from_R(R)
+        self._last_render = None
+
+    def T_world_board(self) -> np.ndarray:
+        """The chessboard's frame in the world now (see :meth:`set_board_pose`)."""
+        if self._board_mocap < 0:
+            raise ConfigError("this scenario has no chessboard", key="chessboard", value=False)
+        self._sync()
+        b = self.model.body("chessboard").id
+        T = np.eye(4)
+        T[:3, :3] = self.data.xmat[b].reshape(3, 3)
+        T[:3, 3] = self.data.xpos[b]
+        return T
 
     def place_block(self, name: str, position: Sequence[float], yaw_deg: float = 0.0) -> None:
         """Teleport a block (by its name, e.g. ``block0_red``) to rest at this centre and yaw."""
