@@ -2,7 +2,6 @@ import json
 
 import cv2
 import pytest
-from fake_world import fake_world
 
 from armsight.apps import load_app
 from armsight.apps.base import App, AppSpec
@@ -10,6 +9,8 @@ from armsight.bringup.launch import RunOptions, run_app
 from armsight.errors import ConfigError
 from armsight.graph import names as N
 from armsight.graph.messages import Image
+
+from .fake_world import fake_world
 
 
 def test_camera_view_runs_and_writes_its_window(tmp_path):
