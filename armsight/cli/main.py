@@ -106,12 +106,17 @@ def main(argv: list[str] | None = None) -> int:
         print("armsight: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:
-        # The reader went away (``armsight ... | head``): not an error of ours. Point stdout at devnull so
-        # that the interpreter's final flush does not raise again.
-        import os
+        # Only a closed stdout (``armsight ... | head``) is the reader's doing; any other pipe (a serial
+        # port, a child process) is a real error.
+        try:
+            sys.stdout.flush()
+        except BrokenPipeError:
+            # Point stdout at devnull so that the interpreter's final flush does not raise again.
+            import os
 
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 0
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return 0
+        raise
 
 
 if __name__ == "__main__":

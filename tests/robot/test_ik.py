@@ -5,7 +5,7 @@ from hypothesis import strategies as st
 
 from armsight.robot.ik import ELBOW_DOWN, ELBOW_UP, ik_batch, solve_ik
 from armsight.robot.kinematics import fk_position_pitch, forward_kinematics_pulses
-from armsight.robot.profile import JETARM
+from armsight.robot.profile import JETARM, LIMIT_TOLERANCE_DEG
 
 LOWER = np.array([j.lower_deg for j in JETARM.joints])
 UPPER = np.array([j.upper_deg for j in JETARM.joints])
@@ -81,8 +81,10 @@ def test_every_generating_pose_is_found_and_every_solution_round_trips(angles):
         assert (pitch2 - pitch + 180.0) % 360.0 - 180.0 == pytest.approx(0.0, abs=1e-9)
         assert JETARM.within_limits(s)
     # The base folds only when the plain yaw is outside the limit (the vendor's rule); a pose that reaches
-    # backwards (r < 0) with |t1| > 60 is then represented by the other plane, not by itself.
-    assume(not (r_signed < -1e-9 and abs(angles[0]) > 60.0) and np.hypot(pos[0], pos[1]) > 1e-6)
+    # backwards (r < 0) with |t1| >= 60 - 0.2 (the plain yaw t1 -+ 180 then lies inside the +-120.2 limit)
+    # is represented by the other plane, not by itself.
+    assume(not (r_signed < -1e-9 and abs(angles[0]) >= 60.0 - LIMIT_TOLERANCE_DEG - 1e-9)
+           and np.hypot(pos[0], pos[1]) > 1e-6)
     # (acos is ill-conditioned at full stretch: 1e-16 in the cosine is ~1e-6 degrees of elbow)
     assert any(_same_angles(s, angles, tol=1e-5) for s in sols)
 
