@@ -143,3 +143,9 @@ def run_extrinsics(world, tag_id: int = DEFAULT_TAG_ID, tag_size: float = DEFAUL
     obs = observe_tag(grab_frames(world, frames), tag_id, min_frames=min(3, frames))
     camera = CameraModel.from_camera_info(world.camera_info)
     return extrinsics_from_observation(obs, camera, pulses, tag_size, profile, T_tool_cam, T_world_tag)
+
+
+def sim_tag_height(world) -> float:
+    """Height of the simulated calibration tag's face above the table (0 off the simulator)."""
+    pose = getattr(world.sim, "T_world_calibration_tag", None)
+    return float(pose()[2, 3]) if pose is not None else 0.0

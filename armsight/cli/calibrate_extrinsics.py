@@ -15,7 +15,13 @@ import argparse
 import json
 from pathlib import Path
 
-from armsight.calibration.extrinsics import DEFAULT_TAG_ID, DEFAULT_TAG_SIZE, nominal_T_world_tag, run_extrinsics
+from armsight.calibration.extrinsics import (
+    DEFAULT_TAG_ID,
+    DEFAULT_TAG_SIZE,
+    nominal_T_world_tag,
+    run_extrinsics,
+    sim_tag_height,
+)
 from armsight.cli._calibration_world import add_world_arguments, open_calibration_world, tag_scenario
 from armsight.config.transform_file import read_hand_camera, read_transform, write_transform
 from armsight.errors import ConfigError
@@ -33,15 +39,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="hand2cam_tf_matrix for white_area_pose_world (default: the robot profile's mount)")
     parser.add_argument("--out", type=Path, default=Path("transform.yaml"), help="transform.yaml to write")
     parser.add_argument("--json", action="store_true", help="print JSON")
-
-
-def sim_tag_height(world) -> float:
-    """The simulated calibration tag's face above the table (the scene's own geometry)."""
-    try:
-        g = world.sim.model.geom("calibration_tag")
-        return float(world.sim.model.geom_pos[g.id][2] + world.sim.model.geom_size[g.id][2])
-    except (AttributeError, KeyError):
-        return 0.0
 
 
 def main(args: argparse.Namespace) -> int:

@@ -48,8 +48,7 @@ def _stats(errs: list[float]) -> tuple[float, float, float]:
 def calibrate_in_sim(seed: int = 0):
     """What ``armsight calibrate extrinsics`` does under the simulator; returns its result."""
     from armsight.bringup.world import WorldOptions, open_world
-    from armsight.calibration.extrinsics import nominal_T_world_tag, run_extrinsics
-    from armsight.cli.calibrate_extrinsics import sim_tag_height
+    from armsight.calibration.extrinsics import nominal_T_world_tag, run_extrinsics, sim_tag_height
     from armsight.sim.scenario import ScenarioConfig
 
     world = open_world(WorldOptions(robot="sim", scenario=ScenarioConfig(

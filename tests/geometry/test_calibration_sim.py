@@ -26,7 +26,7 @@ def tag_world():
 
 
 def test_extrinsics_find_the_tag_where_it_is(tag_world, tmp_path):
-    from armsight.cli.calibrate_extrinsics import sim_tag_height
+    from armsight.calibration.extrinsics import sim_tag_height
 
     h = sim_tag_height(tag_world)
     assert 0.0 <= h < 0.002  # a decal on the sheet
