@@ -60,7 +60,14 @@ def pixel_to_world(uv: np.ndarray | list, camera: CameraModel, T_world_cam: np.n
     uv_a, single = as_points(uv, 2)
     rays_cam = camera.unproject(uv_a, method=method)
     T = np.asarray(T_world_cam, dtype=float)
-    out = ray_plane_intersection(T[:3, 3], rays_cam @ T[:3, :3].T, [0.0, 0.0, height], [0.0, 0.0, 1.0])
+    # ray_plane_intersection with the normal (0, 0, 1), written out: this runs several times per frame.
+    d = rays_cam @ T[:3, :3].T
+    o = T[:3, 3]
+    dz = d[:, 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = (float(height) - o[2]) / dz
+    s[~((np.abs(dz) > 1e-12) & (s > 0))] = np.nan
+    out = o + s[:, None] * d
     return out[0] if single else out
 
 

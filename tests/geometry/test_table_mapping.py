@@ -54,6 +54,18 @@ def test_tilted_camera_by_hand():
     assert np.hypot(hit[0] - 0.2, hit[1]) == pytest.approx(0.5 * np.tan(np.radians(30.0)))
 
 
+def test_pixel_to_world_is_the_ray_plane_intersection_and_nan_behind_the_camera():
+    cam = CameraModel.pinhole(450.0, 450.0, 320.0, 240.0, 640, 480)
+    T = camera_pose_pulses(JETARM.poses.observation)
+    uv = np.random.default_rng(1).uniform([0, 0], [640, 480], size=(50, 2))
+    rays = cam.unproject(uv) @ T[:3, :3].T
+    for h in (0.0, 0.03, 0.1):
+        expected = ray_plane_intersection(T[:3, 3], rays, [0.0, 0.0, h], [0.0, 0.0, 1.0])
+        assert np.allclose(pixel_to_world(uv, cam, T, h), expected, atol=1e-12)
+    # a plane above the camera is behind every downward ray
+    assert np.isnan(pixel_to_world(uv, cam, T, 1.0)).all()
+
+
 def test_round_trip_world_pixel_at_the_observation_pose():
     T = camera_pose_pulses(JETARM.poses.observation)
     usb = CameraModel(np.array([[521.889, 0, 339.687], [0, 525.090, 240.343], [0, 0, 1]]),
