@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from armsight.apps import flags
 from armsight.apps._tracking import LastSighting, Target, TrackingApp
 from armsight.apps.base import AppContext, AppSpec
 from armsight.config.lab_config import LabRange, load_lab_config
@@ -60,16 +61,12 @@ class ColorTracking(TrackingApp):
 
 
 def _add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--color", default="red", help="the colour to follow (a name in lab_config.yaml)")
+    flags.add_color(parser)
     parser.add_argument("--min-area", type=float, default=MIN_AREA, help="smallest blob area, px^2")
 
 
 def _settings(args: argparse.Namespace) -> ColorTrackingSettings:
-    config_dir = getattr(args, "config_dir", None)
-    path = None
-    if config_dir is not None and (config_dir / "lab_config.yaml").exists():
-        path = config_dir / "lab_config.yaml"
-    lab = load_lab_config(path)
+    lab = flags.lab_config(args)
     if args.min_area < 0:
         raise ConfigError("must be >= 0", key="--min-area", value=args.min_area)
     return ColorTrackingSettings(color=args.color, lab_range=lab.get(args.color), min_area=args.min_area)
