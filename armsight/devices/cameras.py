@@ -24,8 +24,8 @@ from typing import Any
 
 import cv2
 import numpy as np
-import yaml
 
+from armsight.config.camera_info_file import load_camera_info
 from armsight.errors import ConfigError, DeviceError
 from armsight.vision.frame import CameraInfo, Frame
 
@@ -35,29 +35,6 @@ IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
 USB_WIDTH, USB_HEIGHT, USB_FOURCC = 640, 480, "MJPG"
 OPEN_TIMEOUT_MS = 3000
 READ_TIMEOUT_MS = 2000
-
-
-def load_camera_info(path: str | Path | None = None) -> CameraInfo:
-    """A camera_info YAML (the simulated camera's when ``path`` is None), read by
-    :mod:`armsight.config.camera_info_file` once that module is in the tree."""
-    try:
-        from armsight.config.camera_info_file import load_camera_info as load
-    except ImportError:  # until the config reader is committed: the standard ROS keys, read here
-        return _read_ros_camera_info(path)
-    return load(path)
-
-
-def _read_ros_camera_info(path: str | Path | None) -> CameraInfo:
-    if path is None:  # the simulated wrist camera (jetarm.md)
-        return CameraInfo(640, 480, np.array([[450.0, 0.0, 320.0], [0.0, 450.0, 240.0], [0.0, 0.0, 1.0]]))
-    try:
-        doc = yaml.safe_load(Path(path).read_text())
-        K = np.array(doc["camera_matrix"]["data"], dtype=float).reshape(3, 3)
-        D = np.array(doc["distortion_coefficients"]["data"], dtype=float).reshape(-1)
-        return CameraInfo(int(doc["image_width"]), int(doc["image_height"]), K, D,
-                          str(doc.get("distortion_model", "plumb_bob")))
-    except (OSError, yaml.YAMLError, KeyError, TypeError, ValueError) as exc:
-        raise ConfigError(f"not a readable camera_info YAML ({type(exc).__name__}: {exc})", file=str(path)) from None
 
 
 def scale_camera_info(info: CameraInfo, width: int, height: int) -> CameraInfo:
