@@ -6,9 +6,11 @@ Services (``~`` = /color_sorting): ``~/enter`` (go to the observation pose, star
 ``--heartbeat-timeout`` seconds). ``armsight run color_sorting`` enters, targets every label and enables
 sorting by itself, then ends when nothing is left to sort.
 
-The loop: at the observation pose, detect every colour and tag in the work area in one pass, associate
+The loop: at the observation pose, detect every colour and tag in the work area in one pass (any
+:class:`armsight.vision.table_objects.ObjectDetector` given as ``detector`` instead: another kind of
+object needs only another detector), associate
 detections across frames, wait until a block has stayed within 5 mm for 10 frames, choose the grasp yaw
-that keeps the fingers off its neighbours (the vendor's two rectangles), plan pick and place, pick, check
+that keeps the fingers off its neighbours (:mod:`armsight.robot.grasp`), plan pick and place, pick, check
 the gripper, carry, place, return to observe. Unreachable and lost blocks are skipped with the reason;
 a block that slipped is picked again.
 """
@@ -38,9 +40,11 @@ from armsight.apps.pick_place import (
 )
 from armsight.apps.table_view import (
     LABELS,
+    DetectorFactory,
     TableConfig,
     TableView,
     add_table_arguments,
+    block_detector,
     draw_objects,
     table_config,
 )
@@ -49,24 +53,14 @@ from armsight.geometry.work_area import PLACE_POSITIONS  # block centres; blocks
 from armsight.graph import Graph
 from armsight.graph import names as N
 from armsight.graph.messages import CameraInfo, Header, Image, ObjectsInfo, SetBool, SetStringList, Trigger
+from armsight.robot.grasp import Grasp, GraspRules, choose_grasp, footprints
 from armsight.robot.profile import JETARM
 from armsight.vision.association import IndexKeeper
 
 STABLE_FRAMES = 10
 STABLE_MM = 5.0
-# Gripper footprints on the table (along the fingers' travel, across it) with the opening that goes with
-# each. First the vendor's 0.09 m with the gripper wide open; when both of its orientations touch a
-# neighbour, our addition: the gripper opened less (4, 3.6, then 3.4 cm for a 3 cm cube) sweeps less. Across
-# the travel we use the fingers' width (22 mm pads, plus 1 mm each side) where the vendor has 0.015 m: a
-# narrower footprint lets a pad's edge land on a neighbour's corner. Only when none fits is the block left
-# for now.
-FINGER_WIDTH_M = 0.024
-# (turn in degrees, slide in units of GRASP_SHIFT_M across the closing axis), in order of preference.
-GRASP_VARIANTS = ((0.0, 0), (0.0, 1), (0.0, -1), (8.0, 0), (-8.0, 0))
-GRASP_SHIFT_M = 0.004
-FOOTPRINTS: tuple[tuple[float, float, int | None], ...] = (
-    (0.09, FINGER_WIDTH_M, None), (0.062, FINGER_WIDTH_M, NARROW_OPEN_PULSES[0]),
-    (0.054, FINGER_WIDTH_M, NARROW_OPEN_PULSES[1]), (0.05, FINGER_WIDTH_M, NARROW_OPEN_PULSES[2]))
+# The grasp rules (armsight.robot.grasp): the vendor's wide-open footprint, then our narrower openings.
+GRASP_RULES = GraspRules(footprints(NARROW_OPEN_PULSES), BLOCK_SIZE)
 HEARTBEAT_TIMEOUT = 5.0
 MAX_ATTEMPTS = 3
 MAX_STACK = 3  # blocks of one label piled on its place position
@@ -138,14 +132,6 @@ def settings(args: argparse.Namespace) -> Settings:
                     heartbeat_timeout=args.heartbeat_timeout)
 
 
-@dataclass(frozen=True)
-class Grasp:
-    finger_yaw: float  # world yaw of the fingers' closing direction, degrees
-    open_pulse: int | None  # gripper opening on the way down (None: wide open)
-    footprint: tuple[float, float]
-    offset: tuple[float, float] = (0.0, 0.0)  # world shift of the grasp point from the block's centre (m)
-
-
 @dataclass
 class Track:
     """One block as seen across frames (by the association's index)."""
@@ -166,9 +152,13 @@ class ColorSorting(App):
     video_window = "result_image"
     node_name = "color_sorting"
 
-    def __init__(self, graph: Graph, ctx: AppContext, s: Settings) -> None:
+    def __init__(self, graph: Graph, ctx: AppContext, s: Settings, detector: DetectorFactory | None = None
+                 ) -> None:
         super().__init__(graph, ctx, self.node_name)
         self.s = s
+        # What finds the objects to sort (armsight.vision.table_objects.ObjectDetector, built once the camera
+        # is known); the default finds the colour and tag blocks.
+        self.detector = detector or block_detector
         self.arm = Manipulator(self)
         self.targets: tuple[str, ...] = s.targets
         self.entered = False
@@ -291,7 +281,8 @@ class ColorSorting(App):
         if self.camera_info is None:
             return
         if self.view is None:
-            self.view = TableView(self.s.table, self.camera_info, self.arm_pulses(), self.profile)
+            self.view = TableView(self.s.table, self.camera_info, self.arm_pulses(), self.profile,
+                                  detector=self.detector)
         self.frames += 1
         objects = self.view.detect(msg.data)
         idx = self.keeper.update([o.label for o in objects], [o.center_px for o in objects])
@@ -315,83 +306,26 @@ class ColorSorting(App):
         return o.label, int(round(o.position[0] * 100)), int(round(o.position[1] * 100))
 
     def _choose(self, objects: list[Any]) -> tuple[Track, Grasp] | None:
-        stable = [t for t in self.tracks.values()
-                  if t.label in self.targets and self._spot(t.last) not in self.skipped_spots
-                  and t.stable(self.s.stable_frames, self.s.stable_mm)]
-        # Nearest the arm first: picking it never reaches over another block.
-        stable.sort(key=lambda t: (math.hypot(t.last.position[0], t.last.position[1]), t.index))
-        self.blocked_labels = []
-        for t in stable:
-            grasp = self._free_grasp(t.last, objects)
-            if grasp is None:
-                self.blocked_labels.append(t.label)
-                continue
-            return t, grasp
         waiting = [t for t in self.tracks.values()
                    if t.label in self.targets and self._spot(t.last) not in self.skipped_spots]
-        if stable and len(stable) == len(waiting):
-            # Every block left is hemmed in: rather than stop, try the grasp that touches its neighbours
-            # least. Should a finger come down on one, the arm backs off before closing (and the nudge often
-            # frees the way); a block keeps its attempts across tries.
-            forced = min((self._least_touching_grasp(t.last, objects), t.index, t) for t in stable)
-            self.get_logger().info(f"every block is hemmed in; trying {forced[2].label} where it touches least")
-            return forced[2], forced[0][1]
-        return None
-
-    def _least_touching_grasp(self, o: Any, objects: list[Any]) -> tuple[float, Grasp]:
-        """(overlap in px^2, grasp) of the narrowest footprint's orientation that overlaps neighbours least."""
+        stable = [t for t in waiting if t.stable(self.s.stable_frames, self.s.stable_mm)]
         assert self.view is not None
-        top = np.array([o.position[0], o.position[1], o.position[2] + BLOCK_SIZE / 2])
-        along_m, across_m, open_pulse = FOOTPRINTS[-1]
-        length = self.view.pixel_length(along_m, top)
-        width = self.view.pixel_length(across_m, top)
-        best: tuple[float, Grasp] | None = None
-        for extra in (0.0, 90.0):
-            angle = o.angle_deg + extra
-            rect = cv2.boxPoints(((o.center_px[0], o.center_px[1]), (length, width), angle)).astype(np.float32)
-            area = sum(_overlap(rect, np.asarray(n.corners_px, dtype=np.float32)) for n in objects
-                       if n is not o and n.corners_px)
-            grasp = Grasp(self.view.world_yaw_of_image_direction(o.center_px, angle), open_pulse,
-                          (along_m, across_m))
-            if best is None or area < best[0]:
-                best = (area, grasp)
-        assert best is not None
-        return best
-
-    def _free_grasp(self, o: Any, objects: list[Any]) -> Grasp | None:
-        """The vendor's rule: the gripper's footprint (in pixels at the block) at the block's angle and at
-        +90 degrees; keep the one that touches no neighbour (see FOOTPRINTS). Before giving up on a footprint
-        size, our addition: the same footprint slid a few millimetres along the faces it grips, or turned a
-        few degrees (the pads still close flat on the faces). None when nothing is free."""
-        assert self.view is not None
-        top = np.array([o.position[0], o.position[1], o.position[2] + BLOCK_SIZE / 2])
-        centre = np.asarray(o.center_px, dtype=float)
-        shift_px = self.view.pixel_length(GRASP_SHIFT_M, top)
-        for along_m, across_m, open_pulse in FOOTPRINTS:
-            length = self.view.pixel_length(along_m, top)
-            width = self.view.pixel_length(across_m, top)
-            neighbours = [np.asarray(n.corners_px, dtype=np.float32) for n in objects
-                          if n is not o and n.corners_px and math.dist(n.center_px, o.center_px) < length]
-            for turn, slide in GRASP_VARIANTS:
-                for extra in (0.0, 90.0):
-                    angle = o.angle_deg + extra + turn
-                    a = math.radians(angle)
-                    c = centre + slide * shift_px * np.array([-math.sin(a), math.cos(a)])
-                    rect = cv2.boxPoints(((c[0], c[1]), (length, width), angle)).astype(np.float32)
-                    if any(_polygons_touch(rect, n) for n in neighbours):
-                        continue
-                    # The footprint's long axis is the fingers' travel: their closing direction on the table.
-                    offset = (0.0, 0.0)
-                    if slide:
-                        pw = self.view.pixel_to_world(np.stack([centre, c]), top[2])
-                        offset = (float(pw[1, 0] - pw[0, 0]), float(pw[1, 1] - pw[0, 1]))
-                    return Grasp(self.view.world_yaw_of_image_direction(tuple(c), angle), open_pulse,
-                                 (along_m, across_m), offset)
-        return None
+        # Rather than stop when every block left is hemmed in, try the grasp that touches its neighbours
+        # least. Should a finger come down on one, the arm backs off before closing (and the nudge often
+        # frees the way); a block keeps its attempts across tries.
+        choice = choose_grasp([(t.index, t.last) for t in stable], objects, self.view, GRASP_RULES,
+                              force_when_hemmed=len(stable) == len(waiting))
+        self.blocked_labels = [self.tracks[k].label for k in choice.blocked]
+        if choice.key is None or choice.grasp is None:
+            return None
+        track = self.tracks[choice.key]
+        if choice.forced:
+            self.get_logger().info(f"every block is hemmed in; trying {track.label} where it touches least")
+        return track, choice.grasp
 
     def _draw(self, msg: Image, objects: list[Any]) -> None:
         out = msg.data.copy()
-        if self.view is not None:
+        if self.view is not None and self.view.roi is not None:
             x, y, w, h = self.view.roi.box
             cv2.rectangle(out, (x, y), (x + w, y + h), (0, 255, 255), 1)
         chosen = self.candidate[0].last if self.candidate is not None else None
@@ -531,15 +465,6 @@ class ColorSorting(App):
         return {"app": "color_sorting", "targets": list(self.targets), "placed": self.placed,
                 "skipped": self.skipped, "blocks": self.block_no, "frames": self.frames,
                 "results": self.results}
-
-
-def _overlap(a: np.ndarray, b: np.ndarray) -> float:
-    area, _ = cv2.intersectConvexConvex(a.reshape(-1, 1, 2), b.reshape(-1, 1, 2))
-    return float(area)
-
-
-def _polygons_touch(a: np.ndarray, b: np.ndarray) -> bool:
-    return _overlap(a, b) > 0.0
 
 
 def _scenario(args: argparse.Namespace) -> dict[str, Any]:

@@ -1,5 +1,5 @@
 """What the table-top apps see at the observation pose: the pixel <-> table mapping, the work area's ROI and
-one-pass block detection, wired from the GEOMETRY and VISION modules (no algorithm of its own).
+the detector that runs there, wired from the GEOMETRY and VISION modules (no algorithm of its own).
 
 ``mapping="transform"`` puts the camera where the calibrated transform.yaml says it is at the observation pose
 (and applies calibration.yaml's pixel correction to block positions); ``mapping="kinematics"`` puts it where
@@ -8,6 +8,7 @@ forward kinematics of the read-back pulses says.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -20,6 +21,7 @@ from armsight.geometry.table_mapping import BLOCK_TOP_HEIGHT, TableMapping
 from armsight.graph.messages import ObjectInfo
 from armsight.robot.profile import RobotProfile
 from armsight.vision.sorting_detector import COLOR_LABELS, TAG_LABELS
+from armsight.vision.table_objects import BlockDetector, ObjectDetector, TableObject
 
 MAPPINGS = ("transform", "kinematics")
 LABELS = COLOR_LABELS + TAG_LABELS
@@ -51,11 +53,16 @@ def read_table_config(lab_path: Path | None, transform_path: Path | None, calibr
                        read_calibration(calibration_path), mapping)
 
 
+# Builds the detector a view runs (the table configuration, the view's mapping, the labels to find).
+DetectorFactory = Callable[["TableConfig", TableMapping, tuple[str, ...]], ObjectDetector]
+
+
 class TableView:
-    """Pixel <-> world at the observation pose, the ROI of the work area, and block detection."""
+    """Pixel <-> world at the observation pose, and the detector that runs there (``detector``, default
+    :func:`block_detector`)."""
 
     def __init__(self, cfg: TableConfig, camera_info: Any, pulses: list[int] | None, profile: RobotProfile,
-                 labels: tuple[str, ...] = LABELS) -> None:
+                 labels: tuple[str, ...] = LABELS, detector: DetectorFactory | None = None) -> None:
         self.cfg = cfg
         self.camera = CameraModel.from_camera_info(camera_info)
         if cfg.mapping == "kinematics":
@@ -67,7 +74,7 @@ class TableView:
             self.mapping = TableMapping.from_transform(self.camera, cfg.transform)
         self.T_world_cam = self.mapping.T_world_cam
         self.labels = labels
-        self._detector = self._make_detector()
+        self._detector = (detector or block_detector)(cfg, self.mapping, labels)
 
     # ---- geometry ------------------------------------------------------------------------------------
 
@@ -77,53 +84,27 @@ class TableView:
     def pixel_length(self, length: float, at: np.ndarray | list) -> float:
         return self.mapping.pixel_length(length, at)
 
-    def world_yaw_of_image_direction(self, center_px: tuple[float, float], angle_deg: float,
-                                     height: float = BLOCK_TOP_HEIGHT, step_px: float = 20.0) -> float:
-        """World yaw (degrees) of the table direction that shows at ``angle_deg`` in the image there."""
-        a = np.radians(angle_deg)
-        c = np.asarray(center_px, dtype=float)
-        pts = self.pixel_to_world(np.stack([c, c + step_px * np.array([np.cos(a), np.sin(a)])]), height)
-        d = pts[1] - pts[0]
-        return float(np.degrees(np.arctan2(d[1], d[0])))
-
     # ---- detection -----------------------------------------------------------------------------------
-
-    def _make_detector(self) -> Any:
-        from armsight.vision import sorting_detector as sd
-
-        config = sd.SortingDetectorConfig(colors=tuple(c for c in self.labels if c in COLOR_LABELS),
-                                          tags=tuple(t for t in self.labels if t in TAG_LABELS))
-        self._tag_size = config.tag_size
-        return sd.SortingDetector(self.cfg.lab, self.mapping, config)
 
     @property
     def roi(self) -> Any:
-        return self._detector.roi
+        """The detector's work-area region (None when it has none)."""
+        return getattr(self._detector, "roi", None)
 
     def detect(self, bgr: np.ndarray) -> list[ObjectInfo]:
-        """Every colour block and tag block in the work area, one pass over the frame: the top face in
-        pixels, the block centre in the world (the calibration's pixel correction applied), the top face's
-        world yaw folded into [-45, 45)."""
-        out = []
-        correction = self.cfg.calibration.pixel
-        for d in self._detector.detect(bgr):
-            if d.p_world is None:
-                continue
-            top = correction.apply(np.asarray(d.p_world, dtype=float))
-            corners = np.asarray(d.corners, dtype=float).reshape(-1, 2)
-            if d.is_tag:
-                # The block's top face, not the smaller tag printed on it: what a gripper would touch.
-                c = np.asarray(d.center, dtype=float)
-                corners = c + (corners - c) * (BLOCK_TOP_HEIGHT / self._tag_size)
-            yaw = (float(d.world_yaw_deg) + 45.0) % 90.0 - 45.0 if d.world_yaw_deg is not None else 0.0
-            out.append(ObjectInfo(
-                label=d.label, kind="tag" if d.is_tag else "color",
-                center_px=(float(d.center[0]), float(d.center[1])), size_px=(0.0, 0.0),
-                angle_deg=float(d.yaw_deg),
-                corners_px=tuple((float(a), float(b)) for a, b in corners),
-                position=(float(top[0]), float(top[1]), float(top[2]) - BLOCK_TOP_HEIGHT / 2),
-                yaw_deg=yaw))
-        return out
+        """Every object the detector finds in the frame, as the graph's ObjectInfo."""
+        return [object_info(o) for o in self._detector.detect(bgr)]
+
+
+def block_detector(cfg: TableConfig, mapping: TableMapping, labels: tuple[str, ...]) -> ObjectDetector:
+    """The default detector: every colour block and tag block in the work area, one pass over the frame,
+    located with calibration.yaml's pixel correction (:class:`armsight.vision.table_objects.BlockDetector`)."""
+    return BlockDetector(cfg.lab, mapping, labels, cfg.calibration.pixel)
+
+
+def object_info(o: TableObject) -> ObjectInfo:
+    return ObjectInfo(label=o.label, kind=o.kind, center_px=o.center_px, size_px=(0.0, 0.0), angle_deg=o.angle_deg,
+                      corners_px=o.corners_px, position=o.position, yaw_deg=o.yaw_deg)
 
 
 def add_table_arguments(parser: Any) -> None:

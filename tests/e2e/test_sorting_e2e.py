@@ -175,3 +175,38 @@ def test_a_descent_stopped_short_backs_off_without_closing_and_tries_again(monke
     assert res.summary["placed"] == 1 and res.summary["results"][0]["attempts"] == 2
     # The gripper was still open when the descent was judged: it never closed on the first try.
     assert calls[0] < pick_place.CLOSED_PULSE - pick_place.EMPTY_MARGIN
+
+
+def test_the_sorting_loop_runs_over_whatever_detector_it_is_given():
+    from armsight.apps.table_view import block_detector
+
+    class OnlyTags:
+        """Another detector: the block detector's tag blocks only (colour blocks are not its kind)."""
+
+        def __init__(self, cfg, mapping, labels):
+            self.inner = block_detector(cfg, mapping, labels)
+            self.frames = 0
+
+        def detect(self, bgr):
+            self.frames += 1
+            return [o for o in self.inner.detect(bgr) if o.kind == "tag"]
+
+    made = []
+
+    def factory(cfg, mapping, labels):
+        made.append(OnlyTags(cfg, mapping, labels))
+        return made[-1]
+
+    spec = AppSpec("color_sorting", "tags only", lambda g, ctx, s: ColorSorting(g, ctx, s, detector=factory))
+    world = sim(["red", "tag2"], seed=4)
+    try:
+        res = run_app(spec, sorting_settings(), world, RunOptions(duration=30.0, quiet=True))
+        blocks = {b.label: b.position for b in world.sim.ground_truth().blocks}
+    finally:
+        world.close()
+    assert len(made) == 1 and made[0].frames > 0
+    assert [(r["label"], r["result"]) for r in res.summary["results"]] == [("tag2", "placed")]
+    px, py, _ = PLACE_POSITIONS["tag2"]
+    assert np.hypot(blocks["tag2"][0] - px, blocks["tag2"][1] - py) < 0.02
+    rx, ry, _ = PLACE_POSITIONS["red"]
+    assert np.hypot(blocks["red"][0] - rx, blocks["red"][1] - ry) > 0.05
