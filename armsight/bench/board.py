@@ -29,7 +29,6 @@ import threading
 import time
 import tty
 
-from armsight.cli.output import print_figures
 from armsight.devices.protocol import (
     MAX_FUNC,
     FrameDecoder,
@@ -40,6 +39,7 @@ from armsight.devices.protocol import (
     decode_command,
     encode_frame,
 )
+from armsight.figures import print_figures
 
 SIGNATURE = ((250, 0xC0DE), (251, 0xF00D))  # carried by the counted frames only
 DECOY_SIGNATURE = ((250, 0xDEAD), (251, 0xBEEF))

@@ -25,7 +25,7 @@ import warnings
 
 import numpy as np
 
-from armsight.cli.output import print_figures
+from armsight.figures import print_figures
 from armsight.robot.kinematics import fk_position_pitch
 from armsight.robot.pose_target import round_pulses, set_pose_target
 from armsight.robot.profile import JETARM, RobotProfile

@@ -12,7 +12,7 @@ import argparse
 import os
 import time
 
-from armsight.cli.output import print_figures
+from armsight.figures import print_figures
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

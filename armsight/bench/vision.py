@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armsight.cli.output import print_figures
+from armsight.figures import print_figures
 
 SCENE_SEED_BASE = 4000
 OBSERVATION = (500, 520, 210, 50, 500)

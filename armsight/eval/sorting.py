@@ -25,7 +25,7 @@ import numpy as np
 from armsight.apps import load_app
 from armsight.bringup.launch import RunOptions, run_app
 from armsight.bringup.world import WorldOptions, open_world
-from armsight.cli.output import print_figures
+from armsight.figures import print_figures
 from armsight.geometry.work_area import PLACE_POSITIONS, in_work_area
 
 LABELS_9 = ["red", "red", "green", "green", "blue", "blue", "tag1", "tag2", "tag3"]

@@ -29,8 +29,8 @@ import numpy as np
 
 from armsight.bringup.moving_target import TABLE_APPS, apply_sim_defaults, target_plan
 from armsight.bringup.moving_target import TRACKING_APPS as APPS
-from armsight.cli.output import print_figures
 from armsight.errors import ConfigError
+from armsight.figures import print_figures
 
 __all__ = ["APPS", "TABLE_APPS", "evaluate", "run_tracking"]
 
@@ -156,7 +156,6 @@ def run_tracking(app: str, path: str = "circle", speed: float = 0.05, radius: fl
     """Run and score one app; ``wrap_path`` may replace the scripted path by anything with ``pose(t)``
     (given the path the arguments describe, e.g. to take the target out of view for a while)."""
     from armsight.apps import load_app
-    from armsight.apps._tracking import TrackingApp
     from armsight.bringup.launch import RunOptions, run_app
     from armsight.sim.moving_target import CarrierDriver, CarrierPath
     from armsight.sim.scenario import ScenarioConfig
@@ -196,8 +195,6 @@ def run_tracking(app: str, path: str = "circle", speed: float = 0.05, radius: fl
     finally:
         world.close()
     app_obj = result.app
-    if not isinstance(app_obj, TrackingApp):
-        raise ConfigError("not a tracking app", key="--app", value=app)
     if probe.t0 is None:
         raise ConfigError("the app never started tracking", key="--app", value=app)
 

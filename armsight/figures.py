@@ -1,5 +1,6 @@
 """How the bench and eval commands print their figures: one JSON object on one line (``--json``), or one
-figure a line for a person to read."""
+figure a line for a person to read. Outside the layers (like :mod:`armsight.errors`): any command may print
+with it."""
 
 from __future__ import annotations
 

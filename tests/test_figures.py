@@ -1,6 +1,6 @@
 import json
 
-from armsight.cli.output import print_figures
+from armsight.figures import print_figures
 
 FIGURES = {"frames": 60, "ms_per_frame_median": 4.267, "gl_backend": "egl", "missing": None}
 
