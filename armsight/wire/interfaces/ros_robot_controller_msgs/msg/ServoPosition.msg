@@ -1,0 +1,2 @@
+uint16 id
+uint16 position     # pulses

@@ -1,0 +1,2 @@
+# The simulated time, published on /clock.
+builtin_interfaces/Time clock

@@ -1,0 +1,2 @@
+uint16 id
+float32 position

@@ -1,0 +1,59 @@
+"""armsight_msgs: armsight's own types (detections, progress events, the sorting target service)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from armsight.wire.msgs import array, items
+from armsight.wire.msgs.builtin_interfaces import Time
+from armsight.wire.msgs.std_msgs import Header
+from armsight.wire.registry import Message, Service, message, service
+
+
+@message("armsight_msgs/msg/ObjectInfo")
+@dataclass(eq=False)
+class ObjectInfo(Message):
+    label: str = ""
+    kind: str = ""
+    center_x: float = 0.0
+    center_y: float = 0.0
+    width: float = 0.0
+    height: float = 0.0
+    angle: float = 0.0
+    corners: np.ndarray = array("float64")
+    position_valid: bool = False
+    position: np.ndarray = array("float64", 3)
+    yaw_valid: bool = False
+    yaw: float = 0.0
+    track_id: int = -1
+    score: float = 0.0
+
+
+@message("armsight_msgs/msg/ObjectsInfo")
+@dataclass(eq=False)
+class ObjectsInfo(Message):
+    header: Header = field(default_factory=Header)
+    objects: list[ObjectInfo] = items()
+
+
+@message("armsight_msgs/msg/Event")
+@dataclass(eq=False)
+class Event(Message):
+    stamp: Time = field(default_factory=Time)
+    app: str = ""
+    event: str = ""
+    fields_json: str = ""
+
+
+@service("armsight_msgs/srv/SetStringList")
+class SetStringList(Service):
+    @dataclass(eq=False)
+    class Request(Message):
+        data: list[str] = items()
+
+    @dataclass(eq=False)
+    class Response(Message):
+        success: bool = False
+        message: str = ""
