@@ -61,10 +61,10 @@ class TableView:
     """Pixel <-> world at the observation pose, and the detector that runs there (``detector``, default
     :func:`block_detector`)."""
 
-    def __init__(self, cfg: TableConfig, camera_info: Any, pulses: list[int] | None, profile: RobotProfile,
+    def __init__(self, cfg: TableConfig, camera: CameraModel, pulses: list[int] | None, profile: RobotProfile,
                  labels: tuple[str, ...] = LABELS, detector: DetectorFactory | None = None) -> None:
         self.cfg = cfg
-        self.camera = CameraModel.from_camera_info(camera_info)
+        self.camera = camera
         if cfg.mapping == "kinematics":
             if pulses is None:
                 raise ConfigError("the kinematics mapping needs servo positions read back", key="--mapping",

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from armsight.apps.base import App, AppContext
+from armsight.geometry.camera_model import CameraModel
 from armsight.graph import Graph
 from armsight.graph import names as N
 from armsight.graph.messages import CameraInfo, Image
@@ -23,7 +24,7 @@ class VisionApp(App):
     def __init__(self, graph: Graph, ctx: AppContext, name: str) -> None:
         super().__init__(graph, ctx, name)
         self.frames = 0
-        self.camera_info: Any = None  # armsight.vision.frame.CameraInfo once the first one arrives
+        self.camera_info: CameraModel | None = None  # once the first camera-info message arrives
         self._image_sub = None
         self._info_sub = self.create_subscription(CameraInfo, N.CAMERA_INFO, self._on_info)
 

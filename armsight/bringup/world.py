@@ -15,9 +15,10 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
 from armsight.errors import ConfigError
+from armsight.geometry.camera_model import CameraModel
 from armsight.robot.profile import JETARM, RobotProfile
 from armsight.robot.servo_bus import ServoBus
-from armsight.vision.frame import CameraInfo, CameraSource
+from armsight.vision.frame import CameraSource
 
 
 @runtime_checkable
@@ -35,7 +36,7 @@ class World:
     bus: ServoBus
     camera: CameraSource
     clock: Clock
-    camera_info: CameraInfo
+    camera_info: CameraModel
     profile: RobotProfile = JETARM
     is_sim: bool = True
     # Only under the simulator: the Workcell, for ground truth, overview video and scripted targets.

@@ -116,7 +116,7 @@ def render_workcell_views(cell, board: Board, n: int, seed: int = 0) -> list[tup
     cell.set_pose(BOARD_VIEW_PULSES)
     T_world_cam = cell.T_world_cam()
     views = []
-    for i, T_cam_board in enumerate(random_board_poses(CameraModel.from_camera_info(cell.camera_info), board, n,
+    for i, T_cam_board in enumerate(random_board_poses(cell.camera_info, board, n,
                                                        seed)):
         cell.set_board_pose(T_world_cam @ T_cam_board)
         views.append((f"sim_view_{i:03d}", cell.render_wrist().copy(), T_cam_board))
@@ -132,4 +132,4 @@ def render_sim_views(board: Board, n: int, seed: int = 0, lens_distortion: bool 
     scenario = ScenarioConfig(seed=seed, blocks=0, overview_camera=False, lens_distortion=lens_distortion,
                               chessboard=True, chessboard_pattern=board.pattern_size, chessboard_square=board.square)
     with Workcell(scenario) as cell:
-        return render_workcell_views(cell, board, n, seed), CameraModel.from_camera_info(cell.camera_info)
+        return render_workcell_views(cell, board, n, seed), cell.camera_info

@@ -141,7 +141,7 @@ def run_extrinsics(world, tag_id: int = DEFAULT_TAG_ID, tag_size: float = DEFAUL
     profile = world.profile
     pulses = move_and_settle(world, profile.poses.observation, gripper=profile.poses.gripper_open)
     obs = observe_tag(grab_frames(world, frames), tag_id, min_frames=min(3, frames))
-    camera = CameraModel.from_camera_info(world.camera_info)
+    camera = world.camera_info
     return extrinsics_from_observation(obs, camera, pulses, tag_size, profile, T_tool_cam, T_world_tag)
 
 

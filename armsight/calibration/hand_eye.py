@@ -54,7 +54,7 @@ def hand_eye_poses(profile: RobotProfile = JETARM, offsets=POSE_OFFSETS, tag_siz
                    margin_px: float = 40.0, camera: CameraModel | None = None) -> list[tuple[int, ...]]:
     """The observation pose plus offsets, keeping those inside the joint limits where the nominal tag projects
     well inside the image."""
-    cam = camera or CameraModel.from_camera_info(load_camera_info())
+    cam = camera or load_camera_info()
     corners = transform_points(nominal_T_world_tag(), tag_object_points(tag_size))
     out = []
     for off in offsets:
@@ -176,7 +176,7 @@ def run_hand_eye(world, tag_id: int = DEFAULT_TAG_ID, tag_size: float = DEFAULT_
                  poses: list[tuple[int, ...]] | None = None) -> tuple[HandEyeResult, list[list[int]]]:
     """Visit the poses, watch the tag at each, solve. Poses where the tag is not seen are skipped."""
     profile = world.profile
-    camera = CameraModel.from_camera_info(world.camera_info)
+    camera = world.camera_info
     poses = poses or hand_eye_poses(profile, tag_size=tag_size, camera=camera)
     T_wt, T_ct, corners, used = [], [], [], []
     for p in poses:

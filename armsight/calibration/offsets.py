@@ -84,7 +84,6 @@ def block_top_pixels(image: np.ndarray, camera, T_world_cam: np.ndarray, detecto
 def measure_blocks(world, transform, height: float = 0.03, detector=None) -> list[tuple[str, np.ndarray]]:
     """At the observation pose: every detected block's top centre mapped the vendor's way, uncorrected."""
     from armsight.calibration.extrinsics import grab_frames, move_and_settle
-    from armsight.geometry.camera_model import CameraModel
     from armsight.geometry.table_mapping import VendorTableMapping
 
     profile = world.profile
@@ -92,7 +91,7 @@ def measure_blocks(world, transform, height: float = 0.03, detector=None) -> lis
     frames = grab_frames(world, 1)
     if not frames:
         raise ArmsightError("the camera gave no frame")
-    camera = CameraModel.from_camera_info(world.camera_info)
+    camera = world.camera_info
     mapping = VendorTableMapping(camera, transform)
     found = block_top_pixels(frames[0], camera, transform.T_world_cam, detector)
     return [(label, mapping.pixel_to_world(px, height, correct=False)) for label, px in found]

@@ -58,7 +58,7 @@ def main(args: argparse.Namespace) -> int:
                           value=None)
     header = (f"armsight calibrate intrinsics: {len(res.used)} views of a {board.cols}x{board.rows} board, "
               f"{board.square} m squares, {source}; RMS reprojection error {res.rms_px:.4f} px")
-    write_camera_info_file(args.out, res.camera.to_camera_info(), camera_name=args.camera_name, header=header)
+    write_camera_info_file(args.out, res.camera, camera_name=args.camera_name, header=header)
     K = res.camera.K
     summary = {"source": "sim" if truth is not None else "images", "rms_px": round(res.rms_px, 5),
                "views_used": len(res.used), "views_skipped": res.skipped,

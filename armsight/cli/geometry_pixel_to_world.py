@@ -21,7 +21,6 @@ from armsight.config.calibration_file import read_calibration
 from armsight.config.camera_info_file import load_camera_info
 from armsight.config.transform_file import read_hand_camera, read_transform
 from armsight.errors import ConfigError
-from armsight.geometry.camera_model import CameraModel
 from armsight.geometry.table_mapping import TableMapping, VendorTableMapping
 
 
@@ -40,7 +39,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(args: argparse.Namespace) -> int:
     u, v = numbers(args.pixel, 2, "--pixel")
-    camera = CameraModel.from_camera_info(load_camera_info(args.camera_info))
+    camera = load_camera_info(args.camera_info)
     if args.transform is not None:
         if args.hand_eye is not None:
             raise ConfigError("--hand-eye goes with --pulses", key="--hand-eye", value=args.hand_eye)

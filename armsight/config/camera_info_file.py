@@ -9,7 +9,8 @@
     rectification_matrix: {rows: 3, cols: 3, data: [...]}
     projection_matrix: {rows: 3, cols: 4, data: [...]}
 
-(each matrix written as a block mapping). Read and written back with the same content.
+(each matrix written as a block mapping). It reads into the core's one camera type,
+:class:`armsight.geometry.camera_model.CameraModel`, and is written back with the same content.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ import numpy as np
 
 from armsight.config.yaml_io import number_list, read_yaml, require, write_yaml
 from armsight.errors import ConfigError
-from armsight.vision.frame import CameraInfo
+from armsight.geometry.camera_model import CameraModel
 
 DISTORTION_MODELS = {"plumb_bob": (4, 5), "rational_polynomial": (8,)}
 
@@ -35,9 +36,9 @@ def default_camera_info_path() -> Path:
 
 @dataclass
 class CameraInfoFile:
-    """Everything the file holds: the camera info we use plus the name, R and P (kept for writing)."""
+    """Everything the file holds: the camera we use plus the name, R and P (kept for writing)."""
 
-    info: CameraInfo
+    info: CameraModel
     camera_name: str = "depth_cam"
     R: np.ndarray = field(default_factory=lambda: np.eye(3))
     P: np.ndarray | None = None  # 3x4; None: [K | 0], what a monocular calibration writes
@@ -60,7 +61,8 @@ class CameraInfoFile:
             "camera_name": self.camera_name,
             "camera_matrix": mat(self.info.K),
             "distortion_model": self.info.distortion_model,
-            "distortion_coefficients": mat(np.asarray(self.info.D, dtype=float).reshape(1, -1)),
+            # a camera without a lens model is written as plumb bob with zero coefficients
+            "distortion_coefficients": mat((self.info.D if len(self.info.D) else np.zeros(5)).reshape(1, -1)),
             "rectification_matrix": mat(self.R),
             "projection_matrix": mat(self.projection),
         }
@@ -101,7 +103,7 @@ def parse_camera_info(doc: dict[str, Any], source: str = "<camera_info>") -> Cam
     R = _ros_matrix(doc, "rectification_matrix", (3, 3), source) if "rectification_matrix" in doc else np.eye(3)
     P = _ros_matrix(doc, "projection_matrix", (3, 4), source) if "projection_matrix" in doc else None
     name = doc.get("camera_name", "depth_cam")
-    info = CameraInfo(width=width, height=height, K=K, D=D, distortion_model=model)
+    info = CameraModel(K=K, D=D, width=width, height=height)
     return CameraInfoFile(info=info, camera_name=str(name), R=R, P=P, source=source)
 
 
@@ -111,12 +113,13 @@ def read_camera_info_file(path: str | Path | None = None) -> CameraInfoFile:
     return parse_camera_info(read_yaml(p), str(p))
 
 
-def load_camera_info(path: str | Path | None = None) -> CameraInfo:
+def load_camera_info(path: str | Path | None = None) -> CameraModel:
+    """The camera a camera_info YAML describes (the simulated camera's when ``path`` is None)."""
     return read_camera_info_file(path).info
 
 
-def write_camera_info_file(path: str | Path, data: CameraInfoFile | CameraInfo, camera_name: str = "depth_cam",
+def write_camera_info_file(path: str | Path, data: CameraInfoFile | CameraModel, camera_name: str = "depth_cam",
                            header: str | None = None) -> Path:
-    if isinstance(data, CameraInfo):
+    if isinstance(data, CameraModel):
         data = CameraInfoFile(info=data, camera_name=camera_name)
     return write_yaml(path, data.to_document(), header=header)

@@ -27,7 +27,8 @@ import numpy as np
 
 from armsight.config.camera_info_file import load_camera_info
 from armsight.errors import ConfigError, DeviceError
-from armsight.vision.frame import CameraInfo, Frame
+from armsight.geometry.camera_model import CameraModel
+from armsight.vision.frame import Frame
 
 log = logging.getLogger(__name__)
 
@@ -37,25 +38,11 @@ OPEN_TIMEOUT_MS = 3000
 READ_TIMEOUT_MS = 2000
 
 
-def scale_camera_info(info: CameraInfo, width: int, height: int) -> CameraInfo:
-    """The same camera at another image size: fx, cx scale with the width, fy, cy with the height."""
-    if (width, height) == (info.width, info.height):
-        return info
-    sx, sy = width / info.width, height / info.height
-    K = np.array(info.K, dtype=float, copy=True)
-    K[0, 0] *= sx
-    K[0, 2] *= sx
-    K[1, 1] *= sy
-    K[1, 2] *= sy
-    return CameraInfo(width=width, height=height, K=K, D=np.array(info.D, dtype=float, copy=True),
-                      distortion_model=info.distortion_model, frame_id=info.frame_id)
-
-
 class CameraSourceBase:
     """What the sources share: camera info for the image size (:attr:`info`), BGR conversion, stamps and
     sequence numbers. Every subclass is a :class:`~armsight.vision.frame.CameraSource`."""
 
-    def __init__(self, name: str, camera_info: CameraInfo | None, clock: Callable[[], float]) -> None:
+    def __init__(self, name: str, camera_info: CameraModel | None, clock: Callable[[], float]) -> None:
         self.name = name
         self._from_file = camera_info is not None
         self._base_info = camera_info if camera_info is not None else load_camera_info(None)  # the sim camera
@@ -63,13 +50,13 @@ class CameraSourceBase:
         self._clock = clock
         self._seq = 0
 
-    def _info_for(self, width: int, height: int) -> CameraInfo:
+    def _info_for(self, width: int, height: int) -> CameraModel:
         if (width, height) != (self.info.width, self.info.height):
             base = self._base_info
             if self._from_file and (width, height) != (base.width, base.height):
                 log.warning("camera %s: images are %dx%d but the camera info is for %dx%d; scaling it",
                             self.name, width, height, base.width, base.height)
-            self.info = scale_camera_info(base, width, height)
+            self.info = base.scaled(width, height)
         return self.info
 
     def _frame(self, image: np.ndarray) -> Frame:
@@ -103,7 +90,7 @@ class UsbCamera(CameraSourceBase):
     apart, each logged as a warning; if it never comes back, :class:`DeviceError`. ``capture_factory`` makes
     the ``cv2.VideoCapture`` (tests pass a fake one)."""
 
-    def __init__(self, device: int | str = 0, *, camera_info: CameraInfo | None = None, width: int = USB_WIDTH,
+    def __init__(self, device: int | str = 0, *, camera_info: CameraModel | None = None, width: int = USB_WIDTH,
                  height: int = USB_HEIGHT, fourcc: str = USB_FOURCC, reopen_attempts: int = 5,
                  reopen_delay_s: float = 0.5, clock: Callable[[], float] = time.monotonic,
                  capture_factory: Callable[[int | str], Any] = _v4l2_capture,
@@ -168,7 +155,7 @@ class UsbCamera(CameraSourceBase):
 class VideoFileSource(CameraSourceBase):
     """The frames of a video file, once; then None."""
 
-    def __init__(self, path: str | Path, *, camera_info: CameraInfo | None = None,
+    def __init__(self, path: str | Path, *, camera_info: CameraModel | None = None,
                  clock: Callable[[], float] = time.monotonic) -> None:
         super().__init__(f"file:{path}", camera_info, clock)
         self.path = Path(path)
@@ -208,7 +195,7 @@ def _imread(path: Path) -> np.ndarray:
 class ImageFolderSource(CameraSourceBase):
     """The images of a folder in name order, once; then None."""
 
-    def __init__(self, path: str | Path, *, camera_info: CameraInfo | None = None,
+    def __init__(self, path: str | Path, *, camera_info: CameraModel | None = None,
                  clock: Callable[[], float] = time.monotonic) -> None:
         super().__init__(f"file:{path}", camera_info, clock)
         self.path = Path(path)
@@ -232,7 +219,7 @@ class ImageFolderSource(CameraSourceBase):
 class ImageSource(CameraSourceBase):
     """One image, delivered again at every read (a copy each time: apps may draw on their frames)."""
 
-    def __init__(self, path: str | Path, *, camera_info: CameraInfo | None = None,
+    def __init__(self, path: str | Path, *, camera_info: CameraModel | None = None,
                  clock: Callable[[], float] = time.monotonic) -> None:
         super().__init__(f"file:{path}", camera_info, clock)
         self.path = Path(path)

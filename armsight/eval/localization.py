@@ -64,7 +64,6 @@ def evaluate(seeds: int = 20, blocks: int = 6, seed_base: int = SEED_BASE, gate:
     from armsight.bringup.world import WorldOptions, open_world
     from armsight.calibration.extrinsics import grab_frames, move_and_settle
     from armsight.calibration.offsets import block_top_pixels, match_nearest
-    from armsight.geometry.camera_model import CameraModel
     from armsight.geometry.table_mapping import TableMapping, VendorTableMapping
     from armsight.sim.scenario import ScenarioConfig
     from armsight.vision.sorting_detector import SortingDetector
@@ -93,7 +92,7 @@ def evaluate(seeds: int = 20, blocks: int = 6, seed_base: int = SEED_BASE, gate:
             truth = world.sim.ground_truth().blocks
         finally:
             world.close()
-        camera = CameraModel.from_camera_info(world.camera_info)
+        camera = world.camera_info
         exact = TableMapping.from_transform(camera, transform)
         vend = VendorTableMapping(camera, transform)
         found = block_top_pixels(image, camera, transform.T_world_cam, detector)

@@ -27,7 +27,6 @@ import cv2
 import numpy as np
 
 from armsight.errors import ConfigError
-from armsight.vision.frame import CameraInfo
 
 UNDISTORT_METHODS = ("newton", "vendor")
 VENDOR_MAX_ITER = 100
@@ -124,14 +123,21 @@ def as_points(p: np.ndarray | list, dim: int) -> tuple[np.ndarray, bool]:
     return a, False
 
 
+DEFAULT_FRAME_ID = "depth_cam_color_frame"
+
+
 @dataclass(frozen=True, eq=False)
 class CameraModel:
-    """Intrinsics K (3x3), distortion D (0, 4, 5 or 8 coefficients) and the image size in pixels."""
+    """A camera as every part of armsight knows it: intrinsics K (3x3), distortion D (0, 4, 5 or 8
+    coefficients), the image size in pixels and the frame its images are taken in. Camera sources deliver
+    it with each frame, a camera_info file reads into one (:mod:`armsight.config.camera_info_file`), and the
+    camera-info message of the graph carries it."""
 
     K: np.ndarray
     D: np.ndarray
     width: int
     height: int
+    frame_id: str = DEFAULT_FRAME_ID
 
     def __post_init__(self) -> None:
         K = np.array(self.K, dtype=float)
@@ -159,23 +165,25 @@ class CameraModel:
 
     # ---- construction ------------------------------------------------------------------------------
     @classmethod
-    def from_camera_info(cls, info: CameraInfo) -> CameraModel:
-        return cls(K=info.K, D=info.D, width=info.width, height=info.height)
-
-    @classmethod
     def pinhole(cls, fx: float, fy: float, cx: float, cy: float, width: int, height: int) -> CameraModel:
         return cls(K=np.array([[fx, 0.0, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]]), D=np.zeros(5), width=width,
                    height=height)
 
-    def to_camera_info(self, frame_id: str = "depth_cam_color_frame") -> CameraInfo:
-        D = self.D if len(self.D) else np.zeros(5)
-        model = "rational_polynomial" if len(D) == 8 else "plumb_bob"
-        return CameraInfo(width=self.width, height=self.height, K=self.K.copy(), D=D.copy(),
-                          distortion_model=model, frame_id=frame_id)
-
     def without_distortion(self) -> CameraModel:
         """The same K with D = 0: the camera that an undistorted (rectified with the same K) image shows."""
-        return CameraModel(K=self.K, D=np.zeros(5), width=self.width, height=self.height)
+        return CameraModel(K=self.K, D=np.zeros(5), width=self.width, height=self.height, frame_id=self.frame_id)
+
+    def scaled(self, width: int, height: int) -> CameraModel:
+        """The same camera at another image size: fx, cx scale with the width, fy, cy with the height."""
+        if (width, height) == (self.width, self.height):
+            return self
+        sx, sy = width / self.width, height / self.height
+        K = self.K.copy()
+        K[0, 0] *= sx
+        K[0, 2] *= sx
+        K[1, 1] *= sy
+        K[1, 2] *= sy
+        return CameraModel(K=K, D=self.D, width=width, height=height, frame_id=self.frame_id)
 
     # ---- properties --------------------------------------------------------------------------------
     @property
@@ -197,6 +205,11 @@ class CameraModel:
     @property
     def has_distortion(self) -> bool:
         return self._distorted
+
+    @property
+    def distortion_model(self) -> str:
+        """The name sensor_msgs/CameraInfo gives D: eight coefficients are ``rational_polynomial``."""
+        return "rational_polynomial" if len(self.D) == 8 else "plumb_bob"
 
     # ---- pixels <-> normalised ---------------------------------------------------------------------
     def _to_normalized(self, uv: np.ndarray) -> np.ndarray:

@@ -58,7 +58,8 @@ class Image:
 
 @dataclass(frozen=True, eq=False)
 class CameraInfo:
-    """sensor_msgs/CameraInfo. ``info`` is an :class:`armsight.vision.frame.CameraInfo` (K, D, size)."""
+    """sensor_msgs/CameraInfo. ``info`` is the camera, an :class:`armsight.geometry.camera_model.CameraModel`
+    (K, D, size; the graph does not import the core, so it is not typed here)."""
 
     header: Header
     info: Any

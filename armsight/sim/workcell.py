@@ -20,6 +20,7 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from armsight.errors import ConfigError  # noqa: E402
+from armsight.geometry.camera_model import CameraModel  # noqa: E402
 from armsight.geometry.work_area import WORK_AREA_CENTRE  # noqa: E402
 from armsight.robot.profile import (  # noqa: E402
     DEG_PER_PULSE,
@@ -36,7 +37,7 @@ from armsight.sim.scenario import (  # noqa: E402
     ScenarioConfig,
     layout_blocks,
 )
-from armsight.vision.frame import CameraInfo, Frame  # noqa: E402
+from armsight.vision.frame import Frame  # noqa: E402
 
 # The USB camera's plumb-bob distortion (jetarm.md), applied to rendered frames when asked for.
 USB_CAMERA_D = np.array([-0.471447, 0.179323, 0.005322, -0.008937, 0.0])
@@ -192,8 +193,7 @@ class Workcell:
         self._wrist_opt.geomgroup[2] = 0  # the gripper would only clip the bottom edge of the wrist view
         self._last_render: tuple[int, np.ndarray] | None = None
         D = USB_CAMERA_D if scenario.lens_distortion else np.zeros(5)
-        self.camera_info = CameraInfo(width=mdl.WIDTH, height=mdl.HEIGHT, K=self.K.copy(), D=D.copy(),
-                                      frame_id="depth_cam_color_frame")
+        self.camera_info = CameraModel(K=self.K.copy(), D=D.copy(), width=mdl.WIDTH, height=mdl.HEIGHT)
         self.clock = SimClock(self)
         self.bus = SimServoBus(self)
         self.wrist_camera = WristCamera(self)

@@ -1,47 +1,22 @@
-"""Frames and camera info as every camera source (simulated or real) delivers them."""
+"""Frames as every camera source (simulated or real) delivers them: the image, its camera, the time."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-
-@dataclass(frozen=True)
-class CameraInfo:
-    """What sensor_msgs/CameraInfo carries that we use: size, K (3x3) and plumb-bob D (5,)."""
-
-    width: int
-    height: int
-    K: np.ndarray
-    D: np.ndarray = field(default_factory=lambda: np.zeros(5))
-    distortion_model: str = "plumb_bob"
-    frame_id: str = "depth_cam_color_frame"
-
-    @property
-    def fx(self) -> float:
-        return float(self.K[0, 0])
-
-    @property
-    def fy(self) -> float:
-        return float(self.K[1, 1])
-
-    @property
-    def cx(self) -> float:
-        return float(self.K[0, 2])
-
-    @property
-    def cy(self) -> float:
-        return float(self.K[1, 2])
+from armsight.geometry.camera_model import CameraModel
 
 
 @dataclass
 class Frame:
-    """A colour image (BGR, uint8, HxWx3, OpenCV's order) with its camera info and capture time (s)."""
+    """A colour image (BGR, uint8, HxWx3, OpenCV's order) with the camera that took it (intrinsics,
+    distortion and size for this image) and its capture time (s)."""
 
     image: np.ndarray
-    info: CameraInfo
+    info: CameraModel
     stamp: float
     seq: int = 0
 

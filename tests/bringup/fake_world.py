@@ -6,8 +6,9 @@ from __future__ import annotations
 import numpy as np
 
 from armsight.bringup.world import World
+from armsight.geometry.camera_model import CameraModel
 from armsight.graph import ManualClock
-from armsight.vision.frame import CameraInfo, Frame
+from armsight.vision.frame import Frame
 
 
 class RampBus:
@@ -42,7 +43,7 @@ class RampBus:
             del self.ramps[i]
 
 
-INFO = CameraInfo(640, 480, np.array([[450.0, 0, 320], [0, 450.0, 240], [0, 0, 1]]))
+INFO = CameraModel.pinhole(450.0, 450.0, 320.0, 240.0, 640, 480)
 
 
 class StillCamera:

@@ -43,7 +43,7 @@ def test_extrinsics_find_the_tag_where_it_is(tag_world, tmp_path):
     assert np.allclose(back.extristric, res.transform.extristric)
     assert np.abs(back.extristric - nominal_transform().extristric).max() < 0.03
     # mapping true top-face points through the calibrated file: sub-millimetre over the work area
-    cam = CameraModel.from_camera_info(tag_world.camera_info)
+    cam = tag_world.camera_info
     xs, ys = np.meshgrid(np.linspace(0.11, 0.22, 6), np.linspace(-0.065, 0.083, 6))
     P = np.stack([xs.ravel(), ys.ravel(), np.full(xs.size, 0.03)], axis=1)
     uv = world_to_pixel(P, cam, tag_world.sim.T_world_cam())

@@ -3,7 +3,6 @@ import pytest
 
 from armsight.errors import ConfigError
 from armsight.geometry.camera_model import CameraModel, distort_normalized, undistort_normalized
-from armsight.vision.frame import CameraInfo
 
 # The USB webcam of jetarm.md: strong barrel distortion.
 USB_K = np.array([[521.889, 0.0, 339.687], [0.0, 525.090, 240.343], [0.0, 0.0, 1.0]])
@@ -111,12 +110,23 @@ def test_zero_distortion_is_identity_and_rational_model():
     assert np.abs(undistort_normalized(distort_normalized(xy, D8), D8) - xy).max() < 1e-10
 
 
-def test_from_camera_info_and_back():
-    info = CameraInfo(width=640, height=480, K=USB_K, D=USB_D)
-    cam = CameraModel.from_camera_info(info)
+def test_intrinsics_and_the_distortion_model_name():
+    cam = usb()
     assert cam.fx == pytest.approx(521.889) and cam.cy == pytest.approx(240.343) and cam.has_distortion
-    back = cam.to_camera_info()
-    assert np.array_equal(back.K, USB_K) and np.array_equal(back.D, USB_D) and back.width == 640
+    assert cam.distortion_model == "plumb_bob" and cam.frame_id == "depth_cam_color_frame"
+    assert CameraModel(USB_K, np.zeros(8), 640, 480).distortion_model == "rational_polynomial"
+
+
+def test_scaled_keeps_the_field_of_view():
+    cam = usb()
+    half = cam.scaled(320, 240)
+    assert (half.width, half.height) == (320, 240) and np.array_equal(half.D, cam.D)
+    assert half.fx == pytest.approx(cam.fx / 2) and half.cx == pytest.approx(cam.cx / 2)
+    assert half.fy == pytest.approx(cam.fy / 2) and half.cy == pytest.approx(cam.cy / 2)
+    # a ray lands at the same place relative to the image in both
+    ray = np.array([0.1, -0.05, 1.0])
+    assert np.allclose(half.project(ray), cam.project(ray) * 0.5)
+    assert cam.scaled(640, 480) is cam
 
 
 def test_bad_intrinsics_raise():

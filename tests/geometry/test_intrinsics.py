@@ -23,7 +23,7 @@ def test_recovers_the_sim_K_within_one_percent():
 
     assert workcell_has_chessboard()
     res, truth = _calibrate(11, seed=3)
-    # the simulator's CameraInfo is its model's numbers, not a copy
+    # the simulator's camera model is its model's numbers, not a copy
     assert (truth.fx, truth.fy, truth.cx, truth.cy) == (sim_model.FX, sim_model.FY, sim_model.CX, sim_model.CY)
     assert len(res.used) == 11 and res.rms_px < 0.2
     K = res.camera.K
