@@ -43,6 +43,7 @@ COMMANDS: dict[str, dict[str, tuple[str, str]]] = {
         "sim": ("armsight.bench.sim", "physics steps/s, render time, real-time factor with the camera"),
         "vision": ("armsight.bench.vision", "sorting detection speed and accuracy against ground truth"),
         "board": ("armsight.bench.board", "controller protocol against the board emulator, decoder fuzz"),
+        "wire": ("armsight.bench.wire", "ROS 2 CDR speed: a camera frame and the other messages, both ways"),
     },
     "eval": {
         "localization": ("armsight.eval.localization", "pixel-to-world error over simulated scenes"),

@@ -1,4 +1,4 @@
-"""``serialize(msg) -> bytes`` and ``deserialize(payload, type) -> msg``: CDR with the encapsulation header,
+"""``serialize(msg) -> bytearray`` and ``deserialize(payload, type) -> msg``: CDR with the encapsulation header,
 through the per-type functions :mod:`armsight.wire.cdr` generates (compiled on a type's first use)."""
 
 from __future__ import annotations
@@ -74,9 +74,11 @@ def serialize_into(msg: Message, buf: bytearray) -> bytearray:
     return buf
 
 
-def serialize(msg: Message) -> bytes:
-    """``msg`` as a CDR payload (little-endian, with the ``00 01 00 00`` header)."""
-    return bytes(serialize_into(msg, bytearray()))
+def serialize(msg: Message) -> bytearray:
+    """``msg`` as a CDR payload (little-endian, with the ``00 01 00 00`` header). A bytearray, not bytes:
+    converting would copy the payload a second time, which for a camera frame costs more than encoding it
+    (fresh pages for every frame)."""
+    return serialize_into(msg, bytearray())
 
 
 def deserialize(payload: bytes | bytearray | memoryview, cls: type[T] | str) -> T:

@@ -85,7 +85,9 @@ def test_deserialized_arrays_are_views_of_the_payload() -> None:
     payload = serialize(CameraInfo(k=np.arange(9.0)))
     info = deserialize(payload, CameraInfo)
     assert np.array_equal(info.k, np.arange(9.0))
-    assert info.k.base is not None and not info.k.flags.writeable  # a view of the immutable bytes
+    assert np.shares_memory(info.k, np.frombuffer(payload, np.uint8))
+    frozen = deserialize(bytes(payload), CameraInfo)  # a view of immutable bytes cannot be written
+    assert not frozen.k.flags.writeable
 
 
 def test_serialize_into_reuses_the_callers_buffer() -> None:
