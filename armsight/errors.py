@@ -30,3 +30,13 @@ class UnreachableError(ArmsightError):
 
 class DeviceError(ArmsightError):
     """A device (controller board, camera, renderer) is missing or did not answer."""
+
+
+class Terminated(SystemExit):
+    """SIGTERM (what ``kill``, systemd and ``docker stop`` send) turned into an exception, so that a run
+    unwinds through every ``finally`` and ``close`` as Ctrl-C does: the servos stop, the video and
+    summary.json are written. Uncaught, it exits with ``128 + signum`` (143) like the default action."""
+
+    def __init__(self, signum: int = 15) -> None:
+        self.signum = signum
+        super().__init__(128 + signum)

@@ -29,6 +29,7 @@ class ServoCheck:
     voltage: float | None = None
     temperature: int | None = None
     error: str | None = None
+    error_kind: str = "servo"  # what ServoNoAnswer.kind said: "servo", "link" or "silent"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -69,8 +70,15 @@ def diagnose(checks: list[ServoCheck], battery_v: float | None) -> list[str]:
     for c in checks:
         who = f"servo {c.servo_id} ({c.name})"
         if c.error is not None:
-            problems.append(f"{who} does not answer: check its cable and that the board's servo power is on "
-                            f"({c.error})")
+            if c.error_kind == "servo":
+                problems.append(f"{who} does not answer: check its cable and that the board's servo power is on "
+                                f"({c.error})")
+            elif c.error_kind == "silent":
+                problems.append(f"{who} does not answer because the board itself is silent: is it powered, or "
+                                f"was it resetting? ({c.error})")
+            else:
+                problems.append(f"{who} does not answer: its replies were lost or garbled on the USB link (a "
+                                f"loose or long USB cable, noise), not the servo's cable ({c.error})")
             continue
         if c.voltage is not None and c.voltage < VOLTAGE_MIN:
             problems.append(f"{who}: supply {c.voltage:.2f} V is low (bus servos want {VOLTAGE_MIN:g}-12.6 V); "
@@ -103,7 +111,7 @@ def main(args: argparse.Namespace) -> int:
 
     ids = parse_ids(args.servos)
     checks: list[ServoCheck] = []
-    with open_board(args.robot, servo_ids=ids, read_timeout_s=args.timeout, retries=1) as bus:
+    with open_board(args.robot, servo_ids=ids, read_timeout_s=args.timeout) as bus:
         for sid in ids:
             c = ServoCheck(sid, servo_name(sid))
             try:
@@ -112,6 +120,7 @@ def main(args: argparse.Namespace) -> int:
                 c.temperature = bus.read_temperature(sid)
             except ServoNoAnswer as exc:
                 c.error = f"{exc.quantity} read: {exc.reason}"
+                c.error_kind = exc.kind
             checks.append(c)
         if not args.no_beep:
             bus.beep()

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import logging
-import time
 
 from armsight.errors import ConfigError
 from armsight.robot.profile import DEG_PER_PULSE, JETARM, PULSE_MAX, PULSE_MIN
@@ -58,12 +57,13 @@ def main(args: argparse.Namespace) -> int:
     targets = parse_targets(args.pulses, args.gripper)
     ids = [sid for sid, _ in targets]
     top_speed = JETARM.max_speed_deg_per_s / DEG_PER_PULSE  # pulses per second
-    with open_board(args.robot, read_timeout_s=args.timeout, retries=1) as bus:
+    with open_board(args.robot, read_timeout_s=args.timeout) as bus:
         start = bus.read_positions(ids)  # every servo answers before anything moves
         bus.move(args.duration, targets)
         # The servos take the duration, or longer when that would beat their top speed.
         longest = max(abs(target - start[sid]) for sid, target in targets) / top_speed
-        time.sleep(max(min(max(args.duration, DURATION_MIN_S), DURATION_MAX_S), longest) + max(0.0, args.settle))
+        # Listening meanwhile: a board that goes away ends the wait at once.
+        bus.wait(max(min(max(args.duration, DURATION_MIN_S), DURATION_MAX_S), longest) + max(0.0, args.settle))
         got = bus.read_positions(ids)
     print(f"{'servo':>5} {'from':>6} {'target':>7} {'read':>6} {'diff':>5}")
     off = []

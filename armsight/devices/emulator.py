@@ -5,25 +5,32 @@ path (``/dev/pts/N``) as if it were ``/dev/rrc``. It decodes the protocol with t
 :class:`~armsight.devices.protocol.FrameDecoder`, moves virtual servos along linear ramps (from where a servo
 is to its target over the move's duration, no faster than the profile's top speed: the simulator's model),
 answers reads, records beeps and blinks, sends a battery report now and then, and can inject faults into its
-replies: dropped, corrupted, late, or preceded by garbage (:class:`Faults`). A header whose frame stops
+replies: dropped, corrupted, late, or preceded by garbage, a board reset (silent for a while, everything it
+is sent meanwhile lost) and a port that vanishes for good (:class:`Faults`). A header whose frame stops
 arriving (the line goes quiet for :data:`IDLE_FLUSH_S`) is taken for noise and the bytes after it are decoded.
+With ``log_path`` every frame it receives and every reply it sends or spoils is a JSON line with the wall
+time (``t``, :func:`time.time`) and the servos' positions, for tests that measure what reached the arm when.
 
 In tests it runs in a thread::
 
     with BoardEmulator() as emu:
         bus = BoardServoBus(emu.port)
 
-From a shell, ``python -m armsight.devices.emulator`` prints its port and serves until Ctrl-C.
+From a shell, ``python -m armsight.devices.emulator`` prints its port and serves until Ctrl-C or SIGTERM;
+``--help`` lists the faults (``--drop 0.2 --corrupt 0.1 --garbage 0.1 --delay 0.2 --reset move:1
+--reset-for 2 --vanish move:1 --log frames.jsonl``).
 """
 
 from __future__ import annotations
 
 import argparse
 import heapq
+import json
 import logging
 import os
 import random
 import select
+import signal
 import sys
 import threading
 import time
@@ -31,6 +38,8 @@ import tty
 from collections import deque
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TextIO
 
 from armsight.devices import protocol as proto
 from armsight.devices.protocol import BROADCAST_ID, Buzzer, Command, FrameDecoder, Led, Packet, ServoRead, Sub
@@ -82,10 +91,40 @@ class VirtualServo:
         self.duration_s = 0.0
 
 
+@dataclass(frozen=True)
+class Trigger:
+    """When a one-off fault fires: after the ``count``-th command of a ``kind`` ("move", "read", "frame":
+    any command), or ``count`` seconds after the first frame arrived ("s"). Text form ``move:1``, ``s:2.5``."""
+
+    kind: str
+    count: float
+
+    KINDS = ("move", "read", "frame", "s")
+
+    @classmethod
+    def parse(cls, text: str) -> Trigger:
+        kind, _, n = str(text).partition(":")
+        try:
+            count = float(n)
+        except ValueError:
+            count = -1.0
+        if kind not in cls.KINDS or count < 0 or (kind != "s" and count != int(count)):
+            raise ValueError(f"expected move:N, read:N, frame:N or s:SECONDS (got {text!r})")
+        return cls(kind, count)
+
+    def fired(self, counts: dict[str, int], since_first_frame: float | None) -> bool:
+        if self.kind == "s":
+            return since_first_frame is not None and since_first_frame >= self.count
+        return counts.get(self.kind, 0) >= self.count
+
+
 @dataclass
 class Faults:
     """Faults injected into the board's replies. Counters (``*_next``) apply to the next N replies; rates
-    are probabilities per reply (seeded). ``silent_ids``: servos whose reads get no reply at all."""
+    are probabilities per reply (seeded). ``silent_ids``: servos whose reads get no reply at all.
+    ``reset_when``: the board resets once, going deaf and mute for ``reset_for_s`` (what it is sent
+    meanwhile is lost; the servos carry on with their last move). ``vanish_when``: the port goes away for
+    good (the pty is closed: the driver's next read or write fails)."""
 
     drop_next: int = 0
     corrupt_next: int = 0
@@ -94,6 +133,9 @@ class Faults:
     corrupt_rate: float = 0.0
     garbage_rate: float = 0.0  # probability of a burst of random bytes before a reply
     silent_ids: set[int] = field(default_factory=set)
+    reset_when: Trigger | None = None
+    reset_for_s: float = 2.0
+    vanish_when: Trigger | None = None
 
 
 class BoardEmulator:
@@ -108,7 +150,7 @@ class BoardEmulator:
     def __init__(self, servo_ids: Iterable[int] | None = None, *,
                  positions: dict[int, int] | None = None, clock: Callable[[], float] = time.monotonic,
                  battery_mv: int = 12_100, battery_period_s: float | None = 1.0, seed: int = 0,
-                 profile: RobotProfile = JETARM) -> None:
+                 profile: RobotProfile = JETARM, log_path: str | Path | None = None) -> None:
         self.clock = clock
         self.max_speed_pulse_per_s = profile.max_speed_deg_per_s / DEG_PER_PULSE
         positions = positions or {}
@@ -126,6 +168,7 @@ class BoardEmulator:
         self.bad_commands = 0  # frames with a valid checksum whose contents made no sense
         self.replies_sent = 0
         self.replies_dropped = 0
+        self.replies_corrupted = 0
         self.decoder = FrameDecoder()
         self._rng = random.Random(seed)
         self._lock = threading.RLock()
@@ -139,6 +182,12 @@ class BoardEmulator:
         os.set_blocking(self._master, False)
         self.port = os.ttyname(self._slave)
         self._next_battery = time.monotonic()
+        self.counts: dict[str, int] = {"move": 0, "read": 0, "frame": 0}
+        self.first_frame_at: float | None = None
+        self.resets = 0
+        self.resetting_until: float | None = None
+        self.vanished = False
+        self._log_file: TextIO | None = open(log_path, "a", buffering=1) if log_path is not None else None  # noqa: SIM115
 
     # --- lifecycle --------------------------------------------------------------------------------
 
@@ -156,11 +205,15 @@ class BoardEmulator:
         if self._thread is not None:
             self._thread.join(timeout=2.0)
             self._thread = None
-        for fd in (self._master, self._slave, self._wake_r, self._wake_w):
+        fds = [self._wake_r, self._wake_w] + ([] if self.vanished else [self._master, self._slave])
+        for fd in fds:
             try:
                 os.close(fd)
             except OSError:
                 pass
+        if self._log_file is not None:
+            self._log_file.close()
+            self._log_file = None
 
     def __enter__(self) -> BoardEmulator:
         return self.start()
@@ -174,6 +227,55 @@ class BoardEmulator:
         with self._lock:
             return self.servos[servo_id].position_at(self.clock())
 
+    def positions(self) -> dict[int, int]:
+        with self._lock:
+            t = self.clock()
+            return {sid: int(round(s.position_at(t))) for sid, s in self.servos.items()}
+
+    def log(self, event: str, **fields: Any) -> None:
+        """One JSON line in the frame log (when there is one): wall time, monotonic time, the event."""
+        if self._log_file is None:
+            return
+        record = {"t": round(time.time(), 6), "mono": round(time.monotonic(), 6), "event": event, **fields}
+        try:
+            self._log_file.write(json.dumps(record) + "\n")
+        except ValueError:  # closed meanwhile
+            pass
+
+    # --- one-off faults ---------------------------------------------------------------------------
+
+    def _check_triggers(self) -> None:
+        f = self.faults
+        since = None if self.first_frame_at is None else time.monotonic() - self.first_frame_at
+        if f.vanish_when is not None and not self.vanished and f.vanish_when.fired(self.counts, since):
+            self.vanish()
+        if f.reset_when is not None and f.reset_when.fired(self.counts, since):
+            f.reset_when = None  # once
+            self.reset(f.reset_for_s)
+
+    def reset(self, seconds: float) -> None:
+        """The board resets: nothing is answered and whatever arrives is lost for ``seconds``."""
+        with self._lock:
+            self.resets += 1
+            self.resetting_until = time.monotonic() + seconds
+            self._outbox.clear()
+            self.decoder.reset()
+            self.log("reset", seconds=seconds, servos=self.positions())
+
+    def vanish(self) -> None:
+        """The port goes away for good (an unplugged cable): the pty is closed."""
+        with self._lock:
+            if self.vanished:
+                return
+            self.vanished = True
+            self._outbox.clear()
+            for fd in (self._master, self._slave):
+                try:
+                    os.close(fd)
+                except OSError:
+                    pass
+            self.log("vanish", servos=self.positions())
+
     # --- the loop ---------------------------------------------------------------------------------
 
     def serve_forever(self) -> None:
@@ -183,6 +285,8 @@ class BoardEmulator:
             self._drain()  # what was written before close() still counts (a stop sent on exit)
 
     def _drain(self) -> None:
+        if self.vanished:
+            return
         try:
             while select.select([self._master], [], [], 0.0)[0]:
                 data = os.read(self._master, 65536)
@@ -193,10 +297,24 @@ class BoardEmulator:
             pass
 
     def _handle_bytes(self, data: bytes) -> None:
+        if self.resetting_until is not None:
+            if time.monotonic() < self.resetting_until:
+                self.log("lost", frame=data.hex(), reason="resetting")
+                return
+            self._end_reset()
         self._handle_packets(self.decoder.feed(data))
+
+    def _end_reset(self) -> None:
+        self.resetting_until = None
+        self.log("reset-done", servos=self.positions())
+        if self.battery_period_s:
+            self._next_battery = time.monotonic()
 
     def _handle_packets(self, packets: list[Packet]) -> None:
         for packet in packets:
+            if self.resetting_until is not None or self.vanished:
+                self.log("lost", frame=packet.encode().hex(), reason="resetting" if not self.vanished else "vanished")
+                continue
             try:
                 command = proto.decode_command(packet)
             except proto.ProtocolError as exc:
@@ -209,6 +327,16 @@ class BoardEmulator:
         last_rx = time.monotonic()
         while not self._stop.is_set():
             now = time.monotonic()
+            if any(w is not None and w.kind == "s" for w in (self.faults.reset_when, self.faults.vanish_when)):
+                self._check_triggers()
+            if self.vanished:
+                select.select([self._wake_r], [], [], 0.05)
+                continue
+            if self.resetting_until is not None:
+                if now >= self.resetting_until:
+                    self._end_reset()
+                else:
+                    self._next_battery = max(self._next_battery, self.resetting_until)
             self._send_due(now)
             if self.battery_period_s and now >= self._next_battery:
                 self._next_battery = now + self.battery_period_s
@@ -217,6 +345,8 @@ class BoardEmulator:
                 # The line went quiet in the middle of a "frame": its header was noise. Look past it.
                 self._handle_packets(self.decoder.flush())
             waits = [0.05]
+            if self.resetting_until is not None:
+                waits.append(self.resetting_until - now)
             if self.battery_period_s:
                 waits.append(self._next_battery - now)
             if self._outbox:
@@ -226,11 +356,16 @@ class BoardEmulator:
             try:
                 ready, _, _ = select.select([self._master, self._wake_r], [], [], max(0.0, min(waits)))
             except (OSError, ValueError):
+                if self.vanished:
+                    continue
                 return
             if self._master not in ready:
                 continue
             try:
-                data = os.read(self._master, 65536)
+                with self._lock:
+                    if self.vanished:
+                        continue
+                    data = os.read(self._master, 65536)
             except BlockingIOError:
                 continue
             except OSError:  # EIO: nobody holds the slave open (cannot happen while we hold it)
@@ -244,6 +379,20 @@ class BoardEmulator:
         with self._lock:
             self.received += 1
             self.commands.append(command)
+            self.counts["frame"] += 1
+            if self.first_frame_at is None:
+                self.first_frame_at = time.monotonic()
+            self._apply(command)
+            if isinstance(command, proto.ServoMove):
+                self.counts["move"] += 1
+            elif isinstance(command, ServoRead):
+                self.counts["read"] += 1
+            if self._log_file is not None:
+                self.log("rx", cmd=type(command).__name__, frame=command.encode().hex(), servos=self.positions())
+            self._check_triggers()
+
+    def _apply(self, command: Command) -> None:
+        with self._lock:
             t = self.clock()
             if isinstance(command, proto.ServoMove):
                 for sid, pos in command.positions:
@@ -316,6 +465,7 @@ class BoardEmulator:
         if f.drop_next > 0 or (f.drop_rate and rng.random() < f.drop_rate):
             f.drop_next = max(0, f.drop_next - 1)
             self.replies_dropped += 1
+            self.log("drop", frame=frame.hex())
             return
         if f.corrupt_next > 0 or (f.corrupt_rate and rng.random() < f.corrupt_rate):
             f.corrupt_next = max(0, f.corrupt_next - 1)
@@ -323,6 +473,8 @@ class BoardEmulator:
             i = rng.randrange(2, len(b))  # leave the header, spoil the body or the checksum
             b[i] ^= 1 << rng.randrange(8)
             frame = bytes(b)
+            self.replies_corrupted += 1
+            self.log("corrupt", frame=frame.hex())
         if f.garbage_rate and rng.random() < f.garbage_rate:
             frame = bytes(rng.choice((0xAA, 0x55, rng.randrange(256))) for _ in range(rng.randrange(1, 12))) + frame
         self._seq += 1
@@ -334,10 +486,13 @@ class BoardEmulator:
         with self._lock:
             while self._outbox and self._outbox[0][0] <= now:
                 _, _, frame = heapq.heappop(self._outbox)
+                self.log("tx", frame=frame.hex())
                 self._write(frame)
                 self.replies_sent += 1
 
     def _write(self, data: bytes) -> None:
+        if self.vanished or self.resetting_until is not None:
+            return
         try:
             n = os.write(self._master, data)
         except (BlockingIOError, OSError):
@@ -346,22 +501,81 @@ class BoardEmulator:
             log.debug("emulator: %d reply bytes lost (nobody reading)", len(data) - n)
 
 
-def main(argv: list[str] | None = None) -> int:
+def _rate(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a probability 0..1, got {text!r}") from None
+    if not 0.0 <= v <= 1.0:
+        raise argparse.ArgumentTypeError(f"expected a probability 0..1, got {text!r}")
+    return v
+
+
+def _seconds(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected seconds, got {text!r}") from None
+    if not 0.0 <= v < 3600 or v != v:
+        raise argparse.ArgumentTypeError(f"expected seconds 0..3600, got {text!r}")
+    return v
+
+
+def _trigger(text: str) -> Trigger:
+    try:
+        return Trigger.parse(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="python -m armsight.devices.emulator",
-        description="A fake JetArm controller board on a pseudo-terminal; prints its port, serves until Ctrl-C.")
+        description="A fake JetArm controller board on a pseudo-terminal; prints its port on the first line of "
+                    "stdout, serves until Ctrl-C or SIGTERM. WHEN is move:N (after the N-th move frame), read:N, "
+                    "frame:N (any command) or s:T (T seconds after the first frame).")
     parser.add_argument("--servos", default=",".join(map(str, JETARM.all_servo_ids)),
                         help="servo ids on the bus (default: %(default)s)")
-    parser.add_argument("--drop-rate", type=float, default=0.0, help="probability of dropping a reply")
-    parser.add_argument("--corrupt-rate", type=float, default=0.0, help="probability of corrupting a reply")
-    parser.add_argument("--delay", type=float, default=0.0, help="seconds every reply is late")
+    faults = parser.add_argument_group("faults (in the board's replies)")
+    faults.add_argument("--drop", "--drop-rate", dest="drop", type=_rate, default=0.0, metavar="RATE",
+                        help="probability of dropping a reply")
+    faults.add_argument("--corrupt", "--corrupt-rate", dest="corrupt", type=_rate, default=0.0, metavar="RATE",
+                        help="probability of flipping a bit of a reply")
+    faults.add_argument("--garbage", "--garbage-rate", dest="garbage", type=_rate, default=0.0, metavar="RATE",
+                        help="probability of random bytes before a reply")
+    faults.add_argument("--delay", type=_seconds, default=0.0, metavar="S", help="seconds every reply is late")
+    faults.add_argument("--reset", type=_trigger, default=None, metavar="WHEN",
+                        help="the board resets once, at WHEN: silent, and deaf to what it is sent, for --reset-for")
+    faults.add_argument("--reset-for", type=_seconds, default=2.0, metavar="S",
+                        help="how long the reset lasts (default 2)")
+    faults.add_argument("--vanish", type=_trigger, default=None, metavar="WHEN",
+                        help="the port goes away for good at WHEN (the cable is pulled)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the fault dice (default 0)")
+    parser.add_argument("--battery-period", type=_seconds, default=1.0, metavar="S",
+                        help="seconds between battery reports (0: none; default 1)")
+    parser.add_argument("--log", type=Path, default=None, metavar="FILE",
+                        help="append every frame received, reply sent and fault as a JSON line (wall time t, "
+                             "servo positions)")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
     args = parser.parse_args(argv)
     try:
         ids = [int(s) for s in args.servos.split(",") if s.strip()]
     except ValueError:
         parser.error(f"--servos: expected comma-separated integers, got {args.servos!r}")
-    emu = BoardEmulator(ids)
-    emu.faults.drop_rate, emu.faults.corrupt_rate, emu.faults.delay_s = args.drop_rate, args.corrupt_rate, args.delay
+    emu = BoardEmulator(ids, battery_period_s=args.battery_period or None, seed=args.seed, log_path=args.log)
+    f = emu.faults
+    f.drop_rate, f.corrupt_rate, f.garbage_rate, f.delay_s = args.drop, args.corrupt, args.garbage, args.delay
+    f.reset_when, f.reset_for_s, f.vanish_when = args.reset, args.reset_for, args.vanish
+    emu.log("start", port=emu.port, servos=emu.positions(), argv=list(sys.argv[1:] if argv is None else argv))
+
+    def on_term(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, on_term)
     print(emu.port, flush=True)
     print(f"board emulator on {emu.port} (servos {', '.join(map(str, ids))}); try:\n"
           f"  armsight robot doctor --robot board:{emu.port}\nCtrl-C to stop.", file=sys.stderr, flush=True)
@@ -370,6 +584,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         pass
     finally:
+        emu.log("exit", servos=emu.positions())
         emu.close()
     return 0
 

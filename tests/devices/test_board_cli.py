@@ -16,7 +16,7 @@ from armsight.bringup.world import WorldOptions, open_world
 from armsight.cli.main import main
 from armsight.devices.board import BoardServoBus
 from armsight.devices.clock import WallClock
-from armsight.devices.emulator import BoardEmulator
+from armsight.devices.emulator import BoardEmulator, Trigger
 from armsight.devices.protocol import ServoMove, ServoStop
 from armsight.errors import ConfigError, DeviceError
 
@@ -173,3 +173,40 @@ def test_ctrl_c_during_robot_move_stops_the_servos(emu):
     p = emu.position(1)
     time.sleep(0.1)
     assert emu.position(1) == p and 520 < p < 900
+
+
+# --- issue 15 items 14 and 15 ------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("seed", [1, 2, 3, 4, 5, 6])
+def test_move_succeeds_at_twenty_percent_dropped_and_ten_percent_corrupted_replies(seed, capsys):
+    with BoardEmulator(battery_period_s=0.2, seed=seed) as emu:
+        emu.faults.drop_rate, emu.faults.corrupt_rate = 0.2, 0.1
+        argv = ["robot", "move", "--robot", f"board:{emu.port}", "--pulses", "500,520,210,50,500", "--gripper",
+                "200", "--duration", "0.1", "--settle", "0.02"]
+        assert main(argv) == 0, capsys.readouterr().err
+        assert emu.replies_dropped + emu.replies_corrupted > 0
+
+
+def test_doctor_blames_the_link_for_dropped_replies_not_the_servo_cable(capsys):
+    with BoardEmulator(battery_period_s=0.02) as emu:
+        emu.faults.drop_rate = 1.0
+        assert main(["robot", "doctor", "--robot", f"board:{emu.port}", "--servos", "1", "--timeout", "0.02"]) == 1
+    out = capsys.readouterr().out
+    assert "servo 1 (j1 base yaw) does not answer: its replies were lost or garbled on the USB link" in out
+    assert "check its cable" not in out
+
+
+def test_move_notices_a_vanished_port_at_once(capsys):
+    with BoardEmulator(battery_period_s=None) as emu:
+        emu.faults.vanish_when = Trigger("move", 1)
+        result = {}
+        argv = ["robot", "move", "--robot", f"board:{emu.port}", "--pulses", "900,500,500,500,500",
+                "--duration", "30"]
+        th = threading.Thread(target=lambda: result.setdefault("rc", main(argv)), daemon=True)
+        th.start()
+        th.join(timeout=20)  # a move that sleeps through its 30 s notices only at the read-back
+        assert not th.is_alive()
+    assert result["rc"] == 2
+    err = capsys.readouterr().err
+    assert err.startswith("armsight: error: controller board on ") and "(the device is gone); unplugged?" in err
+    assert err.count("\n") == 1

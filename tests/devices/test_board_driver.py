@@ -3,12 +3,13 @@
 import logging
 import os
 import signal
+import threading
 import time
 
 import pytest
 
 from armsight.devices.board import BoardServoBus, ServoNoAnswer, open_board
-from armsight.devices.emulator import BoardEmulator
+from armsight.devices.emulator import BoardEmulator, Trigger
 from armsight.devices.protocol import Buzzer, ServoMove, ServoStop
 from armsight.errors import ConfigError, DeviceError
 from armsight.robot.servo_bus import ServoBus
@@ -106,11 +107,11 @@ def test_bad_move_input_is_refused(bus):
 
 
 def test_a_dropped_reply_times_out_with_a_clear_error_and_the_next_read_works(emu):
-    with BoardServoBus(emu.port, read_timeout_s=0.05, retries=0, handle_sigint=False) as bus:
+    with BoardServoBus(emu.port, read_timeout_s=0.05, retries=0, silence_grace_s=0, handle_sigint=False) as bus:
         emu.faults.drop_next = 1
         t0 = time.monotonic()
-        with pytest.raises(ServoNoAnswer, match=r"servo 3 did not answer a position read .*: no answer within "
-                                                r"50 ms \(1 try\)") as info:
+        with pytest.raises(ServoNoAnswer, match=r"servo 3 did not answer a position read .*: the board sent nothing "
+                                                r"at all for .* \(1 try\)") as info:
             bus.read_position(3)
         assert time.monotonic() - t0 >= 0.05
         assert info.value.servo_id == 3 and isinstance(info.value, DeviceError)
@@ -128,7 +129,7 @@ def test_retries_ride_over_dropped_and_corrupted_replies(emu, bus):
 
 
 def test_a_slow_reply_within_the_timeout_is_fine_and_a_late_one_is_set_aside(emu):
-    with BoardServoBus(emu.port, read_timeout_s=0.1, retries=0, handle_sigint=False) as bus:
+    with BoardServoBus(emu.port, read_timeout_s=0.1, retries=0, silence_grace_s=0, handle_sigint=False) as bus:
         emu.faults.delay_s = 0.03
         assert bus.read_position(1) == 500
         emu.faults.delay_s = 0.2
@@ -238,3 +239,117 @@ def test_open_board_parses_the_spec(emu):
     with open_board(f"board:{emu.port}", handle_sigint=False) as bus:
         assert bus.port == emu.port
         assert bus.read_position(1) == 500
+
+
+# --- issue 15: stale replies, retries, what the error names, resets, a vanished port ----------------------
+
+def test_a_late_answer_to_an_earlier_read_is_not_taken_for_the_next_one():
+    # Replies later than the read timeout: the first read is answered by its first try's late reply, and
+    # its retry's reply (the pre-move 500) is still on its way when the next read asks.
+    clock = ManualClock()
+    with BoardEmulator(clock=clock, battery_period_s=None) as emu, \
+            BoardServoBus(emu.port, read_timeout_s=0.1, retries=1, silence_grace_s=0, handle_sigint=False) as bus:
+        emu.faults.delay_s = 0.2
+        assert bus.read_position(1) == 500
+        bus.move(0.02, [(1, 800)])
+        assert wait_until(lambda: any(isinstance(c, ServoMove) for c in emu.commands))
+        clock.t += 1.0
+        assert bus.read_position(1) == 800
+        assert bus.stats.stale_replies >= 1
+
+
+def test_replies_are_matched_to_requests_when_they_come_late_every_time():
+    clock = ManualClock()
+    with BoardEmulator(clock=clock, battery_period_s=None) as emu, \
+            BoardServoBus(emu.port, read_timeout_s=0.05, silence_grace_s=0, handle_sigint=False) as bus:
+        emu.faults.delay_s = 0.12
+        for n, target in enumerate((600, 700, 300, 900), 1):
+            bus.move(0.02, [(2, target)])
+            assert wait_until(lambda n=n: sum(isinstance(c, ServoMove) for c in emu.commands) == n)
+            clock.t += 1.0
+            assert bus.read_position(2) == target
+
+
+def test_twenty_percent_dropped_and_ten_percent_corrupted_replies_are_ridden_over():
+    with BoardEmulator(battery_period_s=0.2, seed=7) as emu, \
+            BoardServoBus(emu.port, read_timeout_s=0.05, handle_sigint=False) as bus:
+        emu.faults.drop_rate, emu.faults.corrupt_rate = 0.2, 0.1
+        got = [bus.read_positions([1, 2, 3, 4, 5, 10]) for _ in range(10)]
+    assert got == [{1: 500, 2: 500, 3: 500, 4: 500, 5: 500, 10: 700}] * 10
+    assert emu.replies_dropped > 0 and bus.decoder.stats.crc_errors > 0 and bus.stats.retries > 0
+
+
+def test_a_bad_checksum_is_asked_again_at_once_and_named_when_it_never_comes_right():
+    with BoardEmulator(battery_period_s=0.05) as emu, \
+            BoardServoBus(emu.port, read_timeout_s=0.05, retries=3, handle_sigint=False) as bus:
+        emu.faults.corrupt_rate = 1.0
+        with pytest.raises(ServoNoAnswer, match=r"servo 2 did not answer a position read .*bad CRC.*USB link") as info:
+            bus.read_position(2)
+        assert info.value.kind == "link" and "connected and powered" not in str(info.value)
+        assert info.value.tries == 4
+
+
+def test_dropped_replies_blame_the_link_not_the_servo():
+    with BoardEmulator(battery_period_s=0.03) as emu, \
+            BoardServoBus(emu.port, read_timeout_s=0.03, retries=2, handle_sigint=False) as bus:
+        emu.faults.drop_rate = 1.0
+        with pytest.raises(ServoNoAnswer, match=r"no valid reply .*seen: 3 dropped") as info:
+            bus.read_position(4)
+        assert info.value.kind == "link" and "cable" in str(info.value) and "servo's fault" in str(info.value)
+
+
+def test_garbage_is_counted_in_the_error():
+    with BoardEmulator(battery_period_s=0.03) as emu, \
+            BoardServoBus(emu.port, read_timeout_s=0.03, retries=1, handle_sigint=False) as bus:
+        emu.faults.drop_rate, emu.faults.garbage_rate = 1.0, 1.0
+        emu.faults.drop_rate = 0.0
+        emu.faults.corrupt_rate = 1.0
+        with pytest.raises(ServoNoAnswer, match=r"garbage bytes"):
+            bus.read_position(1)
+
+
+def test_a_silent_board_is_named_as_such_and_a_missing_servo_as_the_servo():
+    with BoardEmulator(battery_period_s=None) as emu, \
+            BoardServoBus(emu.port, read_timeout_s=0.03, retries=1, silence_grace_s=0, handle_sigint=False) as bus:
+        emu.faults.drop_rate = 1.0
+        with pytest.raises(ServoNoAnswer, match="the board sent nothing at all") as info:
+            bus.read_position(1)
+        assert info.value.kind == "silent"
+        emu.faults.drop_rate = 0.0
+        with pytest.raises(ServoNoAnswer, match="status -1.*is it connected and powered") as info:
+            bus.read_position(7)
+        assert info.value.kind == "servo"
+
+
+def test_a_board_reset_is_ridden_out_and_the_move_it_swallowed_is_sent_again():
+    with BoardEmulator(battery_period_s=0.1) as emu, \
+            BoardServoBus(emu.port, read_timeout_s=0.05, handle_sigint=False) as bus:
+        emu.faults.reset_when, emu.faults.reset_for_s = Trigger("move", 1), 1.5
+        bus.move(0.02, [(1, 600)])
+        assert wait_until(lambda: emu.resets == 1)
+        bus.move(0.1, [(1, 700)])  # lost: the board is resetting
+        assert bus.read_position(2) == 500  # waits for the board to come back
+        assert bus.stats.silences_ridden == 1 and bus.stats.resent_moves == 1
+        assert wait_until(lambda: emu.position(1) == 700)
+        assert bus.read_position(1) == 700
+
+
+def test_a_board_that_stays_silent_beyond_the_grace_is_an_error_naming_the_board():
+    with BoardEmulator(battery_period_s=0.05) as emu, \
+            BoardServoBus(emu.port, read_timeout_s=0.05, silence_grace_s=0.5, handle_sigint=False) as bus:
+        emu.reset(30.0)
+        with pytest.raises(ServoNoAnswer, match="the board sent nothing at all") as info:
+            bus.read_position(1)
+        assert info.value.kind == "silent"
+
+
+def test_a_vanished_port_ends_a_wait_at_once_with_one_line():
+    with BoardEmulator(battery_period_s=None) as emu, \
+            BoardServoBus(emu.port, read_timeout_s=0.05, handle_sigint=False) as bus:
+        bus.move(1.0, [(1, 900)])
+        threading.Timer(0.2, emu.vanish).start()
+        with pytest.raises(DeviceError, match=r"read failed \(the device is gone\); unplugged\?") as info:
+            bus.wait(60.0)  # a sleep would sit out the whole minute
+        assert "\n" not in str(info.value)
+        with pytest.raises(DeviceError, match="failed"):
+            bus.move(1.0, [(1, 500)])

@@ -1,5 +1,6 @@
 """The board emulator on its own: the ramp model, what it makes of bad input, its command line."""
 
+import json
 import os
 import signal
 import subprocess
@@ -8,9 +9,10 @@ import time
 
 import pytest
 
-from armsight.devices.board import BoardServoBus
+from armsight.devices.board import BoardServoBus, ServoNoAnswer
 from armsight.devices.emulator import BoardEmulator, VirtualServo
 from armsight.devices.protocol import ServoMove, ServoRead, Sub, encode_frame
+from armsight.errors import DeviceError
 
 
 def test_a_virtual_servo_ramps_linearly_from_where_it_is():
@@ -61,3 +63,66 @@ def test_python_dash_m_prints_its_port_and_serves_until_ctrl_c():
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+
+
+def _start_emulator(*flags):
+    proc = subprocess.Popen([sys.executable, "-m", "armsight.devices.emulator", *flags],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return proc, proc.stdout.readline().strip()
+
+
+def _log_events(path):
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
+def test_the_command_line_injects_faults_and_logs_frames_with_servo_state(tmp_path):
+    log = tmp_path / "frames.jsonl"
+    proc, port = _start_emulator("--servos", "1,2", "--drop", "1.0", "--battery-period", "0", "--log", str(log))
+    try:
+        with BoardServoBus(port, servo_ids=[1, 2], read_timeout_s=0.02, retries=1, silence_grace_s=0,
+                           handle_sigint=False) as bus:
+            bus.move(0.05, [(2, 600)])
+            with pytest.raises(ServoNoAnswer):
+                bus.read_position(1)
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=10) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    events = _log_events(log)
+    kinds = [e["event"] for e in events]
+    assert kinds[0] == "start" and kinds[-1] == "exit"
+    rx = [e for e in events if e["event"] == "rx"]
+    assert [e["cmd"] for e in rx] == ["ServoMove", "ServoRead", "ServoRead", "ServoStop"]
+    assert kinds.count("drop") == 2
+    assert all(isinstance(e["t"], float) and set(e["servos"]) == {"1", "2"} for e in rx)
+    assert 500 <= rx[-1]["servos"]["2"] <= 600 and events[-1]["servos"] == rx[-1]["servos"]  # held at the stop
+
+
+def test_the_command_line_resets_the_board_and_vanishes_the_port(tmp_path):
+    log = tmp_path / "frames.jsonl"
+    proc, port = _start_emulator("--servos", "1", "--reset", "read:1", "--reset-for", "1.5", "--vanish", "read:3",
+                                 "--log", str(log))
+    try:
+        with BoardServoBus(port, servo_ids=[1], read_timeout_s=0.05, handle_sigint=False) as bus:
+            assert bus.read_position(1) == 500  # answered, then the board resets
+            assert bus.read_position(1) == 500  # ridden out
+            assert bus.stats.silences_ridden == 1
+            with pytest.raises(DeviceError):
+                bus.read_position(1)  # the third read is handled, then the port is gone
+                bus.read_position(1)
+        assert not os.path.exists(port)
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=10)
+    kinds = [e["event"] for e in _log_events(log)]
+    assert "reset" in kinds and "reset-done" in kinds and "vanish" in kinds
+    assert kinds.index("reset") < kinds.index("reset-done") < kinds.index("vanish")
+
+
+def test_bad_fault_flags_are_refused():
+    for flags in (["--drop", "2"], ["--reset", "soon"], ["--delay", "-1"], ["--vanish", "move:1.5"]):
+        proc = subprocess.run([sys.executable, "-m", "armsight.devices.emulator", *flags], capture_output=True,
+                              text=True, timeout=60)
+        assert proc.returncode == 2 and "error:" in proc.stderr
