@@ -29,7 +29,12 @@ from armsight.robot.profile import (  # noqa: E402
     PULSE_MIN,
     RobotProfile,
 )
-from armsight.sim import model as mdl  # noqa: E402
+from armsight.sim.lens import USB_CAMERA_D, distortion_maps  # noqa: E402
+from armsight.sim.model.arena import CALIBRATION_TAG_Z, HIDDEN_GROUP  # noqa: E402
+from armsight.sim.model.arm import finger_position, gripper_gap, gripper_pulse  # noqa: E402
+from armsight.sim.model.camera import HEIGHT, WIDTH, camera_matrix  # noqa: E402
+from armsight.sim.model.mjcf import quat_from_R  # noqa: E402
+from armsight.sim.model.scene import scenario_model  # noqa: E402
 from armsight.sim.scenario import (  # noqa: E402
     BLOCK_SIZE,
     COLOR_LABELS,
@@ -39,8 +44,6 @@ from armsight.sim.scenario import (  # noqa: E402
 )
 from armsight.vision.frame import Frame  # noqa: E402
 
-# The USB camera's plumb-bob distortion (jetarm.md), applied to rendered frames when asked for.
-USB_CAMERA_D = np.array([-0.471447, 0.179323, 0.005322, -0.008937, 0.0])
 NOISE_SIGMA = 2.5  # grey levels, like a real sensor's read noise
 FRAME_RATE = 30.0
 # The vendor clamps a move's duration to this before sending it (jetarm.md).
@@ -65,27 +68,6 @@ class GroundTruth:
     time: float
     target: BlockTruth | None = None  # the moving target's carrier, when the scenario has one
     gripper_gap: float = 0.0  # metres between the finger pads
-
-
-@dataclass(frozen=True)
-class _DistortionMaps:
-    canvas: tuple[int, int]  # (width, height) of the wide pinhole render
-    map_x: np.ndarray  # for each distorted output pixel, where to sample the wide render
-    map_y: np.ndarray
-
-
-def _distortion_maps(K: np.ndarray, D: np.ndarray) -> _DistortionMaps:
-    w, h = mdl.WIDTH, mdl.HEIGHT
-    u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
-    pts = np.stack([u.ravel(), v.ravel()], axis=-1).reshape(-1, 1, 2)
-    # Where each distorted pixel's ray lands in the ideal (pinhole) image with the same K.
-    ideal = cv2.undistortPoints(pts, K, D, P=K).reshape(h, w, 2)
-    half_w = int(math.ceil(max(K[0, 2] - ideal[..., 0].min(), ideal[..., 0].max() - K[0, 2]))) + 4
-    half_h = int(math.ceil(max(K[1, 2] - ideal[..., 1].min(), ideal[..., 1].max() - K[1, 2]))) + 4
-    # The wide render is centred on the same optical axis.
-    map_x = (ideal[..., 0] - K[0, 2] + half_w).astype(np.float32)
-    map_y = (ideal[..., 1] - K[1, 2] + half_h).astype(np.float32)
-    return _DistortionMaps(canvas=(2 * half_w, 2 * half_h), map_x=map_x, map_y=map_y)
 
 
 def _wrap(deg: float, period: float) -> float:
@@ -148,21 +130,13 @@ class Workcell:
         scenario.validate()
         self.profile = profile
         self.placements: list[BlockPlacement] = layout_blocks(scenario)
-        self._var_rng = np.random.default_rng([scenario.seed, 1])
         self._noise_rng = np.random.default_rng([scenario.seed, 2])
-        block_rgb = self._shade_variation() if scenario.shade_variation else {}
-        self._distortion = _distortion_maps(self.K, USB_CAMERA_D) if scenario.lens_distortion else None
-        built = mdl.build_model(profile, self.placements, block_rgb=block_rgb,
-                                calibration_tag=scenario.calibration_tag, moving_target=scenario.moving_target,
-                                overview_camera=scenario.overview_camera,
-                                wide_canvas=self._distortion.canvas if self._distortion else None,
-                                chessboard=tuple(scenario.chessboard_pattern) if scenario.chessboard else None,
-                                chessboard_square=scenario.chessboard_square)
+        self._distortion = distortion_maps(self.K, USB_CAMERA_D) if scenario.lens_distortion else None
+        built = scenario_model(scenario, profile, self.placements,
+                               wide_canvas=self._distortion.canvas if self._distortion else None)
         self.xml = built.xml
         self.model = mujoco.MjModel.from_xml_string(built.xml, assets=built.assets)
         self.data = mujoco.MjData(self.model)
-        if scenario.light_variation:
-            self._vary_light()
         m = self.model
         self._dt = float(m.opt.timestep)
         self._steps = 0
@@ -193,31 +167,11 @@ class Workcell:
         self._wrist_opt.geomgroup[2] = 0  # the gripper would only clip the bottom edge of the wrist view
         self._last_render: tuple[int, np.ndarray] | None = None
         D = USB_CAMERA_D if scenario.lens_distortion else np.zeros(5)
-        self.camera_info = CameraModel(K=self.K.copy(), D=D.copy(), width=mdl.WIDTH, height=mdl.HEIGHT)
+        self.camera_info = CameraModel(K=self.K.copy(), D=D.copy(), width=WIDTH, height=HEIGHT)
         self.clock = SimClock(self)
         self.bus = SimServoBus(self)
         self.wrist_camera = WristCamera(self)
         self.set_pose(profile.poses.observation, gripper=profile.poses.gripper_open)
-
-    # ---- variation -------------------------------------------------------------------------------------
-    def _shade_variation(self) -> dict[str, tuple[float, float, float]]:
-        """Per-block colour shades that still render inside the vendor's default LAB thresholds."""
-        from armsight.sim.colors import shade_within_thresholds
-
-        out = {}
-        for p in self.placements:
-            if p.label in COLOR_LABELS:
-                out[p.name] = shade_within_thresholds(p.label, mdl.BLOCK_RGB[p.label], self._var_rng)
-        return out
-
-    def _vary_light(self) -> None:
-        m = self.model
-        key = m.light("key").id
-        k = float(self._var_rng.uniform(0.8, 1.12))
-        m.light_diffuse[key] *= k
-        m.light_pos[key] += self._var_rng.uniform(-0.06, 0.06, size=3)
-        amb = float(self._var_rng.uniform(0.9, 1.08))
-        m.vis.headlight.ambient[:] = np.asarray(m.vis.headlight.ambient) * amb
 
     # ---- time ------------------------------------------------------------------------------------------
     def now(self) -> float:
@@ -264,7 +218,7 @@ class Workcell:
     def _servo_value(self, servo_id: int, pulse: float) -> float:
         g = self.profile.gripper
         if servo_id == g.servo_id:
-            return mdl.gripper_gap(pulse) / 2
+            return gripper_gap(pulse) / 2
         return math.radians(float(self.profile.joint(servo_id).angle_deg(pulse)))
 
     def _current_values(self) -> np.ndarray:
@@ -289,7 +243,7 @@ class Workcell:
             goal = self._servo_value(servo_id, pulse)
             if i == 5:
                 # The gripper servo turns as far as its pulses say, whatever the fingers then do.
-                turn_deg = abs(pulse - mdl.gripper_pulse(2 * cur[i])) * DEG_PER_PULSE
+                turn_deg = abs(pulse - gripper_pulse(2 * cur[i])) * DEG_PER_PULSE
             else:
                 turn_deg = abs(math.degrees(goal - cur[i]))
             steps = max(1, int(round(max(duration, turn_deg / max_speed) / self._dt)))
@@ -313,7 +267,7 @@ class Workcell:
         for sid in servo_ids:
             i = self._index(sid)
             if i == 5:
-                p = mdl.gripper_pulse(2 * cur[i])
+                p = gripper_pulse(2 * cur[i])
             else:
                 p = float(self.profile.joint(sid).pulse(math.degrees(cur[i])))
             out[int(sid)] = int(round(float(np.clip(p, PULSE_MIN, PULSE_MAX))))
@@ -332,7 +286,7 @@ class Workcell:
         half_gap = self._servo_value(self.profile.gripper.servo_id, float(gripper))
         d = self.data
         d.qpos[self._joint_qadr] = vals
-        d.qpos[self._finger_qadr] = min(half_gap, mdl.GRIPPER_GAP_OPEN / 2)
+        d.qpos[self._finger_qadr] = finger_position(float(gripper))
         d.qvel[:] = 0.0
         self._r_active[:] = False
         self._r_goal[:] = [*vals, half_gap]
@@ -345,7 +299,7 @@ class Workcell:
     # ---- cameras ---------------------------------------------------------------------------------------
     @property
     def K(self) -> np.ndarray:
-        return np.array([[mdl.FX, 0.0, mdl.CX], [0.0, mdl.FY, mdl.CY], [0.0, 0.0, 1.0]])
+        return camera_matrix()
 
     def _sync(self) -> None:
         # mj_step leaves positions one step ahead of the derived frames; bring those up to date.
@@ -382,7 +336,7 @@ class Workcell:
         if self._last_render is not None and self._last_render[0] == self._steps:
             return self._last_render[1]
         self._sync()
-        r = self._renderer("wrist", mdl.WIDTH, mdl.HEIGHT)
+        r = self._renderer("wrist", WIDTH, HEIGHT)
         r.update_scene(self.data, camera=self._wrist_cam_id, scene_option=self._wrist_opt)
         bgr = cv2.cvtColor(r.render(), cv2.COLOR_RGB2BGR)
         self._last_render = (self._steps, bgr)
@@ -409,7 +363,7 @@ class Workcell:
         """Per wrist-camera pixel (pinhole), the name of the block (or ``carrier``) drawn there, else ""."""
         self._sync()
         m = self.model
-        r = self._renderer("wrist", mdl.WIDTH, mdl.HEIGHT)
+        r = self._renderer("wrist", WIDTH, HEIGHT)
         r.enable_segmentation_rendering()
         try:
             r.update_scene(self.data, camera=self._wrist_cam_id, scene_option=self._wrist_opt)
@@ -471,7 +425,7 @@ class Workcell:
         if not np.allclose(R.T @ R, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
             raise ConfigError("T_world_board must be a 4x4 rigid transform", key="T_world_board", value=T.tolist())
         self.data.mocap_pos[self._board_mocap] = T[:3, 3]
-        self.data.mocap_quat[self._board_mocap] = mdl._quat_from_R(R)
+        self.data.mocap_quat[self._board_mocap] = quat_from_R(R)
         self._last_render = None
 
     def T_world_board(self) -> np.ndarray:
@@ -503,11 +457,11 @@ class Workcell:
         """The calibration tag's frame (OpenCV/AprilTag convention, z out of the tag) in the world frame:
         at the work-area centre, turned 180 degrees about z (x to world -x, y to world -y)."""
         cx, cy, _ = WORK_AREA_CENTRE
-        return np.array([[-1.0, 0.0, 0.0, cx], [0.0, -1.0, 0.0, cy], [0.0, 0.0, 1.0, mdl.CALIBRATION_TAG_Z],
+        return np.array([[-1.0, 0.0, 0.0, cx], [0.0, -1.0, 0.0, cy], [0.0, 0.0, 1.0, CALIBRATION_TAG_Z],
                          [0.0, 0.0, 0.0, 1.0]])
 
     def set_calibration_tag(self, visible: bool) -> None:
-        self.model.geom_group[self._calib_geom] = 0 if visible else mdl.HIDDEN_GROUP
+        self.model.geom_group[self._calib_geom] = 0 if visible else HIDDEN_GROUP
         self._last_render = None
 
     def close(self) -> None:
