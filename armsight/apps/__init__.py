@@ -9,9 +9,12 @@ module of this package that has a ``SPEC`` (helper modules simply have none). ``
 - ``name``, ``summary`` (one line, the CLI's help);
 - ``create(graph, ctx, settings) -> App``: build the app's node(s) on the graph. ``App`` (a
   :class:`armsight.graph.Node`) is in :mod:`armsight.apps.base`;
-- ``add_arguments(parser)``: the app's own flags (``--color``, ``--target``, ``--tag-id``, ``--roi`` ...);
-- ``settings(args) -> object``: validate those flags into a typed settings object; raise
-  :class:`armsight.errors.ConfigError` for bad input (it prints in one line, before anything moves);
+- ``settings_type``: the app's settings dataclass. Each field made with :func:`armsight.apps.flags.flag`
+  is one flag (``--color``, ``--target``, ``--tag-id``, ``--roi`` ...: name, type, default and help from the
+  field); the CLI parses them back into an instance, and the class's ``resolve(ctx)`` hook reads files and
+  checks what needs more than one flag, raising :class:`armsight.errors.ConfigError` naming the flag (it
+  prints in one line, before anything moves). Code builds the dataclass directly and calls
+  :func:`armsight.apps.flags.resolve`;
 - ``needs_arm``: False for the vision-only apps (they run with ``--camera file:PATH`` and no robot);
 - ``default_duration``: simulated seconds when ``--duration`` is not given;
 - ``scenario(args) -> dict``: ScenarioConfig fields of the app's default simulated scene;

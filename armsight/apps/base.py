@@ -28,14 +28,14 @@ from armsight.robot.profile import JETARM, RobotProfile
 
 @dataclass(frozen=True)
 class AppSpec:
-    """One runnable app. ``settings(args)`` validates the app's flags into a typed object and raises
-    :class:`armsight.errors.ConfigError` on bad input, before anything is built or moved."""
+    """One runnable app. ``settings_type`` is the app's settings dataclass: its fields are the app's flags
+    (:mod:`armsight.apps.flags`), validated into an instance that ``create`` gets (bad input raises
+    :class:`armsight.errors.ConfigError` before anything is built or moved); None: the app has no flags."""
 
     name: str
     summary: str
     create: Callable[[Graph, AppContext, Any], App]
-    add_arguments: Callable[[argparse.ArgumentParser], None] | None = None
-    settings: Callable[[argparse.Namespace], Any] | None = None
+    settings_type: type | None = None
     needs_arm: bool = True  # False: runs on a camera alone (``--camera file:...`` with no robot)
     default_duration: float = 5.0  # simulated seconds when ``--duration`` is not given
     # ScenarioConfig fields (armsight.sim.scenario) of the app's default simulated scene.

@@ -7,9 +7,8 @@ from typing import Any
 import cv2
 import numpy as np
 
-from armsight.apps import flags
 from armsight.apps.base import AppContext, AppSpec
-from armsight.apps.color_threshold import Settings, settings
+from armsight.apps.color_threshold import Settings
 from armsight.apps.table_view import LABEL_BGR
 from armsight.apps.vision_app import VisionApp
 from armsight.graph import Graph
@@ -57,5 +56,5 @@ class ColorRecognition(VisionApp):
 
 
 SPEC = AppSpec(name="color_recognition", summary=__doc__.splitlines()[0],
-               create=lambda g, ctx, s: ColorRecognition(g, ctx, s), add_arguments=flags.add_color,
-               settings=settings, needs_arm=False, default_duration=2.0)
+               create=lambda g, ctx, s: ColorRecognition(g, ctx, s), settings_type=Settings, needs_arm=False,
+               default_duration=2.0)

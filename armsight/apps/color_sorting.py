@@ -21,14 +21,15 @@ import argparse
 import math
 from collections import deque
 from collections.abc import Generator
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass, field, replace
+from typing import Any, Self
 
 import cv2
 import numpy as np
 
 from armsight.apps import flags
 from armsight.apps.base import App, AppContext, AppSpec
+from armsight.apps.flags import FlagContext, derived, flag
 from armsight.apps.pick_place import (
     BLOCK_SIZE,
     NARROW_OPEN_PULSES,
@@ -38,16 +39,7 @@ from armsight.apps.pick_place import (
     place_tool_heights,
     reachable_from,
 )
-from armsight.apps.table_view import (
-    LABELS,
-    DetectorFactory,
-    TableConfig,
-    TableView,
-    add_table_arguments,
-    block_detector,
-    draw_objects,
-    table_config,
-)
+from armsight.apps.table_view import LABELS, DetectorFactory, TableFlags, TableView, block_detector, draw_objects
 from armsight.errors import ConfigError, UnreachableError
 from armsight.geometry.work_area import PLACE_POSITIONS  # block centres; blocks of one label stack up
 from armsight.graph import Graph
@@ -67,37 +59,23 @@ MAX_STACK = 3  # blocks of one label piled on its place position
 RETRY_RADIUS = 0.05  # a block of the same label this near where one slipped is that block
 
 
-@dataclass(frozen=True)
-class Settings:
-    targets: tuple[str, ...]
-    places: dict[str, tuple[float, float, float]]
-    table: TableConfig
-    stable_frames: int = STABLE_FRAMES
-    stable_mm: float = STABLE_MM
-    heartbeat_timeout: float = HEARTBEAT_TIMEOUT
-    autostart: bool = True  # enter, target everything and enable sorting at start (the CLI's run)
-    finish_when_done: bool = True
-    idle_timeout: float = 1.5  # seconds at the observation pose with nothing to sort: done
-    max_attempts: int = MAX_ATTEMPTS
-    max_blocks: int | None = None  # stop after this many blocks (positioning_clamp: one)
-
-
-def add_arguments(parser: Any) -> None:
-    parser.add_argument("--targets", default=",".join(LABELS),
-                        help="labels to sort, comma-separated (default: all six)")
-    parser.add_argument("--place", action="append", default=[], metavar="LABEL=X,Y,Z",
-                        help="override a label's place position (block centre, metres); repeatable")
-    add_table_arguments(parser)
-    parser.add_argument("--stable-frames", type=int, default=STABLE_FRAMES)
-    parser.add_argument("--heartbeat-timeout", type=float, default=HEARTBEAT_TIMEOUT)
-
-
-def parse_targets(text: str | list[str]) -> tuple[str, ...]:
+def parse_targets(text: str | list[str], flag_name: str = "--targets") -> tuple[str, ...]:
     items = [t.strip() for t in (text.split(",") if isinstance(text, str) else text) if t.strip()]
     for t in items:
         if t not in LABELS:
-            raise ConfigError(f"unknown label; use {', '.join(LABELS)}", key="--targets", value=t)
+            raise ConfigError(f"unknown label; use {', '.join(LABELS)}", key=flag_name, value=t)
     return tuple(dict.fromkeys(items))
+
+
+def parse_places(items: list[str]) -> dict[str, tuple[float, float, float]]:
+    """``--place LABEL=X,Y,Z`` (repeatable) -> {label: (x, y, z)}."""
+    places = {}
+    for item in items:
+        label, _, xyz = str(item).partition("=")
+        if label not in LABELS:
+            raise ConfigError(f"unknown label; use {', '.join(LABELS)}", key="--place", value=item)
+        places[label] = flags.floats(xyz, 3, "--place")
+    return places  # type: ignore[return-value]
 
 
 def check_places_reachable(places: dict[str, tuple[float, float, float]], labels: tuple[str, ...]) -> None:
@@ -113,23 +91,34 @@ def check_places_reachable(places: dict[str, tuple[float, float, float]], labels
                                            f"at tool height {tz:.3f}); nothing moved")
 
 
-def settings(args: argparse.Namespace) -> Settings:
-    targets = parse_targets(args.targets)
-    places = dict(PLACE_POSITIONS)
-    for item in args.place:
-        label, _, xyz = str(item).partition("=")
-        if label not in LABELS:
-            raise ConfigError(f"unknown label; use {', '.join(LABELS)}", key="--place", value=item)
-        places[label] = flags.floats(xyz, 3, "--place")  # type: ignore[assignment]
-    if args.stable_frames < 1:
-        raise ConfigError("must be at least 1", key="--stable-frames", value=args.stable_frames)
-    table = table_config(args)
-    for t in targets:
-        if t in ("red", "green", "blue"):
-            table.lab.get(t)
-    check_places_reachable(places, targets)
-    return Settings(targets=targets, places=places, table=table, stable_frames=args.stable_frames,
-                    heartbeat_timeout=args.heartbeat_timeout)
+@dataclass(frozen=True)
+class Settings(TableFlags):
+    targets: tuple[str, ...] = flag(LABELS, "labels to sort, comma-separated (default: all six)", parse=parse_targets)
+    place: dict[str, tuple[float, float, float]] = flag(
+        default_factory=dict, help="override a label's place position (block centre, metres); repeatable",
+        metavar="LABEL=X,Y,Z", repeat=True, parse=parse_places)
+    stable_frames: int = flag(STABLE_FRAMES, f"frames a block must stay within {STABLE_MM:g} mm before the arm "
+                              f"moves (default {STABLE_FRAMES})", check=flags.at_least(1))
+    heartbeat_timeout: float = flag(HEARTBEAT_TIMEOUT, "seconds without ~/heartbeat before the app exits, once a "
+                                    f"client has sent one (default {HEARTBEAT_TIMEOUT:g})")
+    # Every label's place position (block centre): the defaults with the --place overrides.
+    places: dict[str, tuple[float, float, float]] = derived(default_factory=lambda: dict(PLACE_POSITIONS))
+    stable_mm: float = derived(STABLE_MM)
+    autostart: bool = derived(True)  # enter, target everything and enable sorting at start (the CLI's run)
+    finish_when_done: bool = derived(True)
+    idle_timeout: float = derived(1.5)  # seconds at the observation pose with nothing to sort: done
+    max_attempts: int = derived(MAX_ATTEMPTS)
+    max_blocks: int | None = derived(None)  # stop after this many blocks (positioning_clamp: one)
+
+    def resolve(self, ctx: FlagContext) -> Self:
+        s = super().resolve(ctx)
+        places = {**PLACE_POSITIONS, **self.place}
+        assert s.table is not None
+        for t in s.targets:
+            if t in ("red", "green", "blue"):
+                s.table.lab.get(t)
+        check_places_reachable(places, s.targets)
+        return replace(s, places=places)
 
 
 @dataclass
@@ -472,5 +461,5 @@ def _scenario(args: argparse.Namespace) -> dict[str, Any]:
 
 
 SPEC = AppSpec(name="color_sorting", summary=__doc__.splitlines()[0],
-               create=lambda g, ctx, s: ColorSorting(g, ctx, s), add_arguments=add_arguments, settings=settings,
+               create=lambda g, ctx, s: ColorSorting(g, ctx, s), settings_type=Settings,
                default_duration=150.0, scenario=_scenario, records_by_default=True)

@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-import argparse
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, replace
+from typing import Any, Self
 
 import cv2
 import numpy as np
@@ -17,14 +16,12 @@ from armsight.vision.color_detect import blur_to_lab, color_mask
 
 
 @dataclass(frozen=True)
-class Settings:
-    color: str
-    lab_range: Any  # armsight.config.lab_config.LabRange
+class Settings(flags.LabFlags):
+    color: str = flags.flag("red", "colour of lab_config.yaml (default red)")
+    lab_range: Any = flags.derived()  # armsight.config.lab_config.LabRange of the colour
 
-
-def settings(args: argparse.Namespace) -> Settings:
-    cfg = flags.lab_config(args)
-    return Settings(args.color, cfg.get(args.color))
+    def resolve(self, ctx: flags.FlagContext) -> Self:
+        return replace(self, lab_range=self.lab(ctx).get(self.color))
 
 
 class ColorThreshold(VisionApp):
@@ -51,5 +48,5 @@ class ColorThreshold(VisionApp):
 
 
 SPEC = AppSpec(name="color_threshold", summary=__doc__.splitlines()[0],
-               create=lambda g, ctx, s: ColorThreshold(g, ctx, s), add_arguments=flags.add_color,
-               settings=settings, needs_arm=False, default_duration=2.0)
+               create=lambda g, ctx, s: ColorThreshold(g, ctx, s), settings_type=Settings, needs_arm=False,
+               default_duration=2.0)

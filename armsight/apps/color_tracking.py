@@ -8,8 +8,8 @@ error moves the arm through ``/kinematics/set_pose_target`` (:mod:`armsight.cont
 from __future__ import annotations
 
 import argparse
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, replace
+from typing import Any, Self
 
 import numpy as np
 
@@ -19,7 +19,6 @@ from armsight.apps.base import AppContext, AppSpec
 from armsight.config.lab_config import LabRange, load_lab_config
 from armsight.control.pid import TAG_TRACKING_GAINS
 from armsight.control.tracking import TrackerSettings
-from armsight.errors import ConfigError
 from armsight.graph import Graph
 from armsight.vision.color_detect import detect_color
 
@@ -30,12 +29,15 @@ SEARCH_MARGIN = 3.0
 
 
 @dataclass(frozen=True)
-class ColorTrackingSettings:
-    color: str = "red"
-    lab_range: LabRange | None = None
-    min_area: float = MIN_AREA
+class ColorTrackingSettings(flags.LabFlags):
+    color: str = flags.flag("red", "colour of lab_config.yaml (default red)")
+    lab_range: LabRange | None = flags.derived()  # the colour's range (resolve); None: the vendor's
+    min_area: float = flags.flag(MIN_AREA, "smallest blob area, px^2", check=flags.at_least(0, "must be >= 0"))
     # The course gives no gains for colour tracking of its own; the tag tracker's carry over (same loops).
-    tracker: TrackerSettings = TrackerSettings(gains=TAG_TRACKING_GAINS)
+    tracker: TrackerSettings = flags.derived(TrackerSettings(gains=TAG_TRACKING_GAINS))
+
+    def resolve(self, ctx: flags.FlagContext) -> Self:
+        return replace(self, lab_range=self.lab(ctx).get(self.color))
 
 
 class ColorTracking(TrackingApp):
@@ -60,18 +62,6 @@ class ColorTracking(TrackingApp):
         return target
 
 
-def _add_arguments(parser: argparse.ArgumentParser) -> None:
-    flags.add_color(parser)
-    parser.add_argument("--min-area", type=float, default=MIN_AREA, help="smallest blob area, px^2")
-
-
-def _settings(args: argparse.Namespace) -> ColorTrackingSettings:
-    lab = flags.lab_config(args)
-    if args.min_area < 0:
-        raise ConfigError("must be >= 0", key="--min-area", value=args.min_area)
-    return ColorTrackingSettings(color=args.color, lab_range=lab.get(args.color), min_area=args.min_area)
-
-
 def _scenario(args: argparse.Namespace) -> dict[str, Any]:
     color = getattr(args, "color", "red")
     return {"blocks": 0, "labels": [], "moving_target": color if color in ("red", "green", "blue") else "red"}
@@ -82,4 +72,4 @@ def _create(graph: Graph, ctx: AppContext, settings: Any) -> ColorTracking:
 
 
 SPEC = AppSpec(name="color_tracking", summary=__doc__.splitlines()[0].split(": ", 1)[1], create=_create,
-               add_arguments=_add_arguments, settings=_settings, default_duration=20.0, scenario=_scenario)
+               settings_type=ColorTrackingSettings, default_duration=20.0, scenario=_scenario)

@@ -8,7 +8,7 @@ import numpy as np
 
 from armsight.apps.base import AppSpec
 from armsight.apps.table_app import TableApp
-from armsight.apps.table_view import add_table_arguments, table_config
+from armsight.apps.table_view import TableFlags
 from armsight.geometry.transforms import invert_T, transform_points
 from armsight.graph.messages import ObjectInfo
 
@@ -43,5 +43,5 @@ class CoordinateTransform(TableApp):
 
 
 SPEC = AppSpec(name="coordinate_transform", summary=__doc__.splitlines()[0],
-               create=lambda g, ctx, s: CoordinateTransform(g, ctx, "coordinate_transform", s),
-               add_arguments=add_table_arguments, settings=table_config, needs_arm=False, default_duration=2.0)
+               create=lambda g, ctx, s: CoordinateTransform(g, ctx, "coordinate_transform", s.table),
+               settings_type=TableFlags, needs_arm=False, default_duration=2.0)

@@ -17,9 +17,10 @@ import numpy as np
 
 from armsight.apps._tracking import LastSighting, Target, TrackingApp
 from armsight.apps.base import AppContext, AppSpec
+from armsight.apps.flags import at_least, derived, flag
 from armsight.control.pid import TAG_TRACKING_GAINS
 from armsight.control.tracking import TrackerSettings
-from armsight.errors import ConfigError, DeviceError
+from armsight.errors import DeviceError
 from armsight.graph import Graph
 
 CASCADE = "haarcascade_frontalface_default.xml"
@@ -42,9 +43,10 @@ def load_cascade(name: str = CASCADE) -> cv2.CascadeClassifier:
 
 @dataclass(frozen=True)
 class FaceTrackingSettings:
-    scale: float = SCALE
-    min_face_px: int = 40  # at full resolution
-    tracker: TrackerSettings = TrackerSettings(gains=TAG_TRACKING_GAINS, y_axis="height")
+    scale: float = derived(SCALE)
+    min_face_px: int = flag(40, "smallest face side, pixels (at full resolution)", name="--min-face",
+                            check=at_least(8, "must be >= 8"))
+    tracker: TrackerSettings = derived(TrackerSettings(gains=TAG_TRACKING_GAINS, y_axis="height"))
 
 
 class FaceTracking(TrackingApp):
@@ -83,16 +85,6 @@ class FaceTracking(TrackingApp):
         return Target(center=(x + w / 2, y + h / 2), box=(x, y, w, h), label="face")
 
 
-def _add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--min-face", type=int, default=40, help="smallest face side, pixels")
-
-
-def _settings(args: argparse.Namespace) -> FaceTrackingSettings:
-    if args.min_face < 8:
-        raise ConfigError("must be >= 8", key="--min-face", value=args.min_face)
-    return FaceTrackingSettings(min_face_px=args.min_face)
-
-
 def _scenario(args: argparse.Namespace) -> dict[str, Any]:
     return {"blocks": 0, "labels": [], "moving_target": "face"}
 
@@ -102,4 +94,4 @@ def _create(graph: Graph, ctx: AppContext, settings: Any) -> FaceTracking:
 
 
 SPEC = AppSpec(name="face_tracking", summary=__doc__.splitlines()[0].split(": ", 1)[1], create=_create,
-               add_arguments=_add_arguments, settings=_settings, default_duration=20.0, scenario=_scenario)
+               settings_type=FaceTrackingSettings, default_duration=20.0, scenario=_scenario)

@@ -22,6 +22,7 @@ import numpy as np
 
 from armsight.apps._tracking import Target, TrackingApp
 from armsight.apps.base import AppContext, AppSpec
+from armsight.apps.flags import derived, flag
 from armsight.control.pid import KCF_TRACKING_GAINS
 from armsight.control.tracking import TrackerSettings
 from armsight.errors import ConfigError
@@ -58,10 +59,13 @@ def parse_roi(text: str) -> tuple[int, int, int, int]:
 
 @dataclass(frozen=True)
 class KcfTrackingSettings:
-    roi: tuple[int, int, int, int] = (280, 200, 80, 80)
-    scale: float = SCALE
-    reselect_score: float = RESELECT_SCORE
-    tracker: TrackerSettings = TrackerSettings(gains=KCF_TRACKING_GAINS)
+    roi: tuple[int, int, int, int] = flag((280, 200, 80, 80), "X,Y,W,H of the target in the first frame, pixels",
+                                          parse=parse_roi)
+    # Only the simulated scene reads it (the app follows whatever is in --roi).
+    target: str = flag("red", "under the simulator: what rides the carrier")
+    scale: float = derived(SCALE)
+    reselect_score: float = derived(RESELECT_SCORE)
+    tracker: TrackerSettings = derived(TrackerSettings(gains=KCF_TRACKING_GAINS))
 
 
 class KcfTracking(TrackingApp):
@@ -232,17 +236,6 @@ class KcfTracking(TrackingApp):
         return {**super().summary(), "reselections": self.reselections}
 
 
-def _add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--roi", default=None, help="X,Y,W,H of the target in the first frame, pixels")
-    parser.add_argument("--target", default="red", help="under the simulator: what rides the carrier")
-
-
-def _settings(args: argparse.Namespace) -> KcfTrackingSettings:
-    if args.roi is None:
-        return KcfTrackingSettings()
-    return KcfTrackingSettings(roi=parse_roi(args.roi))
-
-
 def _scenario(args: argparse.Namespace) -> dict[str, Any]:
     return {"blocks": 0, "labels": [], "moving_target": getattr(args, "target", "red")}
 
@@ -252,4 +245,4 @@ def _create(graph: Graph, ctx: AppContext, settings: Any) -> KcfTracking:
 
 
 SPEC = AppSpec(name="kcf_tracking", summary=__doc__.splitlines()[0].split(": ", 1)[1], create=_create,
-               add_arguments=_add_arguments, settings=_settings, default_duration=20.0, scenario=_scenario)
+               settings_type=KcfTrackingSettings, default_duration=20.0, scenario=_scenario)

@@ -8,7 +8,7 @@ import numpy as np
 
 from armsight.apps.base import AppSpec
 from armsight.apps.table_app import TableApp
-from armsight.apps.table_view import add_table_arguments, table_config
+from armsight.apps.table_view import TableFlags
 from armsight.graph.messages import ObjectInfo
 
 
@@ -37,5 +37,5 @@ class ObjectPose(TableApp):
 
 
 SPEC = AppSpec(name="object_pose", summary=__doc__.splitlines()[0],
-               create=lambda g, ctx, s: ObjectPose(g, ctx, "object_pose", s),
-               add_arguments=add_table_arguments, settings=table_config, needs_arm=False, default_duration=2.0)
+               create=lambda g, ctx, s: ObjectPose(g, ctx, "object_pose", s.table),
+               settings_type=TableFlags, needs_arm=False, default_duration=2.0)

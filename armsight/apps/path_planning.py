@@ -6,14 +6,13 @@ with a one-line error and the arm stays where it is.
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Generator
 from dataclasses import dataclass
 from typing import Any
 
 from armsight.apps import flags
 from armsight.apps.base import App, AppContext, AppSpec
-from armsight.errors import ConfigError, UnreachableError
+from armsight.errors import UnreachableError
 from armsight.graph import Graph
 from armsight.robot.pose_target import set_pose_target
 from armsight.robot.profile import JETARM
@@ -23,31 +22,31 @@ APPROACH_HEIGHT = 0.03  # the arm arrives this far above the target, then lowers
 
 @dataclass(frozen=True)
 class Settings:
-    position: tuple[float, float, float]
-    pitch: float
-    approach: float = APPROACH_HEIGHT
+    target: tuple[float, float, float, float] = flags.flag(
+        (0.16, 0.0, 0.05, 80.0), "X,Y,Z,PITCH: tool point (metres, world frame) and pitch (degrees, 90 = down)",
+        parse=lambda text: flags.floats(text, 4, "--target"))
+    approach: float = flags.flag(APPROACH_HEIGHT, "height above the target to arrive at before lowering (metres)",
+                                 check=flags.at_least(0.0, "must not be negative"))
 
+    @property
+    def position(self) -> tuple[float, float, float]:
+        x, y, z, _ = self.target
+        return x, y, z
 
-def add_arguments(parser: Any) -> None:
-    parser.add_argument("--target", default="0.16,0.0,0.05,80",
-                        help="X,Y,Z,PITCH: tool point (metres, world frame) and pitch (degrees, 90 = down)")
-    parser.add_argument("--approach", type=float, default=APPROACH_HEIGHT,
-                        help="height above the target to arrive at before lowering (metres)")
+    @property
+    def pitch(self) -> float:
+        return self.target[3]
 
-
-def settings(args: argparse.Namespace) -> Settings:
-    x, y, z, pitch = flags.floats(args.target, 4, "--target")
-    if args.approach < 0:
-        raise ConfigError("must not be negative", key="--approach", value=args.approach)
-    s = Settings((x, y, z), pitch, args.approach)
-    # Refused here, before the world opens: checked from the home pose, where the app starts.
-    poses = JETARM.poses
-    for label, p in (("target", s.position), ("approach point", (x, y, z + s.approach))):
-        res = set_pose_target(p, pitch, poses.pitch_range_deg, 1.0, current_pulses=list(poses.home))
-        if not res.reachable:
-            raise UnreachableError(f"--target {args.target}: the {label} {tuple(round(v, 4) for v in p)} is "
-                                   f"unreachable ({res.reason}); nothing moved")
-    return s
+    def resolve(self, ctx: flags.FlagContext) -> Settings:
+        # Refused here, before the world opens: checked from the home pose, where the app starts.
+        poses = JETARM.poses
+        x, y, z = self.position
+        for label, p in (("target", self.position), ("approach point", (x, y, z + self.approach))):
+            res = set_pose_target(p, self.pitch, poses.pitch_range_deg, 1.0, current_pulses=list(poses.home))
+            if not res.reachable:
+                raise UnreachableError(f"--target {','.join(f'{v:g}' for v in self.target)}: the {label} "
+                                       f"{tuple(round(v, 4) for v in p)} is unreachable ({res.reason}); nothing moved")
+        return self
 
 
 class PathPlanning(App):
@@ -102,5 +101,5 @@ class PathPlanning(App):
 
 
 SPEC = AppSpec(name="path_planning", summary=__doc__.splitlines()[0],
-               create=lambda g, ctx, s: PathPlanning(g, ctx, s), add_arguments=add_arguments, settings=settings,
+               create=lambda g, ctx, s: PathPlanning(g, ctx, s), settings_type=Settings,
                default_duration=8.0)

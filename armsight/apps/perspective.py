@@ -8,7 +8,7 @@ import numpy as np
 
 from armsight.apps.base import AppSpec
 from armsight.apps.table_app import TableApp
-from armsight.apps.table_view import add_table_arguments, table_config
+from armsight.apps.table_view import TableFlags
 from armsight.geometry.perspective import birds_eye_view
 from armsight.geometry.table_mapping import TableMapping
 from armsight.graph.messages import ObjectInfo
@@ -35,5 +35,5 @@ class Perspective(TableApp):
 
 
 SPEC = AppSpec(name="perspective", summary=__doc__.splitlines()[0],
-               create=lambda g, ctx, s: Perspective(g, ctx, "perspective", s),
-               add_arguments=add_table_arguments, settings=table_config, needs_arm=False, default_duration=2.0)
+               create=lambda g, ctx, s: Perspective(g, ctx, "perspective", s.table),
+               settings_type=TableFlags, needs_arm=False, default_duration=2.0)

@@ -3,47 +3,34 @@ and set it down on its place position (colour sorting's recipe, for one block)."
 
 from __future__ import annotations
 
-import argparse
+from dataclasses import dataclass
 from typing import Any
 
+from armsight.apps import color_sorting
 from armsight.apps.base import AppSpec
-from armsight.apps.color_sorting import (
-    PLACE_POSITIONS,
-    STABLE_FRAMES,
-    ColorSorting,
-    Settings,
-    check_places_reachable,
-    parse_targets,
-)
-from armsight.apps.table_view import add_table_arguments, table_config
-from armsight.errors import ConfigError
+from armsight.apps.color_sorting import HEARTBEAT_TIMEOUT, ColorSorting, parse_targets
+from armsight.apps.flags import derived, flag
 
 
-def add_arguments(parser: Any) -> None:
-    parser.add_argument("--color", default="red", help="the block to pick: red, green, blue or tag1..tag3")
-    parser.add_argument("--stable-frames", type=int, default=STABLE_FRAMES,
-                        help="frames the block must stay within 5 mm before the arm moves")
-    add_table_arguments(parser)
+@dataclass(frozen=True)
+class Settings(color_sorting.Settings):
+    """Colour sorting's settings for one block of one label, at its usual place position."""
 
-
-def settings(args: argparse.Namespace) -> Settings:
-    targets = parse_targets(args.color)
-    if args.stable_frames < 1:
-        raise ConfigError("must be at least 1", key="--stable-frames", value=args.stable_frames)
-    table = table_config(args)
-    if targets[0] in table.lab:
-        table.lab.get(targets[0])
-    check_places_reachable(PLACE_POSITIONS, targets)
-    return Settings(targets=targets, places=dict(PLACE_POSITIONS), table=table, stable_frames=args.stable_frames,
-                    idle_timeout=3.0, max_blocks=1)
+    targets: tuple[str, ...] = flag(("red",), "the block to pick: red, green, blue or tag1..tag3 (default red)",
+                                    name="--color", parse=lambda text: parse_targets(text, "--color"))
+    place: dict[str, tuple[float, float, float]] = derived(default_factory=dict)
+    heartbeat_timeout: float = derived(HEARTBEAT_TIMEOUT)
+    idle_timeout: float = derived(3.0)
+    max_blocks: int | None = derived(1)
 
 
 class PositioningClamp(ColorSorting):
     node_name = "positioning_clamp"
+
     def summary(self) -> dict[str, Any]:
         return {**super().summary(), "app": "positioning_clamp"}
 
 
 SPEC = AppSpec(name="positioning_clamp", summary=__doc__.splitlines()[0],
-               create=lambda g, ctx, s: PositioningClamp(g, ctx, s), add_arguments=add_arguments,
-               settings=settings, default_duration=15.0)
+               create=lambda g, ctx, s: PositioningClamp(g, ctx, s), settings_type=Settings,
+               default_duration=15.0)

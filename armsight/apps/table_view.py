@@ -9,12 +9,13 @@ forward kinematics of the read-back pulses says.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, Self
 
 import numpy as np
 
+from armsight.apps.flags import FlagContext, LabFlags, config_file, derived, flag
 from armsight.errors import ConfigError
 from armsight.geometry.camera_model import CameraModel
 from armsight.geometry.table_mapping import BLOCK_TOP_HEIGHT, TableMapping
@@ -45,10 +46,10 @@ def read_table_config(lab_path: Path | None, transform_path: Path | None, calibr
 
     if mapping not in MAPPINGS:
         raise ConfigError(f"unknown mapping; use one of {', '.join(MAPPINGS)}", key="--mapping", value=mapping)
-    for p, flag in ((lab_path, "--lab-config"), (transform_path, "--transform"),
+    for p, name in ((lab_path, "--lab-config"), (transform_path, "--transform"),
                     (calibration_path, "--calibration")):
         if p is not None and not Path(p).is_file():
-            raise ConfigError("no such file", file=str(p), key=flag)
+            raise ConfigError("no such file", file=str(p), key=name)
     return TableConfig(load_lab_config(lab_path), read_transform(transform_path),
                        read_calibration(calibration_path), mapping)
 
@@ -107,27 +108,27 @@ def object_info(o: TableObject) -> ObjectInfo:
                       corners_px=o.corners_px, position=o.position, yaw_deg=o.yaw_deg)
 
 
-def add_table_arguments(parser: Any) -> None:
-    """The configuration flags of the table-top apps."""
-    parser.add_argument("--lab-config", type=Path, default=None,
-                        help="lab_config.yaml (default: --config-dir's, else the vendor's defaults)")
-    parser.add_argument("--transform", type=Path, default=None, help="transform.yaml (default: the shipped one)")
-    parser.add_argument("--calibration", type=Path, default=None, help="calibration.yaml")
-    parser.add_argument("--mapping", default="transform", choices=MAPPINGS,
-                        help="camera pose from transform.yaml (default) or from the arm's kinematics")
+@dataclass(frozen=True)
+class TableFlags(LabFlags):
+    """The configuration flags of the table-top apps; ``resolve`` reads the files into ``table``."""
 
+    transform: Path | None = flag(None, "transform.yaml (default: --config-dir's, else the shipped one)")
+    calibration: Path | None = flag(None, "calibration.yaml (default: --config-dir's, else the shipped one)")
+    mapping: str = flag("transform", "camera pose from transform.yaml (default) or from the arm's kinematics",
+                        choices=MAPPINGS)
+    table: TableConfig | None = derived()
 
-def table_config(args: Any) -> TableConfig:
-    from armsight.apps.flags import config_file
+    def read_table(self, ctx: FlagContext) -> TableConfig:
+        if self.mapping == "kinematics" and not ctx.has_arm:
+            raise ConfigError("the kinematics mapping reads the arm's pulses; without an arm use --mapping "
+                              "transform", key="--mapping", value=self.mapping)
+        return read_table_config(config_file(self.lab_config, "--lab-config", "lab_config.yaml", ctx.config_dir),
+                                 config_file(self.transform, "--transform", "transform.yaml", ctx.config_dir),
+                                 config_file(self.calibration, "--calibration", "calibration.yaml", ctx.config_dir),
+                                 self.mapping)
 
-    no_arm = getattr(args, "camera", None) is not None and getattr(args, "robot", None) in (None, "none")
-    if args.mapping == "kinematics" and no_arm:
-        raise ConfigError("the kinematics mapping reads the arm's pulses; without an arm use --mapping transform",
-                          key="--mapping", value=args.mapping)
-
-    return read_table_config(config_file(args, "--lab-config", "lab_config.yaml"),
-                             config_file(args, "--transform", "transform.yaml"),
-                             config_file(args, "--calibration", "calibration.yaml"), args.mapping)
+    def resolve(self, ctx: FlagContext) -> Self:
+        return replace(self, table=self.read_table(ctx))
 
 
 LABEL_BGR = {"red": (0, 0, 255), "green": (0, 200, 0), "blue": (255, 0, 0)}

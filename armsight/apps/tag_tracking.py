@@ -15,9 +15,9 @@ import numpy as np
 
 from armsight.apps._tracking import LastSighting, Target, TrackingApp
 from armsight.apps.base import AppContext, AppSpec
+from armsight.apps.flags import derived, flag
 from armsight.control.pid import TAG_TRACKING_GAINS
 from armsight.control.tracking import TrackerSettings
-from armsight.errors import ConfigError
 from armsight.graph import Graph
 from armsight.vision.apriltags import TagDetector
 
@@ -27,8 +27,9 @@ SEARCH_MARGIN = 3.0
 
 @dataclass(frozen=True)
 class TagTrackingSettings:
-    tag_id: int = 1
-    tracker: TrackerSettings = TrackerSettings(gains=TAG_TRACKING_GAINS)
+    tag_id: int = flag(1, "the tag36h11 id to follow",
+                       check=lambda v: None if 0 <= v <= 586 else "tag36h11 ids are 0..586")
+    tracker: TrackerSettings = derived(TrackerSettings(gains=TAG_TRACKING_GAINS))
 
 
 class TagTracking(TrackingApp):
@@ -49,16 +50,6 @@ class TagTracking(TrackingApp):
         return target
 
 
-def _add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--tag-id", type=int, default=1, help="the tag36h11 id to follow")
-
-
-def _settings(args: argparse.Namespace) -> TagTrackingSettings:
-    if not 0 <= args.tag_id <= 586:
-        raise ConfigError("tag36h11 ids are 0..586", key="--tag-id", value=args.tag_id)
-    return TagTrackingSettings(tag_id=args.tag_id)
-
-
 def _scenario(args: argparse.Namespace) -> dict[str, Any]:
     tag = getattr(args, "tag_id", 1)
     return {"blocks": 0, "labels": [], "moving_target": f"tag{tag}" if tag in (1, 2, 3) else "tag1"}
@@ -69,4 +60,4 @@ def _create(graph: Graph, ctx: AppContext, settings: Any) -> TagTracking:
 
 
 SPEC = AppSpec(name="tag_tracking", summary=__doc__.splitlines()[0].split(": ", 1)[1], create=_create,
-               add_arguments=_add_arguments, settings=_settings, default_duration=20.0, scenario=_scenario)
+               settings_type=TagTrackingSettings, default_duration=20.0, scenario=_scenario)

@@ -12,7 +12,8 @@ import json
 import sys
 from pathlib import Path
 
-from armsight.apps import load_app
+from armsight.apps import flags, load_app
+from armsight.apps.base import AppSpec
 from armsight.bringup.launch import RunOptions, default_run_dir, launch
 from armsight.bringup.moving_target import TRACKING_APPS, add_path_arguments, apply_sim_defaults, plan_from_args
 from armsight.bringup.world import WorldOptions
@@ -58,15 +59,22 @@ def world_options(args: argparse.Namespace, needs_arm: bool) -> WorldOptions:
     return WorldOptions(robot=robot, camera=args.camera, camera_info=args.camera_info, seed=args.seed)
 
 
-def main(args: argparse.Namespace) -> int:
-    spec = load_app(args.name)
+def app_parser(spec: AppSpec) -> argparse.ArgumentParser:
+    """``armsight run NAME``'s parser: the common flags, the app's (from its settings dataclass) and, for a
+    tracking app, the moving target's."""
     full = argparse.ArgumentParser(prog=f"armsight run {spec.name}", description=spec.summary)
     _common(full)
-    if spec.add_arguments is not None:
-        spec.add_arguments(full.add_argument_group(spec.name))
-    tracker = spec.name in TRACKING_APPS
-    if tracker:
+    if spec.settings_type is not None:
+        flags.add_flags(full.add_argument_group(spec.name), spec.settings_type)
+    if spec.name in TRACKING_APPS:
         add_path_arguments(full.add_argument_group("moving target (simulator only)"))
+    return full
+
+
+def main(args: argparse.Namespace) -> int:
+    spec = load_app(args.name)
+    full = app_parser(spec)
+    tracker = spec.name in TRACKING_APPS
     ns = full.parse_args(args.rest, namespace=argparse.Namespace(**{
         k: v for k, v in vars(args).items() if k not in ("name", "rest", "_module", "group", "command")}))
     if ns.duration is not None and ns.duration <= 0:
@@ -80,7 +88,7 @@ def main(args: argparse.Namespace) -> int:
             print(f"armsight: warning: {warning}", file=sys.stderr, flush=True)
         if plan is not None:
             apply_sim_defaults(plan, ns)
-    settings = spec.settings(ns) if spec.settings is not None else None
+    settings = flags.from_args(spec.settings_type, ns) if spec.settings_type is not None else None
     run_dir = None
     if spec.records_by_default and ns.out is None:
         run_dir = default_run_dir()

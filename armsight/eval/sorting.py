@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from armsight.apps import load_app
+from armsight.apps.flags import resolve
 from armsight.bringup.launch import RunOptions, run_app
 from armsight.bringup.world import WorldOptions, open_world
 from armsight.figures import print_figures
@@ -58,13 +59,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _app_settings() -> Any:
-    from armsight.cli.run import _common
+    from armsight.apps import color_sorting
 
-    spec = load_app("color_sorting")
-    parser = argparse.ArgumentParser()
-    _common(parser)
-    spec.add_arguments(parser)
-    return spec, spec.settings(parser.parse_args([]))
+    # As `armsight run color_sorting` has them with no flags given.
+    return load_app("color_sorting"), resolve(color_sorting.Settings())
 
 
 def run_scene(seed: int, touching_pairs: int, duration: float, spec: Any = None, settings: Any = None

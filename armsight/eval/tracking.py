@@ -155,7 +155,7 @@ def run_tracking(app: str, path: str = "circle", speed: float = 0.05, radius: fl
                  video: str | None = None, wrap_path: Callable[[Any], Any] | None = None) -> TrackingRun:
     """Run and score one app; ``wrap_path`` may replace the scripted path by anything with ``pose(t)``
     (given the path the arguments describe, e.g. to take the target out of view for a while)."""
-    from armsight.apps import load_app
+    from armsight.apps import flags, load_app
     from armsight.bringup.launch import RunOptions, run_app
     from armsight.sim.moving_target import CarrierDriver, CarrierPath
     from armsight.sim.scenario import ScenarioConfig
@@ -166,16 +166,17 @@ def run_tracking(app: str, path: str = "circle", speed: float = 0.05, radius: fl
         raise ConfigError("need duration > settle >= 0", key="--duration/--settle", value=(duration, settle))
     plan = target_plan(app, path=path, speed=speed, radius=radius, seed=seed)
     spec = load_app(app)
+    # The app's own flags, given after --: parsed by the app's settings dataclass.
     parser = argparse.ArgumentParser(prog=f"armsight eval tracking --app {app} --")
-    if spec.add_arguments is not None:
-        spec.add_arguments(parser)
+    if spec.settings_type is not None:
+        flags.add_flags(parser, spec.settings_type)
     ns = parser.parse_args(list(app_args or []))
     fields = spec.scenario(ns) if spec.scenario is not None else {}
     scenario = ScenarioConfig(**{**fields, "seed": seed, "overview_camera": video is not None})
     apply_sim_defaults(plan, ns)
     target_offset = plan.target_offset
     carrier_path: Any = CarrierPath(plan.path)
-    settings = spec.settings(ns) if spec.settings is not None else None
+    settings = flags.from_args(spec.settings_type, ns) if spec.settings_type is not None else None
     if wrap_path is not None:
         carrier_path = wrap_path(carrier_path)
 

@@ -1,9 +1,7 @@
-import argparse
-
 import numpy as np
 import pytest
 
-from armsight.apps import app_names, load_app
+from armsight.apps import app_names, flags, load_app
 from armsight.apps._tracking import search_window
 from armsight.apps.face_tracking import FACE_START_PULSES, load_cascade
 from armsight.apps.kcf_tracking import parse_roi
@@ -16,9 +14,7 @@ TRACKERS = ["color_tracking", "tag_tracking", "kcf_tracking", "face_tracking"]
 
 def _settings(name, argv):
     spec = load_app(name)
-    parser = argparse.ArgumentParser()
-    spec.add_arguments(parser)
-    return spec.settings(parser.parse_args(argv))
+    return flags.from_args(spec.settings_type, flags.parser_for(spec.settings_type).parse_args(argv))
 
 
 def test_the_trackers_are_registered():

@@ -1,6 +1,5 @@
 """Colour sorting end to end in the simulator: small scenes, a few simulated seconds each."""
 
-import argparse
 from dataclasses import replace
 
 import numpy as np
@@ -8,21 +7,17 @@ import pytest
 
 from armsight.apps import load_app
 from armsight.apps.base import AppSpec
-from armsight.apps.color_sorting import PLACE_POSITIONS, ColorSorting
+from armsight.apps.color_sorting import PLACE_POSITIONS, ColorSorting, Settings
+from armsight.apps.flags import resolve
 from armsight.bringup.launch import RunOptions, run_app
 from armsight.bringup.world import WorldOptions, open_world
-from armsight.cli.run import _common
 from armsight.graph.messages import SetBool, SetStringList, Trigger
 
 pytestmark = pytest.mark.e2e
 
 
 def sorting_settings(**changes):
-    spec = load_app("color_sorting")
-    parser = argparse.ArgumentParser()
-    _common(parser)
-    spec.add_arguments(parser)
-    return replace(spec.settings(parser.parse_args([])), **changes)
+    return replace(resolve(Settings()), **changes)
 
 
 def sim(labels, seed=0, **kw):
