@@ -9,7 +9,11 @@ the definition it ships (``armsight/wire/interfaces``), registered by its ROS 2 
     image = deserialize(payload, "sensor_msgs/msg/Image")
     type_hash("sensor_msgs/msg/Image")  # "RIHS01_d31d41a9..."
 
-The graph uses these types; the transport and the recorder move their payloads.
+Also: :mod:`armsight.wire.image` (frames to and from Image without a per-pixel loop),
+:mod:`armsight.wire.convert` (messages to and from plain data and YAML, as ``ros2 topic echo`` prints them),
+:func:`complete_definition` (a type's text with its dependencies, as a bag's MCAP schema holds it),
+:func:`dds_type_name` and :func:`type_hash` (rmw_zenoh's key expressions). The graph uses these types; the
+transport and the recorder move their payloads.
 """
 
 from armsight.wire.cdr import WireError
@@ -18,6 +22,7 @@ from armsight.wire.hashing import dds_type_name, ros_type_name, type_description
 from armsight.wire.registry import (
     Message,
     Service,
+    complete_definition,
     definition_text,
     interface_names,
     message_class,
@@ -32,6 +37,7 @@ __all__ = [
     "Message",
     "Service",
     "WireError",
+    "complete_definition",
     "dds_type_name",
     "definition_text",
     "deserialize",

@@ -20,6 +20,8 @@ from armsight.wire.idl import ARRAY, SCALAR, Field, FieldType, MessageSpec
 from armsight.wire.registry import message_spec, service_spec
 
 RIHS01_PREFIX = "RIHS01_"
+# what ROS 2 Humble peers (rmw_zenoh included) put where later distributions put the hash
+HUMBLE_TYPE_HASH = "TypeHashNotSupported"
 SERVICE_EVENT_INFO = "service_msgs/msg/ServiceEventInfo"
 
 # type_description_interfaces/msg/FieldType's ids of the element types; arrays add 48, bounded sequences 96,
@@ -113,6 +115,12 @@ def canonical_json(name: str) -> str:
 def type_hash(name: str) -> str:
     """``RIHS01_<64 hex digits>`` of a message or service type."""
     return RIHS01_PREFIX + hashlib.sha256(canonical_json(name).encode("utf-8")).hexdigest()
+
+
+def key_type_hash(name: str, distro: str = "jazzy") -> str:
+    """The hash as it goes into rmw_zenoh's key expressions: :func:`type_hash`, or for ``distro="humble"``
+    :data:`HUMBLE_TYPE_HASH`."""
+    return HUMBLE_TYPE_HASH if distro.lower() == "humble" else type_hash(name)
 
 
 def dds_type_name(name: str) -> str:

@@ -11,6 +11,7 @@ import dataclasses
 import functools
 import importlib
 import math
+import re
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, ClassVar, TypeVar
@@ -187,6 +188,52 @@ def message_names() -> list[str]:
 def service_names() -> list[str]:
     _load_classes()
     return sorted(_SERVICES)
+
+
+DEFINITION_DELIMITER = "=" * 80
+_PRIMITIVE_NAMES = frozenset(("bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16",
+                              "int32", "uint32", "int64", "uint64", "string"))
+# a line's first word (its type) followed by an optional array suffix and a blank; '#' lines never match
+_LINE_TYPE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
+
+
+def _dependencies(text: str, package: str) -> list[str]:
+    """The message types a definition's lines name, spelled as written (``std_msgs/Header``; a bare name
+    gets its package), sorted: the order rosbag2 appends them in."""
+    found = set()
+    for m in _LINE_TYPE.finditer(text):
+        t = m.group(1)
+        if t not in _PRIMITIVE_NAMES:
+            found.add(t if "/" in t else f"{package}/{t}")
+    return sorted(found)
+
+
+def _msg_file_name(written: str) -> str:
+    parts = written.split("/")
+    return written if len(parts) == 3 else f"{parts[0]}/msg/{parts[-1]}"
+
+
+def complete_definition(name: str) -> str:
+    """The definition of ``name`` with every type it uses, in rosbag2's ``ros2msg`` form (what a bag's MCAP
+    schema holds): the type's own text, then for each dependency, depth first and each once, a line of 80
+    ``=``, ``MSG: <type as written>`` and its text. A service starts with its own ``SRV:`` delimiter."""
+    seen: set[str] = set()
+
+    def append(text: str, package: str) -> str:
+        out = text
+        for dep in _dependencies(text, package):
+            if dep not in seen:
+                seen.add(dep)
+                out += f"\n{DEFINITION_DELIMITER}\nMSG: {dep}\n"
+                out += append(definition_text(_msg_file_name(dep)), dep.split("/")[0])
+        return out
+
+    package, kind, _ = name.split("/")
+    text = definition_text(name)
+    if kind == "srv":
+        seen.add(name)
+        return f"{DEFINITION_DELIMITER}\nSRV: {name}\n" + append(text, package)
+    return append(text, package)
 
 
 def interface_names() -> list[str]:

@@ -7,7 +7,7 @@ import json
 import pytest
 
 from armsight.wire import dds_type_name, message_names, ros_type_name, service_names, type_description, type_hash
-from armsight.wire.hashing import canonical_json
+from armsight.wire.hashing import HUMBLE_TYPE_HASH, canonical_json, key_type_hash
 from tests.wire.reference import typestore
 
 IMAGE_HASH = "RIHS01_d31d41a9a4c4bc8eae9be757b0beed306564f7526c88ea6a4588fb9582527d47"
@@ -26,6 +26,11 @@ def test_the_key_expressions_of_ros2_wire_md() -> None:
             == f"0/depth_cam/rgb/image_raw/sensor_msgs::msg::dds_::Image_/{IMAGE_HASH}")
     assert (f"0/controller_manager/init_finish/{dds_type_name(trigger)}/{type_hash(trigger)}"
             == f"0/controller_manager/init_finish/std_srvs::srv::dds_::Trigger_/{TRIGGER_HASH}")
+
+
+def test_humble_peers_put_no_hash_in_the_key() -> None:
+    assert key_type_hash("sensor_msgs/msg/Image", "humble") == HUMBLE_TYPE_HASH == "TypeHashNotSupported"
+    assert key_type_hash("sensor_msgs/msg/Image", "jazzy") == IMAGE_HASH
 
 
 @pytest.mark.parametrize("name", ["sensor_msgs/msg/Image", "std_srvs/srv/Trigger",

@@ -5,10 +5,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import pytest
+from rosbags.typesys import get_types_from_msg
 
 from armsight.errors import ConfigError
 from armsight.wire import (
     Message,
+    complete_definition,
     definition_text,
     interface_names,
     message_class,
@@ -136,3 +138,27 @@ def test_unknown_names_raise_config_error() -> None:
             look_up("nope_msgs/msg/Nothing")
     with pytest.raises(ConfigError):
         message_spec("std_srvs/srv/Trigger")  # a service, not a message
+
+
+def test_complete_definitions_are_rosbag2s_ros2msg_form() -> None:
+    text = complete_definition("sensor_msgs/msg/CameraInfo")
+    assert text.startswith(definition_text("sensor_msgs/msg/CameraInfo"))
+    sections = text.split("\n" + "=" * 80 + "\n")
+    # dependencies as the lines spell them, sorted per level, depth first, each once
+    assert [s.splitlines()[0] for s in sections[1:]] == [
+        "MSG: sensor_msgs/RegionOfInterest", "MSG: std_msgs/Header", "MSG: builtin_interfaces/Time"]
+    assert sections[3] == "MSG: builtin_interfaces/Time\n" + definition_text("builtin_interfaces/msg/Time")
+    assert complete_definition("std_srvs/srv/Trigger") == "=" * 80 + "\nSRV: std_srvs/srv/Trigger\n" + \
+        definition_text("std_srvs/srv/Trigger")
+
+
+@pytest.mark.parametrize("name", [n for n in message_names() if "/msg/" in n])
+def test_rosbags_reads_every_complete_definition_back_into_the_same_types(name: str) -> None:
+    parsed = get_types_from_msg(complete_definition(name), name)
+    assert name in parsed
+    store = typestore()
+    for type_name, (consts, fields) in parsed.items():
+        want_consts, want_fields = store.fielddefs[type_name]
+        # rosbags' store holds an empty message with the placeholder field its parser leaves out
+        want_fields = [f for f in want_fields if f[0] != "structure_needs_at_least_one_member"]
+        assert (consts, fields) == (want_consts, want_fields), type_name
