@@ -20,6 +20,7 @@ from armsight.errors import ConfigError
 from armsight.geometry.camera_model import CameraModel
 from armsight.geometry.table_mapping import BLOCK_TOP_HEIGHT, TableMapping
 from armsight.graph.messages import ObjectInfo
+from armsight.robot.kinematics import camera_pose_pulses
 from armsight.robot.profile import RobotProfile
 from armsight.vision.sorting_detector import COLOR_LABELS, TAG_LABELS
 from armsight.vision.table_objects import BlockDetector, ObjectDetector, TableObject
@@ -70,7 +71,7 @@ class TableView:
             if pulses is None:
                 raise ConfigError("the kinematics mapping needs servo positions read back", key="--mapping",
                                   value=cfg.mapping)
-            self.mapping = TableMapping.from_pulses(self.camera, pulses, profile)
+            self.mapping = TableMapping(self.camera, camera_pose_pulses(pulses, profile))
         else:
             self.mapping = TableMapping.from_transform(self.camera, cfg.transform)
         self.T_world_cam = self.mapping.T_world_cam

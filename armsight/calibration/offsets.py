@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armsight.config.calibration_file import AxisCorrection
 from armsight.errors import ArmsightError
+from armsight.geometry.axis_correction import AxisCorrection
 
 
 @dataclass

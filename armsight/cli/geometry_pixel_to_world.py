@@ -22,6 +22,7 @@ from armsight.config.camera_info_file import load_camera_info
 from armsight.config.transform_file import read_hand_camera, read_transform
 from armsight.errors import ConfigError
 from armsight.geometry.table_mapping import TableMapping, VendorTableMapping
+from armsight.robot.kinematics import camera_pose_pulses
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -50,7 +51,8 @@ def main(args: argparse.Namespace) -> int:
             raise ConfigError("--calibration goes with --transform", key="--calibration", value=args.calibration)
         pulses = numbers(args.pulses, 5, "--pulses")
         T_tool_cam = read_hand_camera(args.hand_eye) if args.hand_eye else None
-        world = TableMapping.from_pulses(camera, pulses, T_tool_cam=T_tool_cam).pixel_to_world([u, v], args.height)
+        T_world_cam = camera_pose_pulses(pulses, T_tool_cam=T_tool_cam)
+        world = TableMapping(camera, T_world_cam).pixel_to_world([u, v], args.height)
     if not all(map(lambda x: x == x, world)):  # NaN: the ray never meets the plane
         raise ConfigError("the pixel's ray does not meet the plane in front of the camera", key="--pixel",
                           value=args.pixel)

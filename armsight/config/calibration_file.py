@@ -16,6 +16,7 @@ import numpy as np
 
 from armsight.config.yaml_io import number_list, read_yaml, require, write_yaml
 from armsight.errors import ConfigError
+from armsight.geometry.axis_correction import AxisCorrection
 
 SECTIONS = ("pixel", "kinematics", "depth")
 
@@ -23,30 +24,6 @@ SECTIONS = ("pixel", "kinematics", "depth")
 def default_calibration_path() -> Path:
     """Identity corrections (offset 0, scale 1): what the simulator needs."""
     return Path(str(resources.files("armsight.config").joinpath("defaults/calibration.yaml")))
-
-
-@dataclass(frozen=True, eq=False)
-class AxisCorrection:
-    offset: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    scale: np.ndarray = field(default_factory=lambda: np.ones(3))
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "offset", np.asarray(self.offset, dtype=float).reshape(3))
-        object.__setattr__(self, "scale", np.asarray(self.scale, dtype=float).reshape(3))
-
-    def apply(self, p: np.ndarray) -> np.ndarray:
-        """p * scale + offset, on (3,) or (N, 3)."""
-        return np.asarray(p, dtype=float) * self.scale + self.offset
-
-    def invert(self, p: np.ndarray) -> np.ndarray:
-        return (np.asarray(p, dtype=float) - self.offset) / self.scale
-
-    @property
-    def is_identity(self) -> bool:
-        return bool(np.all(self.offset == 0) and np.all(self.scale == 1))
-
-    def to_document(self) -> dict[str, Any]:
-        return {"offset": self.offset.tolist(), "scale": self.scale.tolist()}
 
 
 @dataclass

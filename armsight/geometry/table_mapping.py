@@ -3,7 +3,8 @@
 Two ways to know where the camera is:
 
 - :class:`TableMapping`: any camera pose T_world_cam (forward kinematics composed with the hand-camera
-  transform, at any arm pose; or the pose a transform.yaml implies). Exact ray-plane intersection in the
+  transform at any arm pose, :func:`armsight.robot.kinematics.camera_pose_pulses`; or the pose a
+  transform.yaml implies). Exact ray-plane intersection in the
   world frame, the lens undone first.
 - :class:`VendorTableMapping`: the vendor's method at the observation pose, step by step as the vendor's
   apps do it, so its numbers are the vendor's: shift the tag plane by h along the tag's normal
@@ -14,22 +15,49 @@ Two ways to know where the camera is:
 
 The two agree when the tag lies on the table plane z = 0 (the vendor's h is measured from the tag plane,
 ours from the table) and the tag is turned 180 degrees about z relative to the world, as the vendor assumes.
+
+Geometry sits below the config files and the robot: a mapping takes a camera pose however it was found, and
+what it needs of a transform.yaml or calibration.yaml is written down here as a protocol that
+:class:`armsight.config.transform_file.TransformConfig` and
+:class:`armsight.config.calibration_file.CalibrationConfig` satisfy.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
-from armsight.config.calibration_file import AxisCorrection, CalibrationConfig
-from armsight.config.transform_file import TransformConfig
+from armsight.geometry.axis_correction import AxisCorrection
 from armsight.geometry.camera_model import CameraModel, as_points
 from armsight.geometry.transforms import invert_T, make_T, transform_points
-from armsight.robot.kinematics import camera_pose_pulses
-from armsight.robot.profile import JETARM, RobotProfile
 
 BLOCK_TOP_HEIGHT = 0.03  # a 3 cm cube's top face
+
+
+class TagTransform(Protocol):
+    """What a transform.yaml tells a mapping: the tag's pose in the camera (the vendor's ``extristric``),
+    the tag frame in the world (``white_area_pose_world``) and the camera pose they imply."""
+
+    @property
+    def tag_t_cam(self) -> np.ndarray: ...
+
+    @property
+    def tag_R_cam(self) -> np.ndarray: ...
+
+    @property
+    def white_area_pose_world(self) -> np.ndarray: ...
+
+    @property
+    def T_world_cam(self) -> np.ndarray: ...
+
+
+class PixelCorrection(Protocol):
+    """What a calibration.yaml tells the vendor's mapping: the correction of pixel-to-table results."""
+
+    @property
+    def pixel(self) -> AxisCorrection: ...
 
 
 # ---- the primitive -------------------------------------------------------------------------------------
@@ -96,14 +124,7 @@ class TableMapping:
     T_world_cam: np.ndarray
 
     @classmethod
-    def from_pulses(cls, camera: CameraModel, pulses: np.ndarray | list, profile: RobotProfile = JETARM,
-                    T_tool_cam: np.ndarray | None = None) -> TableMapping:
-        """The camera pose from forward kinematics and the hand-camera transform (the profile's unless
-        given)."""
-        return cls(camera, camera_pose_pulses(pulses, profile, T_tool_cam))
-
-    @classmethod
-    def from_transform(cls, camera: CameraModel, transform: TransformConfig) -> TableMapping:
+    def from_transform(cls, camera: CameraModel, transform: TagTransform) -> TableMapping:
         """The camera pose a transform.yaml implies (valid at the observation pose it was made at)."""
         return cls(camera, transform.T_world_cam)
 
@@ -163,8 +184,8 @@ class VendorTableMapping:
     """The vendor's pixel-to-table method at the observation pose (see the module docstring)."""
 
     camera: CameraModel
-    transform: TransformConfig
-    calibration: CalibrationConfig | None = None
+    transform: TagTransform
+    calibration: PixelCorrection | None = None
     _none: AxisCorrection = field(default_factory=AxisCorrection, repr=False)
 
     @property

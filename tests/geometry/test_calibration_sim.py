@@ -12,6 +12,7 @@ from armsight.config.transform_file import read_transform, write_transform
 from armsight.geometry.camera_model import CameraModel
 from armsight.geometry.table_mapping import TableMapping, VendorTableMapping, world_to_pixel
 from armsight.geometry.transforms import invert_T, rotation_angle_deg
+from armsight.robot.kinematics import camera_pose_pulses
 
 
 @pytest.fixture(scope="module")
@@ -83,7 +84,7 @@ def test_pixel_to_world_cli(capsys):
                  "500,520,210,50,500", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     cam = CameraModel.pinhole(450, 450, 320, 240, 640, 480)
-    want = TableMapping.from_pulses(cam, [500, 520, 210, 50, 500]).pixel_to_world([300, 320], 0.03)
+    want = TableMapping(cam, camera_pose_pulses([500, 520, 210, 50, 500])).pixel_to_world([300, 320], 0.03)
     assert out["world"] == pytest.approx(want.tolist(), abs=1e-6)
     assert main(["geometry", "pixel-to-world", "--pixel", "300,320", "--height", "0.03", "--transform",
                  str(read_transform().source), "--json"]) == 0

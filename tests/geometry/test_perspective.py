@@ -11,6 +11,7 @@ from armsight.geometry.perspective import (
     order_corners,
 )
 from armsight.geometry.table_mapping import TableMapping
+from armsight.robot.kinematics import camera_pose_pulses
 from armsight.robot.profile import JETARM
 
 
@@ -38,7 +39,7 @@ def test_four_point_transform_rectifies_a_drawn_quad():
 
 def test_birds_eye_view_puts_world_points_on_the_metric_grid():
     cam = CameraModel.pinhole(450, 450, 320, 240, 640, 480)
-    mapping = TableMapping.from_pulses(cam, JETARM.poses.observation)
+    mapping = TableMapping(cam, camera_pose_pulses(JETARM.poses.observation, JETARM))
     # draw dots at known table points, look from above, find them where the metric frame says
     img = np.full((480, 640, 3), 128, np.uint8)
     pts = np.array([[0.12, -0.05, 0.0], [0.20, 0.07, 0.0], [0.1655, 0.009, 0.0]])

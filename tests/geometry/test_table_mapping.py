@@ -1,8 +1,9 @@
 import numpy as np
 import pytest
 
-from armsight.config.calibration_file import AxisCorrection, CalibrationConfig
+from armsight.config.calibration_file import CalibrationConfig
 from armsight.config.transform_file import R_WORLD_TAG_VENDOR, TransformConfig, read_transform
+from armsight.geometry.axis_correction import AxisCorrection
 from armsight.geometry.camera_model import CameraModel
 from armsight.geometry.table_mapping import (
     TableMapping,

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from armsight.config.calibration_file import AxisCorrection
+from armsight.geometry.axis_correction import AxisCorrection
 from armsight.vision.sorting_detector import Detection
 from armsight.vision.table_objects import BlockDetector, TableObject, fold_yaw_deg, table_objects
 
