@@ -198,13 +198,13 @@ def decode_fuzz(stream: bytes, seed: int = 0, through_pty: bool = True) -> dict:
 # --- driver against the emulator --------------------------------------------------------------------
 
 def bench_driver(moves: int, reads: int) -> dict:
-    from armsight.devices.board import BoardServoBus
+    from armsight.bringup.real_world import open_board
     from armsight.devices.emulator import BoardEmulator
     from armsight.robot.profile import JETARM
 
     ids = JETARM.all_servo_ids
     with BoardEmulator(ids, battery_period_s=None) as emu, \
-            BoardServoBus(emu.port, servo_ids=ids, handle_sigint=False) as bus:
+            open_board(emu.port, servo_ids=ids, handle_sigint=False) as bus:
         bus.read_positions(ids)  # warm up
         before = emu.received
         t0 = time.perf_counter()

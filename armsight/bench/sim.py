@@ -42,12 +42,13 @@ def _wave(cell, k: int) -> None:
 def run(seconds: float = 10.0, seed: int = 0) -> dict:
     import numpy as np
 
+    from armsight.bringup.sim_world import open_workcell
     from armsight.sim.gl_backend import ensure_gl_backend
     from armsight.sim.scenario import ScenarioConfig
-    from armsight.sim.workcell import FRAME_RATE, Workcell
 
     backend = ensure_gl_backend()
-    cell = Workcell(ScenarioConfig(seed=seed, blocks=6, calibration_tag=True))
+    cell = open_workcell(ScenarioConfig(seed=seed, blocks=6, calibration_tag=True))
+    frame_rate = cell.wrist_camera.frame_rate
     try:
         cell.render_wrist()  # the first frame builds the GL context
         # Physics alone, with the arm ramping (the per-step path).
@@ -62,13 +63,13 @@ def run(seconds: float = 10.0, seed: int = 0) -> dict:
         # Rendering alone.
         ms = []
         for _ in range(60):
-            cell.advance(1.0 / FRAME_RATE)
+            cell.advance(1.0 / frame_rate)
             t = time.perf_counter()
             cell.render_wrist()
             ms.append((time.perf_counter() - t) * 1000.0)
 
         # Both: the camera at 30 frames per simulated second while the arm keeps moving.
-        frames = int(round(seconds * FRAME_RATE))
+        frames = int(round(seconds * frame_rate))
         sim0 = cell.now()
         t0 = time.perf_counter()
         cpu0 = time.process_time()
@@ -79,7 +80,7 @@ def run(seconds: float = 10.0, seed: int = 0) -> dict:
                 _wave(cell, k)
                 k += 1
                 next_move = cell.now() + 1.0
-            cell.clock.sleep(1.0 / FRAME_RATE)
+            cell.clock.sleep(1.0 / frame_rate)
             cell.wrist_camera.read()
         wall = time.perf_counter() - t0
         cpu = time.process_time() - cpu0

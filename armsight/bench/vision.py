@@ -63,8 +63,8 @@ def scene_config(i: int):
 
 
 def render_frames(n: int) -> list[BenchFrame]:
+    from armsight.bringup.sim_world import open_workcell
     from armsight.errors import ConfigError
-    from armsight.sim.workcell import Workcell
 
     frames = []
     i = 0
@@ -72,7 +72,7 @@ def render_frames(n: int) -> list[BenchFrame]:
         cfg = scene_config(i)
         i += 1
         try:
-            cell = Workcell(cfg)
+            cell = open_workcell(cfg)
         except ConfigError:  # a layout that does not fit: the next seed
             continue
         try:

@@ -9,10 +9,17 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 from armsight.bringup.world import World, WorldOptions
+from armsight.devices import board
 from armsight.devices.clock import WallClock
 from armsight.errors import ConfigError, DeviceError
+
+# What a command that talks to the board itself needs besides the bus: the driver's error for a servo that
+# does not answer, and the move durations the board accepts.
+ServoNoAnswer = board.ServoNoAnswer
+DURATION_MIN_S, DURATION_MAX_S = board.DURATION_MIN_S, board.DURATION_MAX_S
 
 
 class NoRobotBus:
@@ -30,8 +37,14 @@ class NoRobotBus:
         pass
 
 
+def open_board(robot: str, **options: Any) -> board.BoardServoBus:
+    """The controller board alone (``board:PORT`` or a bare port), for the commands that talk to it directly
+    (``robot doctor``, ``robot move``, ``bench board``); ``options`` go to
+    :class:`~armsight.devices.board.BoardServoBus`. The caller closes it (it is a context manager)."""
+    return board.open_board(robot, **options)
+
+
 def open_real_world(options: WorldOptions) -> World:
-    from armsight.devices.board import open_board
     from armsight.devices.cameras import open_camera
 
     if not options.camera:

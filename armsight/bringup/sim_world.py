@@ -1,9 +1,29 @@
-"""The simulated world: the MuJoCo workcell as servo bus, wrist camera and clock."""
+"""The simulated world: the MuJoCo workcell as servo bus, wrist camera and clock.
+
+Every workcell armsight opens is opened here: :func:`open_sim_world` for the apps, :func:`open_workcell`
+for the commands, benchmarks and calibrations that drive the simulator itself (posing the arm, rendering,
+reading ground truth).
+"""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from armsight.bringup.world import World, WorldOptions
 from armsight.errors import ConfigError
+
+if TYPE_CHECKING:
+    from armsight.robot.profile import RobotProfile
+    from armsight.sim.scenario import ScenarioConfig
+    from armsight.sim.workcell import Workcell
+
+
+def open_workcell(scenario: ScenarioConfig, profile: RobotProfile | None = None) -> Workcell:
+    """A fresh workcell laid out as ``scenario`` says (the arm at the observation pose); the caller closes it
+    (it is a context manager)."""
+    from armsight.sim.workcell import Workcell
+
+    return Workcell(scenario) if profile is None else Workcell(scenario, profile)
 
 
 def open_sim_world(options: WorldOptions) -> World:
@@ -12,7 +32,6 @@ def open_sim_world(options: WorldOptions) -> World:
     The scenario is ``options.scenario`` when given, else the default layout seeded with ``options.seed``.
     """
     from armsight.sim.scenario import ScenarioConfig
-    from armsight.sim.workcell import Workcell
 
     if options.camera is not None:
         raise ConfigError("the simulator has only its own wrist camera; drop --camera", key="--camera",
@@ -20,7 +39,7 @@ def open_sim_world(options: WorldOptions) -> World:
     scenario = options.scenario if options.scenario is not None else ScenarioConfig(seed=options.seed)
     if not isinstance(scenario, ScenarioConfig):
         raise ConfigError("scenario must be a ScenarioConfig", key="scenario", value=type(scenario).__name__)
-    cell = Workcell(scenario)
+    cell = open_workcell(scenario)
     world = World(bus=cell.bus, camera=cell.wrist_camera, clock=cell.clock, camera_info=cell.camera_info,
                   profile=cell.profile, is_sim=True, sim=cell)
     world.on_close.append(cell.close)

@@ -126,10 +126,10 @@ def render_workcell_views(cell, board: Board, n: int, seed: int = 0) -> list[tup
 def render_sim_views(board: Board, n: int, seed: int = 0, lens_distortion: bool = False
                      ) -> tuple[list[tuple[str, np.ndarray, np.ndarray]], CameraModel]:
     """Open a workcell holding ``board`` (no blocks), render ``n`` views, close it; also the sim's true camera."""
+    from armsight.bringup.sim_world import open_workcell
     from armsight.sim.scenario import ScenarioConfig
-    from armsight.sim.workcell import Workcell
 
     scenario = ScenarioConfig(seed=seed, blocks=0, overview_camera=False, lens_distortion=lens_distortion,
                               chessboard=True, chessboard_pattern=board.pattern_size, chessboard_square=board.square)
-    with Workcell(scenario) as cell:
+    with open_workcell(scenario) as cell:
         return render_workcell_views(cell, board, n, seed), cell.camera_info

@@ -107,7 +107,7 @@ def _fmt(value: object, spec: str, unit: str = "") -> str:
 
 def main(args: argparse.Namespace) -> int:
     logging.basicConfig(level=logging.WARNING, format="armsight: %(message)s")
-    from armsight.devices.board import ServoNoAnswer, open_board
+    from armsight.bringup.real_world import ServoNoAnswer, open_board
 
     ids = parse_ids(args.servos)
     checks: list[ServoCheck] = []

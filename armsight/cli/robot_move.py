@@ -52,7 +52,7 @@ def parse_targets(pulses: str, gripper: int | None) -> list[tuple[int, int]]:
 
 def main(args: argparse.Namespace) -> int:
     logging.basicConfig(level=logging.WARNING, format="armsight: %(message)s")
-    from armsight.devices.board import DURATION_MAX_S, DURATION_MIN_S, open_board
+    from armsight.bringup.real_world import DURATION_MAX_S, DURATION_MIN_S, open_board
 
     targets = parse_targets(args.pulses, args.gripper)
     ids = [sid for sid, _ in targets]

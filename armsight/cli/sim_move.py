@@ -26,9 +26,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
+    from armsight.bringup.sim_world import open_workcell
     from armsight.errors import ConfigError
     from armsight.robot.kinematics import forward_kinematics_pulses
-    from armsight.sim.workcell import Workcell
 
     pulses = parse_pulses(args.pulses, 5, "--pulses")
     if args.gripper is not None and not 0 <= args.gripper <= 1000:
@@ -36,7 +36,7 @@ def main(args: argparse.Namespace) -> int:
     if not 0.0 < args.duration <= 30.0:
         raise ConfigError("duration must be in (0, 30] seconds", key="--duration", value=args.duration)
     scenario = scenario_from_args(args)
-    with Workcell(scenario) as cell:
+    with open_workcell(scenario) as cell:
         profile = cell.profile
         start = parse_pulses(args.start, 5, "--start") if args.start else list(profile.poses.home)
         cell.set_pose(start, gripper=profile.poses.gripper_open)

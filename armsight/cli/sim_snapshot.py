@@ -22,13 +22,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def main(args: argparse.Namespace) -> int:
     import cv2
 
+    from armsight.bringup.sim_world import open_workcell
     from armsight.sim.scene_file import write_scene
-    from armsight.sim.workcell import Workcell
 
     scenario = scenario_from_args(args)
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
-    with Workcell(scenario) as cell:
+    with open_workcell(scenario) as cell:
         cv2.imwrite(str(out / "wrist.png"), cell.render_wrist())
         cv2.imwrite(str(out / "overview.png"), cell.render_overview())
         scene = write_scene(out / "scene.json", cell)
