@@ -135,6 +135,9 @@ def generate(spec: MessageSpec, cls_name: str, nested: dict[str, str]) -> tuple[
                 if t.size:
                     de.append(f"    if n > {t.size}: raise WireError('{spec.name}.{f.name}: more than {t.size} "
                               "elements')")
+                if not t.is_primitive:  # every element takes a byte at least: a count beyond that is garbage
+                    de.append(f"    if n > len(d) - p: raise WireError(f'{spec.name}.{f.name}: count {{n}} at "
+                              "byte {p - 4} runs past the payload')")
                 count = "n"
             else:
                 ser.append(f"    if n != {t.size}: raise WireError(f'{spec.name}.{f.name}: needs {t.size} elements, "

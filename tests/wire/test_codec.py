@@ -6,6 +6,8 @@ import struct
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from armsight.wire import WireError, deserialize, serialize, serialize_into
 from armsight.wire.image import image_from_array
@@ -14,6 +16,7 @@ from armsight.wire.msgs.kinematics_msgs import SetRobotPose
 from armsight.wire.msgs.sensor_msgs import CameraInfo, Image, JointState
 from armsight.wire.msgs.std_msgs import Empty, Header, String
 from armsight.wire.msgs.std_srvs import SetBool, Trigger
+from tests.wire.reference import message_values
 
 
 def test_a_640x480_bgr8_image_is_921664_bytes_laid_out_as_ros2_does() -> None:
@@ -128,3 +131,32 @@ def test_a_truncated_array_and_trailing_garbage_raise_wire_error() -> None:
 def test_values_that_cannot_be_encoded_raise_wire_error(msg: object) -> None:
     with pytest.raises(WireError):
         serialize(msg)  # type: ignore[arg-type]
+
+
+FUZZ_TYPES = ["sensor_msgs/msg/Image", "sensor_msgs/msg/CameraInfo", "sensor_msgs/msg/JointState",
+              "servo_controller_msgs/msg/ServoStateList", "armsight_msgs/msg/ObjectsInfo", "rcl_interfaces/msg/Log",
+              "std_srvs/srv/Trigger_Response", "kinematics_msgs/srv/SetRobotPose_Response"]
+
+
+@settings(max_examples=60, suppress_health_check=[HealthCheck.too_slow], deadline=None)
+@given(data=st.data())
+@pytest.mark.parametrize("name", FUZZ_TYPES)
+def test_corrupted_payloads_decode_or_raise_wire_error(name: str, data: st.DataObject) -> None:
+    """What arrives from a network: a valid payload with bytes changed, cut short or extended."""
+    payload = bytearray(serialize(data.draw(message_values(name))))
+    for _ in range(data.draw(st.integers(1, 4))):
+        pos = data.draw(st.integers(4, max(4, len(payload) - 1)))
+        if pos < len(payload):
+            payload[pos] = data.draw(st.sampled_from([0x00, 0xFF, 0x7F, 0x80, data.draw(st.integers(0, 255))]))
+    payload = payload[: data.draw(st.integers(0, len(payload) + 8))] + bytes(data.draw(st.integers(0, 8)))
+    try:
+        deserialize(bytes(payload), name)
+    except WireError:
+        pass
+
+
+def test_a_huge_count_fails_at_once() -> None:
+    payload = bytearray(serialize(JointState(name=["a"])))
+    struct.pack_into("<I", payload, 4 + 16, 0xFFFFFFFF)  # the name count, after stamp and frame_id
+    with pytest.raises(WireError, match="count"):
+        deserialize(payload, JointState)

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -45,6 +47,24 @@ class Event(Message):
     app: str = ""
     event: str = ""
     fields_json: str = ""
+
+    @classmethod
+    def of(cls, stamp: Time | float, app: str, event: str, **fields: Any) -> Event:
+        """An event with its fields as JSON (numpy scalars and arrays become numbers and lists)."""
+        if not isinstance(stamp, Time):
+            stamp = Time.from_seconds(stamp)
+        return cls(stamp, app, event, json.dumps(fields, default=_plain, allow_nan=False))
+
+    def fields(self) -> dict[str, Any]:
+        return json.loads(self.fields_json) if self.fields_json else {}
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray | tuple | set):
+        return value.tolist() if isinstance(value, np.ndarray) else list(value)
+    raise TypeError(f"{type(value).__name__} is not JSON")
 
 
 @service("armsight_msgs/srv/SetStringList")
