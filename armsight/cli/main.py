@@ -19,6 +19,7 @@ COMMANDS: dict[str, dict[str, tuple[str, str]]] = {
     "sim": {
         "snapshot": ("armsight.cli.sim_snapshot", "render a seeded scene: wrist.png, overview.png, scene.json"),
         "move": ("armsight.cli.sim_move", "move the simulated arm and read the pulses back"),
+        "export": ("armsight.cli.sim_export", "write the scene's MJCF (scene.xml + textures) for MuJoCo's viewer"),
     },
     "robot": {
         "fk": ("armsight.cli.robot_fk", "forward kinematics from pulses"),
