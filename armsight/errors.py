@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 
@@ -35,8 +36,18 @@ class DeviceError(ArmsightError):
 class Terminated(SystemExit):
     """SIGTERM (what ``kill``, systemd and ``docker stop`` send) turned into an exception, so that a run
     unwinds through every ``finally`` and ``close`` as Ctrl-C does: the servos stop, the video and
-    summary.json are written. Uncaught, it exits with ``128 + signum`` (143) like the default action."""
+    summary.json are written. Uncaught, it exits with ``128 + signum`` (143) like the default action.
+    ``at``: the wall time (:func:`time.time`) the signal was handled."""
 
-    def __init__(self, signum: int = 15) -> None:
+    def __init__(self, signum: int = 15, at: float | None = None) -> None:
         self.signum = signum
+        self.at = time.time() if at is None else at
         super().__init__(128 + signum)
+
+
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C (SIGINT) as the CLI raises it: a KeyboardInterrupt that knows when the signal came (``at``)."""
+
+    def __init__(self, at: float | None = None) -> None:
+        self.at = time.time() if at is None else at
+        super().__init__()

@@ -7,17 +7,25 @@ that an evaluation can read the simulator's ground truth afterwards.
 
 from __future__ import annotations
 
-import json
 import sys
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any, TextIO
 
 import numpy as np
 
 from armsight.apps.base import App, AppContext, AppSpec, json_line
+from armsight.bringup.ending import (
+    LastMove,
+    MoveWatch,
+    config_files_used,
+    ended_by,
+    plain_options,
+    unique_run_dir,
+    write_json_atomic,
+)
 from armsight.bringup.nodes import CAMERA_FPS, CameraNode, KinematicsNode, ServoControllerNode
 from armsight.bringup.recording import VideoRecorder, write_windows
 from armsight.bringup.world import World, WorldOptions, open_world
@@ -43,6 +51,8 @@ class RunOptions:
     has_arm: bool = True  # False with --robot none: no servo controller or kinematics nodes
     stdout: TextIO | None = None
     stderr: TextIO | None = None
+    seed: int | None = None  # recorded in summary.json
+    record: dict[str, Any] | None = None  # the command's options, recorded in summary.json
 
 
 @dataclass
@@ -52,10 +62,12 @@ class RunResult:
     graph: Graph
     sim_seconds: float
     files: list[Path] = field(default_factory=list)
+    out_of_time: bool = False  # the duration ran out while the app was still at work (exit status 3)
 
 
 def default_run_dir(root: Path = Path("runs")) -> Path:
-    return root / datetime.now(UTC).strftime("%Y-%m-%dT%H-%M-%SZ")
+    """A fresh ``runs/<UTC time>[-N]/``, created now (two runs started in the same second get two)."""
+    return unique_run_dir(root)
 
 
 def scenario_for(spec: AppSpec, args: Any, seed: int) -> Any:
@@ -81,6 +93,11 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
         if rec.level in ("WARN", "ERROR") or options.verbose:
             print(rec.format(), file=err, flush=True)
 
+    # The servo controller's moves go through a watch, so that a move the run's end cuts short is known.
+    bus = world.bus
+    watch = MoveWatch(bus, world.clock) if bus is not None else None
+    if watch is not None:
+        world.bus = watch
     graph = Graph(world.clock, log_sink=log_sink)
     camera = CameraNode(graph, world, fps=options.camera_fps, on_end=lambda: graph.shutdown("camera ended"))
     if options.has_arm and world.bus is not None:
@@ -99,27 +116,97 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
 
     start = world.clock.now()
     duration = spec.default_duration if options.duration is None else float(options.duration)
-    app.start()
-    try:
-        graph.run(until=start + duration)
-    finally:
-        if recorder is not None:
-            recorder.close()
-    sim_seconds = world.clock.now() - start
-    summary = {**app.summary(), ("sim_seconds" if world.is_sim else "seconds"): round(sim_seconds, 3),
-               "ended": graph.shutdown_reason or "duration"}
-    files: list[Path] = []
     if options.out is not None:
-        files += write_windows(Path(options.out), app.windows)
-    for folder in {p for p in (options.out, options.run_dir) if p is not None}:
-        folder = Path(folder)
-        folder.mkdir(parents=True, exist_ok=True)
-        path = folder / "summary.json"
-        path.write_text(json.dumps(to_plain(summary), indent=2, default=str) + "\n")
-        files.append(path)
+        Path(options.out).mkdir(parents=True, exist_ok=True)  # up front: a run cut short still leaves it
+    failure: BaseException | None = None
+    try:
+        app.start()
+        graph.run(until=start + duration)
+    except BaseException as exc:  # Ctrl-C, SIGTERM (errors.Terminated), errors: end the run cleanly first
+        failure = exc
+    now = world.clock.now()
+    in_flight = watch.in_flight(now) if watch is not None else None
+    stopped_at = _stop_arm(world, err)
+    world.bus = bus
+    if recorder is not None:
+        try:
+            recorder.close()
+        except Exception as exc:  # noqa: BLE001 - a video that cannot be finished must not hide the run's end
+            print(f"armsight: warning: could not finish the video {recorder.path}: {exc}", file=err, flush=True)
+    sim_seconds = now - start
+    ended = ended_by(failure) if failure is not None else (graph.shutdown_reason or "duration")
+    summary = {**app.summary(), ("sim_seconds" if world.is_sim else "seconds"): round(sim_seconds, 3),
+               "ended": ended}
+    out_of_time = False
+    if failure is None and not graph.shutdown_reason:
+        busy = _unfinished_tasks(app)
+        if busy:
+            out_of_time = True
+            summary["unfinished"] = _say_out_of_time(app, busy, in_flight, duration, now, err)
+    elif failure is not None and getattr(failure, "at", None) is not None and stopped_at is not None:
+        print(f"armsight: {ended}: the arm was stopped {max(0.0, stopped_at - failure.at):.3f} s after the signal "
+              f"(wall time {stopped_at:.6f})", file=err, flush=True)
+    if bus is not None and options.has_arm:
+        summary["arm_stopped"] = stopped_at is not None
+    if recorder is not None:
+        summary["video_frames"] = recorder.frames
+    if options.seed is not None:
+        summary["seed"] = options.seed
+    if options.record is not None:
+        summary["options"] = plain_options(options.record)
+        summary["config_files"] = config_files_used(options.record)
+    files: list[Path] = []
+    try:
+        if options.out is not None:
+            files += write_windows(Path(options.out), app.windows)
+        for folder in {p for p in (options.out, options.run_dir) if p is not None}:
+            files.append(write_json_atomic(Path(folder) / "summary.json", to_plain(summary)))
+    except BaseException:
+        if failure is None:
+            raise
+        print("armsight: warning: could not write the run's files", file=err, flush=True)
     if recorder is not None and recorder.frames:
         files.append(recorder.path)
-    return RunResult(summary=summary, app=app, graph=graph, sim_seconds=sim_seconds, files=files)
+    if failure is not None:
+        raise failure
+    return RunResult(summary=summary, app=app, graph=graph, sim_seconds=sim_seconds, files=files,
+                     out_of_time=out_of_time)
+
+
+def _stop_arm(world: World, err: TextIO) -> float | None:
+    """Stop the servos where they are; the wall time it was done (None: there is no arm, or it failed)."""
+    if world.bus is None:
+        return None
+    try:
+        world.bus.stop()
+    except Exception as exc:  # noqa: BLE001 - a port that is gone cannot stop anything; say so, go on
+        print(f"armsight: warning: could not stop the arm: {exc}", file=err, flush=True)
+        return None
+    return time.time()
+
+
+def _unfinished_tasks(app: App) -> list[str]:
+    """The app's sequences still running (a pick, a path): it had not finished its job."""
+    return [t.name for t in getattr(app, "_tasks", []) if not t.done]
+
+
+def _say_out_of_time(app: App, tasks: list[str], move: LastMove | None, duration: float, now: float,
+                     err: TextIO) -> dict[str, Any]:
+    last = next((e for e in reversed(app.events) if any(k in e for k in ("step", "event"))), None)
+    doing = f"task {', '.join(tasks)}"
+    if last is not None:
+        doing += f"; last progress: {last.get('step') or last.get('event')} at t={last.get('t')}"
+    text = f"the run's {duration:g} s ran out while {app.get_name()} was still at work ({doing})"
+    info: dict[str, Any] = {"tasks": tasks}
+    if move is not None:
+        left = move.remaining(now)
+        ids = ",".join(str(i) for i, _ in move.targets)
+        text += (f"; its last move (servos {ids}, sent {now - move.sent_at:.3f} s before the end) had {left:.2f} s "
+                 "to go: the arm was stopped where it was")
+        info["move_cut_short"] = {"targets": [list(t) for t in move.targets], "duration": move.duration_s,
+                                  "remaining": round(left, 3)}
+    print(f"armsight: warning: {text}", file=err, flush=True)
+    return info
 
 
 def _recorder(path: Path, fps: float, app: App, camera: CameraNode, world: World) -> VideoRecorder:

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from pathlib import Path
 
 import cv2
 import numpy as np
 
+from armsight.bringup.ending import write_atomic
 from armsight.errors import ArmsightError
 
 
@@ -18,14 +20,16 @@ def as_bgr(image: np.ndarray) -> np.ndarray:
 
 
 def write_windows(out_dir: Path, windows: dict[str, np.ndarray]) -> list[Path]:
-    """One ``<window>.png`` per window the course shows (``BGR.png``, ``result_image.png`` ...)."""
+    """One ``<window>.png`` per window the course shows (``BGR.png``, ``result_image.png`` ...), each written
+    whole or not at all."""
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []
     for name, image in windows.items():
         path = out_dir / f"{name}.png"
-        if not cv2.imwrite(str(path), image):
+        ok, png = cv2.imencode(".png", image)
+        if not ok:
             raise ArmsightError(f"could not write {path}")
-        written.append(path)
+        written.append(write_atomic(path, png.tobytes()))
     return written
 
 
@@ -43,7 +47,10 @@ def side_by_side(panels: list[np.ndarray], height: int = 480) -> np.ndarray:
 
 class VideoRecorder:
     """mp4v video of ``left()`` (the wrist view with detections) beside ``right()`` (the overview camera,
-    under the simulator), one frame every ``1/fps`` seconds of the run's clock."""
+    under the simulator), one frame every ``1/fps`` seconds of the run's clock.
+
+    It is written under a temporary name in the same folder and renamed to ``path`` by :meth:`close` (which
+    also writes the index an mp4 needs at its end): ``path`` is always a whole, playable video."""
 
     def __init__(self, path: Path, fps: float, left: Callable[[], np.ndarray | None],
                  right: Callable[[], np.ndarray | None] | None = None) -> None:
@@ -73,7 +80,9 @@ class VideoRecorder:
     def add(self, frame: np.ndarray) -> None:
         if self._writer is None:
             h, w = frame.shape[:2]
-            self._writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter_fourcc(*"mp4v"), self.fps, (w, h))
+            # The extension tells OpenCV the container: the temporary name keeps it.
+            self._tmp = self.path.with_name(f".{self.path.stem}.{os.getpid()}.partial{self.path.suffix}")
+            self._writer = cv2.VideoWriter(str(self._tmp), cv2.VideoWriter_fourcc(*"mp4v"), self.fps, (w, h))
             if not self._writer.isOpened():
                 raise ArmsightError(f"could not open video {self.path} for writing")
             self._size = (w, h)
@@ -86,3 +95,4 @@ class VideoRecorder:
         if self._writer is not None:
             self._writer.release()
             self._writer = None
+            os.replace(self._tmp, self.path)

@@ -3,15 +3,25 @@
 A command module exposes ``add_arguments(parser)`` and ``main(args) -> int``; its parser's help is the
 module docstring's first line. Errors that are the user's to fix (:class:`ArmsightError`) print in one
 line without a traceback and exit with status 2.
+
+Signals unwind like exceptions, through every ``finally`` and ``close`` (the servos stop, the video and
+summary.json are written): Ctrl-C (SIGINT) exits with status 130, SIGTERM (``kill``, systemd,
+``docker stop``) with 143. ``armsight run`` exits with 3 when its duration ran out while the app was still
+at work (see ``armsight run --help``).
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import Any
 
-from armsight.errors import ArmsightError
+from armsight.errors import ArmsightError, Interrupted, Terminated
 
 # group -> command -> (module, one-line help). ``run`` takes the app's name as its first argument.
 COMMANDS: dict[str, dict[str, tuple[str, str]]] = {
@@ -95,8 +105,42 @@ def build_parser(argv: list[str]) -> argparse.ArgumentParser:
     return parser
 
 
+def _raise_terminated(signum: int, frame: Any) -> None:
+    raise Terminated(signum)
+
+
+def _raise_interrupted(signum: int, frame: Any) -> None:
+    raise Interrupted()
+
+
+@contextmanager
+def signals_unwind() -> Iterator[None]:
+    """While a command runs, SIGTERM raises :class:`Terminated` and SIGINT :class:`Interrupted` (a
+    KeyboardInterrupt), so both unwind through every ``finally``; the previous handlers come back after.
+    A signal the process was told to ignore stays ignored."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {}
+    for signum, handler in ((signal.SIGTERM, _raise_terminated), (signal.SIGINT, _raise_interrupted)):
+        prev = signal.getsignal(signum)
+        if prev in (signal.SIG_DFL, signal.default_int_handler):
+            previous[signum] = prev
+            signal.signal(signum, handler)
+    try:
+        yield
+    finally:
+        for signum, prev in previous.items():
+            signal.signal(signum, prev)
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    with signals_unwind():
+        return _main(argv)
+
+
+def _main(argv: list[str]) -> int:
     try:
         parser = build_parser(argv)
         args = parser.parse_args(argv)
@@ -104,6 +148,9 @@ def main(argv: list[str] | None = None) -> int:
     except ArmsightError as exc:
         print(f"armsight: error: {exc}", file=sys.stderr)
         return 2
+    except Terminated as exc:
+        print("armsight: terminated", file=sys.stderr)
+        return int(exc.code)
     except KeyboardInterrupt:
         print("armsight: interrupted", file=sys.stderr)
         return 130

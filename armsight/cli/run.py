@@ -3,6 +3,13 @@
 ``armsight run NAME --help`` lists the app's own flags. Apps are the modules of :mod:`armsight.apps`.
 Under the simulator the tracking apps' target moves: ``--path {circle,figure8,random_walk,stop_and_go,still}``
 (default circle), ``--speed`` m/s (0.05), ``--radius`` m (0.04); on a real robot these are ignored with a warning.
+
+However a run ends it stops the arm, finishes the video and writes ``summary.json`` (with ``--out``, or in
+a fresh ``runs/<UTC time>[-N]/`` for apps that record by default) saying how in ``ended``: the app's own
+reason ("done"), "duration", "interrupted" (Ctrl-C), "terminated" (SIGTERM) or "error: ...". Exit status:
+0 done, or the duration ended an app that runs until then; 3 the duration ran out while the app was still
+at work (a warning says what it was doing; a move under way is stopped where the arm is); 2 bad input or a
+device error; 130 Ctrl-C; 143 SIGTERM.
 """
 
 from __future__ import annotations
@@ -14,6 +21,7 @@ from pathlib import Path
 
 from armsight.apps import flags, load_app
 from armsight.apps.base import AppSpec
+from armsight.bringup.ending import EXIT_OUT_OF_TIME
 from armsight.bringup.launch import RunOptions, default_run_dir, launch
 from armsight.bringup.moving_target import TRACKING_APPS, add_path_arguments, apply_sim_defaults, plan_from_args
 from armsight.bringup.world import WorldOptions
@@ -37,7 +45,14 @@ def _common(parser: argparse.ArgumentParser) -> None:
     run.add_argument("--verbose", action="store_true", help="print INFO logs too")
 
 
+EXIT_STATUS = ("exit status: 0 done (or the duration ended an app that runs until then); 3 the duration ran out "
+               "while the app was still at work (the arm is stopped where it is, a warning says what it was "
+               "doing); 2 bad input or a device error; 130 Ctrl-C; 143 SIGTERM. However it ends, the arm is "
+               "stopped and summary.json says how in 'ended'.")
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.epilog = EXIT_STATUS
     parser.add_argument("name", metavar="NAME", help="the app (camera_view, color_sorting, ...)")
     parser.add_argument("rest", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
     _common(parser)
@@ -62,7 +77,7 @@ def world_options(args: argparse.Namespace, needs_arm: bool) -> WorldOptions:
 def app_parser(spec: AppSpec) -> argparse.ArgumentParser:
     """``armsight run NAME``'s parser: the common flags, the app's (from its settings dataclass) and, for a
     tracking app, the moving target's."""
-    full = argparse.ArgumentParser(prog=f"armsight run {spec.name}", description=spec.summary)
+    full = argparse.ArgumentParser(prog=f"armsight run {spec.name}", description=spec.summary, epilog=EXIT_STATUS)
     _common(full)
     if spec.settings_type is not None:
         flags.add_flags(full.add_argument_group(spec.name), spec.settings_type)
@@ -93,7 +108,8 @@ def main(args: argparse.Namespace) -> int:
     if spec.records_by_default and ns.out is None:
         run_dir = default_run_dir()
     options = RunOptions(duration=ns.duration, json=ns.json, out=ns.out, video=ns.video, run_dir=run_dir,
-                         verbose=ns.verbose, config_dir=ns.config_dir)
+                         verbose=ns.verbose, config_dir=ns.config_dir, seed=ns.seed,
+                         record={"app": spec.name, **vars(ns)})
     result = launch(spec, settings, wopts, options, args=ns, target_path=None if plan is None else plan.path)
     if ns.json:
         print(json.dumps({"summary": result.summary}, default=str), flush=True)
@@ -104,4 +120,4 @@ def main(args: argparse.Namespace) -> int:
             print(f"{key}: {value}")
         for path in result.files:
             print(f"wrote {path}")
-    return 0
+    return EXIT_OUT_OF_TIME if result.out_of_time else 0
