@@ -114,8 +114,8 @@ class TrackingApp(VisionApp):
         home = self.start_pulses or self.profile.poses.home
         if self._servo_read.service_is_ready():
             yield from self.go_to(home, self.move_duration(home, minimum=self.move_time),
-                                  gripper=self.profile.poses.gripper_open, settle=self.settle_time)
-        self.tracker = ArmTracker(home, self._solve, self.tracker_settings, self.profile)
+                                  gripper=self.profile.gripper.open_pulse, settle=self.settle_time)
+        self.tracker = ArmTracker(home, self._solve, self.tracker_settings, profile=self.profile)
         self.tracking = self._servo_read.service_is_ready()
         self.report(f"{self.get_name()}: tracking from {list(home)}", event="start")
         self.watch(True)

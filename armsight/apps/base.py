@@ -23,7 +23,7 @@ from armsight.errors import UnreachableError
 from armsight.graph import Graph, Node
 from armsight.graph import names as N
 from armsight.graph.messages import GetServoPositions, ServosPosition, SetPoseTarget
-from armsight.robot.profile import JETARM, RobotProfile
+from armsight.robot.profile import RobotProfile
 
 
 @dataclass(frozen=True)
@@ -48,7 +48,7 @@ class AppSpec:
 class AppContext:
     """What bringup gives an app besides the graph."""
 
-    profile: RobotProfile = JETARM
+    profile: RobotProfile
     is_sim: bool = True
     emit: Callable[[str, dict[str, Any]], None] | None = None  # progress line sink (text, fields)
     config_dir: Path | None = None  # where transform.yaml / lab_config.yaml / calibration.yaml live

@@ -46,7 +46,7 @@ from armsight.graph import Graph
 from armsight.graph import names as N
 from armsight.graph.messages import CameraInfo, Header, Image, ObjectsInfo, SetBool, SetStringList, Trigger
 from armsight.robot.grasp import Grasp, GraspRules, choose_grasp, footprints
-from armsight.robot.profile import JETARM
+from armsight.robot.profile import RobotProfile
 from armsight.vision.association import IndexKeeper
 
 STABLE_FRAMES = 10
@@ -78,14 +78,15 @@ def parse_places(items: list[str]) -> dict[str, tuple[float, float, float]]:
     return places  # type: ignore[return-value]
 
 
-def check_places_reachable(places: dict[str, tuple[float, float, float]], labels: tuple[str, ...]) -> None:
+def check_places_reachable(places: dict[str, tuple[float, float, float]], labels: tuple[str, ...],
+                           profile: RobotProfile) -> None:
     """Every place position, at each height of its stack, must be reachable (checked before anything moves)."""
-    observation = JETARM.poses.observation
+    observation = profile.poses.observation
     for label in labels:
         x, y, z = places[label]
         for k in range(MAX_STACK):
             for tz in place_tool_heights(z + k * BLOCK_SIZE):
-                why = reachable_from(observation, (x, y, tz), JETARM)
+                why = reachable_from(observation, (x, y, tz), profile)
                 if why is not None:
                     raise UnreachableError(f"place position of {label} {places[label]} is unreachable ({why} "
                                            f"at tool height {tz:.3f}); nothing moved")
@@ -117,7 +118,7 @@ class Settings(TableFlags):
         for t in s.targets:
             if t in ("red", "green", "blue"):
                 s.table.lab.get(t)
-        check_places_reachable(places, s.targets)
+        check_places_reachable(places, s.targets, ctx.profile)
         return replace(s, places=places)
 
 

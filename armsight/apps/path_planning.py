@@ -15,7 +15,6 @@ from armsight.apps.base import App, AppContext, AppSpec
 from armsight.errors import UnreachableError
 from armsight.graph import Graph
 from armsight.robot.pose_target import set_pose_target
-from armsight.robot.profile import JETARM
 
 APPROACH_HEIGHT = 0.03  # the arm arrives this far above the target, then lowers
 
@@ -39,10 +38,11 @@ class Settings:
 
     def resolve(self, ctx: flags.FlagContext) -> Settings:
         # Refused here, before the world opens: checked from the home pose, where the app starts.
-        poses = JETARM.poses
+        poses = ctx.profile.poses
         x, y, z = self.position
         for label, p in (("target", self.position), ("approach point", (x, y, z + self.approach))):
-            res = set_pose_target(p, self.pitch, poses.pitch_range_deg, 1.0, current_pulses=list(poses.home))
+            res = set_pose_target(p, self.pitch, poses.pitch_range_deg, 1.0, current_pulses=list(poses.home),
+                                  profile=ctx.profile)
             if not res.reachable:
                 raise UnreachableError(f"--target {','.join(f'{v:g}' for v in self.target)}: the {label} "
                                        f"{tuple(round(v, 4) for v in p)} is unreachable ({res.reason}); nothing moved")
@@ -63,7 +63,7 @@ class PathPlanning(App):
 
     def _run(self) -> Generator[Any, None, None]:
         poses = self.profile.poses
-        yield from self.go_to(poses.home, 1.0, gripper=poses.gripper_open, settle=0.1)
+        yield from self.go_to(poses.home, 1.0, gripper=self.profile.gripper.open_pulse, settle=0.1)
         x, y, z = self.s.position
         above = self.solve((x, y, z + self.s.approach), self.s.pitch)
         final = self.solve((x, y, z), self.s.pitch)

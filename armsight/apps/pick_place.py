@@ -26,7 +26,6 @@ GRASP_DEPTH = 0.02  # ... then lowers this far below the top (1 cm + 2 cm in all
 LIFT_HEIGHT = 0.12  # tool height while carrying: even a block held low clears a stack of three
 PLACE_ABOVE = 0.03
 PLACE_CLEARANCE = 0.003  # the held block's bottom this far above where it will rest, when let go
-CLOSED_PULSE = 540  # firm hold on a 3 cm cube
 # Our choice, for a block with close neighbours: about 4, 3.6 and 3.4 cm between the fingers.
 NARROW_OPEN_PULSES = (367, 400, 417)
 # A gripper read back this close to its closed command holds nothing (on a cube the fingers stop at the
@@ -159,7 +158,8 @@ class Manipulator:
         """The gripper reading says a cube is between the fingers: they stopped well short of their closed
         command, and well past open."""
         g = self.app.read_pulses().get(self.profile.gripper.servo_id)
-        return g is not None and self.profile.gripper.open_pulse + EMPTY_MARGIN < g < CLOSED_PULSE - EMPTY_MARGIN
+        spec = self.profile.gripper
+        return g is not None and spec.open_pulse + EMPTY_MARGIN < g < spec.cube_closed_pulse - EMPTY_MARGIN
 
     def reached(self, pose: Pose, tolerance: float = REACH_TOLERANCE) -> bool:
         """The arm, read back, put the tool where ``pose`` puts it: nothing stopped it on the way down."""
@@ -181,7 +181,7 @@ class Manipulator:
         if not self.reached(plan.grasp):
             yield from self._move(plan.above, SLOW_DEG_PER_S, 0.3, settle=0.0)
             return "blocked"
-        yield from self.gripper(CLOSED_PULSE, 0.3, 0.15)
+        yield from self.gripper(self.profile.gripper.cube_closed_pulse, 0.3, 0.15)
         yield from self._move(plan.lift, SLOW_DEG_PER_S, 0.35, settle=0.05)
         return "held" if self.holding() else "slipped"
 
@@ -202,4 +202,5 @@ class Manipulator:
 
     def observe(self, settle: float = 0.25) -> Generator[float, None, None]:
         poses = self.profile.poses
-        yield from self._move(poses.observation, FAST_DEG_PER_S, 0.5, gripper=poses.gripper_open, settle=settle)
+        yield from self._move(poses.observation, FAST_DEG_PER_S, 0.5, gripper=self.profile.gripper.open_pulse,
+                              settle=settle)

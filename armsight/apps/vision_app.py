@@ -34,7 +34,8 @@ class VisionApp(App):
     def _enter(self) -> Generator[float, None, None]:
         if self.observe_pose and self._servo_read.service_is_ready():
             poses = self.profile.poses
-            yield from self.go_to(poses.observation, self.move_time, gripper=poses.gripper_open, settle=0.2)
+            yield from self.go_to(poses.observation, self.move_time, gripper=self.profile.gripper.open_pulse,
+                                  settle=0.2)
         self.watch(True)
 
     def watch(self, on: bool) -> None:

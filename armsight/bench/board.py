@@ -200,10 +200,11 @@ def decode_fuzz(stream: bytes, seed: int = 0, through_pty: bool = True) -> dict:
 def bench_driver(moves: int, reads: int) -> dict:
     from armsight.bringup.real_world import open_board
     from armsight.devices.emulator import BoardEmulator
-    from armsight.robot.profile import JETARM
+    from armsight.robot.profile_registry import get_profile
 
-    ids = JETARM.all_servo_ids
-    with BoardEmulator(ids, battery_period_s=None) as emu, \
+    profile = get_profile("jetarm")  # the protocol's numbers do not depend on the arm; the JetArm's servos
+    ids = profile.all_servo_ids
+    with BoardEmulator(ids, battery_period_s=None, profile=profile) as emu, \
             open_board(emu.port, servo_ids=ids, handle_sigint=False) as bus:
         bus.read_positions(ids)  # warm up
         before = emu.received

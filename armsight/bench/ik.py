@@ -28,7 +28,7 @@ import numpy as np
 from armsight.figures import print_figures
 from armsight.robot.kinematics import fk_position_pitch
 from armsight.robot.pose_target import round_pulses, set_pose_target
-from armsight.robot.profile import JETARM, RobotProfile
+from armsight.robot.profile import RobotProfile
 
 REQUESTED_PITCH = 80.0
 PITCH_RANGE = (-90.0, 90.0)
@@ -42,13 +42,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
     parser.add_argument("--targets", type=int, default=1000, help="number of random reachable targets")
     parser.add_argument("--seed", type=int, default=0)
+    from armsight.bringup.world import add_profile_argument
+
+    add_profile_argument(parser)
     parser.add_argument("--repeat", type=int, default=5, help="timed runs of our search per target (median)")
     parser.add_argument("--no-ikpy", action="store_true", help="skip the ikpy comparison")
     parser.add_argument("--no-any-pitch-set", action="store_true",
                         help="skip the second target set (any pitch; solved counts only)")
 
 
-def random_targets(n: int, seed: int = 0, profile: RobotProfile = JETARM,
+def random_targets(n: int, seed: int = 0, *, profile: RobotProfile,
                    pitch_range: tuple[float, float] | None = PITCH_RANGE) -> tuple[np.ndarray, np.ndarray]:
     """(n, 3) tool points above the table from random in-limit joint angles, and those angles (n, 5); with
     ``pitch_range``, only poses whose pitch lies inside it."""
@@ -67,7 +70,7 @@ def random_targets(n: int, seed: int = 0, profile: RobotProfile = JETARM,
     return np.concatenate(points)[:n], np.concatenate(angles)[:n]
 
 
-def ikpy_chain(profile: RobotProfile = JETARM):
+def ikpy_chain(profile: RobotProfile):
     """The JetArm as an ikpy chain, built from the profile's links and limits (no URDF).
 
     Base yaw about z; shoulder, elbow and wrist pitch about y (a positive turn about y tips the link down,
@@ -109,9 +112,9 @@ def _ikpy_errors_mm(chain, targets: np.ndarray, init: np.ndarray) -> tuple[np.nd
     return errs, times
 
 
-def any_pitch_comparison(n_targets: int, seed: int, profile: RobotProfile = JETARM) -> dict:
+def any_pitch_comparison(n_targets: int, seed: int, profile: RobotProfile) -> dict:
     """Solved counts on targets from any in-limit pose above the table (no pitch rule)."""
-    targets, _ = random_targets(n_targets, seed + 1, profile, pitch_range=None)
+    targets, _ = random_targets(n_targets, seed + 1, profile=profile, pitch_range=None)
     current = list(profile.poses.home)
     init = np.r_[0.0, np.radians(profile.angles_deg(current)), 0.0]
     ours = np.array([set_pose_target(t.tolist(), REQUESTED_PITCH, PITCH_RANGE, RESOLUTION, current,
@@ -132,8 +135,8 @@ def any_pitch_comparison(n_targets: int, seed: int, profile: RobotProfile = JETA
 
 
 def run(n_targets: int = 1000, seed: int = 0, repeat: int = 5, with_ikpy: bool = True,
-        any_pitch_set: bool = True, profile: RobotProfile = JETARM) -> dict:
-    targets, _ = random_targets(n_targets, seed, profile)
+        any_pitch_set: bool = True, *, profile: RobotProfile) -> dict:
+    targets, _ = random_targets(n_targets, seed, profile=profile)
     current = list(profile.poses.home)
     chain = ikpy_chain(profile) if with_ikpy else None
     init = np.r_[0.0, np.radians(profile.angles_deg(current)), 0.0]
@@ -204,6 +207,6 @@ def run(n_targets: int = 1000, seed: int = 0, repeat: int = 5, with_ikpy: bool =
 
 def main(args: argparse.Namespace) -> int:
     out = run(args.targets, args.seed, args.repeat, with_ikpy=not args.no_ikpy,
-              any_pitch_set=not args.no_any_pitch_set)
+              any_pitch_set=not args.no_any_pitch_set, profile=args.profile)
     print_figures(out, args.json, width=40)
     return 0

@@ -13,12 +13,16 @@ import os
 import time
 
 from armsight.figures import print_figures
+from armsight.robot.profile import RobotProfile
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seconds", type=float, default=10.0, help="simulated seconds of the camera run")
     parser.add_argument("--seed", type=int, default=0, help="scene seed")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
+    from armsight.bringup.world import add_profile_argument
+
+    add_profile_argument(parser)
 
 
 def _one_core() -> None:
@@ -33,13 +37,14 @@ def _one_core() -> None:
 
 def _wave(cell, k: int) -> None:
     """The k-th move of a loop between the observation, home and a reach to the side."""
-    poses = [cell.profile.poses.observation, cell.profile.poses.home, (650, 480, 260, 90, 400)]
-    grip = [200, 540, 200]
+    prof = cell.profile
+    poses = [prof.poses.observation, prof.poses.home, (650, 480, 260, 90, 400)]
+    grip = [prof.gripper.open_pulse, prof.gripper.cube_closed_pulse, prof.gripper.open_pulse]
     p = poses[k % len(poses)]
-    cell.bus.move(0.8, [(i + 1, v) for i, v in enumerate(p)] + [(10, grip[k % len(grip)])])
+    cell.bus.move(0.8, [*zip(prof.arm_servo_ids, p, strict=True), (prof.gripper.servo_id, grip[k % len(grip)])])
 
 
-def run(seconds: float = 10.0, seed: int = 0) -> dict:
+def run(seconds: float = 10.0, seed: int = 0, *, profile: RobotProfile) -> dict:
     import numpy as np
 
     from armsight.bringup.sim_world import open_workcell
@@ -47,7 +52,7 @@ def run(seconds: float = 10.0, seed: int = 0) -> dict:
     from armsight.sim.scenario import ScenarioConfig
 
     backend = ensure_gl_backend()
-    cell = open_workcell(ScenarioConfig(seed=seed, blocks=6, calibration_tag=True))
+    cell = open_workcell(ScenarioConfig(seed=seed, blocks=6, calibration_tag=True), profile)
     frame_rate = cell.wrist_camera.frame_rate
     try:
         cell.render_wrist()  # the first frame builds the GL context
@@ -101,6 +106,6 @@ def run(seconds: float = 10.0, seed: int = 0) -> dict:
 
 def main(args: argparse.Namespace) -> int:
     _one_core()
-    result = run(args.seconds, args.seed)
+    result = run(args.seconds, args.seed, profile=args.profile)
     print_figures(result, args.json)
     return 0

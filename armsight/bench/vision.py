@@ -27,9 +27,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from armsight.figures import print_figures
+from armsight.robot.profile import RobotProfile
 
 SCENE_SEED_BASE = 4000
-OBSERVATION = (500, 520, 210, 50, 500)
 
 
 @dataclass
@@ -45,6 +45,9 @@ class BenchFrame:
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--frames", type=int, default=300, help="number of simulated frames (default 300)")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    from armsight.bringup.world import add_profile_argument
+
+    add_profile_argument(p)
     p.add_argument("--match-px", type=float, default=10.0, help="match gate in pixels (default 10)")
     p.add_argument("--annotate", default=None, help="write an annotated PNG of the first frame here")
     p.add_argument("--camera", choices=("truth", "fk"), default="fk",
@@ -62,7 +65,7 @@ def scene_config(i: int):
                           shade_variation=True, sensor_noise=True, overview_camera=False)
 
 
-def render_frames(n: int) -> list[BenchFrame]:
+def render_frames(n: int, profile: RobotProfile) -> list[BenchFrame]:
     from armsight.bringup.sim_world import open_workcell
     from armsight.errors import ConfigError
 
@@ -72,11 +75,11 @@ def render_frames(n: int) -> list[BenchFrame]:
         cfg = scene_config(i)
         i += 1
         try:
-            cell = open_workcell(cfg)
+            cell = open_workcell(cfg, profile)
         except ConfigError:  # a layout that does not fit: the next seed
             continue
         try:
-            cell.set_pose(list(OBSERVATION), gripper=200)
+            cell.set_pose(list(profile.poses.observation), gripper=profile.gripper.open_pulse)
             img = cell.render_wrist()
             gt = cell.ground_truth()
             info = cell.camera_info
@@ -156,16 +159,16 @@ def _lens(frame: BenchFrame):
     return CameraModel(K=frame.K, D=frame.D, width=frame.size[0], height=frame.size[1])
 
 
-def _camera_for(frame: BenchFrame, which: str):
+def _camera_for(frame: BenchFrame, which: str, profile: RobotProfile):
     from armsight.geometry.table_mapping import TableMapping
     from armsight.robot.kinematics import camera_pose_pulses
 
-    T = frame.T_world_cam if which == "truth" else camera_pose_pulses(list(OBSERVATION))
+    T = frame.T_world_cam if which == "truth" else camera_pose_pulses(list(profile.poses.observation), profile)
     return TableMapping(_lens(frame), T)
 
 
 def run(n_frames: int = 300, match_px: float = 10.0, camera: str = "fk", annotate: str | None = None,
-        frames: list[BenchFrame] | None = None) -> dict:
+        frames: list[BenchFrame] | None = None, *, profile: RobotProfile) -> dict:
     import cv2
 
     from armsight.bench.seed_pipeline import SeedPipeline
@@ -173,20 +176,20 @@ def run(n_frames: int = 300, match_px: float = 10.0, camera: str = "fk", annotat
     from armsight.vision.sorting_detector import SortingDetector
 
     cv2.setNumThreads(1)
-    frames = frames if frames is not None else render_frames(n_frames)
+    frames = frames if frames is not None else render_frames(n_frames, profile)
     lab = load_lab_config()
     det = SortingDetector(lab)
     seed = SeedPipeline(default_lab_config_path(), frames[0].K)
     ours_ms, seed_ms, ours_wall, seed_wall, results = [], [], [], [], []
     for f in frames:  # warm-up: first calls allocate
-        det.set_camera(_camera_for(f, camera))
+        det.set_camera(_camera_for(f, camera, profile))
         det.detect(f.image)
         seed.detect(f.image)
         break
     # Each pipeline runs over all frames in its own loop, as it would in an app (interleaving them would let
     # one evict the other's tables from the caches between frames).
     for f in frames:
-        cam = _camera_for(f, camera)
+        cam = _camera_for(f, camera, profile)
         w0, c0 = time.perf_counter(), time.thread_time()
         det.set_camera(cam)  # the region and the top-face plane (a no-op while the pose is unchanged)
         dets = det.detect(f.image)
@@ -228,7 +231,7 @@ def annotate_frame(frame: BenchFrame, dets: list) -> np.ndarray:
 
 
 def main(args: argparse.Namespace) -> int:
-    res = run(args.frames, args.match_px, args.camera, args.annotate)
+    res = run(args.frames, args.match_px, args.camera, args.annotate, profile=args.profile)
     counts = res.pop("_counts")
     print_figures(res, args.json, width=36)
     if not args.json:

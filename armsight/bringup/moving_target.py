@@ -23,7 +23,7 @@ import numpy as np
 
 from armsight.errors import ConfigError
 from armsight.robot.kinematics import camera_pose_pulses
-from armsight.robot.profile import JETARM
+from armsight.robot.profile import RobotProfile
 from armsight.sim.moving_target import (
     PATH_KINDS,
     CarrierDriver,
@@ -47,10 +47,11 @@ class TargetPlan:
     path: PathSpec
     start_pulses: tuple[int, ...]  # the app's tracking start pose
     target_offset: np.ndarray  # from the carrier's origin to the point the app centres, world frame
+    profile: RobotProfile  # the arm whose start pose ``start_pulses`` is
 
 
 def target_plan(app: str, path: str = DEFAULT_PATH, speed: float = DEFAULT_SPEED, radius: float = DEFAULT_RADIUS,
-                seed: int = 0) -> TargetPlan:
+                seed: int = 0, *, profile: RobotProfile) -> TargetPlan:
     """The carrier path for ``app`` (see the module docstring); ``radius`` is the path's size."""
     if app not in TRACKING_APPS:
         raise ConfigError(f"not a tracking app; use one of {', '.join(TRACKING_APPS)}", key="--app", value=app)
@@ -62,8 +63,9 @@ def target_plan(app: str, path: str = DEFAULT_PATH, speed: float = DEFAULT_SPEED
         raise ConfigError("must be > 0 m", key="--radius", value=radius)
     half = BLOCK_SIZE / 2
     if app in TABLE_APPS:
-        start = tuple(JETARM.poses.home)
-        top = tracking_plane_centre(BLOCK_SIZE, start)  # where the start view's axis meets the top face
+        start = tuple(profile.poses.home)
+        # where the start view's axis meets the top face
+        top = tracking_plane_centre(BLOCK_SIZE, start, profile=profile)
         centre = (float(top[0]), float(top[1]), half)
         plane, target_offset = "table", np.array([0.0, 0.0, half])
     else:
@@ -77,7 +79,7 @@ def target_plan(app: str, path: str = DEFAULT_PATH, speed: float = DEFAULT_SPEED
     if path == STILL:
         kind, speed = DEFAULT_PATH, 0.0
     spec = PathSpec(kind=kind, speed=speed, size=radius, centre=centre, seed=seed, plane=plane)
-    return TargetPlan(app=app, path=spec, start_pulses=start, target_offset=target_offset)
+    return TargetPlan(app=app, path=spec, start_pulses=start, target_offset=target_offset, profile=profile)
 
 
 def project_box(points_world: np.ndarray, T_world_cam: np.ndarray, K: np.ndarray) -> tuple[int, int, int, int]:
@@ -100,7 +102,7 @@ def default_roi(plan: TargetPlan) -> tuple[int, int, int, int]:
     half = BLOCK_SIZE / 2
     p0 = CarrierPath(plan.path).pose(0.0).position
     corners = np.array([[sx, sy, sz] for sx in (-half, half) for sy in (-half, half) for sz in (-half, half)])
-    return project_box(p0 + corners, camera_pose_pulses(plan.start_pulses), sim_K())
+    return project_box(p0 + corners, camera_pose_pulses(plan.start_pulses, plan.profile), sim_K())
 
 
 def apply_sim_defaults(plan: TargetPlan, app_args: argparse.Namespace) -> None:
@@ -129,7 +131,7 @@ def plan_from_args(app: str, args: argparse.Namespace, is_sim: bool) -> tuple[Ta
     plan = target_plan(app, path=given["path"] or DEFAULT_PATH,
                        speed=DEFAULT_SPEED if given["speed"] is None else given["speed"],
                        radius=DEFAULT_RADIUS if given["radius"] is None else given["radius"],
-                       seed=getattr(args, "seed", 0))
+                       seed=getattr(args, "seed", 0), profile=args.profile)
     return plan, None
 
 

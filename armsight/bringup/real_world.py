@@ -53,11 +53,13 @@ def open_real_world(options: WorldOptions) -> World:
         raise ConfigError("unknown robot; use 'board:/dev/rrc' or 'none'", key="--robot", value=options.robot)
     camera = open_camera(options.camera, options.camera_info)
     try:
-        bus = NoRobotBus() if options.robot == "none" else open_board(options.robot)
+        bus = (NoRobotBus() if options.robot == "none"
+               else open_board(options.robot, servo_ids=options.profile.all_servo_ids))
     except BaseException:
         camera.close()
         raise
-    world = World(bus=bus, camera=camera, clock=WallClock(), camera_info=camera.info, is_sim=False)
+    world = World(bus=bus, camera=camera, clock=WallClock(), camera_info=camera.info,
+                  profile=options.profile, is_sim=False)
     # Closed last to first: the servos stop before the camera is released.
     world.on_close.append(camera.close)
     if not isinstance(bus, NoRobotBus):

@@ -18,12 +18,12 @@ if TYPE_CHECKING:
     from armsight.sim.workcell import Workcell
 
 
-def open_workcell(scenario: ScenarioConfig, profile: RobotProfile | None = None) -> Workcell:
+def open_workcell(scenario: ScenarioConfig, profile: RobotProfile) -> Workcell:
     """A fresh workcell laid out as ``scenario`` says (the arm at the observation pose); the caller closes it
     (it is a context manager)."""
     from armsight.sim.workcell import Workcell
 
-    return Workcell(scenario) if profile is None else Workcell(scenario, profile)
+    return Workcell(scenario, profile)
 
 
 def open_sim_world(options: WorldOptions) -> World:
@@ -39,7 +39,7 @@ def open_sim_world(options: WorldOptions) -> World:
     scenario = options.scenario if options.scenario is not None else ScenarioConfig(seed=options.seed)
     if not isinstance(scenario, ScenarioConfig):
         raise ConfigError("scenario must be a ScenarioConfig", key="scenario", value=type(scenario).__name__)
-    cell = open_workcell(scenario)
+    cell = open_workcell(scenario, options.profile)
     world = World(bus=cell.bus, camera=cell.wrist_camera, clock=cell.clock, camera_info=cell.camera_info,
                   profile=cell.profile, is_sim=True, sim=cell)
     world.on_close.append(cell.close)

@@ -16,7 +16,8 @@ from typing import Any, Protocol, runtime_checkable
 
 from armsight.errors import ConfigError
 from armsight.geometry.camera_model import CameraModel
-from armsight.robot.profile import JETARM, RobotProfile
+from armsight.robot.profile import RobotProfile
+from armsight.robot.profile_registry import DEFAULT_PROFILE, get_profile, profile_names
 from armsight.robot.servo_bus import ServoBus
 from armsight.vision.frame import CameraSource
 
@@ -37,7 +38,7 @@ class World:
     camera: CameraSource
     clock: Clock
     camera_info: CameraModel
-    profile: RobotProfile = JETARM
+    profile: RobotProfile
     is_sim: bool = True
     # Only under the simulator: the Workcell, for ground truth, overview video and scripted targets.
     sim: Any = None
@@ -51,11 +52,19 @@ class World:
 
 @dataclass
 class WorldOptions:
+    profile: RobotProfile  # the arm (``--profile``, armsight.robot.profile_registry)
     robot: str = "sim"  # "sim" or "board:/dev/rrc"
     camera: str | None = None  # None: the robot's own camera (sim wrist camera); "usb:0", "file:PATH"
     camera_info: str | None = None  # camera_info YAML for a real camera
     seed: int = 0
     scenario: Any = None  # armsight.sim.scenario.ScenarioConfig under the simulator
+
+
+def add_profile_argument(parser: Any) -> None:
+    """``--profile NAME``: every command that touches an arm takes it. The parsed value is the
+    :class:`RobotProfile` itself (an unknown name is refused with the list while parsing)."""
+    parser.add_argument("--profile", type=get_profile, default=DEFAULT_PROFILE, metavar="NAME",
+                        help=f"robot profile: {', '.join(profile_names())} (default {DEFAULT_PROFILE})")
 
 
 def open_world(options: WorldOptions) -> World:

@@ -14,6 +14,7 @@ import numpy as np
 
 from armsight.geometry.camera_model import CameraModel
 from armsight.geometry.transforms import make_T, rot_x, rot_y, rot_z
+from armsight.robot.profile import RobotProfile
 
 # The wrist camera at 0.41 m above the table, looking level along world +x: nothing but the far wall behind
 # a board 0.2-0.4 m in front of it.
@@ -123,7 +124,7 @@ def render_workcell_views(cell, board: Board, n: int, seed: int = 0) -> list[tup
     return views
 
 
-def render_sim_views(board: Board, n: int, seed: int = 0, lens_distortion: bool = False
+def render_sim_views(board: Board, n: int, seed: int = 0, lens_distortion: bool = False, *, profile: RobotProfile
                      ) -> tuple[list[tuple[str, np.ndarray, np.ndarray]], CameraModel]:
     """Open a workcell holding ``board`` (no blocks), render ``n`` views, close it; also the sim's true camera."""
     from armsight.bringup.sim_world import open_workcell
@@ -131,5 +132,5 @@ def render_sim_views(board: Board, n: int, seed: int = 0, lens_distortion: bool 
 
     scenario = ScenarioConfig(seed=seed, blocks=0, overview_camera=False, lens_distortion=lens_distortion,
                               chessboard=True, chessboard_pattern=board.pattern_size, chessboard_square=board.square)
-    with open_workcell(scenario) as cell:
+    with open_workcell(scenario, profile) as cell:
         return render_workcell_views(cell, board, n, seed), cell.camera_info

@@ -21,7 +21,7 @@ from armsight.geometry.camera_model import CameraModel
 from armsight.geometry.transforms import invert_T, make_T, rpy_from_R
 from armsight.geometry.work_area import WORK_AREA_CENTRE
 from armsight.robot.kinematics import camera_pose_pulses, forward_kinematics_pulses
-from armsight.robot.profile import JETARM, RobotProfile
+from armsight.robot.profile import RobotProfile
 from armsight.sim import CALIBRATION_TAG_ID, CALIBRATION_TAG_SIZE  # constants only: mujoco is not imported
 from armsight.vision.apriltags import TagDetector, tag_pose
 
@@ -39,7 +39,7 @@ def nominal_T_world_tag(height: float = 0.0, centre: tuple[float, float] = WORK_
     return make_T(R_WORLD_TAG_VENDOR, [centre[0], centre[1], height])
 
 
-def nominal_transform(profile: RobotProfile = JETARM, tag_height: float = 0.0) -> TransformConfig:
+def nominal_transform(profile: RobotProfile, tag_height: float = 0.0) -> TransformConfig:
     """The transform.yaml an exact arm and camera mount would produce (the shipped default)."""
     T_world_cam = camera_pose_pulses(profile.poses.observation, profile)
     T_world_tag = nominal_T_world_tag(tag_height)
@@ -97,7 +97,7 @@ class ExtrinsicsResult:
 
 
 def extrinsics_from_observation(obs: TagObservation, camera: CameraModel, pulses: list[int], tag_size: float,
-                                profile: RobotProfile = JETARM, T_tool_cam: np.ndarray | None = None,
+                                profile: RobotProfile, T_tool_cam: np.ndarray | None = None,
                                 T_world_tag: np.ndarray | None = None) -> ExtrinsicsResult:
     """solvePnP on the observed corners, then the vendor's file and our hand-camera estimate."""
     T_cam_tag, err = tag_pose(obs.corners, tag_size, camera.K, camera.D)
@@ -139,7 +139,7 @@ def run_extrinsics(world, tag_id: int = DEFAULT_TAG_ID, tag_size: float = DEFAUL
                    T_tool_cam: np.ndarray | None = None, T_world_tag: np.ndarray | None = None) -> ExtrinsicsResult:
     """Go to the observation pose, watch the tag for ``frames`` frames, solve."""
     profile = world.profile
-    pulses = move_and_settle(world, profile.poses.observation, gripper=profile.poses.gripper_open)
+    pulses = move_and_settle(world, profile.poses.observation, gripper=profile.gripper.open_pulse)
     obs = observe_tag(grab_frames(world, frames), tag_id, min_frames=min(3, frames))
     camera = world.camera_info
     return extrinsics_from_observation(obs, camera, pulses, tag_size, profile, T_tool_cam, T_world_tag)

@@ -31,7 +31,7 @@ from armsight.geometry.camera_model import CameraModel
 from armsight.geometry.table_mapping import world_to_pixel
 from armsight.geometry.transforms import make_T, rotation_angle_deg, transform_points
 from armsight.robot.kinematics import camera_pose_pulses, forward_kinematics_pulses
-from armsight.robot.profile import JETARM, RobotProfile
+from armsight.robot.profile import RobotProfile
 from armsight.vision.apriltags import tag_object_points, tag_pose
 
 METHODS = {
@@ -50,7 +50,7 @@ POSE_OFFSETS = (
 )
 
 
-def hand_eye_poses(profile: RobotProfile = JETARM, offsets=POSE_OFFSETS, tag_size: float = DEFAULT_TAG_SIZE,
+def hand_eye_poses(profile: RobotProfile, offsets=POSE_OFFSETS, tag_size: float = DEFAULT_TAG_SIZE,
                    margin_px: float = 40.0, camera: CameraModel | None = None) -> list[tuple[int, ...]]:
     """The observation pose plus offsets, keeping those inside the joint limits where the nominal tag projects
     well inside the image."""
@@ -180,7 +180,7 @@ def run_hand_eye(world, tag_id: int = DEFAULT_TAG_ID, tag_size: float = DEFAULT_
     poses = poses or hand_eye_poses(profile, tag_size=tag_size, camera=camera)
     T_wt, T_ct, corners, used = [], [], [], []
     for p in poses:
-        back = move_and_settle(world, p, gripper=profile.poses.gripper_open)
+        back = move_and_settle(world, p, gripper=profile.gripper.open_pulse)
         try:
             obs = observe_tag(grab_frames(world, frames), tag_id, min_frames=min(2, frames))
         except TagNotFound:
@@ -190,5 +190,5 @@ def run_hand_eye(world, tag_id: int = DEFAULT_TAG_ID, tag_size: float = DEFAULT_
         T_ct.append(T)
         corners.append(obs.corners)
         used.append(back)
-    move_and_settle(world, profile.poses.observation, gripper=profile.poses.gripper_open)
+    move_and_settle(world, profile.poses.observation, gripper=profile.gripper.open_pulse)
     return solve_hand_eye(T_wt, T_ct, camera, corners, tag_size), used

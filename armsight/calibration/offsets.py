@@ -87,7 +87,7 @@ def measure_blocks(world, transform, height: float = 0.03, detector=None) -> lis
     from armsight.geometry.table_mapping import VendorTableMapping
 
     profile = world.profile
-    move_and_settle(world, profile.poses.observation, gripper=profile.poses.gripper_open)
+    move_and_settle(world, profile.poses.observation, gripper=profile.gripper.open_pulse)
     frames = grab_frames(world, 1)
     if not frames:
         raise ArmsightError("the camera gave no frame")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from armsight.bringup.world import World, WorldOptions, open_world
+from armsight.bringup.world import World, WorldOptions, add_profile_argument, open_world
 from armsight.errors import ConfigError
 
 
@@ -14,6 +14,7 @@ def add_world_arguments(parser: argparse.ArgumentParser) -> None:
     world.add_argument("--camera", default=None, help="the real arm's camera: usb:0, file:PATH")
     world.add_argument("--camera-info", default=None, help="camera_info YAML of a real camera")
     world.add_argument("--seed", type=int, default=0, help="simulated scene seed")
+    add_profile_argument(world)
 
 
 def open_calibration_world(args: argparse.Namespace, scenario=None) -> World:
@@ -24,7 +25,8 @@ def open_calibration_world(args: argparse.Namespace, scenario=None) -> World:
         from armsight.sim.scenario import ScenarioConfig
 
         scenario = ScenarioConfig(seed=args.seed)
-    return open_world(WorldOptions(robot=args.robot, camera=args.camera, camera_info=args.camera_info,
+    return open_world(WorldOptions(profile=args.profile, robot=args.robot, camera=args.camera,
+                                   camera_info=args.camera_info,
                                    seed=args.seed, scenario=scenario if args.robot == "sim" else None))
 
 

@@ -5,8 +5,10 @@ from __future__ import annotations
 import argparse
 import re
 
+from armsight.bringup.world import add_profile_argument as _add_profile
 from armsight.errors import ConfigError
-from armsight.robot.profile import RobotProfile, load_profile
+from armsight.robot.profile import RobotProfile
+from armsight.robot.profile_registry import get_profile
 
 # argparse takes "-90,90" for an unknown option; numbers and number lists starting with "-" are values here.
 _NEGATIVE_VALUES = re.compile(r"^-[\d.]+([eE][-+]?\d+)?(,[-+]?[\d.]+([eE][-+]?\d+)?)*$")
@@ -28,9 +30,14 @@ def numbers(text: str, n: int, key: str) -> list[float]:
 
 
 def add_profile_argument(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--sliding-rail", action="store_true",
-                        help="the sliding-rail chassis (base height 0.163 m instead of 0.103 m)")
+    _add_profile(parser)
+    parser.add_argument("--sliding-rail", action="store_true", help="same as --profile jetarm_rail")
 
 
 def profile_from(args: argparse.Namespace) -> RobotProfile:
-    return load_profile(sliding_rail=bool(getattr(args, "sliding_rail", False)))
+    if getattr(args, "sliding_rail", False):
+        if args.profile.name not in ("jetarm", "jetarm_rail"):
+            raise ConfigError("--sliding-rail is the JetArm's rail; drop it or --profile", key="--sliding-rail",
+                              value=args.profile.name)
+        return get_profile("jetarm_rail")
+    return args.profile

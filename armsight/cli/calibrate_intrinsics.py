@@ -15,6 +15,7 @@ from pathlib import Path
 
 import cv2
 
+from armsight.bringup.world import add_profile_argument
 from armsight.calibration.chessboard import Board, render_sim_views
 from armsight.calibration.intrinsics import calibrate_intrinsics, calibrate_intrinsics_folder
 from armsight.config.camera_info_file import write_camera_info_file
@@ -34,6 +35,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="with --render-views: render through the simulated USB lens")
     parser.add_argument("--seed", type=int, default=0, help="seed of the rendered views' board poses")
     parser.add_argument("--json", action="store_true", help="print JSON")
+    add_profile_argument(parser)
 
 
 def main(args: argparse.Namespace) -> int:
@@ -42,7 +44,8 @@ def main(args: argparse.Namespace) -> int:
     if args.render_views > 0:
         if args.render_views < 3:
             raise ConfigError("need at least 3 views", key="--render-views", value=args.render_views)
-        views, truth = render_sim_views(board, args.render_views, args.seed, lens_distortion=args.lens_distortion)
+        views, truth = render_sim_views(board, args.render_views, args.seed, lens_distortion=args.lens_distortion,
+                                       profile=args.profile)
         if args.images is not None:
             args.images.mkdir(parents=True, exist_ok=True)
             for name, img, _ in views:

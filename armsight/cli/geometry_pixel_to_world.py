@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 
+from armsight.bringup.world import add_profile_argument
 from armsight.cli._kinematics_args import numbers
 from armsight.config.calibration_file import read_calibration
 from armsight.config.camera_info_file import load_camera_info
@@ -36,6 +37,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--calibration", metavar="FILE", help="calibration.yaml (with --transform)")
     parser.add_argument("--hand-eye", metavar="FILE", help="YAML with hand2cam_tf_matrix (with --pulses)")
     parser.add_argument("--json", action="store_true", help="print JSON")
+    add_profile_argument(parser)
 
 
 def main(args: argparse.Namespace) -> int:
@@ -51,7 +53,7 @@ def main(args: argparse.Namespace) -> int:
             raise ConfigError("--calibration goes with --transform", key="--calibration", value=args.calibration)
         pulses = numbers(args.pulses, 5, "--pulses")
         T_tool_cam = read_hand_camera(args.hand_eye) if args.hand_eye else None
-        T_world_cam = camera_pose_pulses(pulses, T_tool_cam=T_tool_cam)
+        T_world_cam = camera_pose_pulses(pulses, args.profile, T_tool_cam=T_tool_cam)
         world = TableMapping(camera, T_world_cam).pixel_to_world([u, v], args.height)
     if not all(map(lambda x: x == x, world)):  # NaN: the ray never meets the plane
         raise ConfigError("the pixel's ray does not meet the plane in front of the camera", key="--pixel",

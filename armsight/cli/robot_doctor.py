@@ -12,8 +12,9 @@ import logging
 import sys
 from dataclasses import dataclass
 
+from armsight.bringup.world import add_profile_argument
 from armsight.errors import ConfigError
-from armsight.robot.profile import JETARM, PULSE_MAX, PULSE_MIN
+from armsight.robot.profile import RobotProfile
 
 # Bus servos (HTD-35H, HTS-35H, HX-12H, HTS-21H) want a 9..12.6 V supply; the board's adapter gives 12 V.
 VOLTAGE_MIN = 9.0
@@ -38,11 +39,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="comma-separated servo ids (default: the arm's 1-5 and the gripper's 10)")
     parser.add_argument("--timeout", type=float, default=0.1, help="seconds to wait for each reply (default 0.1)")
     parser.add_argument("--no-beep", action="store_true", help="do not beep")
+    add_profile_argument(parser)
 
 
-def parse_ids(text: str | None) -> tuple[int, ...]:
+def parse_ids(text: str | None, profile: RobotProfile) -> tuple[int, ...]:
     if text is None:
-        return JETARM.all_servo_ids
+        return profile.all_servo_ids
     try:
         ids = tuple(int(s) for s in text.split(",") if s.strip())
     except ValueError:
@@ -52,16 +54,16 @@ def parse_ids(text: str | None) -> tuple[int, ...]:
     return ids
 
 
-def servo_name(servo_id: int) -> str:
-    if servo_id == JETARM.gripper.servo_id:
+def servo_name(servo_id: int, profile: RobotProfile) -> str:
+    if servo_id == profile.gripper.servo_id:
         return "gripper"
-    for j in JETARM.joints:
+    for j in profile.joints:
         if j.servo_id == servo_id:
             return f"{j.name} {j.description}"
     return "?"
 
 
-def diagnose(checks: list[ServoCheck], battery_v: float | None) -> list[str]:
+def diagnose(checks: list[ServoCheck], battery_v: float | None, profile: RobotProfile) -> list[str]:
     """What is wrong, one line each (empty: nothing)."""
     problems = []
     if battery_v is not None and battery_v < VOLTAGE_MIN:
@@ -88,12 +90,14 @@ def diagnose(checks: list[ServoCheck], battery_v: float | None) -> list[str]:
         if c.temperature is not None and c.temperature >= TEMPERATURE_MAX:
             problems.append(f"{who}: {c.temperature} C is hot (>= {TEMPERATURE_MAX} C); let it cool, and check "
                             "that nothing blocks the joint")
-        if c.position is not None:
-            if not PULSE_MIN <= c.position <= PULSE_MAX:
-                problems.append(f"{who}: position {c.position} is outside {PULSE_MIN}..{PULSE_MAX}; "
+        spec = (profile.gripper if c.servo_id == profile.gripper.servo_id
+                else profile.joint(c.servo_id) if c.servo_id in profile.arm_servo_ids else None)
+        if c.position is not None and spec is not None:
+            if not spec.pulse_in_range(c.position):
+                problems.append(f"{who}: position {c.position} is outside {spec.pulse_min}..{spec.pulse_max}; "
                                 "its offset or its horn may be off")
-            elif c.servo_id in JETARM.arm_servo_ids:
-                j = JETARM.joint(c.servo_id)
+            elif c.servo_id in profile.arm_servo_ids:
+                j = profile.joint(c.servo_id)
                 if not j.within_limits(j.angle_deg(c.position)):
                     lo, hi = sorted((float(j.pulse(j.lower_deg)), float(j.pulse(j.upper_deg))))
                     problems.append(f"{who}: position {c.position} is outside the joint's limits (pulses "
@@ -109,11 +113,11 @@ def main(args: argparse.Namespace) -> int:
     logging.basicConfig(level=logging.WARNING, format="armsight: %(message)s")
     from armsight.bringup.real_world import ServoNoAnswer, open_board
 
-    ids = parse_ids(args.servos)
+    ids = parse_ids(args.servos, args.profile)
     checks: list[ServoCheck] = []
     with open_board(args.robot, servo_ids=ids, read_timeout_s=args.timeout) as bus:
         for sid in ids:
-            c = ServoCheck(sid, servo_name(sid))
+            c = ServoCheck(sid, servo_name(sid, args.profile))
             try:
                 c.position = bus.read_position(sid)
                 c.voltage = bus.read_voltage(sid)
@@ -132,7 +136,7 @@ def main(args: argparse.Namespace) -> int:
         status = "no answer" if c.error else "ok"
         print(f"{c.servo_id:>5}  {c.name:<22} {_fmt(c.position, 'd'):>8} {_fmt(c.voltage, '.2f', ' V'):>8} "
               f"{_fmt(c.temperature, 'd', ' C'):>5}  {status}")
-    problems = diagnose(checks, battery)
+    problems = diagnose(checks, battery, args.profile)
     if not problems:
         print("all good")
         return 0

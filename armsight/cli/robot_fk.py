@@ -8,7 +8,6 @@ import json
 from armsight.cli._kinematics_args import add_profile_argument, numbers, profile_from
 from armsight.errors import ConfigError
 from armsight.robot.kinematics import forward_kinematics_pulses
-from armsight.robot.profile import PULSE_MAX, PULSE_MIN
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -20,8 +19,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def main(args: argparse.Namespace) -> int:
     profile = profile_from(args)
     pulses = numbers(args.pulses, len(profile.joints), "--pulses")
-    if any(not PULSE_MIN <= p <= PULSE_MAX for p in pulses):
-        raise ConfigError(f"pulses must lie in {PULSE_MIN}..{PULSE_MAX}", key="--pulses", value=args.pulses)
+    for j, p in zip(profile.joints, pulses, strict=True):
+        if not j.pulse_in_range(p):
+            raise ConfigError(f"pulses must lie in {j.pulse_min}..{j.pulse_max}", key="--pulses", value=args.pulses)
     pose = forward_kinematics_pulses(pulses, profile)
     out = {
         "position": [float(v) for v in pose.position],

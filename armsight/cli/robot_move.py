@@ -11,8 +11,9 @@ from __future__ import annotations
 import argparse
 import logging
 
+from armsight.bringup.world import add_profile_argument
 from armsight.errors import ConfigError
-from armsight.robot.profile import DEG_PER_PULSE, JETARM, PULSE_MAX, PULSE_MIN
+from armsight.robot.profile import RobotProfile
 
 TOLERANCE = 10  # pulses; a bus servo settles within a few
 
@@ -26,27 +27,30 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--timeout", type=float, default=0.2, help="seconds to wait for each reply (default 0.2)")
     parser.add_argument("--settle", type=float, default=0.3,
                         help="seconds to wait after the move before reading back (default 0.3)")
+    add_profile_argument(parser)
 
 
-def parse_targets(pulses: str, gripper: int | None) -> list[tuple[int, int]]:
+def parse_targets(pulses: str, gripper: int | None, profile: RobotProfile) -> list[tuple[int, int]]:
     try:
         values = [int(s) for s in pulses.split(",")]
     except ValueError:
         raise ConfigError("expected five integers P1,P2,P3,P4,P5", key="--pulses", value=pulses) from None
-    if len(values) != len(JETARM.joints):
+    if len(values) != len(profile.joints):
         raise ConfigError("expected five integers P1,P2,P3,P4,P5", key="--pulses", value=pulses)
     targets = []
-    for j, p in zip(JETARM.joints, values, strict=True):
-        if not PULSE_MIN <= p <= PULSE_MAX or not j.within_limits(j.angle_deg(p)):
+    for j, p in zip(profile.joints, values, strict=True):
+        if not j.pulse_in_range(p) or not j.within_limits(j.angle_deg(p)):
             lo, hi = sorted((float(j.pulse(j.lower_deg)), float(j.pulse(j.upper_deg))))
-            lo, hi = max(PULSE_MIN, round(lo)), min(PULSE_MAX, round(hi))
+            lo, hi = max(j.pulse_min, round(lo)), min(j.pulse_max, round(hi))
             raise ConfigError(f"servo {j.servo_id} ({j.description}) takes pulses {lo}..{hi}", key="--pulses",
                               value=p)
         targets.append((j.servo_id, p))
     if gripper is not None:
-        if not PULSE_MIN <= gripper <= PULSE_MAX:
-            raise ConfigError(f"the gripper takes pulses {PULSE_MIN}..{PULSE_MAX}", key="--gripper", value=gripper)
-        targets.append((JETARM.gripper.servo_id, gripper))
+        g = profile.gripper
+        if not g.pulse_in_range(gripper):
+            raise ConfigError(f"the gripper takes pulses {g.pulse_min}..{g.pulse_max}", key="--gripper",
+                              value=gripper)
+        targets.append((g.servo_id, gripper))
     return targets
 
 
@@ -54,10 +58,11 @@ def main(args: argparse.Namespace) -> int:
     logging.basicConfig(level=logging.WARNING, format="armsight: %(message)s")
     from armsight.bringup.real_world import DURATION_MAX_S, DURATION_MIN_S, open_board
 
-    targets = parse_targets(args.pulses, args.gripper)
+    profile = args.profile
+    targets = parse_targets(args.pulses, args.gripper, profile)
     ids = [sid for sid, _ in targets]
-    top_speed = JETARM.max_speed_deg_per_s / DEG_PER_PULSE  # pulses per second
-    with open_board(args.robot, read_timeout_s=args.timeout) as bus:
+    top_speed = profile.max_speed_deg_per_s / profile.joints[0].deg_per_pulse  # pulses per second
+    with open_board(args.robot, servo_ids=profile.all_servo_ids, read_timeout_s=args.timeout) as bus:
         start = bus.read_positions(ids)  # every servo answers before anything moves
         bus.move(args.duration, targets)
         # The servos take the duration, or longer when that would beat their top speed.

@@ -24,7 +24,7 @@ from armsight.apps.base import AppSpec
 from armsight.bringup.ending import EXIT_OUT_OF_TIME
 from armsight.bringup.launch import RunOptions, default_run_dir, launch
 from armsight.bringup.moving_target import TRACKING_APPS, add_path_arguments, apply_sim_defaults, plan_from_args
-from armsight.bringup.world import WorldOptions
+from armsight.bringup.world import WorldOptions, add_profile_argument
 from armsight.errors import ConfigError
 
 
@@ -35,6 +35,7 @@ def _common(parser: argparse.ArgumentParser) -> None:
     world.add_argument("--camera", default=None, help="usb:0, file:PATH (image, video or folder)")
     world.add_argument("--camera-info", default=None, help="camera_info YAML of a real camera")
     world.add_argument("--seed", type=int, default=0, help="simulated scene seed")
+    add_profile_argument(world)
     run = parser.add_argument_group("run")
     run.add_argument("--duration", type=float, default=None, help="seconds to run (default: the app's)")
     run.add_argument("--json", action="store_true", help="progress and coordinates as JSON lines")
@@ -71,7 +72,8 @@ def world_options(args: argparse.Namespace, needs_arm: bool) -> WorldOptions:
         robot = "none" if args.camera is not None else "sim"
     if robot == "none" and needs_arm:
         raise ConfigError("this app moves the arm; give --robot board:PORT or --sim", key="--robot", value=robot)
-    return WorldOptions(robot=robot, camera=args.camera, camera_info=args.camera_info, seed=args.seed)
+    return WorldOptions(profile=args.profile, robot=robot, camera=args.camera, camera_info=args.camera_info,
+                        seed=args.seed)
 
 
 def app_parser(spec: AppSpec) -> argparse.ArgumentParser:

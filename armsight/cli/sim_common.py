@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import argparse
 
+from armsight.bringup.world import add_profile_argument
 from armsight.errors import ConfigError
 
 
 def add_scenario_arguments(parser: argparse.ArgumentParser, blocks_default: int = 6) -> None:
     g = parser.add_argument_group("scenario")
     g.add_argument("--seed", type=int, default=0, help="scene seed (same seed, same scene)")
+    add_profile_argument(parser)
     g.add_argument("--blocks", type=int, default=blocks_default, help="number of blocks")
     g.add_argument("--labels", default=None,
                    help="comma-separated block labels (red,green,blue,tag1,tag2,tag3); overrides --blocks")

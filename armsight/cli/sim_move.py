@@ -36,10 +36,10 @@ def main(args: argparse.Namespace) -> int:
     if not 0.0 < args.duration <= 30.0:
         raise ConfigError("duration must be in (0, 30] seconds", key="--duration", value=args.duration)
     scenario = scenario_from_args(args)
-    with open_workcell(scenario) as cell:
+    with open_workcell(scenario, args.profile) as cell:
         profile = cell.profile
         start = parse_pulses(args.start, 5, "--start") if args.start else list(profile.poses.home)
-        cell.set_pose(start, gripper=profile.poses.gripper_open)
+        cell.set_pose(start, gripper=profile.gripper.open_pulse)
         t0 = cell.now()
         targets = [(sid, p) for sid, p in zip(profile.arm_servo_ids, pulses, strict=True)]
         if args.gripper is not None:

@@ -28,7 +28,7 @@ def main(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
-    with open_workcell(scenario) as cell:
+    with open_workcell(scenario, args.profile) as cell:
         cv2.imwrite(str(out / "wrist.png"), cell.render_wrist())
         cv2.imwrite(str(out / "overview.png"), cell.render_overview())
         scene = write_scene(out / "scene.json", cell)

@@ -37,7 +37,7 @@ from armsight.control.pid import (
 )
 from armsight.errors import ConfigError
 from armsight.robot.kinematics import forward_kinematics_pulses
-from armsight.robot.profile import JETARM, RobotProfile
+from armsight.robot.profile import RobotProfile
 
 # (position (x, y, z) m, pitch deg, pitch_range (lo, hi) deg, resolution deg, current pulses 1..5)
 #   -> pulses for servos 1..5, or None when unreachable
@@ -92,7 +92,7 @@ class ArmTracker:
     """Keeps a target at the image centre: ``step(centre_px, size, now)`` once per frame."""
 
     def __init__(self, start_pulses: Sequence[int], solve: PoseSolver, settings: TrackerSettings | None = None,
-                 profile: RobotProfile = JETARM) -> None:
+                 *, profile: RobotProfile) -> None:
         self.settings = settings or TrackerSettings()
         self.profile = profile
         self.solve = solve

@@ -30,7 +30,6 @@ import serial
 from armsight.devices import protocol as proto
 from armsight.devices.protocol import BROADCAST_ID, FrameDecoder, ServoRead, ServoReply, Sub
 from armsight.errors import ConfigError, DeviceError, Terminated
-from armsight.robot.profile import JETARM, PULSE_MAX, PULSE_MIN
 
 log = logging.getLogger(__name__)
 
@@ -40,6 +39,9 @@ USB_ID = "1a86:55d4"
 # The vendor's clamps, applied before sending (jetarm.md).
 DURATION_MIN_S = 0.02
 DURATION_MAX_S = 30.0
+# The board clamps every pulse it is sent to this range, whatever servo it drives.
+BOARD_PULSE_MIN = 0
+BOARD_PULSE_MAX = 1000
 # Longest frame the board sends (SBUS reports, 36 bytes): a longer LEN is line noise, dropped at once.
 MAX_REPLY_DATA = 64
 _POLL_S = 0.005  # serial read granularity while waiting for a reply
@@ -164,7 +166,7 @@ class BoardServoBus:
     """
 
     def __init__(self, port: str = DEFAULT_PORT, *, baudrate: int = BAUDRATE,
-                 servo_ids: Sequence[int] = JETARM.all_servo_ids, read_timeout_s: float = 0.1, retries: int = 6,
+                 servo_ids: Sequence[int], read_timeout_s: float = 0.1, retries: int = 6,
                  read_budget_s: float | None = None, silence_grace_s: float = SILENCE_GRACE_S,
                  stop_on_close: bool = True, handle_signals: bool = True, handle_sigint: bool | None = None) -> None:
         self.port = port
@@ -216,10 +218,10 @@ class BoardServoBus:
         positions = []
         for sid, pulse in targets:
             p = _finite(pulse, f"pulse of servo {sid}")
-            q = int(round(min(max(p, PULSE_MIN), PULSE_MAX)))
+            q = int(round(min(max(p, BOARD_PULSE_MIN), BOARD_PULSE_MAX)))
             if q != int(round(p)):
-                log.warning("servo %d: pulse %g clamped to %d (the board takes %d..%d)", sid, p, q, PULSE_MIN,
-                            PULSE_MAX)
+                log.warning("servo %d: pulse %g clamped to %d (the board takes %d..%d)", sid, p, q, BOARD_PULSE_MIN,
+                            BOARD_PULSE_MAX)
             positions.append((int(sid), q))
         frame = proto.ServoMove(int(round(clamped * 1000)), tuple(positions)).encode()
         with self._lock:

@@ -13,8 +13,8 @@ time (``t``, :func:`time.time`) and the servos' positions, for tests that measur
 
 In tests it runs in a thread::
 
-    with BoardEmulator() as emu:
-        bus = BoardServoBus(emu.port)
+    with BoardEmulator(profile=profile) as emu:
+        bus = BoardServoBus(emu.port, servo_ids=profile.all_servo_ids)
 
 From a shell, ``python -m armsight.devices.emulator`` prints its port and serves until Ctrl-C or SIGTERM;
 ``--help`` lists the faults (``--drop 0.2 --corrupt 0.1 --garbage 0.1 --delay 0.2 --reset move:1
@@ -43,7 +43,9 @@ from typing import Any, TextIO
 
 from armsight.devices import protocol as proto
 from armsight.devices.protocol import BROADCAST_ID, Buzzer, Command, FrameDecoder, Led, Packet, ServoRead, Sub
-from armsight.robot.profile import DEG_PER_PULSE, JETARM, RobotProfile
+from armsight.errors import ConfigError
+from armsight.robot.profile import RobotProfile
+from armsight.robot.profile_registry import DEFAULT_PROFILE, get_profile
 
 log = logging.getLogger(__name__)
 
@@ -150,9 +152,9 @@ class BoardEmulator:
     def __init__(self, servo_ids: Iterable[int] | None = None, *,
                  positions: dict[int, int] | None = None, clock: Callable[[], float] = time.monotonic,
                  battery_mv: int = 12_100, battery_period_s: float | None = 1.0, seed: int = 0,
-                 profile: RobotProfile = JETARM, log_path: str | Path | None = None) -> None:
+                 profile: RobotProfile, log_path: str | Path | None = None) -> None:
         self.clock = clock
-        self.max_speed_pulse_per_s = profile.max_speed_deg_per_s / DEG_PER_PULSE
+        self.max_speed_pulse_per_s = profile.max_speed_deg_per_s / profile.joints[0].deg_per_pulse
         positions = positions or {}
         default = {profile.gripper.servo_id: profile.gripper.full_closed_pulse}  # its power-up value
         self.servos: dict[int, VirtualServo] = {}
@@ -534,8 +536,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="A fake JetArm controller board on a pseudo-terminal; prints its port on the first line of "
                     "stdout, serves until Ctrl-C or SIGTERM. WHEN is move:N (after the N-th move frame), read:N, "
                     "frame:N (any command) or s:T (T seconds after the first frame).")
-    parser.add_argument("--servos", default=",".join(map(str, JETARM.all_servo_ids)),
-                        help="servo ids on the bus (default: %(default)s)")
+    parser.add_argument("--servos", default=None, help="servo ids on the bus (default: the profile's)")
+    parser.add_argument("--profile", default=DEFAULT_PROFILE, help="robot profile (default %(default)s)")
     faults = parser.add_argument_group("faults (in the board's replies)")
     faults.add_argument("--drop", "--drop-rate", dest="drop", type=_rate, default=0.0, metavar="RATE",
                         help="probability of dropping a reply")
@@ -563,10 +565,16 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        ids = [int(s) for s in args.servos.split(",") if s.strip()]
+        profile = get_profile(args.profile)
+    except ConfigError as exc:
+        parser.error(str(exc))
+    try:
+        ids = (list(profile.all_servo_ids) if args.servos is None
+               else [int(s) for s in args.servos.split(",") if s.strip()])
     except ValueError:
         parser.error(f"--servos: expected comma-separated integers, got {args.servos!r}")
-    emu = BoardEmulator(ids, battery_period_s=args.battery_period or None, seed=args.seed, log_path=args.log)
+    emu = BoardEmulator(ids, profile=profile, battery_period_s=args.battery_period or None, seed=args.seed,
+                        log_path=args.log)
     f = emu.faults
     f.drop_rate, f.corrupt_rate, f.garbage_rate, f.delay_s = args.drop, args.corrupt, args.garbage, args.delay
     f.reset_when, f.reset_for_s, f.vanish_when = args.reset, args.reset_for, args.vanish

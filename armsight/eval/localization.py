@@ -24,6 +24,7 @@ import json
 import numpy as np
 
 from armsight.errors import ConfigError
+from armsight.robot.profile import RobotProfile
 
 BLOCK_TOP = 0.03
 SEED_BASE = 7000
@@ -36,6 +37,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--gate", type=float, default=0.02, help="match gate, m (default 0.02)")
     parser.add_argument("--clean", action="store_true", help="no light/shade variation, no sensor noise")
     parser.add_argument("--json", action="store_true", help="print JSON")
+    from armsight.bringup.world import add_profile_argument
+
+    add_profile_argument(parser)
 
 
 def _stats(errs: list[float]) -> tuple[float, float, float]:
@@ -45,13 +49,13 @@ def _stats(errs: list[float]) -> tuple[float, float, float]:
     return float(np.median(a)), float(np.percentile(a, 95)), float(a.max())
 
 
-def calibrate_in_sim(seed: int = 0):
+def calibrate_in_sim(seed: int = 0, *, profile: RobotProfile):
     """What ``armsight calibrate extrinsics`` does under the simulator; returns its result."""
     from armsight.bringup.world import WorldOptions, open_world
     from armsight.calibration.extrinsics import nominal_T_world_tag, run_extrinsics, sim_tag_height
     from armsight.sim.scenario import ScenarioConfig
 
-    world = open_world(WorldOptions(robot="sim", scenario=ScenarioConfig(
+    world = open_world(WorldOptions(profile=profile, robot="sim", scenario=ScenarioConfig(
         seed=seed, blocks=0, calibration_tag=True, overview_camera=False)))
     try:
         return run_extrinsics(world, T_world_tag=nominal_T_world_tag(sim_tag_height(world)))
@@ -60,7 +64,7 @@ def calibrate_in_sim(seed: int = 0):
 
 
 def evaluate(seeds: int = 20, blocks: int = 6, seed_base: int = SEED_BASE, gate: float = 0.02,
-             variation: bool = True) -> dict:
+             variation: bool = True, *, profile: RobotProfile) -> dict:
     from armsight.bringup.world import WorldOptions, open_world
     from armsight.calibration.extrinsics import grab_frames, move_and_settle
     from armsight.calibration.offsets import block_top_pixels, match_nearest
@@ -68,7 +72,7 @@ def evaluate(seeds: int = 20, blocks: int = 6, seed_base: int = SEED_BASE, gate:
     from armsight.sim.scenario import ScenarioConfig
     from armsight.vision.sorting_detector import SortingDetector
 
-    cal = calibrate_in_sim()
+    cal = calibrate_in_sim(profile=profile)
     transform = cal.transform
     detector = SortingDetector()
     errs: list[float] = []
@@ -81,13 +85,13 @@ def evaluate(seeds: int = 20, blocks: int = 6, seed_base: int = SEED_BASE, gate:
                                   shade_variation=variation, sensor_noise=variation, overview_camera=False)
         k += 1
         try:
-            world = open_world(WorldOptions(robot="sim", scenario=scenario))
+            world = open_world(WorldOptions(profile=profile, robot="sim", scenario=scenario))
         except ConfigError:  # a layout that does not fit the work area: the next seed
             continue
         scenes += 1
         try:
             profile = world.profile
-            move_and_settle(world, profile.poses.observation, gripper=profile.poses.gripper_open)
+            move_and_settle(world, profile.poses.observation, gripper=profile.gripper.open_pulse)
             image = grab_frames(world, 1)[0]
             truth = world.sim.ground_truth().blocks
         finally:
@@ -131,7 +135,7 @@ def main(args: argparse.Namespace) -> int:
     if args.seeds < 1 or args.blocks < 1:
         raise ConfigError("need at least one seed and one block", key="--seeds/--blocks",
                           value=(args.seeds, args.blocks))
-    res = evaluate(args.seeds, args.blocks, args.seed_base, args.gate, variation=not args.clean)
+    res = evaluate(args.seeds, args.blocks, args.seed_base, args.gate, variation=not args.clean, profile=args.profile)
     if args.json:
         print(json.dumps(res))
     else:

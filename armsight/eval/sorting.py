@@ -23,11 +23,12 @@ from typing import Any
 import numpy as np
 
 from armsight.apps import load_app
-from armsight.apps.flags import resolve
+from armsight.apps.flags import FlagContext, resolve
 from armsight.bringup.launch import RunOptions, run_app
-from armsight.bringup.world import WorldOptions, open_world
+from armsight.bringup.world import WorldOptions, add_profile_argument, open_world
 from armsight.figures import print_figures
 from armsight.geometry.work_area import PLACE_POSITIONS, in_work_area
+from armsight.robot.profile import RobotProfile
 
 LABELS_9 = ["red", "red", "green", "green", "blue", "blue", "tag1", "tag2", "tag3"]
 PLACE_HALF = 0.02  # the 4 x 4 cm square around a place position
@@ -56,23 +57,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--touching-pairs", type=int, default=2, help="touching pairs per scene")
     parser.add_argument("--duration", type=float, default=SCENE_DURATION, help="simulated seconds per scene")
     parser.add_argument("--json", action="store_true")
+    add_profile_argument(parser)
 
 
-def _app_settings() -> Any:
+def _app_settings(profile: RobotProfile) -> Any:
     from armsight.apps import color_sorting
 
-    # As `armsight run color_sorting` has them with no flags given.
-    return load_app("color_sorting"), resolve(color_sorting.Settings())
+    # As `armsight run color_sorting --profile NAME` has them with no other flags given.
+    return load_app("color_sorting"), resolve(color_sorting.Settings(), FlagContext(profile=profile))
 
 
-def run_scene(seed: int, touching_pairs: int, duration: float, spec: Any = None, settings: Any = None
-              ) -> SceneResult:
+def run_scene(seed: int, touching_pairs: int, duration: float, spec: Any = None, settings: Any = None, *,
+              profile: RobotProfile) -> SceneResult:
     from armsight.sim.scenario import ScenarioConfig
 
     if spec is None:
-        spec, settings = _app_settings()
+        spec, settings = _app_settings(profile)
     scenario = ScenarioConfig(seed=seed, labels=list(LABELS_9), touching_pairs=touching_pairs)
-    world = open_world(WorldOptions(robot="sim", seed=seed, scenario=scenario))
+    world = open_world(WorldOptions(profile=profile, robot="sim", seed=seed, scenario=scenario))
     try:
         res = run_app(spec, settings, world, RunOptions(duration=duration, quiet=True))
         cell = world.sim
@@ -105,15 +107,15 @@ def run_scene(seed: int, touching_pairs: int, duration: float, spec: Any = None,
 
 
 def evaluate(seeds: int, first_seed: int = 0, touching_pairs: int = 2, duration: float = SCENE_DURATION,
-             progress: Any = None) -> dict[str, Any]:
-    spec, settings = _app_settings()
+             progress: Any = None, *, profile: RobotProfile) -> dict[str, Any]:
+    spec, settings = _app_settings(profile)
     scenes = []
     for seed in range(first_seed, first_seed + seeds):
-        r = run_scene(seed, touching_pairs, duration, spec, settings)
+        r = run_scene(seed, touching_pairs, duration, spec, settings, profile=profile)
         scenes.append(r)
         if progress is not None:
             progress(r)
-    again = run_scene(first_seed, touching_pairs, duration, spec, settings)
+    again = run_scene(first_seed, touching_pairs, duration, spec, settings, profile=profile)
     blocks = sum(s.blocks for s in scenes)
     placed = sum(s.placed_correctly for s in scenes)
     per_block = [t for s in scenes for t in s.per_block_seconds]
@@ -133,5 +135,6 @@ def main(args: argparse.Namespace) -> int:
         print(f"seed {r.seed}: {r.placed_correctly}/{r.blocks} placed correctly, {r.knocked_out} knocked out, "
               f"{r.sim_seconds:.1f} s simulated", file=sys.stderr, flush=True)
 
-    print_figures(evaluate(args.seeds, args.first_seed, args.touching_pairs, args.duration, progress), args.json)
+    print_figures(evaluate(args.seeds, args.first_seed, args.touching_pairs, args.duration, progress,
+                           profile=args.profile), args.json)
     return 0

@@ -29,8 +29,10 @@ import numpy as np
 
 from armsight.bringup.moving_target import TABLE_APPS, apply_sim_defaults, target_plan
 from armsight.bringup.moving_target import TRACKING_APPS as APPS
+from armsight.bringup.world import add_profile_argument
 from armsight.errors import ConfigError
 from armsight.figures import print_figures
+from armsight.robot.profile import RobotProfile
 
 __all__ = ["APPS", "TABLE_APPS", "evaluate", "run_tracking"]
 
@@ -45,6 +47,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--duration", type=float, default=20.0, help="seconds of tracking (simulated)")
     parser.add_argument("--settle", type=float, default=2.0, help="seconds not scored at the start")
     parser.add_argument("--seed", type=int, default=0, help="scene and random-walk seed")
+    add_profile_argument(parser)
     parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
     parser.add_argument("--video", default=None, help="also write the run's video here")
     parser.add_argument("app_args", nargs="*", help="the app's own flags after --, e.g. -- --color green")
@@ -130,10 +133,10 @@ class ProbedBus:
         self.inner.stop()
 
 
-def _open_world(scenario: Any) -> Any:
+def _open_world(scenario: Any, profile: RobotProfile) -> Any:
     from armsight.bringup.world import WorldOptions, open_world
 
-    return open_world(WorldOptions(robot="sim", seed=scenario.seed, scenario=scenario))
+    return open_world(WorldOptions(profile=profile, robot="sim", seed=scenario.seed, scenario=scenario))
 
 
 @dataclass
@@ -145,14 +148,15 @@ class TrackingRun:
 
 def evaluate(app: str, path: str = "circle", speed: float = 0.05, radius: float = 0.04, duration: float = 20.0,
              settle: float = 2.0, seed: int = 0, app_args: list[str] | None = None,
-             video: str | None = None) -> dict[str, Any]:
+             video: str | None = None, *, profile: RobotProfile) -> dict[str, Any]:
     """The measured figures (see the module docstring)."""
-    return run_tracking(app, path, speed, radius, duration, settle, seed, app_args, video).metrics
+    return run_tracking(app, path, speed, radius, duration, settle, seed, app_args, video, profile=profile).metrics
 
 
 def run_tracking(app: str, path: str = "circle", speed: float = 0.05, radius: float = 0.04,
                  duration: float = 20.0, settle: float = 2.0, seed: int = 0, app_args: list[str] | None = None,
-                 video: str | None = None, wrap_path: Callable[[Any], Any] | None = None) -> TrackingRun:
+                 video: str | None = None, wrap_path: Callable[[Any], Any] | None = None, *,
+                 profile: RobotProfile) -> TrackingRun:
     """Run and score one app; ``wrap_path`` may replace the scripted path by anything with ``pose(t)``
     (given the path the arguments describe, e.g. to take the target out of view for a while)."""
     from armsight.apps import flags, load_app
@@ -164,13 +168,14 @@ def run_tracking(app: str, path: str = "circle", speed: float = 0.05, radius: fl
         raise ConfigError(f"not a tracking app; use one of {', '.join(APPS)}", key="--app", value=app)
     if duration <= 0 or settle < 0 or settle >= duration:
         raise ConfigError("need duration > settle >= 0", key="--duration/--settle", value=(duration, settle))
-    plan = target_plan(app, path=path, speed=speed, radius=radius, seed=seed)
+    plan = target_plan(app, path=path, speed=speed, radius=radius, seed=seed, profile=profile)
     spec = load_app(app)
     # The app's own flags, given after --: parsed by the app's settings dataclass.
     parser = argparse.ArgumentParser(prog=f"armsight eval tracking --app {app} --")
     if spec.settings_type is not None:
         flags.add_flags(parser, spec.settings_type)
     ns = parser.parse_args(list(app_args or []))
+    ns.profile = profile
     fields = spec.scenario(ns) if spec.scenario is not None else {}
     scenario = ScenarioConfig(**{**fields, "seed": seed, "overview_camera": video is not None})
     apply_sim_defaults(plan, ns)
@@ -180,7 +185,7 @@ def run_tracking(app: str, path: str = "circle", speed: float = 0.05, radius: fl
     if wrap_path is not None:
         carrier_path = wrap_path(carrier_path)
 
-    world = _open_world(scenario)
+    world = _open_world(scenario, profile)
     try:
         probe = Probe(cell=world.sim, driver=CarrierDriver(world.sim, carrier_path, autostart=False),
                       target_offset=target_offset, duration=duration)
@@ -222,6 +227,7 @@ def run_tracking(app: str, path: str = "circle", speed: float = 0.05, radius: fl
 
 def main(args: argparse.Namespace) -> int:
     result = evaluate(args.app, path=args.path, speed=args.speed, radius=args.radius, duration=args.duration,
-                      settle=args.settle, seed=args.seed, app_args=args.app_args, video=args.video)
+                      settle=args.settle, seed=args.seed, app_args=args.app_args, video=args.video,
+                      profile=args.profile)
     print_figures(result, args.json)
     return 0

@@ -25,15 +25,7 @@ from functools import cached_property
 
 import numpy as np
 
-from armsight.robot.profile import (
-    DEG_PER_PULSE,
-    JETARM,
-    LIMIT_TOLERANCE_DEG,
-    PULSE_CENTRE,
-    PULSE_MAX,
-    PULSE_MIN,
-    RobotProfile,
-)
+from armsight.robot.profile import LIMIT_TOLERANCE_DEG, RobotProfile
 
 # Branch index along the second-to-last axis of IKBatch arrays.
 ELBOW_UP = 0
@@ -49,14 +41,15 @@ _COS_SLACK = 1e-9
 class ArmConstants:
     """The numbers of a profile that the IK hot path needs, gathered once into floats and arrays.
 
-    Derived from the profile only (one source of truth); :func:`arm_constants` returns the prebuilt JetArm
-    instance, so a search does not walk the profile's joints on every call.
+    Derived from the profile only (one source of truth); :func:`arm_constants` builds them once per profile,
+    so a search does not walk the profile's joints on every call.
     """
 
     lower_deg: np.ndarray  # (5,) joint limits widened by the vendor's tolerance
     upper_deg: np.ndarray
-    offset_deg: np.ndarray  # (5,) pulse = (angle - offset) * pulses_per_deg + 500
+    offset_deg: np.ndarray  # (5,) pulse = (angle - offset) * pulses_per_deg + centre
     pulses_per_deg: np.ndarray
+    centre: np.ndarray  # (5,) each joint's pulse_centre
     pulse_int_lo: np.ndarray  # (5,) smallest / largest integer pulse inside the limits and 0..1000
     pulse_int_hi: np.ndarray
     lower_rad: tuple[float, ...]  # the widened limits as plain floats in radians, for the search
@@ -66,6 +59,7 @@ class ArmConstants:
     lower_t: tuple[float, ...] = ()
     offset_t: tuple[float, ...] = ()
     scale_t: tuple[float, ...] = ()
+    centre_t: tuple[float, ...] = ()
     int_lo_t: tuple[int, ...] = ()
     int_hi_t: tuple[int, ...] = ()
 
@@ -75,20 +69,21 @@ class ArmConstants:
         lower = np.array([j.lower_deg for j in js]) - LIMIT_TOLERANCE_DEG
         upper = np.array([j.upper_deg for j in js]) + LIMIT_TOLERANCE_DEG
         offset = np.array([j.offset_deg for j in js])
-        scale = np.array([1.0 / (j.sign * DEG_PER_PULSE) for j in js])
-        a = (lower - offset) * scale + PULSE_CENTRE
-        b = (upper - offset) * scale + PULSE_CENTRE
-        lo = np.maximum(PULSE_MIN, np.ceil(np.minimum(a, b) - 1e-9))
-        hi = np.minimum(PULSE_MAX, np.floor(np.maximum(a, b) + 1e-9))
-        return ArmConstants(lower, upper, offset, scale, lo, hi, tuple(float(v) for v in np.radians(lower)),
+        scale = np.array([1.0 / (j.sign * j.deg_per_pulse) for j in js])
+        centre = np.array([float(j.pulse_centre) for j in js])
+        a = (lower - offset) * scale + centre
+        b = (upper - offset) * scale + centre
+        lo = np.maximum([j.pulse_min for j in js], np.ceil(np.minimum(a, b) - 1e-9))
+        hi = np.minimum([j.pulse_max for j in js], np.floor(np.maximum(a, b) + 1e-9))
+        return ArmConstants(lower, upper, offset, scale, centre, lo, hi, tuple(float(v) for v in np.radians(lower)),
                             tuple(float(v) for v in np.radians(upper - lower)),
                             bool(lower[2] < -180.0 or upper[2] > 180.0),
                             tuple(lower.tolist()), tuple(offset.tolist()), tuple(scale.tolist()),
-                            tuple(int(v) for v in lo), tuple(int(v) for v in hi))
+                            tuple(centre.tolist()), tuple(int(v) for v in lo), tuple(int(v) for v in hi))
 
     def pulses(self, angles_deg: np.ndarray) -> np.ndarray:
         """Unrounded pulses (..., 5) from joint angles (..., 5), as ``RobotProfile.pulses``."""
-        return (np.asarray(angles_deg, dtype=float) - self.offset_deg) * self.pulses_per_deg + PULSE_CENTRE
+        return (np.asarray(angles_deg, dtype=float) - self.offset_deg) * self.pulses_per_deg + self.centre
 
     def round_pulses(self, pulses_exact: np.ndarray) -> np.ndarray:
         """Nearest integer pulses; a pulse whose nearest integer would leave the servo's range or the joint's
@@ -98,7 +93,8 @@ class ArmConstants:
 
     def pulses_of(self, angles_deg: tuple[float, ...] | list[float]) -> list[float]:
         """``pulses`` for one solution, in plain floats."""
-        return [(a - o) * s + PULSE_CENTRE for a, o, s in zip(angles_deg, self.offset_t, self.scale_t, strict=True)]
+        return [(a - o) * s + c for a, o, s, c in zip(angles_deg, self.offset_t, self.scale_t, self.centre_t,
+                                                      strict=True)]
 
     def round_pulses_of(self, pulses_exact: list[float]) -> list[int]:
         """``round_pulses`` for one solution, in plain ints (round() is half-to-even, like np.rint)."""
@@ -106,11 +102,15 @@ class ArmConstants:
                                                                    strict=True)]
 
 
-_JETARM_CONSTANTS = ArmConstants.of(JETARM)
+# Profiles are read once and never change, so their constants are gathered once per profile object.
+_CONSTANTS: dict[int, tuple[RobotProfile, ArmConstants]] = {}
 
 
-def arm_constants(profile: RobotProfile = JETARM) -> ArmConstants:
-    return _JETARM_CONSTANTS if profile is JETARM else ArmConstants.of(profile)
+def arm_constants(profile: RobotProfile) -> ArmConstants:
+    hit = _CONSTANTS.get(id(profile))
+    if hit is None or hit[0] is not profile:
+        hit = _CONSTANTS[id(profile)] = (profile, ArmConstants.of(profile))
+    return hit[1]
 
 
 def _wrap(angle_deg: np.ndarray | float, lower_deg: float) -> np.ndarray:
@@ -160,7 +160,7 @@ class IKBatch:
     valid_branches: np.ndarray  # (2, ...)
     reachable: np.ndarray
     folded: np.ndarray | bool
-    profile: RobotProfile = JETARM
+    profile: RobotProfile
 
     @property
     def valid(self) -> np.ndarray:
@@ -244,7 +244,7 @@ def _base_scalar(x: float, y: float, roll: float,
 
 
 def ik_batch(position: np.ndarray | list[float], pitch_deg: np.ndarray | float, roll_deg: np.ndarray | float = 0.0,
-             profile: RobotProfile = JETARM) -> IKBatch:
+             *, profile: RobotProfile) -> IKBatch:
     """All IK candidates for tool positions (..., 3) at pitches (...) and rolls (...), broadcast together."""
     p = np.asarray(position, dtype=float)
     pitch = np.asarray(pitch_deg, dtype=float)
@@ -294,6 +294,6 @@ def ik_batch(position: np.ndarray | list[float], pitch_deg: np.ndarray | float, 
 
 
 def solve_ik(position: np.ndarray | list[float], pitch_deg: float, roll_deg: float = 0.0,
-             profile: RobotProfile = JETARM) -> np.ndarray:
+             *, profile: RobotProfile) -> np.ndarray:
     """Every valid solution (m, 5), joint angles in degrees, for one position at one pitch (m = 0, 1 or 2)."""
-    return ik_batch(np.asarray(position, dtype=float), float(pitch_deg), float(roll_deg), profile).solutions()
+    return ik_batch(np.asarray(position, dtype=float), float(pitch_deg), float(roll_deg), profile=profile).solutions()

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armsight.robot.profile import JETARM, RobotProfile
+from armsight.robot.profile import RobotProfile
 
 
 @dataclass(frozen=True)
@@ -39,7 +39,7 @@ def tool_rotation(yaw_rad: np.ndarray, pitch_rad: np.ndarray, roll_rad: np.ndarr
     return R
 
 
-def fk_position_pitch(angles_deg: np.ndarray, profile: RobotProfile = JETARM) -> tuple[np.ndarray, np.ndarray]:
+def fk_position_pitch(angles_deg: np.ndarray, profile: RobotProfile) -> tuple[np.ndarray, np.ndarray]:
     """Tool position (..., 3) and pitch in degrees (...) from joint angles (..., 5)."""
     a = np.asarray(angles_deg, dtype=float)
     t1, t2, t3, t4 = (np.radians(a[..., i]) for i in range(4))
@@ -54,7 +54,7 @@ def fk_position_pitch(angles_deg: np.ndarray, profile: RobotProfile = JETARM) ->
     return pos, pitch_deg
 
 
-def fk_T_world_tool(angles_deg: np.ndarray, profile: RobotProfile = JETARM) -> np.ndarray:
+def fk_T_world_tool(angles_deg: np.ndarray, profile: RobotProfile) -> np.ndarray:
     """Full tool pose(s) (..., 4, 4) from joint angles (..., 5)."""
     a = np.asarray(angles_deg, dtype=float)
     pos, pitch_deg = fk_position_pitch(a, profile)
@@ -65,7 +65,7 @@ def fk_T_world_tool(angles_deg: np.ndarray, profile: RobotProfile = JETARM) -> n
     return T
 
 
-def forward_kinematics(angles_deg: np.ndarray | list[float], profile: RobotProfile = JETARM) -> ToolPose:
+def forward_kinematics(angles_deg: np.ndarray | list[float], profile: RobotProfile) -> ToolPose:
     a = np.asarray(angles_deg, dtype=float)
     T = fk_T_world_tool(a, profile)
     _, pitch = fk_position_pitch(a, profile)
@@ -73,17 +73,17 @@ def forward_kinematics(angles_deg: np.ndarray | list[float], profile: RobotProfi
                     yaw_deg=float(a[0]), T_world_tool=T)
 
 
-def forward_kinematics_pulses(pulses: np.ndarray | list[float], profile: RobotProfile = JETARM) -> ToolPose:
+def forward_kinematics_pulses(pulses: np.ndarray | list[float], profile: RobotProfile) -> ToolPose:
     return forward_kinematics(profile.angles_deg(pulses), profile)
 
 
-def camera_pose(angles_deg: np.ndarray | list[float], profile: RobotProfile = JETARM,
+def camera_pose(angles_deg: np.ndarray | list[float], profile: RobotProfile,
                 T_tool_cam: np.ndarray | None = None) -> np.ndarray:
     """T_world_cam: the tool pose composed with the hand-camera transform (profile's unless given)."""
     T_tc = profile.T_tool_cam if T_tool_cam is None else T_tool_cam
     return fk_T_world_tool(np.asarray(angles_deg, dtype=float), profile) @ T_tc
 
 
-def camera_pose_pulses(pulses: np.ndarray | list[float], profile: RobotProfile = JETARM,
+def camera_pose_pulses(pulses: np.ndarray | list[float], profile: RobotProfile,
                        T_tool_cam: np.ndarray | None = None) -> np.ndarray:
     return camera_pose(profile.angles_deg(pulses), profile, T_tool_cam)

@@ -19,7 +19,7 @@ import numpy as np
 
 from armsight.errors import ConfigError
 from armsight.robot.ik import arm_constants, ik_batch
-from armsight.robot.profile import JETARM, PULSE_CENTRE, RobotProfile
+from armsight.robot.profile import RobotProfile
 
 REASON_OUT_OF_REACH = "out of reach"
 REASON_BELOW_TABLE = "below the table"
@@ -113,19 +113,19 @@ def _check_pulses(pulses, profile: RobotProfile, key: str = "current_pulses") ->
     return c
 
 
-def integer_pulse_bounds(profile: RobotProfile = JETARM) -> tuple[np.ndarray, np.ndarray]:
+def integer_pulse_bounds(profile: RobotProfile) -> tuple[np.ndarray, np.ndarray]:
     """The smallest and largest integer pulse of each arm servo whose angle is inside the joint limits
     (tolerance included) and inside the servo's 0..1000 range."""
     c = arm_constants(profile)
     return c.pulse_int_lo.copy(), c.pulse_int_hi.copy()
 
 
-def round_pulses(pulses_exact: np.ndarray, profile: RobotProfile = JETARM) -> np.ndarray:
+def round_pulses(pulses_exact: np.ndarray, profile: RobotProfile) -> np.ndarray:
     """Nearest integer pulses inside the servo range and the joint limits (see ArmConstants.round_pulses)."""
     return arm_constants(profile).round_pulses(pulses_exact)
 
 
-def integer_pulses_nearest_fk(pulses_exact, target, profile: RobotProfile = JETARM) -> tuple[int, ...]:
+def integer_pulses_nearest_fk(pulses_exact, target, profile: RobotProfile) -> tuple[int, ...]:
     """The integer pulses (servos 1..5) whose tool point lies closest to ``target``: the base and the roll
     rounded to nearest, and the floor/ceil choice of shoulder, elbow and wrist whose tool point is closest in
     the arm's plane.
@@ -145,7 +145,7 @@ def integer_pulses_nearest_fk(pulses_exact, target, profile: RobotProfile = JETA
         return min(max(v, c.int_lo_t[i]), c.int_hi_t[i])
 
     def angle(i: int, p: int) -> float:
-        return math.radians((p - PULSE_CENTRE) / c.scale_t[i] + c.offset_t[i])
+        return math.radians((p - c.centre_t[i]) / c.scale_t[i] + c.offset_t[i])
 
     p1, p5 = clip(0, round(e[0])), clip(4, round(e[4]))
     t1 = angle(0, p1)
@@ -168,7 +168,7 @@ def integer_pulses_nearest_fk(pulses_exact, target, profile: RobotProfile = JETA
 
 
 def set_pose_target(position, pitch: float, pitch_range: tuple[float, float] | list[float], resolution: float,
-                    current_pulses, roll: float = 0.0, profile: RobotProfile = JETARM,
+                    current_pulses, roll: float = 0.0, *, profile: RobotProfile,
                     table_z: float = TABLE_Z, fk_rounding: bool = True) -> PoseTargetResult:
     """Pulses for servos 1..5 that put the tool point at ``position`` (metres, world frame) at the first pitch
     of the search that has a solution, closest to ``current_pulses``; or unreachable with the reason
@@ -190,7 +190,7 @@ def set_pose_target(position, pitch: float, pitch_range: tuple[float, float] | l
     if p[2] < table_z:
         return PoseTargetResult(False, None, None, REASON_BELOW_TABLE, roll_deg=roll)
 
-    batch = ik_batch(np.array(p), pitches, roll, profile)
+    batch = ik_batch(np.array(p), pitches, roll, profile=profile)
     has = batch.any_valid
     i = int(np.argmax(has))
     if not has[i]:
@@ -251,7 +251,7 @@ class SetPoseTargetResponse:
     reason: str = ""
 
 
-def handle_set_pose_target(req: SetPoseTargetRequest, current_pulses, profile: RobotProfile = JETARM
+def handle_set_pose_target(req: SetPoseTargetRequest, current_pulses, profile: RobotProfile
                            ) -> SetPoseTargetResponse:
     """The service handler, pure: the caller supplies the current pulses (read back from the bus) and sends
     the move itself (the pulses over ``req.duration``) when ``success``."""

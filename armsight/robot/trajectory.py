@@ -32,7 +32,7 @@ from armsight.robot.pose_target import (
     integer_pulses_nearest_fk,
     set_pose_target,
 )
-from armsight.robot.profile import JETARM, PULSE_MAX, PULSE_MIN, RobotProfile
+from armsight.robot.profile import RobotProfile
 from armsight.robot.servo_bus import ServoBus
 
 RATE_HZ = 50.0
@@ -46,7 +46,7 @@ class Segment:
     duration_s: float
     pulses: tuple[int, ...]
 
-    def servo_ids(self, profile: RobotProfile = JETARM) -> tuple[int, ...]:
+    def servo_ids(self, profile: RobotProfile) -> tuple[int, ...]:
         ids = profile.arm_servo_ids
         if len(self.pulses) == len(ids) + 1:
             return (*ids, profile.gripper.servo_id)
@@ -55,7 +55,7 @@ class Segment:
                               value=list(self.pulses))
         return ids
 
-    def targets(self, profile: RobotProfile = JETARM) -> list[tuple[int, int]]:
+    def targets(self, profile: RobotProfile) -> list[tuple[int, int]]:
         """``[(servo_id, pulse), ...]`` as ``ServoBus.move`` takes them."""
         return list(zip(self.servo_ids(profile), self.pulses, strict=True))
 
@@ -114,16 +114,18 @@ def _arm_pulses(pulses, profile: RobotProfile, key: str) -> np.ndarray:
     if p.shape != (len(profile.joints),) or not np.isfinite(p).all():
         raise ConfigError(f"expected {len(profile.joints)} pulses for servos {list(profile.arm_servo_ids)}",
                           key=key, value=np.asarray(pulses).tolist())
-    if (p < PULSE_MIN).any() or (p > PULSE_MAX).any():
-        raise ConfigError(f"pulses must lie in {PULSE_MIN}..{PULSE_MAX}", key=key, value=p.tolist())
+    for j, v in zip(profile.joints, p, strict=True):
+        if not j.pulse_in_range(v):
+            raise ConfigError(f"pulses must lie in {j.pulse_min}..{j.pulse_max}", key=key, value=p.tolist())
     return p
 
 
-def _check_gripper(gripper: int | None) -> int | None:
+def _check_gripper(gripper: int | None, profile: RobotProfile) -> int | None:
     if gripper is None:
         return None
-    if not (PULSE_MIN <= int(gripper) <= PULSE_MAX):
-        raise ConfigError(f"gripper pulse must lie in {PULSE_MIN}..{PULSE_MAX}", key="gripper", value=gripper)
+    g = profile.gripper
+    if not g.pulse_in_range(int(gripper)):
+        raise ConfigError(f"gripper pulse must lie in {g.pulse_min}..{g.pulse_max}", key="gripper", value=gripper)
     return int(gripper)
 
 
@@ -141,7 +143,7 @@ def _check_speed(times_s: np.ndarray, pulses_exact: np.ndarray, max_deg_s: float
 
 
 def plan_joint(current_pulses, target_pulses, duration_s: float, *, rate_hz: float = RATE_HZ,
-               shape: str = "min_jerk", gripper: int | None = None, profile: RobotProfile = JETARM) -> Plan:
+               shape: str = "min_jerk", gripper: int | None = None, profile: RobotProfile) -> Plan:
     """Joint-space move from the current to the target pulses of servos 1..5.
 
     ``shape="min_jerk"``: waypoints at ``rate_hz`` along the quintic profile (smooth start and stop);
@@ -152,7 +154,7 @@ def plan_joint(current_pulses, target_pulses, duration_s: float, *, rate_hz: flo
     if not bool(profile.within_limits(profile.angles_deg(goal))):
         raise UnreachableError(f"target pulses {goal.tolist()} are outside the joint limits "
                                f"({REASON_JOINT_LIMIT}); nothing was moved")
-    gripper = _check_gripper(gripper)
+    gripper = _check_gripper(gripper, profile)
     if shape not in ("min_jerk", "linear"):
         raise ConfigError("shape must be 'min_jerk' or 'linear'", key="shape", value=shape)
     n = _steps(duration_s, rate_hz) if shape == "min_jerk" else (_steps(duration_s, 1.0) and 1)
@@ -167,7 +169,7 @@ def plan_cartesian(current_pulses, target_position, target_pitch_deg: float, dur
                    roll_deg: float | None = None, rate_hz: float = RATE_HZ,
                    pitch_range: tuple[float, float] | None = None, resolution: float = 1.0,
                    gripper: int | None = None, max_joint_speed_deg_s: float | None = None,
-                   table_z: float = TABLE_Z, profile: RobotProfile = JETARM) -> Plan:
+                   table_z: float = TABLE_Z, profile: RobotProfile) -> Plan:
     """Straight-line, minimum-jerk move of the tool point from where the arm is to ``target_position``.
 
     Pitch (and roll, which defaults to the current one) follow the same profile. With ``pitch_range`` None
@@ -182,7 +184,7 @@ def plan_cartesian(current_pulses, target_position, target_pitch_deg: float, dur
     if target.shape != (3,) or not np.isfinite(target).all():
         raise ConfigError("target position must be three finite numbers x, y, z in metres", key="position",
                           value=np.asarray(target_position).tolist())
-    gripper = _check_gripper(gripper)
+    gripper = _check_gripper(gripper, profile)
     n = _steps(duration_s, rate_hz)
     a0 = profile.angles_deg(start)
     p0, pitch0 = fk_position_pitch(a0, profile)
@@ -210,7 +212,7 @@ def plan_cartesian(current_pulses, target_position, target_pitch_deg: float, dur
     exact = np.empty((n + 1, 5))
     exact[0] = start
     if pitch_range is None:
-        batch = ik_batch(positions[1:], pitches[1:], rolls[1:], profile)
+        batch = ik_batch(positions[1:], pitches[1:], rolls[1:], profile=profile)
         consts = arm_constants(profile)
         valid = batch.valid
         missing = np.nonzero(~valid.any(axis=-1))[0]
@@ -252,12 +254,12 @@ def plan_cartesian(current_pulses, target_position, target_pitch_deg: float, dur
 
 
 def bus_moves(segments: Sequence[Segment],
-              profile: RobotProfile = JETARM) -> list[tuple[float, list[tuple[int, int]]]]:
+              profile: RobotProfile) -> list[tuple[float, list[tuple[int, int]]]]:
     """The segments as ``(duration_s, [(servo_id, pulse), ...])`` moves, as ``ServoBus.move`` takes them."""
     return [(seg.duration_s, seg.targets(profile)) for seg in segments]
 
 
-def play(segments: Sequence[Segment], bus: ServoBus, clock, profile: RobotProfile = JETARM) -> None:
+def play(segments: Sequence[Segment], bus: ServoBus, clock, profile: RobotProfile) -> None:
     """Send the segments one after another, waiting each one's duration on the given clock (the graph's or
     the simulator's; never the wall clock of this module)."""
     for seg in segments:

@@ -19,7 +19,7 @@ import numpy as np
 from armsight.geometry.work_area import PLACE_POSITIONS, WORK_AREA_CENTRE, WORK_AREA_SIZE
 from armsight.robot.ik import ik_batch
 from armsight.robot.pose_target import TABLE_Z, search_pitches
-from armsight.robot.profile import JETARM, LIMIT_TOLERANCE_DEG, RobotProfile
+from armsight.robot.profile import LIMIT_TOLERANCE_DEG, RobotProfile
 
 PICK_Z = 0.015  # a 3 cm cube's centre, where the fingers close
 
@@ -39,7 +39,7 @@ def _defaults(profile: RobotProfile, pitch: float | None,
 
 
 def search_outcome(points: np.ndarray, pitch: float | None = None, pitch_range: tuple[float, float] | None = None,
-                   resolution: float = 1.0, profile: RobotProfile = JETARM,
+                   resolution: float = 1.0, *, profile: RobotProfile,
                    table_z: float = TABLE_Z) -> tuple[np.ndarray, np.ndarray]:
     """For points (..., 3): the pitch the search would find (NaN when none) and the region class."""
     pitch, pitch_range = _defaults(profile, pitch, pitch_range)
@@ -50,7 +50,7 @@ def search_outcome(points: np.ndarray, pitch: float | None = None, pitch_range: 
     cls = np.full(len(flat), UNREACHABLE_OUT_OF_REACH, dtype=np.int8)
     for s in range(0, len(flat), _CHUNK):
         chunk = flat[s:s + _CHUNK]
-        b = ik_batch(chunk[:, None, :], pitches[None, :], 0.0, profile)
+        b = ik_batch(chunk[:, None, :], pitches[None, :], 0.0, profile=profile)
         has = b.any_valid & (chunk[:, 2] >= table_z)[:, None]
         any_ = has.any(axis=1)
         first = np.argmax(has, axis=1)
@@ -63,20 +63,20 @@ def search_outcome(points: np.ndarray, pitch: float | None = None, pitch_range: 
 
 
 def pickable_mask(points: np.ndarray, pitch: float | None = None, pitch_range: tuple[float, float] | None = None,
-                  resolution: float = 1.0, profile: RobotProfile = JETARM, table_z: float = TABLE_Z) -> np.ndarray:
+                  resolution: float = 1.0, *, profile: RobotProfile, table_z: float = TABLE_Z) -> np.ndarray:
     """Boolean (...) over points (..., 3): the pose-target search finds a solution."""
-    found, _ = search_outcome(points, pitch, pitch_range, resolution, profile, table_z)
+    found, _ = search_outcome(points, pitch, pitch_range, resolution, profile=profile, table_z=table_z)
     return ~np.isnan(found)
 
 
 def is_pickable(x: float, y: float, z: float, pitch_range: tuple[float, float] | None = None, *,
-                pitch: float | None = None, resolution: float = 1.0, profile: RobotProfile = JETARM) -> bool:
+                pitch: float | None = None, resolution: float = 1.0, profile: RobotProfile) -> bool:
     """Whether the point (metres, world frame) is reachable by the pick search: requested pitch (default the
     apps' 80 degrees) inside ``pitch_range`` (absolute bounds, default [-90, 90]) at ``resolution``."""
-    return bool(pickable_mask(np.array([x, y, z]), pitch, pitch_range, resolution, profile))
+    return bool(pickable_mask(np.array([x, y, z]), pitch, pitch_range, resolution, profile=profile))
 
 
-def signed_reach(x: np.ndarray, y: np.ndarray, profile: RobotProfile = JETARM) -> np.ndarray:
+def signed_reach(x: np.ndarray, y: np.ndarray, profile: RobotProfile) -> np.ndarray:
     """Horizontal distance from the base axis, negated where the base folds over (yaw beyond its limit)."""
     yaw = np.degrees(np.arctan2(y, x))
     j1 = profile.joints[0]
@@ -110,14 +110,14 @@ class WorkspaceMap:
 
 def workspace_map(z: float = PICK_Z, pitch: float | None = None, pitch_range: tuple[float, float] | None = None,
                   resolution: float = 1.0, half_extent: float = 0.45, m_per_px: float = 0.001,
-                  profile: RobotProfile = JETARM) -> WorkspaceMap:
+                  *, profile: RobotProfile) -> WorkspaceMap:
     """Region classes over the square |x|, |y| <= half_extent at height z, via the radial symmetry."""
     pitch, pitch_range = _defaults(profile, pitch, pitch_range)
     n = int(round(2 * half_extent / m_per_px))
     r_max = half_extent * np.sqrt(2.0)
     r_line = np.arange(-r_max, r_max + m_per_px / 4, m_per_px / 4)  # 4x finer than the pixels
     line = np.stack([r_line, np.zeros_like(r_line), np.full_like(r_line, z)], axis=-1)
-    found_line, cls_line = search_outcome(line, pitch, pitch_range, resolution, profile)
+    found_line, cls_line = search_outcome(line, pitch, pitch_range, resolution, profile=profile)
     m = WorkspaceMap(np.empty(0), np.empty(0), half_extent, half_extent, m_per_px, z, pitch, pitch_range, resolution)
     rows, cols = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
     x, y = m.world(rows, cols)
@@ -143,7 +143,7 @@ _PLACE_BGR = {"red": (40, 40, 220), "green": (40, 170, 40), "blue": (220, 90, 30
               "tag1": (60, 60, 60), "tag2": (60, 60, 60), "tag3": (60, 60, 60)}
 
 
-def draw_workspace(m: WorkspaceMap, profile: RobotProfile = JETARM) -> tuple[np.ndarray, dict]:
+def draw_workspace(m: WorkspaceMap, profile: RobotProfile) -> tuple[np.ndarray, dict]:
     """The map as a BGR image with a metric grid, the work area, the place positions and a legend; and a
     summary (fractions of the work area, the place positions' reachability)."""
     h, w = m.classes.shape

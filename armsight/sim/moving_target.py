@@ -30,14 +30,14 @@ import numpy as np
 
 from armsight.errors import ConfigError
 from armsight.robot.kinematics import camera_pose_pulses
-from armsight.robot.profile import JETARM, RobotProfile
+from armsight.robot.profile import RobotProfile
 
 PATH_KINDS = ("circle", "figure8", "random_walk", "stop_and_go")
 PLANES = ("table", "upright")
 
 
 def tracking_plane_centre(z: float, pulses: tuple[int, ...] | None = None,
-                          profile: RobotProfile = JETARM) -> np.ndarray:
+                          *, profile: RobotProfile) -> np.ndarray:
     """Where the camera's optical axis meets the table-parallel plane at height ``z`` (metres), seen from
     ``pulses`` (the tracking start pose, i.e. the home pose, when None)."""
     T = camera_pose_pulses(profile.poses.home if pulses is None else pulses, profile)

@@ -22,13 +22,7 @@ import numpy as np  # noqa: E402
 from armsight.errors import ConfigError  # noqa: E402
 from armsight.geometry.camera_model import CameraModel  # noqa: E402
 from armsight.geometry.work_area import WORK_AREA_CENTRE  # noqa: E402
-from armsight.robot.profile import (  # noqa: E402
-    DEG_PER_PULSE,
-    JETARM,
-    PULSE_MAX,
-    PULSE_MIN,
-    RobotProfile,
-)
+from armsight.robot.profile import RobotProfile  # noqa: E402
 from armsight.sim.lens import USB_CAMERA_D, distortion_maps  # noqa: E402
 from armsight.sim.model.arena import CALIBRATION_TAG_Z, HIDDEN_GROUP  # noqa: E402
 from armsight.sim.model.arm import finger_position, gripper_gap, gripper_pulse  # noqa: E402
@@ -125,7 +119,7 @@ class WristCamera:
 
 
 class Workcell:
-    def __init__(self, scenario: ScenarioConfig | None = None, profile: RobotProfile = JETARM) -> None:
+    def __init__(self, scenario: ScenarioConfig | None, profile: RobotProfile) -> None:
         self.scenario = scenario = scenario if scenario is not None else ScenarioConfig()
         scenario.validate()
         self.profile = profile
@@ -171,7 +165,7 @@ class Workcell:
         self.clock = SimClock(self)
         self.bus = SimServoBus(self)
         self.wrist_camera = WristCamera(self)
-        self.set_pose(profile.poses.observation, gripper=profile.poses.gripper_open)
+        self.set_pose(profile.poses.observation, gripper=profile.gripper.open_pulse)
 
     # ---- time ------------------------------------------------------------------------------------------
     def now(self) -> float:
@@ -221,6 +215,12 @@ class Workcell:
             return gripper_gap(pulse) / 2
         return math.radians(float(self.profile.joint(servo_id).angle_deg(pulse)))
 
+    def _clip_pulse(self, servo_id: int, pulse: float) -> float:
+        """A servo holds its pulse range (the real ones clamp there too)."""
+        g = self.profile.gripper
+        spec = g if servo_id == g.servo_id else self.profile.joint(servo_id)
+        return float(np.clip(pulse, spec.pulse_min, spec.pulse_max))
+
     def _current_values(self) -> np.ndarray:
         q = self.data.qpos
         return np.concatenate([q[self._joint_qadr], [q[self._finger_qadr].mean()]])
@@ -239,11 +239,11 @@ class Workcell:
         max_speed = self.profile.max_speed_deg_per_s
         for servo_id, pulse in targets:
             i = self._index(servo_id)
-            pulse = float(np.clip(pulse, PULSE_MIN, PULSE_MAX))
+            pulse = self._clip_pulse(servo_id, pulse)
             goal = self._servo_value(servo_id, pulse)
             if i == 5:
                 # The gripper servo turns as far as its pulses say, whatever the fingers then do.
-                turn_deg = abs(pulse - gripper_pulse(2 * cur[i])) * DEG_PER_PULSE
+                turn_deg = abs(pulse - gripper_pulse(2 * cur[i])) * self.profile.gripper.deg_per_pulse
             else:
                 turn_deg = abs(math.degrees(goal - cur[i]))
             steps = max(1, int(round(max(duration, turn_deg / max_speed) / self._dt)))
@@ -270,18 +270,21 @@ class Workcell:
                 p = gripper_pulse(2 * cur[i])
             else:
                 p = float(self.profile.joint(sid).pulse(math.degrees(cur[i])))
-            out[int(sid)] = int(round(float(np.clip(p, PULSE_MIN, PULSE_MAX))))
+            out[int(sid)] = int(round(self._clip_pulse(sid, p)))
         return out
 
     def joint_angles_deg(self) -> np.ndarray:
         """The simulated joints' angles now (kinematic convention, degrees)."""
         return np.degrees(self.data.qpos[self._joint_qadr])
 
-    def set_pose(self, pulses: Sequence[float], gripper: float = 200, settle_s: float = 0.1) -> None:
-        """Teleport the arm to these pulses (servos 1..5) and the gripper, hold there, let things settle."""
+    def set_pose(self, pulses: Sequence[float], gripper: float | None = None, settle_s: float = 0.1) -> None:
+        """Teleport the arm to these pulses (servos 1..5) and the gripper (default open), hold there, let things
+        settle."""
+        if gripper is None:
+            gripper = self.profile.gripper.open_pulse
         if len(pulses) != len(self.profile.joints):
             raise ConfigError("set_pose needs 5 arm pulses", key="pulses", value=list(pulses))
-        vals = [self._servo_value(sid, float(np.clip(p, PULSE_MIN, PULSE_MAX)))
+        vals = [self._servo_value(sid, self._clip_pulse(sid, p))
                 for sid, p in zip(self.profile.arm_servo_ids, pulses, strict=True)]
         half_gap = self._servo_value(self.profile.gripper.servo_id, float(gripper))
         d = self.data

@@ -6,6 +6,9 @@ import cv2
 import pytest
 
 from armsight.cli.main import main
+from armsight.robot.profile_registry import get_profile
+
+JETARM = get_profile("jetarm")
 
 WINDOWS = {
     "camera_view": ["BGR"],
@@ -46,7 +49,7 @@ def test_path_planning_turns_the_base_first_then_the_arm_then_lowers(tmp_path, c
     reached = summary["reached_pulses"]
     from armsight.robot.kinematics import forward_kinematics_pulses
 
-    pos = forward_kinematics_pulses(reached).position
+    pos = forward_kinematics_pulses(reached, profile=JETARM).position
     assert abs(pos[0] - 0.15) < 0.01 and abs(pos[1] - 0.05) < 0.01 and abs(pos[2] - 0.04) < 0.01
 
 

@@ -9,6 +9,7 @@ import pytest
 from armsight.apps import app_names, color_sorting, flags, load_app, path_planning, positioning_clamp
 from armsight.apps.flags import FlagContext, derived, flag
 from armsight.errors import ConfigError
+from armsight.robot.profile_registry import get_profile
 
 
 def _pair(text):
@@ -108,7 +109,7 @@ def test_composite_flags_keep_their_spelling():
 def test_settings_built_in_code_match_the_command_lines_defaults():
     for module, name in ((color_sorting, "color_sorting"), (positioning_clamp, "positioning_clamp"),
                          (path_planning, "path_planning")):
-        in_code = flags.resolve(module.Settings())
+        in_code = flags.resolve(module.Settings(), FlagContext(profile=get_profile("jetarm")))
         from_cli = _app_settings(name, [])
         assert replace(in_code, **_no_table(in_code)) == replace(from_cli, **_no_table(from_cli)), name
 

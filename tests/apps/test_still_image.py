@@ -7,6 +7,9 @@ import numpy as np
 import pytest
 
 from armsight.cli.main import main
+from armsight.robot.profile_registry import get_profile
+
+JETARM = get_profile("jetarm")
 
 
 @pytest.fixture(scope="module")
@@ -15,7 +18,7 @@ def still(tmp_path_factory):
     from armsight.sim.scenario import ScenarioConfig
     from armsight.sim.workcell import Workcell
 
-    with Workcell(ScenarioConfig(seed=0)) as cell:
+    with Workcell(ScenarioConfig(seed=0), profile=JETARM) as cell:
         cell.set_pose([500, 520, 210, 50, 500])
         image = cell.render_wrist()
         truth = cell.ground_truth().blocks

@@ -7,7 +7,10 @@ from armsight.apps.face_tracking import FACE_START_PULSES, load_cascade
 from armsight.apps.kcf_tracking import parse_roi
 from armsight.errors import ConfigError
 from armsight.robot.kinematics import camera_pose_pulses
+from armsight.robot.profile_registry import get_profile
 from armsight.sim.model import FACE_HOME
+
+JETARM = get_profile("jetarm")
 
 TRACKERS = ["color_tracking", "tag_tracking", "kcf_tracking", "face_tracking"]
 
@@ -46,7 +49,7 @@ def test_course_gains_and_limits_are_the_defaults():
 
 
 def test_face_start_pose_looks_at_the_simulated_face():
-    T = camera_pose_pulses(FACE_START_PULSES)
+    T = camera_pose_pulses(FACE_START_PULSES, profile=JETARM)
     d = np.asarray(FACE_HOME) - T[:3, 3]
     miss = np.linalg.norm(d - (d @ T[:3, 2]) * T[:3, 2])
     assert miss < 0.01 and d @ T[:3, 2] > 0.2

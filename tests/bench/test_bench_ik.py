@@ -2,30 +2,32 @@ import numpy as np
 
 from armsight.bench.ik import ikpy_chain, random_targets, run
 from armsight.robot.kinematics import fk_position_pitch
-from armsight.robot.profile import JETARM
+from armsight.robot.profile_registry import get_profile
+
+JETARM = get_profile("jetarm")
 
 
 def test_targets_are_above_the_table_inside_the_pitch_range_and_seeded():
-    t, a = random_targets(50, seed=3)
-    pos, pitch = fk_position_pitch(a)
+    t, a = random_targets(50, seed=3, profile=JETARM)
+    pos, pitch = fk_position_pitch(a, profile=JETARM)
     assert t.shape == (50, 3) and np.allclose(t, pos)
     assert (t[:, 2] > 0).all() and ((pitch >= -90) & (pitch <= 90)).all()
-    assert np.array_equal(random_targets(50, seed=3)[0], t)
+    assert np.array_equal(random_targets(50, seed=3, profile=JETARM)[0], t)
 
 
 def test_ikpy_chain_has_our_forward_kinematics():
-    chain = ikpy_chain()
+    chain = ikpy_chain(JETARM)
     rng = np.random.default_rng(0)
     lo = np.array([j.lower_deg for j in JETARM.joints])
     hi = np.array([j.upper_deg for j in JETARM.joints])
     for a in rng.uniform(lo, hi, size=(10, 5)):
-        ours, _ = fk_position_pitch(a)
+        ours, _ = fk_position_pitch(a, profile=JETARM)
         theirs = chain.forward_kinematics(np.r_[0.0, np.radians(a), 0.0])[:3, 3]
         assert np.allclose(ours, theirs, atol=1e-12)
 
 
 def test_small_run_reports_the_issue_keys():
-    out = run(n_targets=20, seed=0, repeat=1, with_ikpy=False)
+    out = run(n_targets=20, seed=0, repeat=1, with_ikpy=False, profile=JETARM)
     for key in ("targets", "us_per_search_median", "ikpy_us_per_search_median", "speedup_vs_ikpy",
                 "roundtrip_max_err_mm", "roundtrip_max_err_mm_int_pulses"):
         assert key in out

@@ -8,7 +8,10 @@ import numpy as np
 from armsight.bringup.world import World
 from armsight.geometry.camera_model import CameraModel
 from armsight.graph import ManualClock
+from armsight.robot.profile_registry import get_profile
 from armsight.vision.frame import Frame
+
+JETARM = get_profile("jetarm")
 
 
 class RampBus:
@@ -76,4 +79,4 @@ def fake_world(image: np.ndarray | None = None, frames: int | None = None, arm: 
     clock = ManualClock()
     bus = RampBus(clock) if arm else None
     cam = StillCamera(clock, test_image() if image is None else image, frames)
-    return World(bus=bus, camera=cam, clock=clock, camera_info=INFO, is_sim=False)
+    return World(bus=bus, camera=cam, clock=clock, camera_info=INFO, is_sim=False, profile=JETARM)

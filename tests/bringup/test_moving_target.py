@@ -20,10 +20,12 @@ from armsight.bringup.moving_target import (
 from armsight.cli.main import main
 from armsight.errors import ConfigError
 from armsight.robot.kinematics import camera_pose_pulses
-from armsight.robot.profile import JETARM
+from armsight.robot.profile_registry import get_profile
 from armsight.sim.model import FACE_HOME
 from armsight.sim.moving_target import CarrierPath
 from armsight.sim.scenario import BLOCK_SIZE
+
+JETARM = get_profile("jetarm")
 
 
 def _project(p_world, T, K):
@@ -41,24 +43,24 @@ def test_project_box_bounds_the_projected_points():
 
 @pytest.mark.parametrize("app", ["color_tracking", "tag_tracking", "kcf_tracking"])
 def test_table_paths_are_centred_on_the_start_view_at_block_top_height(app):
-    plan = target_plan(app, radius=0.03)
+    plan = target_plan(app, radius=0.03, profile=JETARM)
     assert plan.path.plane == "table" and plan.path.size == 0.03
     assert tuple(plan.start_pulses) == tuple(JETARM.poses.home)
     top = np.asarray(plan.path.centre) + plan.target_offset
     assert top[2] == pytest.approx(BLOCK_SIZE)
     # the path's centre (the top face) is seen at the image centre from the start pose
-    u, v = _project(top, camera_pose_pulses(plan.start_pulses), sim_K())
+    u, v = _project(top, camera_pose_pulses(plan.start_pulses, profile=JETARM), sim_K())
     assert (u, v) == (pytest.approx(320, abs=0.5), pytest.approx(240, abs=0.5))
 
 
 def test_face_path_is_upright_around_the_face_home():
-    plan = target_plan("face_tracking")
+    plan = target_plan("face_tracking", profile=JETARM)
     assert plan.path.plane == "upright" and plan.path.centre == tuple(FACE_HOME)
     assert plan.start_pulses == FACE_START_PULSES
 
 
 def test_still_stands_at_the_path_start():
-    path = CarrierPath(target_plan("color_tracking", path="still").path)
+    path = CarrierPath(target_plan("color_tracking", path="still", profile=JETARM).path)
     assert not path.moving(3.0)
     np.testing.assert_allclose(path.pose(5.0).position, path.pose(0.0).position)
 
@@ -68,32 +70,32 @@ def test_bad_plans_name_the_flag():
                         ({"speed": -0.1}, "--speed"), ({"speed": float("nan")}, "--speed"),
                         ({"radius": 0.0}, "--radius")]:
         with pytest.raises(ConfigError) as exc:
-            target_plan(**{"app": "color_tracking", **kwargs})
+            target_plan(**{"app": "color_tracking", **kwargs}, profile=JETARM)
         assert exc.value.key == key
 
 
 def test_kcf_gets_the_target_box_as_its_region_and_others_nothing():
-    plan = target_plan("kcf_tracking")
+    plan = target_plan("kcf_tracking", profile=JETARM)
     ns = argparse.Namespace(roi=None)
     apply_sim_defaults(plan, ns)
     x, y, w, h = (int(v) for v in ns.roi.split(","))
     assert x == default_roi(plan)[0]
     top = CarrierPath(plan.path).pose(0.0).position + plan.target_offset
-    u, v = _project(top, camera_pose_pulses(plan.start_pulses), sim_K())
+    u, v = _project(top, camera_pose_pulses(plan.start_pulses, profile=JETARM), sim_K())
     assert x < u < x + w and y < v < y + h
     given = argparse.Namespace(roi="1,2,30,40")
     apply_sim_defaults(plan, given)
     assert given.roi == "1,2,30,40"
     other = argparse.Namespace(roi=None)
-    apply_sim_defaults(target_plan("color_tracking"), other)
+    apply_sim_defaults(target_plan("color_tracking", profile=JETARM), other)
     assert other.roi is None
 
 
 def test_path_flags_are_ignored_with_a_warning_off_the_simulator():
-    ns = argparse.Namespace(path="figure8", speed=None, radius=0.02, seed=0)
+    ns = argparse.Namespace(path="figure8", speed=None, radius=0.02, seed=0, profile=JETARM)
     plan, warning = plan_from_args("color_tracking", ns, is_sim=False)
     assert plan is None and "--path" in warning and "--radius" in warning and "--speed" not in warning
-    assert plan_from_args("color_tracking", argparse.Namespace(path=None, speed=None, radius=None),
+    assert plan_from_args("color_tracking", argparse.Namespace(path=None, speed=None, radius=None, profile=JETARM),
                           is_sim=False) == (None, None)
     plan, warning = plan_from_args("color_tracking", ns, is_sim=True)
     assert warning is None and plan.path.kind == "figure8" and plan.path.size == 0.02 and plan.path.speed == 0.05
@@ -137,7 +139,7 @@ def test_run_moves_the_target_and_the_app_follows_it(truth, capsys):
     assert main(["run", "color_tracking", "--duration", "4", "--json"]) == 0
     summary = _summary(capsys.readouterr().out)
     assert summary["acquisitions"] == 1 and summary["losses"] == 0 and summary["frames"] > 30
-    plan = target_plan("color_tracking")
+    plan = target_plan("color_tracking", profile=JETARM)
     start, end = truth[0].target.position, truth[-1].target.position
     # it waited at the path's start while the arm went to the start pose, then went round the circle
     np.testing.assert_allclose(start, CarrierPath(plan.path).pose(0.0).position, atol=1e-6)
@@ -148,7 +150,7 @@ def test_run_moves_the_target_and_the_app_follows_it(truth, capsys):
     # and the camera kept it near the image centre, where a camera still at the start pose would not
     u, v = _project(end + plan.target_offset, truth[-1].T_world_cam, truth[-1].K)
     assert np.hypot(u - 320, v - 240) < 60
-    u0, v0 = _project(end + plan.target_offset, camera_pose_pulses(plan.start_pulses), sim_K())
+    u0, v0 = _project(end + plan.target_offset, camera_pose_pulses(plan.start_pulses, profile=JETARM), sim_K())
     assert np.hypot(u0 - 320, v0 - 240) > 80
 
 

@@ -19,6 +19,9 @@ from armsight.devices.clock import WallClock
 from armsight.devices.emulator import BoardEmulator, Trigger
 from armsight.devices.protocol import ServoMove, ServoStop
 from armsight.errors import ConfigError, DeviceError
+from armsight.robot.profile_registry import get_profile
+
+JETARM = get_profile("jetarm")
 
 
 def wait_until(pred, timeout=2.0):
@@ -30,7 +33,7 @@ def wait_until(pred, timeout=2.0):
 
 @pytest.fixture
 def emu():
-    with BoardEmulator(battery_period_s=0.05) as e:
+    with BoardEmulator(battery_period_s=0.05, profile=JETARM) as e:
         yield e
 
 
@@ -124,7 +127,7 @@ def test_the_fuzz_stream_is_only_ambiguous_where_a_garbage_checksum_happens_to_b
 def test_the_real_world_on_the_emulator_with_a_file_camera(emu, tmp_path):
     img = tmp_path / "table.png"
     cv2.imwrite(str(img), np.zeros((480, 640, 3), np.uint8))
-    world = open_world(WorldOptions(robot=f"board:{emu.port}", camera=f"file:{img}"))
+    world = open_world(WorldOptions(robot=f"board:{emu.port}", camera=f"file:{img}", profile=JETARM))
     try:
         assert isinstance(world.bus, BoardServoBus) and not world.is_sim
         assert isinstance(world.clock, WallClock)
@@ -141,7 +144,7 @@ def test_the_real_world_on_the_emulator_with_a_file_camera(emu, tmp_path):
 def test_robot_none_refuses_to_move_and_a_real_world_needs_a_camera(tmp_path):
     img = tmp_path / "x.png"
     cv2.imwrite(str(img), np.zeros((48, 64, 3), np.uint8))
-    world = open_world(WorldOptions(robot="none", camera=f"file:{img}"))
+    world = open_world(WorldOptions(robot="none", camera=f"file:{img}", profile=JETARM))
     assert isinstance(world.bus, NoRobotBus)
     with pytest.raises(DeviceError, match=r"no arm is connected \(--robot none\)"):
         world.bus.move(1.0, [(1, 500)])
@@ -149,7 +152,7 @@ def test_robot_none_refuses_to_move_and_a_real_world_needs_a_camera(tmp_path):
         world.bus.read_positions([1])
     world.close()
     with pytest.raises(ConfigError, match="the real arm needs a camera"):
-        open_world(WorldOptions(robot="board:/dev/rrc"))
+        open_world(WorldOptions(robot="board:/dev/rrc", profile=JETARM))
 
 
 def test_ctrl_c_during_robot_move_stops_the_servos(emu):
@@ -179,7 +182,7 @@ def test_ctrl_c_during_robot_move_stops_the_servos(emu):
 
 @pytest.mark.parametrize("seed", [1, 2, 3, 4, 5, 6])
 def test_move_succeeds_at_twenty_percent_dropped_and_ten_percent_corrupted_replies(seed, capsys):
-    with BoardEmulator(battery_period_s=0.2, seed=seed) as emu:
+    with BoardEmulator(battery_period_s=0.2, seed=seed, profile=JETARM) as emu:
         emu.faults.drop_rate, emu.faults.corrupt_rate = 0.2, 0.1
         argv = ["robot", "move", "--robot", f"board:{emu.port}", "--pulses", "500,520,210,50,500", "--gripper",
                 "200", "--duration", "0.1", "--settle", "0.02"]
@@ -188,7 +191,7 @@ def test_move_succeeds_at_twenty_percent_dropped_and_ten_percent_corrupted_repli
 
 
 def test_doctor_blames_the_link_for_dropped_replies_not_the_servo_cable(capsys):
-    with BoardEmulator(battery_period_s=0.02) as emu:
+    with BoardEmulator(battery_period_s=0.02, profile=JETARM) as emu:
         emu.faults.drop_rate = 1.0
         assert main(["robot", "doctor", "--robot", f"board:{emu.port}", "--servos", "1", "--timeout", "0.02"]) == 1
     out = capsys.readouterr().out
@@ -197,7 +200,7 @@ def test_doctor_blames_the_link_for_dropped_replies_not_the_servo_cable(capsys):
 
 
 def test_move_notices_a_vanished_port_at_once(capsys):
-    with BoardEmulator(battery_period_s=None) as emu:
+    with BoardEmulator(battery_period_s=None, profile=JETARM) as emu:
         emu.faults.vanish_when = Trigger("move", 1)
         result = {}
         argv = ["robot", "move", "--robot", f"board:{emu.port}", "--pulses", "900,500,500,500,500",

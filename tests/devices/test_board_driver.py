@@ -5,6 +5,7 @@ import os
 import signal
 import threading
 import time
+from functools import partial
 
 import pytest
 
@@ -12,7 +13,12 @@ from armsight.devices.board import BoardServoBus, ServoNoAnswer, open_board
 from armsight.devices.emulator import BoardEmulator, Trigger
 from armsight.devices.protocol import Buzzer, ServoMove, ServoStop
 from armsight.errors import ConfigError, DeviceError
+from armsight.robot.profile_registry import get_profile
 from armsight.robot.servo_bus import ServoBus
+
+JETARM = get_profile("jetarm")
+IDS = JETARM.all_servo_ids
+Bus = partial(BoardServoBus, servo_ids=IDS)  # the driver on the JetArm's servos
 
 
 class ManualClock:
@@ -34,13 +40,13 @@ def wait_until(pred, timeout=2.0):
 
 @pytest.fixture
 def emu():
-    with BoardEmulator(battery_period_s=None) as e:
+    with BoardEmulator(battery_period_s=None, profile=JETARM) as e:
         yield e
 
 
 @pytest.fixture
 def bus(emu):
-    with BoardServoBus(emu.port, read_timeout_s=0.05, retries=1, handle_sigint=False) as b:
+    with BoardServoBus(emu.port, read_timeout_s=0.05, retries=1, handle_sigint=False, servo_ids=IDS) as b:
         yield b
 
 
@@ -50,8 +56,8 @@ def test_it_is_a_servo_bus(bus):
 
 def test_a_move_ramps_over_its_duration_and_reads_back():
     clock = ManualClock()
-    with BoardEmulator(clock=clock, battery_period_s=None) as emu, \
-            BoardServoBus(emu.port, read_timeout_s=0.2, handle_sigint=False) as bus:
+    with BoardEmulator(clock=clock, battery_period_s=None, profile=JETARM) as emu, \
+            Bus(emu.port, read_timeout_s=0.2, handle_sigint=False) as bus:
         assert bus.read_positions([1, 2]) == {1: 500, 2: 500}
         bus.move(2.0, [(1, 900), (2, 100)])
         assert bus.read_positions([1, 2]) == {1: 500, 2: 500}  # answered after the move was applied
@@ -107,7 +113,7 @@ def test_bad_move_input_is_refused(bus):
 
 
 def test_a_dropped_reply_times_out_with_a_clear_error_and_the_next_read_works(emu):
-    with BoardServoBus(emu.port, read_timeout_s=0.05, retries=0, silence_grace_s=0, handle_sigint=False) as bus:
+    with Bus(emu.port, read_timeout_s=0.05, retries=0, silence_grace_s=0, handle_sigint=False) as bus:
         emu.faults.drop_next = 1
         t0 = time.monotonic()
         with pytest.raises(ServoNoAnswer, match=r"servo 3 did not answer a position read .*: the board sent nothing "
@@ -129,7 +135,7 @@ def test_retries_ride_over_dropped_and_corrupted_replies(emu, bus):
 
 
 def test_a_slow_reply_within_the_timeout_is_fine_and_a_late_one_is_set_aside(emu):
-    with BoardServoBus(emu.port, read_timeout_s=0.1, retries=0, silence_grace_s=0, handle_sigint=False) as bus:
+    with Bus(emu.port, read_timeout_s=0.1, retries=0, silence_grace_s=0, handle_sigint=False) as bus:
         emu.faults.delay_s = 0.03
         assert bus.read_position(1) == 500
         emu.faults.delay_s = 0.2
@@ -143,7 +149,7 @@ def test_a_slow_reply_within_the_timeout_is_fine_and_a_late_one_is_set_aside(emu
 
 def test_garbage_before_replies_does_not_lose_them(emu):
     emu.faults.garbage_rate = 1.0
-    with BoardServoBus(emu.port, read_timeout_s=0.03, retries=2, handle_sigint=False) as bus:
+    with Bus(emu.port, read_timeout_s=0.03, retries=2, handle_sigint=False) as bus:
         assert [bus.read_position(1) for _ in range(40)] == [500] * 40
 
 
@@ -153,8 +159,8 @@ def test_a_servo_missing_from_the_bus_is_named(bus):
 
 
 def test_voltage_temperature_battery_and_beep():
-    with BoardEmulator(battery_period_s=0.02) as emu, \
-            BoardServoBus(emu.port, read_timeout_s=0.05, handle_sigint=False) as bus:
+    with BoardEmulator(battery_period_s=0.02, profile=JETARM) as emu, \
+            Bus(emu.port, read_timeout_s=0.05, handle_sigint=False) as bus:
         emu.servos[10].voltage_mv = 7400
         emu.servos[4].temperature_c = 71
         assert bus.read_voltage(10) == pytest.approx(7.4)
@@ -185,7 +191,7 @@ def test_torque_offset_limits_and_id(emu, bus):
 
 
 def test_write_and_read_id_of_a_lone_servo():
-    with BoardEmulator([1], battery_period_s=None) as emu, \
+    with BoardEmulator([1], battery_period_s=None, profile=JETARM) as emu, \
             BoardServoBus(emu.port, servo_ids=[1], read_timeout_s=0.05, handle_sigint=False) as bus:
         assert bus.read_id() == 1
         bus.write_id(254, 6)
@@ -194,7 +200,7 @@ def test_write_and_read_id_of_a_lone_servo():
 
 
 def test_leaving_the_with_block_stops_the_servos(emu):
-    with BoardServoBus(emu.port, handle_sigint=False) as bus:
+    with BoardServoBus(emu.port, handle_sigint=False, servo_ids=IDS) as bus:
         bus.move(1.0, [(1, 900)])
         time.sleep(0.15)
     assert wait_until(lambda: any(isinstance(c, ServoStop) for c in emu.commands))
@@ -209,7 +215,7 @@ def test_leaving_the_with_block_stops_the_servos(emu):
 
 def test_ctrl_c_stops_the_servos(emu):
     before = signal.getsignal(signal.SIGINT)
-    bus = BoardServoBus(emu.port, read_timeout_s=0.05)
+    bus = BoardServoBus(emu.port, read_timeout_s=0.05, servo_ids=IDS)
     try:
         assert signal.getsignal(signal.SIGINT) == bus._on_sigint
         bus.move(1.0, [(1, 900), (2, 100)])
@@ -229,14 +235,14 @@ def test_ctrl_c_stops_the_servos(emu):
 
 def test_a_missing_port_is_one_clear_error():
     with pytest.raises(DeviceError, match="controller board not found: no serial port /dev/nonexistent-rrc") as info:
-        BoardServoBus("/dev/nonexistent-rrc")
+        BoardServoBus("/dev/nonexistent-rrc", servo_ids=IDS)
     assert "\n" not in str(info.value)
     with pytest.raises(ConfigError, match="give the board's serial port"):
-        open_board("board:")
+        open_board("board:", servo_ids=IDS)
 
 
 def test_open_board_parses_the_spec(emu):
-    with open_board(f"board:{emu.port}", handle_sigint=False) as bus:
+    with open_board(f"board:{emu.port}", handle_sigint=False, servo_ids=IDS) as bus:
         assert bus.port == emu.port
         assert bus.read_position(1) == 500
 
@@ -247,8 +253,8 @@ def test_a_late_answer_to_an_earlier_read_is_not_taken_for_the_next_one():
     # Replies later than the read timeout: the first read is answered by its first try's late reply, and
     # its retry's reply (the pre-move 500) is still on its way when the next read asks.
     clock = ManualClock()
-    with BoardEmulator(clock=clock, battery_period_s=None) as emu, \
-            BoardServoBus(emu.port, read_timeout_s=0.1, retries=1, silence_grace_s=0, handle_sigint=False) as bus:
+    with BoardEmulator(clock=clock, battery_period_s=None, profile=JETARM) as emu, \
+            Bus(emu.port, read_timeout_s=0.1, retries=1, silence_grace_s=0, handle_sigint=False) as bus:
         emu.faults.delay_s = 0.2
         assert bus.read_position(1) == 500
         bus.move(0.02, [(1, 800)])
@@ -260,8 +266,8 @@ def test_a_late_answer_to_an_earlier_read_is_not_taken_for_the_next_one():
 
 def test_replies_are_matched_to_requests_when_they_come_late_every_time():
     clock = ManualClock()
-    with BoardEmulator(clock=clock, battery_period_s=None) as emu, \
-            BoardServoBus(emu.port, read_timeout_s=0.05, silence_grace_s=0, handle_sigint=False) as bus:
+    with BoardEmulator(clock=clock, battery_period_s=None, profile=JETARM) as emu, \
+            Bus(emu.port, read_timeout_s=0.05, silence_grace_s=0, handle_sigint=False) as bus:
         emu.faults.delay_s = 0.12
         for n, target in enumerate((600, 700, 300, 900), 1):
             bus.move(0.02, [(2, target)])
@@ -271,8 +277,8 @@ def test_replies_are_matched_to_requests_when_they_come_late_every_time():
 
 
 def test_twenty_percent_dropped_and_ten_percent_corrupted_replies_are_ridden_over():
-    with BoardEmulator(battery_period_s=0.2, seed=7) as emu, \
-            BoardServoBus(emu.port, read_timeout_s=0.05, handle_sigint=False) as bus:
+    with BoardEmulator(battery_period_s=0.2, seed=7, profile=JETARM) as emu, \
+            Bus(emu.port, read_timeout_s=0.05, handle_sigint=False) as bus:
         emu.faults.drop_rate, emu.faults.corrupt_rate = 0.2, 0.1
         got = [bus.read_positions([1, 2, 3, 4, 5, 10]) for _ in range(10)]
     assert got == [{1: 500, 2: 500, 3: 500, 4: 500, 5: 500, 10: 700}] * 10
@@ -280,8 +286,8 @@ def test_twenty_percent_dropped_and_ten_percent_corrupted_replies_are_ridden_ove
 
 
 def test_a_bad_checksum_is_asked_again_at_once_and_named_when_it_never_comes_right():
-    with BoardEmulator(battery_period_s=0.05) as emu, \
-            BoardServoBus(emu.port, read_timeout_s=0.05, retries=3, handle_sigint=False) as bus:
+    with BoardEmulator(battery_period_s=0.05, profile=JETARM) as emu, \
+            Bus(emu.port, read_timeout_s=0.05, retries=3, handle_sigint=False) as bus:
         emu.faults.corrupt_rate = 1.0
         with pytest.raises(ServoNoAnswer, match=r"servo 2 did not answer a position read .*bad CRC.*USB link") as info:
             bus.read_position(2)
@@ -290,8 +296,8 @@ def test_a_bad_checksum_is_asked_again_at_once_and_named_when_it_never_comes_rig
 
 
 def test_dropped_replies_blame_the_link_not_the_servo():
-    with BoardEmulator(battery_period_s=0.03) as emu, \
-            BoardServoBus(emu.port, read_timeout_s=0.03, retries=2, handle_sigint=False) as bus:
+    with BoardEmulator(battery_period_s=0.03, profile=JETARM) as emu, \
+            Bus(emu.port, read_timeout_s=0.03, retries=2, handle_sigint=False) as bus:
         emu.faults.drop_rate = 1.0
         with pytest.raises(ServoNoAnswer, match=r"no valid reply .*seen: 3 dropped") as info:
             bus.read_position(4)
@@ -299,8 +305,8 @@ def test_dropped_replies_blame_the_link_not_the_servo():
 
 
 def test_garbage_is_counted_in_the_error():
-    with BoardEmulator(battery_period_s=0.03) as emu, \
-            BoardServoBus(emu.port, read_timeout_s=0.03, retries=1, handle_sigint=False) as bus:
+    with BoardEmulator(battery_period_s=0.03, profile=JETARM) as emu, \
+            Bus(emu.port, read_timeout_s=0.03, retries=1, handle_sigint=False) as bus:
         emu.faults.drop_rate, emu.faults.garbage_rate = 1.0, 1.0
         emu.faults.drop_rate = 0.0
         emu.faults.corrupt_rate = 1.0
@@ -309,8 +315,8 @@ def test_garbage_is_counted_in_the_error():
 
 
 def test_a_silent_board_is_named_as_such_and_a_missing_servo_as_the_servo():
-    with BoardEmulator(battery_period_s=None) as emu, \
-            BoardServoBus(emu.port, read_timeout_s=0.03, retries=1, silence_grace_s=0, handle_sigint=False) as bus:
+    with BoardEmulator(battery_period_s=None, profile=JETARM) as emu, \
+            Bus(emu.port, read_timeout_s=0.03, retries=1, silence_grace_s=0, handle_sigint=False) as bus:
         emu.faults.drop_rate = 1.0
         with pytest.raises(ServoNoAnswer, match="the board sent nothing at all") as info:
             bus.read_position(1)
@@ -322,8 +328,8 @@ def test_a_silent_board_is_named_as_such_and_a_missing_servo_as_the_servo():
 
 
 def test_a_board_reset_is_ridden_out_and_the_move_it_swallowed_is_sent_again():
-    with BoardEmulator(battery_period_s=0.1) as emu, \
-            BoardServoBus(emu.port, read_timeout_s=0.05, handle_sigint=False) as bus:
+    with BoardEmulator(battery_period_s=0.1, profile=JETARM) as emu, \
+            Bus(emu.port, read_timeout_s=0.05, handle_sigint=False) as bus:
         emu.faults.reset_when, emu.faults.reset_for_s = Trigger("move", 1), 1.5
         bus.move(0.02, [(1, 600)])
         assert wait_until(lambda: emu.resets == 1)
@@ -335,8 +341,8 @@ def test_a_board_reset_is_ridden_out_and_the_move_it_swallowed_is_sent_again():
 
 
 def test_a_board_that_stays_silent_beyond_the_grace_is_an_error_naming_the_board():
-    with BoardEmulator(battery_period_s=0.05) as emu, \
-            BoardServoBus(emu.port, read_timeout_s=0.05, silence_grace_s=0.5, handle_sigint=False) as bus:
+    with BoardEmulator(battery_period_s=0.05, profile=JETARM) as emu, \
+            Bus(emu.port, read_timeout_s=0.05, silence_grace_s=0.5, handle_sigint=False) as bus:
         emu.reset(30.0)
         with pytest.raises(ServoNoAnswer, match="the board sent nothing at all") as info:
             bus.read_position(1)
@@ -344,8 +350,8 @@ def test_a_board_that_stays_silent_beyond_the_grace_is_an_error_naming_the_board
 
 
 def test_a_vanished_port_ends_a_wait_at_once_with_one_line():
-    with BoardEmulator(battery_period_s=None) as emu, \
-            BoardServoBus(emu.port, read_timeout_s=0.05, handle_sigint=False) as bus:
+    with BoardEmulator(battery_period_s=None, profile=JETARM) as emu, \
+            Bus(emu.port, read_timeout_s=0.05, handle_sigint=False) as bus:
         bus.move(1.0, [(1, 900)])
         threading.Timer(0.2, emu.vanish).start()
         with pytest.raises(DeviceError, match=r"read failed \(the device is gone\); unplugged\?") as info:

@@ -13,6 +13,10 @@ from armsight.devices.board import BoardServoBus, ServoNoAnswer
 from armsight.devices.emulator import BoardEmulator, VirtualServo
 from armsight.devices.protocol import ServoMove, ServoRead, Sub, encode_frame
 from armsight.errors import DeviceError
+from armsight.robot.profile_registry import get_profile
+
+JETARM = get_profile("jetarm")
+IDS = JETARM.all_servo_ids
 
 
 def test_a_virtual_servo_ramps_linearly_from_where_it_is():
@@ -34,8 +38,8 @@ def test_the_top_speed_caps_a_short_move():
 
 def test_the_emulator_ignores_garbage_and_nonsense_and_keeps_answering():
     t = [0.0]
-    with BoardEmulator(clock=lambda: t[0], battery_period_s=None) as emu, \
-            BoardServoBus(emu.port, read_timeout_s=0.1, handle_sigint=False) as bus:
+    with BoardEmulator(clock=lambda: t[0], battery_period_s=None, profile=JETARM) as emu, \
+            BoardServoBus(emu.port, read_timeout_s=0.1, handle_sigint=False, servo_ids=IDS) as bus:
         bus._ser.write(b"\x00\xaa\x55\x05\x40garbage" + encode_frame(5, b"\x7f\x01") + encode_frame(5, b""))
         bus._ser.write(ServoMove(1000, ((1, 800),)).encode()[:-1] + b"\x00")  # bad checksum
         assert bus.read_position(1) == 500

@@ -8,22 +8,26 @@ import pytest
 from armsight.apps import load_app
 from armsight.apps.base import AppSpec
 from armsight.apps.color_sorting import PLACE_POSITIONS, ColorSorting, Settings
-from armsight.apps.flags import resolve
+from armsight.apps.flags import FlagContext, resolve
 from armsight.bringup.launch import RunOptions, run_app
 from armsight.bringup.world import WorldOptions, open_world
 from armsight.graph.messages import SetBool, SetStringList, Trigger
+from armsight.robot.profile_registry import get_profile
+
+JETARM = get_profile("jetarm")
 
 pytestmark = pytest.mark.e2e
 
 
 def sorting_settings(**changes):
-    return replace(resolve(Settings()), **changes)
+    return replace(resolve(Settings(), FlagContext(profile=JETARM)), **changes)
 
 
 def sim(labels, seed=0, **kw):
     from armsight.sim.scenario import ScenarioConfig
 
-    return open_world(WorldOptions(robot="sim", seed=seed, scenario=ScenarioConfig(seed=seed, labels=labels, **kw)))
+    scenario = ScenarioConfig(seed=seed, labels=labels, **kw)
+    return open_world(WorldOptions(profile=JETARM, robot="sim", seed=seed, scenario=scenario))
 
 
 def test_three_blocks_are_sorted_onto_their_place_positions(capsys):
@@ -101,7 +105,7 @@ def test_a_block_that_slips_is_noticed_and_picked_again(monkeypatch, capsys):
             # The block drops out right after the lift; the fingers then close on nothing.
             self.app.move_gripper(0.1, self.profile.gripper.open_pulse)
             self.app.graph.clock.sleep(0.4)
-            self.app.move_gripper(0.2, pick_place.CLOSED_PULSE)
+            self.app.move_gripper(0.2, JETARM.gripper.cube_closed_pulse)
             self.app.graph.clock.sleep(0.4)
         return real(self)
 
@@ -134,7 +138,7 @@ def test_a_block_lost_after_slipping_is_skipped_with_the_reason(monkeypatch, cap
         adr = cell.model.jnt_qposadr[cell.model.body(name).jntadr[0]]
         cell.data.qpos[adr:adr + 3] = (0.32, -0.2, 0.015)
         mujoco.mj_forward(cell.model, cell.data)
-        self.app.move_gripper(0.2, pick_place.CLOSED_PULSE)
+        self.app.move_gripper(0.2, JETARM.gripper.cube_closed_pulse)
         cell.advance(0.3)
         return real(self)
 
@@ -169,7 +173,7 @@ def test_a_descent_stopped_short_backs_off_without_closing_and_tries_again(monke
     assert "a finger met something on the way down; trying again" in out
     assert res.summary["placed"] == 1 and res.summary["results"][0]["attempts"] == 2
     # The gripper was still open when the descent was judged: it never closed on the first try.
-    assert calls[0] < pick_place.CLOSED_PULSE - pick_place.EMPTY_MARGIN
+    assert calls[0] < JETARM.gripper.cube_closed_pulse - pick_place.EMPTY_MARGIN
 
 
 def test_the_sorting_loop_runs_over_whatever_detector_it_is_given():

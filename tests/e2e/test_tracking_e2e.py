@@ -4,14 +4,17 @@ import numpy as np
 import pytest
 
 from armsight.eval.tracking import run_tracking
+from armsight.robot.profile_registry import get_profile
 from armsight.sim.moving_target import CarrierPose
+
+JETARM = get_profile("jetarm")
 
 pytestmark = pytest.mark.e2e
 
 
 @pytest.mark.parametrize("app", ["color_tracking", "tag_tracking", "kcf_tracking", "face_tracking"])
 def test_tracker_follows_a_slow_target(app):
-    run = run_tracking(app, path="circle", speed=0.02, radius=0.03, duration=4.0, settle=1.5)
+    run = run_tracking(app, path="circle", speed=0.02, radius=0.03, duration=4.0, settle=1.5, profile=JETARM)
     m = run.metrics
     assert m["frames"] >= 70  # 2.5 s at 30 frames per second
     assert m["lost_frames"] == 0
@@ -39,7 +42,7 @@ class OutOfViewFor:
 
 @pytest.mark.parametrize("app", ["color_tracking", "tag_tracking", "kcf_tracking"])
 def test_target_leaving_the_view_is_reported_lost_and_reacquired(app):
-    run = run_tracking(app, duration=3.5, settle=0.0, wrap_path=OutOfViewFor)
+    run = run_tracking(app, duration=3.5, settle=0.0, wrap_path=OutOfViewFor, profile=JETARM)
     events = [e["event"] for e in run.app.events if e.get("event") in ("acquired", "lost")]
     assert events == ["acquired", "lost", "acquired"]
     st = run.app.state

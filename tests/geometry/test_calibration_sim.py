@@ -13,6 +13,9 @@ from armsight.geometry.camera_model import CameraModel
 from armsight.geometry.table_mapping import TableMapping, VendorTableMapping, world_to_pixel
 from armsight.geometry.transforms import invert_T, rotation_angle_deg
 from armsight.robot.kinematics import camera_pose_pulses
+from armsight.robot.profile_registry import get_profile
+
+JETARM = get_profile("jetarm")
 
 
 @pytest.fixture(scope="module")
@@ -21,7 +24,7 @@ def tag_world():
     from armsight.sim.scenario import ScenarioConfig
 
     w = open_world(WorldOptions(robot="sim", scenario=ScenarioConfig(blocks=0, calibration_tag=True,
-                                                                     overview_camera=False)))
+                                                                     overview_camera=False), profile=JETARM))
     yield w
     w.close()
 
@@ -42,7 +45,7 @@ def test_extrinsics_find_the_tag_where_it_is(tag_world, tmp_path):
     p = write_transform(tmp_path / "transform.yaml", res.transform)
     back = read_transform(p)
     assert np.allclose(back.extristric, res.transform.extristric)
-    assert np.abs(back.extristric - nominal_transform().extristric).max() < 0.03
+    assert np.abs(back.extristric - nominal_transform(profile=JETARM).extristric).max() < 0.03
     # mapping true top-face points through the calibrated file: sub-millimetre over the work area
     cam = tag_world.camera_info
     xs, ys = np.meshgrid(np.linspace(0.11, 0.22, 6), np.linspace(-0.065, 0.083, 6))
@@ -84,7 +87,7 @@ def test_pixel_to_world_cli(capsys):
                  "500,520,210,50,500", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     cam = CameraModel.pinhole(450, 450, 320, 240, 640, 480)
-    want = TableMapping(cam, camera_pose_pulses([500, 520, 210, 50, 500])).pixel_to_world([300, 320], 0.03)
+    want = TableMapping(cam, camera_pose_pulses([500, 520, 210, 50, 500], JETARM)).pixel_to_world([300, 320], 0.03)
     assert out["world"] == pytest.approx(want.tolist(), abs=1e-6)
     assert main(["geometry", "pixel-to-world", "--pixel", "300,320", "--height", "0.03", "--transform",
                  str(read_transform().source), "--json"]) == 0
@@ -96,7 +99,7 @@ def test_pixel_to_world_cli(capsys):
 def test_localization_eval_small():
     from armsight.eval.localization import evaluate
 
-    res = evaluate(seeds=2, blocks=5)
+    res = evaluate(seeds=2, blocks=5, profile=JETARM)
     assert res["blocks"] >= 8 and res["missed"] <= 1
     assert res["median_err_mm"] <= 1.5 and res["p95_err_mm"] <= 3.0
     assert res["naive_median_err_mm"] > 3.0  # the height correction is what matters

@@ -9,11 +9,14 @@ import pytest
 
 from armsight.calibration.chessboard import Board, render_sim_views, workcell_has_chessboard
 from armsight.calibration.intrinsics import calibrate_intrinsics
+from armsight.robot.profile_registry import get_profile
+
+JETARM = get_profile("jetarm")
 
 
 def _calibrate(n: int, seed: int, lens_distortion: bool = False):
     board = Board(9, 6, 0.025)
-    views, truth = render_sim_views(board, n, seed=seed, lens_distortion=lens_distortion)
+    views, truth = render_sim_views(board, n, seed=seed, lens_distortion=lens_distortion, profile=JETARM)
     res = calibrate_intrinsics([(name, img) for name, img, _ in views], board)
     return res, truth
 

@@ -12,7 +12,9 @@ from armsight.geometry.perspective import (
 )
 from armsight.geometry.table_mapping import TableMapping
 from armsight.robot.kinematics import camera_pose_pulses
-from armsight.robot.profile import JETARM
+from armsight.robot.profile_registry import get_profile
+
+JETARM = get_profile("jetarm")
 
 
 def test_homography_maps_the_four_points():

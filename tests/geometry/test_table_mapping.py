@@ -18,7 +18,9 @@ from armsight.geometry.table_mapping import (
 )
 from armsight.geometry.transforms import invert_T, make_T, rot_x, rot_z
 from armsight.robot.kinematics import camera_pose_pulses
-from armsight.robot.profile import JETARM
+from armsight.robot.profile_registry import get_profile
+
+JETARM = get_profile("jetarm")
 
 SIM = CameraModel.pinhole(450, 450, 320, 240, 640, 480)
 # A camera 0.5 m above the table looking straight down: camera x = world -y, camera y = world -x.
@@ -57,7 +59,7 @@ def test_tilted_camera_by_hand():
 
 def test_pixel_to_world_is_the_ray_plane_intersection_and_nan_behind_the_camera():
     cam = CameraModel.pinhole(450.0, 450.0, 320.0, 240.0, 640, 480)
-    T = camera_pose_pulses(JETARM.poses.observation)
+    T = camera_pose_pulses(JETARM.poses.observation, profile=JETARM)
     uv = np.random.default_rng(1).uniform([0, 0], [640, 480], size=(50, 2))
     rays = cam.unproject(uv) @ T[:3, :3].T
     for h in (0.0, 0.03, 0.1):
@@ -68,7 +70,7 @@ def test_pixel_to_world_is_the_ray_plane_intersection_and_nan_behind_the_camera(
 
 
 def test_round_trip_world_pixel_at_the_observation_pose():
-    T = camera_pose_pulses(JETARM.poses.observation)
+    T = camera_pose_pulses(JETARM.poses.observation, profile=JETARM)
     usb = CameraModel(np.array([[521.889, 0, 339.687], [0, 525.090, 240.343], [0, 0, 1]]),
                       np.array([-0.471447, 0.179323, 0.005322, -0.008937, 0.0]), 640, 480)
     for cam in (SIM, usb):
@@ -141,7 +143,7 @@ def test_vendor_method_gives_the_vendors_numbers():
 
 
 def test_vendor_method_agrees_with_the_exact_mapping_when_the_tag_is_on_the_table():
-    T_wc = camera_pose_pulses(JETARM.poses.observation)
+    T_wc = camera_pose_pulses(JETARM.poses.observation, profile=JETARM)
     T_wt = make_T(R_WORLD_TAG_VENDOR, [0.1655, 0.009, 0.0])
     tf = TransformConfig.from_tag_pose(invert_T(T_wc) @ T_wt, T_wt[:3, 3])
     assert np.allclose(tf.T_world_cam, T_wc)
@@ -172,7 +174,7 @@ def test_plane_shift_and_vendor_pixels_to_world():
 
 def test_default_transform_is_the_observation_pose():
     tf = read_transform()
-    assert np.allclose(tf.T_world_cam, camera_pose_pulses(JETARM.poses.observation), atol=1e-6)
+    assert np.allclose(tf.T_world_cam, camera_pose_pulses(JETARM.poses.observation, profile=JETARM), atol=1e-6)
     # the tag (work-area centre) is some 50 px below the image centre, as in the vendor's file
     u, v = TableMapping.from_transform(SIM, tf).world_to_pixel(tf.T_world_tag[:3, 3])
     assert abs(u - 320) < 25 and 40 < v - 240 < 65

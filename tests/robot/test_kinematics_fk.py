@@ -2,11 +2,13 @@ import numpy as np
 import pytest
 
 from armsight.robot.kinematics import camera_pose_pulses, forward_kinematics_pulses
-from armsight.robot.profile import JETARM
+from armsight.robot.profile_registry import get_profile
+
+JETARM = get_profile("jetarm")
 
 
 def test_all_centre_pulses_point_straight_up():
-    pose = forward_kinematics_pulses([500] * 5)
+    pose = forward_kinematics_pulses([500] * 5, profile=JETARM)
     L = JETARM.links
     assert pose.position == pytest.approx([0.0, 0.0, L.base_height + L.link1 + L.link2 + L.tool_length])
     assert pose.pitch_deg == pytest.approx(-90.0)
@@ -15,7 +17,7 @@ def test_all_centre_pulses_point_straight_up():
 
 
 def test_observation_pose_looks_down_at_the_work_area():
-    T = camera_pose_pulses(JETARM.poses.observation)
+    T = camera_pose_pulses(JETARM.poses.observation, profile=JETARM)
     cam_pos, cam_z = T[:3, 3], T[:3, 2]
     assert 0.21 < cam_pos[2] < 0.25  # about 0.23 m above the table
     assert cam_z[2] < -0.98  # looking almost straight down

@@ -17,7 +17,9 @@ from armsight.robot.pose_target import (
     search_pitches,
     set_pose_target,
 )
-from armsight.robot.profile import JETARM
+from armsight.robot.profile_registry import get_profile
+
+JETARM = get_profile("jetarm")
 
 HOME = list(JETARM.poses.home)
 LOWER = np.array([j.lower_deg for j in JETARM.joints])
@@ -46,26 +48,26 @@ def test_bad_search_arguments_raise_config_errors(bad):
     args = dict(position=(0.15, 0, 0.02), pitch=80, pitch_range=(-90, 90), resolution=1, current_pulses=HOME)
     args.update(bad)
     with pytest.raises(ConfigError):
-        set_pose_target(**args)
+        set_pose_target(**args, profile=JETARM)
 
 
 def test_first_pitch_with_a_solution_wins():
     target = (0.35, 0.0, 0.02)  # too far for a steep pitch: the search has to walk
-    res = set_pose_target(target, 80, (-90, 90), 1, HOME)
+    res = set_pose_target(target, 80, (-90, 90), 1, HOME, profile=JETARM)
     assert res.reachable and res.pitch_deg != 80
     order = search_pitches(80, (-90, 90), 1)
-    first = next(p for p in order if len(solve_ik(target, p)) > 0)
+    first = next(p for p in order if len(solve_ik(target, p, profile=JETARM)) > 0)
     assert res.pitch_deg == first
     assert res.pitches_tried == list(order).index(first) + 1
 
 
 def test_the_solution_closest_to_the_current_pulses_is_chosen():
     target, pitch = (0.253, 0.034, 0.288), 12.0
-    sols = solve_ik(target, pitch)
+    sols = solve_ik(target, pitch, profile=JETARM)
     assert len(sols) == 2
     for s in sols:
         near = np.rint(JETARM.pulses(s)).astype(int)
-        res = set_pose_target(target, pitch, (pitch, pitch), 1, near)
+        res = set_pose_target(target, pitch, (pitch, pitch), 1, near, profile=JETARM)
         assert res.reachable and res.solutions == 2
         assert np.allclose(res.angles_deg, s)
         assert np.abs(np.array(res.pulses) - near).sum() <= 5
@@ -73,41 +75,41 @@ def test_the_solution_closest_to_the_current_pulses_is_chosen():
 
 def test_result_hits_the_target_exactly_before_rounding_and_within_rounding_after():
     target = (0.1655, 0.009, 0.015)
-    res = set_pose_target(target, 80, (-90, 90), 1, HOME)
+    res = set_pose_target(target, 80, (-90, 90), 1, HOME, profile=JETARM)
     assert res.reachable and res.pitch_deg == 80 and res.reason is None
     assert all(isinstance(p, int) for p in res.pulses)
-    exact = forward_kinematics_pulses(res.pulses_exact)
+    exact = forward_kinematics_pulses(res.pulses_exact, profile=JETARM)
     assert np.linalg.norm(exact.position - target) < 1e-9 and exact.pitch_deg == pytest.approx(80)
-    rounded = forward_kinematics_pulses(res.pulses)
+    rounded = forward_kinematics_pulses(res.pulses, profile=JETARM)
     assert np.linalg.norm(rounded.position - target) < 1e-3  # the best floor/ceil choice of the pulses
-    plain = set_pose_target(target, 80, (-90, 90), 1, HOME, fk_rounding=False)
-    assert plain.pulses == tuple(round_pulses(np.array(res.pulses_exact)).tolist())
+    plain = set_pose_target(target, 80, (-90, 90), 1, HOME, fk_rounding=False, profile=JETARM)
+    assert plain.pulses == tuple(round_pulses(np.array(res.pulses_exact), profile=JETARM).tolist())
 
 
 def test_named_poses_come_back_unchanged():
     for pose in (JETARM.poses.observation, JETARM.poses.home):
-        fk = forward_kinematics_pulses(pose)
-        res = set_pose_target(fk.position, fk.pitch_deg, (-90, 90), 1, pose)
+        fk = forward_kinematics_pulses(pose, profile=JETARM)
+        res = set_pose_target(fk.position, fk.pitch_deg, (-90, 90), 1, pose, profile=JETARM)
         assert res.pulses == tuple(pose)
         assert res.variation == 0
 
 
 def test_unreachable_targets_carry_their_reason_and_no_pulses():
-    far = set_pose_target((0.6, 0.0, 0.1), 80, (-90, 90), 1, HOME)
+    far = set_pose_target((0.6, 0.0, 0.1), 80, (-90, 90), 1, HOME, profile=JETARM)
     assert (far.reachable, far.pulses, far.reason) == (False, None, REASON_OUT_OF_REACH)
-    below = set_pose_target((0.15, 0.0, -0.01), 80, (-90, 90), 1, HOME)
+    below = set_pose_target((0.15, 0.0, -0.01), 80, (-90, 90), 1, HOME, profile=JETARM)
     assert (below.reachable, below.pulses, below.reason) == (False, None, REASON_BELOW_TABLE)
     # on the base axis above the shoulder: the wrist could get there, the joints cannot
-    limit = set_pose_target((0.0, 0.0, 0.2), 80, (-90, 90), 1, HOME)
+    limit = set_pose_target((0.0, 0.0, 0.2), 80, (-90, 90), 1, HOME, profile=JETARM)
     assert (limit.reachable, limit.pulses, limit.reason) == (False, None, REASON_JOINT_LIMIT)
-    assert ik_batch((0.0, 0.0, 0.2), search_pitches(80, (-90, 90), 1)).reachable.any()
+    assert ik_batch((0.0, 0.0, 0.2), search_pitches(80, (-90, 90), 1), profile=JETARM).reachable.any()
 
 
 def test_roll_is_its_own_argument():
-    res = set_pose_target((0.15, 0.0, 0.03), 80, (-90, 90), 1, HOME, roll=30.0)
+    res = set_pose_target((0.15, 0.0, 0.03), 80, (-90, 90), 1, HOME, roll=30.0, profile=JETARM)
     assert res.angles_deg[4] == pytest.approx(30.0)
     assert res.pulses[4] == 625  # 500 + 30 / 0.24
-    res1 = set_pose_target((0.15, 0.0, 0.03), 80, (-90, 90), 1, HOME)
+    res1 = set_pose_target((0.15, 0.0, 0.03), 80, (-90, 90), 1, HOME, profile=JETARM)
     assert res1.pulses[4] == 500  # not 1 degree: the vendor's resolution-as-roll bug is not copied
 
 
@@ -115,36 +117,37 @@ def test_roll_is_its_own_argument():
 @given(st.tuples(*(st.floats(float(lo), float(hi)) for lo, hi in zip(LOWER, UPPER, strict=True))),
        st.lists(st.integers(0, 1000), min_size=5, max_size=5))
 def test_round_trip_on_random_reachable_targets(angles, current):
-    pos, pitch = fk_position_pitch(np.array(angles))
+    pos, pitch = fk_position_pitch(np.array(angles), profile=JETARM)
     if pos[2] < 0 or not -90 <= pitch <= 90:
         return
-    res = set_pose_target(pos, float(pitch), (-90, 90), 1, current)
+    res = set_pose_target(pos, float(pitch), (-90, 90), 1, current, profile=JETARM)
     if not res.reachable:  # only the fold-over representation can be missing at this exact pitch
         assert res.reason == REASON_JOINT_LIMIT or res.reason == REASON_OUT_OF_REACH
         return
-    fk = forward_kinematics_pulses(res.pulses_exact)
+    fk = forward_kinematics_pulses(res.pulses_exact, profile=JETARM)
     assert np.linalg.norm(fk.position - pos) < 1e-7  # 0.1 micrometre; the requirement is 0.1 mm
     # the integer pulses sent: never further from the target than plain rounding, and within a millimetre
-    err_int = np.linalg.norm(forward_kinematics_pulses(res.pulses).position - pos)
-    err_nearest = np.linalg.norm(forward_kinematics_pulses(round_pulses(np.array(res.pulses_exact))).position - pos)
+    err_int = np.linalg.norm(forward_kinematics_pulses(res.pulses, profile=JETARM).position - pos)
+    nearest = round_pulses(np.array(res.pulses_exact), JETARM)
+    err_nearest = np.linalg.norm(forward_kinematics_pulses(nearest, JETARM).position - pos)
     assert err_int <= err_nearest + 1e-12 and err_int < 1e-3
-    lo, hi = integer_pulse_bounds()
+    lo, hi = integer_pulse_bounds(profile=JETARM)
     assert all(lo[i] <= p <= hi[i] for i, p in enumerate(res.pulses))
     assert JETARM.within_limits(JETARM.angles_deg(res.pulses))
 
 
 def test_rounding_stays_inside_servo_range_and_limits():
     # exact pulses just beyond 0 / 1000 within the 0.2 degree tolerance round to the range's ends
-    assert round_pulses(np.array([-0.8, 875.8, 1000.7, 41.2, 500.4])).tolist() == [0, 875, 1000, 41, 500]
+    assert round_pulses(np.array([-0.8, 875.8, 1000.7, 41.2, 500.4]), JETARM).tolist() == [0, 875, 1000, 41, 500]
 
 
 def test_service_handler_mirrors_the_vendor_fields():
     req = SetPoseTargetRequest(position=[0.1655, 0.009, 0.015], pitch=80, pitch_range=[-90, 90], resolution=1,
                                duration=1.5)
-    resp = handle_set_pose_target(req, HOME)
-    direct = set_pose_target(req.position, 80, (-90, 90), 1, HOME)
+    resp = handle_set_pose_target(req, HOME, profile=JETARM)
+    direct = set_pose_target(req.position, 80, (-90, 90), 1, HOME, profile=JETARM)
     assert resp.success and resp.pulse == list(direct.pulses) and resp.current_pulse == HOME
     assert resp.rpy == pytest.approx([0.0, 80.0, direct.yaw_deg])
     assert resp.min_variation == sum(abs(a - b) for a, b in zip(resp.pulse, HOME, strict=True))
-    bad = handle_set_pose_target(SetPoseTargetRequest([0.6, 0, 0.1], 80, [-90, 90], 1, 1.0), HOME)
+    bad = handle_set_pose_target(SetPoseTargetRequest([0.6, 0, 0.1], 80, [-90, 90], 1, 1.0), HOME, profile=JETARM)
     assert not bad.success and bad.pulse == [] and bad.reason == REASON_OUT_OF_REACH

@@ -5,6 +5,9 @@ import pytest
 
 from armsight.cli.main import main
 from armsight.robot.kinematics import forward_kinematics_pulses
+from armsight.robot.profile_registry import get_profile
+
+JETARM = get_profile("jetarm")
 
 
 def _json(capsys, argv):
@@ -15,7 +18,7 @@ def _json(capsys, argv):
 def test_fk_json_shape(capsys):
     out = _json(capsys, ["robot", "fk", "--pulses", "500,520,210,50,500", "--json"])
     assert set(out) == {"position", "pitch_deg", "roll_deg", "yaw_deg", "T_world_tool"}
-    assert np.allclose(out["position"], forward_kinematics_pulses([500, 520, 210, 50, 500]).position)
+    assert np.allclose(out["position"], forward_kinematics_pulses([500, 520, 210, 50, 500], profile=JETARM).position)
     assert np.array(out["T_world_tool"]).shape == (4, 4)
 
 
@@ -45,3 +48,39 @@ def test_workspace_writes_a_png(tmp_path, capsys, extra):
     text = capsys.readouterr().out
     if extra:
         assert json.loads(text)["out"] == str(out)
+
+
+def test_profile_flag_picks_the_arm(capsys):
+    fixed = _json(capsys, ["robot", "fk", "--pulses", "500,520,210,50,500", "--json"])
+    rail = _json(capsys, ["robot", "fk", "--pulses", "500,520,210,50,500", "--json", "--profile", "jetarm_rail"])
+    assert rail["position"][2] - fixed["position"][2] == pytest.approx(0.06, abs=1e-9)
+    assert rail == _json(capsys, ["robot", "fk", "--pulses", "500,520,210,50,500", "--json", "--sliding-rail"])
+    assert main(["robot", "fk", "--pulses", "500,520,210,50,500", "--profile", "ur5"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--profile" in err and "jetarm, jetarm_rail" in err
+
+
+@pytest.mark.parametrize("argv", [
+    ["run", "path_planning"], ["sim", "snapshot", "--out", "x"], ["sim", "move", "--pulses", "1,2,3,4,5"],
+    ["robot", "fk", "--pulses", "1"], ["robot", "ik", "--position", "0,0,0"], ["robot", "workspace"],
+    ["robot", "doctor", "--robot", "board:x"], ["robot", "move", "--robot", "b", "--pulses", "1", "--duration", "1"],
+    ["geometry", "pixel-to-world", "--pixel", "1,1", "--pulses", "1"],
+    ["calibrate", "intrinsics"], ["calibrate", "extrinsics"], ["calibrate", "hand-eye"], ["calibrate", "offsets"],
+    ["bench", "ik"], ["bench", "sim"], ["bench", "vision"],
+    ["eval", "localization"], ["eval", "sorting"], ["eval", "tracking", "--app", "color_tracking"],
+])
+def test_every_command_that_touches_an_arm_takes_profile(argv):
+    from armsight.cli.main import build_parser
+
+    full = [*argv, "--profile", "jetarm_rail"]
+    if argv[0] == "run":
+        import argparse
+
+        from armsight.cli.run import _common
+
+        parser = argparse.ArgumentParser()
+        _common(parser)
+        args = parser.parse_args(["--profile", "jetarm_rail"])
+    else:
+        args = build_parser(full).parse_args(full)
+    assert args.profile is get_profile("jetarm_rail")

@@ -4,7 +4,7 @@ import pytest
 from armsight.errors import ConfigError, UnreachableError
 from armsight.robot.kinematics import fk_position_pitch, forward_kinematics_pulses
 from armsight.robot.pose_target import set_pose_target
-from armsight.robot.profile import JETARM
+from armsight.robot.profile_registry import get_profile
 from armsight.robot.trajectory import (
     RATE_HZ,
     Segment,
@@ -15,6 +15,8 @@ from armsight.robot.trajectory import (
     plan_joint,
     play,
 )
+
+JETARM = get_profile("jetarm")
 
 OBS = list(JETARM.poses.observation)
 HOME = list(JETARM.poses.home)
@@ -30,21 +32,21 @@ def test_min_jerk_profile_endpoints_and_velocity():
 
 
 def test_cartesian_plan_endpoints_are_exact():
-    plan = plan_cartesian(OBS, PICK, 80.0, 1.5)
+    plan = plan_cartesian(OBS, PICK, 80.0, 1.5, profile=JETARM)
     assert plan.pulses[0].tolist() == OBS and np.array_equal(plan.pulses_exact[0], OBS)
-    end = forward_kinematics_pulses(plan.pulses_exact[-1])
+    end = forward_kinematics_pulses(plan.pulses_exact[-1], profile=JETARM)
     assert np.linalg.norm(end.position - PICK) < 1e-12 and end.pitch_deg == pytest.approx(80.0)
     assert np.allclose(plan.positions[-1], PICK) and plan.pitches_deg[-1] == 80.0
     # the last segment sends exactly what the pose-target service would answer from the previous waypoint
-    direct = set_pose_target(PICK, 80.0, (80.0, 80.0), 1.0, plan.pulses_exact[-2])
+    direct = set_pose_target(PICK, 80.0, (80.0, 80.0), 1.0, plan.pulses_exact[-2], profile=JETARM)
     assert plan.segments()[-1].pulses == direct.pulses
     assert sum(s.duration_s for s in plan.segments()) == pytest.approx(1.5)
     assert len(plan.segments()) == int(1.5 * RATE_HZ)
 
 
 def test_cartesian_plan_follows_a_straight_line_with_smooth_velocity():
-    plan = plan_cartesian(OBS, PICK, 80.0, 2.0)
-    pos, _ = fk_position_pitch(JETARM.angles_deg(plan.pulses_exact))
+    plan = plan_cartesian(OBS, PICK, 80.0, 2.0, profile=JETARM)
+    pos, _ = fk_position_pitch(JETARM.angles_deg(plan.pulses_exact), profile=JETARM)
     start, goal = pos[0], np.array(PICK)
     # every waypoint lies on the segment from start to goal
     d = (goal - start) / np.linalg.norm(goal - start)
@@ -60,48 +62,49 @@ def test_cartesian_plan_follows_a_straight_line_with_smooth_velocity():
 
 
 def test_cartesian_plan_with_pitch_search_matches_the_exact_pitch_one_when_reachable():
-    a = plan_cartesian(OBS, PICK, 80.0, 1.0)
-    b = plan_cartesian(OBS, PICK, 80.0, 1.0, pitch_range=(-90, 90))
+    a = plan_cartesian(OBS, PICK, 80.0, 1.0, profile=JETARM)
+    b = plan_cartesian(OBS, PICK, 80.0, 1.0, pitch_range=(-90, 90), profile=JETARM)
     assert np.allclose(a.pulses_exact, b.pulses_exact)
 
 
 def test_unreachable_waypoint_refuses_the_whole_move_before_anything_moves():
     bus = FakeBus()
     with pytest.raises(UnreachableError, match="nothing was moved"):
-        plan = plan_cartesian(OBS, [0.6, 0.0, 0.1], 80.0, 1.0)
-        play(plan.segments(), bus, FakeClock())
+        plan = plan_cartesian(OBS, [0.6, 0.0, 0.1], 80.0, 1.0, profile=JETARM)
+        play(plan.segments(), bus, FakeClock(), profile=JETARM)
     with pytest.raises(UnreachableError, match="below the table"):
-        plan_cartesian(OBS, [0.2, 0.0, -0.02], 80.0, 1.0)
+        plan_cartesian(OBS, [0.2, 0.0, -0.02], 80.0, 1.0, profile=JETARM)
     assert bus.moves == []
 
 
 def test_too_fast_a_move_is_refused():
     with pytest.raises(UnreachableError, match="deg/s"):
-        plan_cartesian(OBS, [0.0, 0.2, 0.05], 80.0, 0.1)
-    plan_cartesian(OBS, [0.0, 0.2, 0.05], 80.0, 0.1, max_joint_speed_deg_s=float("inf"))
+        plan_cartesian(OBS, [0.0, 0.2, 0.05], 80.0, 0.1, profile=JETARM)
+    plan_cartesian(OBS, [0.0, 0.2, 0.05], 80.0, 0.1, max_joint_speed_deg_s=float("inf"), profile=JETARM)
 
 
 def test_joint_plan_endpoints_and_shapes():
-    plan = plan_joint(OBS, HOME, 1.0, gripper=200)
+    plan = plan_joint(OBS, HOME, 1.0, gripper=200, profile=JETARM)
     assert plan.pulses[0].tolist() == OBS and plan.pulses[-1].tolist() == HOME
     segs = plan.segments()
     assert len(segs) == 50 and all(len(s.pulses) == 6 and s.pulses[5] == 200 for s in segs)
     assert segs[-1].pulses[:5] == tuple(HOME)
     v = np.abs(np.diff(plan.pulses_exact, axis=0)).max(axis=1)
     assert v[0] < 0.01 * v.max() and v[-1] < 0.01 * v.max()
-    linear = plan_joint(OBS, HOME, 1.0, shape="linear")
+    linear = plan_joint(OBS, HOME, 1.0, shape="linear", profile=JETARM)
     assert linear.segments() == [Segment(1.0, tuple(HOME))]
 
 
 def test_joint_plan_refuses_bad_targets():
     with pytest.raises(ConfigError):
-        plan_joint(OBS, [500, 500, 500, 500], 1.0)
+        plan_joint(OBS, [500, 500, 500, 500], 1.0, profile=JETARM)
     with pytest.raises(ConfigError):
-        plan_joint(OBS, [500, 500, 500, 500, 1200], 1.0)
+        plan_joint(OBS, [500, 500, 500, 500, 1200], 1.0, profile=JETARM)
     with pytest.raises(UnreachableError):
-        plan_joint(OBS, [500, 50, 500, 500, 500], 1.0)  # j2 at pulse 50 is +18 degrees, above its 0 limit
+        # j2 at pulse 50 is +18 degrees, above its 0 limit
+        plan_joint(OBS, [500, 50, 500, 500, 500], 1.0, profile=JETARM)
     with pytest.raises(ConfigError):
-        plan_joint(OBS, HOME, 0.0)
+        plan_joint(OBS, HOME, 0.0, profile=JETARM)
 
 
 class FakeBus:
@@ -130,9 +133,9 @@ class FakeClock:
 
 
 def test_segments_drive_a_servo_bus():
-    plan = plan_joint(OBS, HOME, 0.5, gripper=540)
+    plan = plan_joint(OBS, HOME, 0.5, gripper=540, profile=JETARM)
     bus, clock = FakeBus(), FakeClock()
-    play(plan.segments(), bus, clock)
+    play(plan.segments(), bus, clock, profile=JETARM)
     assert len(bus.moves) == 25 and clock.t == pytest.approx(0.5)
     assert bus.moves[-1] == (pytest.approx(0.02), [(1, 500), (2, 560), (3, 130), (4, 115), (5, 500), (10, 540)])
-    assert bus_moves(plan.segments()) == bus.moves
+    assert bus_moves(plan.segments(), profile=JETARM) == bus.moves

@@ -7,9 +7,12 @@ import numpy as np
 import pytest
 
 from armsight.errors import ConfigError
+from armsight.robot.profile_registry import get_profile
 from armsight.sim.colors import VENDOR_THRESHOLDS
 from armsight.sim.scenario import ScenarioConfig
 from armsight.sim.workcell import Workcell
+
+JETARM = get_profile("jetarm")
 
 
 def _pixel(gt, p_world):
@@ -20,7 +23,7 @@ def _pixel(gt, p_world):
 
 @pytest.mark.parametrize("target", ["green", "tag2"])
 def test_carrier_moves_its_target_under_the_camera(target):
-    w = Workcell(ScenarioConfig(seed=0, blocks=0, moving_target=target, overview_camera=False))
+    w = Workcell(ScenarioConfig(seed=0, blocks=0, moving_target=target, overview_camera=False), profile=JETARM)
     try:
         for pos, yaw in [((0.15, 0.03, 0.015), 0.0), ((0.19, -0.04, 0.015), 30.0)]:
             w.set_carrier_pose(pos, yaw)
@@ -44,7 +47,7 @@ def test_carrier_moves_its_target_under_the_camera(target):
 
 
 def test_face_billboard_faces_a_forward_looking_camera():
-    w = Workcell(ScenarioConfig(seed=0, blocks=0, moving_target="face", overview_camera=False))
+    w = Workcell(ScenarioConfig(seed=0, blocks=0, moving_target="face", overview_camera=False), profile=JETARM)
     try:
         w.set_pose([500, 500, 500, 125, 500])  # tool level, camera looking along world +x
         w.set_carrier_pose((0.33, 0.0, 0.41), 0.0)
@@ -59,7 +62,7 @@ def test_face_billboard_faces_a_forward_looking_camera():
 
 
 def test_no_carrier_without_a_moving_target():
-    w = Workcell(ScenarioConfig(seed=0, blocks=1, overview_camera=False))
+    w = Workcell(ScenarioConfig(seed=0, blocks=1, overview_camera=False), profile=JETARM)
     try:
         assert w.ground_truth().target is None
         with pytest.raises(ConfigError):

@@ -8,8 +8,11 @@ from armsight.calibration.chessboard import BOARD_VIEW_PULSES, Board
 from armsight.calibration.intrinsics import find_corners
 from armsight.errors import ConfigError
 from armsight.geometry.transforms import make_T, rot_x, rot_y, rot_z
+from armsight.robot.profile_registry import get_profile
 from armsight.sim.scenario import ScenarioConfig
 from armsight.sim.workcell import Workcell
+
+JETARM = get_profile("jetarm")
 
 
 def _projected_corners(cell: Workcell, board: Board) -> np.ndarray:
@@ -23,7 +26,7 @@ def _projected_corners(cell: Workcell, board: Board) -> np.ndarray:
 def test_rendered_corners_sit_where_the_board_pose_projects_them(pattern, square):
     board = Board(*pattern, square)
     cell = Workcell(ScenarioConfig(blocks=0, overview_camera=False, chessboard=True, chessboard_pattern=pattern,
-                                   chessboard_square=square))
+                                   chessboard_square=square), profile=JETARM)
     try:
         cell.set_pose(BOARD_VIEW_PULSES)
         for tilt_x, tilt_y, turn, dist in [(0, 0, 0, 0.3), (30, -20, 40, 0.32), (-25, 30, 100, 0.34)]:
@@ -43,13 +46,13 @@ def test_rendered_corners_sit_where_the_board_pose_projects_them(pattern, square
 
 
 def test_no_board_unless_asked_and_poses_must_be_rigid():
-    cell = Workcell(ScenarioConfig(blocks=0, overview_camera=False))
+    cell = Workcell(ScenarioConfig(blocks=0, overview_camera=False), profile=JETARM)
     try:
         with pytest.raises(ConfigError, match="no chessboard"):
             cell.set_board_pose(np.eye(4))
     finally:
         cell.close()
-    cell = Workcell(ScenarioConfig(blocks=0, overview_camera=False, chessboard=True))
+    cell = Workcell(ScenarioConfig(blocks=0, overview_camera=False, chessboard=True), profile=JETARM)
     try:
         with pytest.raises(ConfigError, match="rigid"):
             cell.set_board_pose(np.diag([1.0, 1.0, -1.0, 1.0]))

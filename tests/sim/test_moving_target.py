@@ -3,7 +3,7 @@ import pytest
 
 from armsight.errors import ConfigError
 from armsight.robot.kinematics import camera_pose_pulses
-from armsight.robot.profile import JETARM
+from armsight.robot.profile_registry import get_profile
 from armsight.sim.moving_target import (
     PATH_KINDS,
     CarrierDriver,
@@ -13,14 +13,16 @@ from armsight.sim.moving_target import (
     tracking_plane_centre,
 )
 
+JETARM = get_profile("jetarm")
+
 
 def _offsets(path: CarrierPath, seconds: float = 20.0, dt: float = 0.01) -> np.ndarray:
     return np.array([path.offset(t) for t in np.arange(0.0, seconds, dt)])
 
 
 def test_plane_centre_is_on_the_optical_axis_of_the_home_pose():
-    c = tracking_plane_centre(0.02)
-    T = camera_pose_pulses(JETARM.poses.home)
+    c = tracking_plane_centre(0.02, profile=JETARM)
+    T = camera_pose_pulses(JETARM.poses.home, profile=JETARM)
     d = c - T[:3, 3]
     assert c[2] == pytest.approx(0.02)
     assert np.cross(d / np.linalg.norm(d), T[:3, 2]) == pytest.approx(np.zeros(3), abs=1e-9)

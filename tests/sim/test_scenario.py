@@ -8,6 +8,7 @@ import pytest
 
 from armsight.errors import ConfigError
 from armsight.geometry.work_area import WORK_AREA_CENTRE, WORK_AREA_SIZE
+from armsight.robot.profile_registry import get_profile
 from armsight.sim.colors import VENDOR_THRESHOLDS
 from armsight.sim.scenario import (
     BLOCK_SIZE,
@@ -18,6 +19,8 @@ from armsight.sim.scenario import (
     layout_blocks,
 )
 from armsight.sim.workcell import Workcell
+
+JETARM = get_profile("jetarm")
 
 
 def _polys(placements):
@@ -78,7 +81,7 @@ def _everything(seed: int) -> ScenarioConfig:
 
 
 def test_same_seed_same_scene_and_same_images():
-    a, b, c = Workcell(_everything(11)), Workcell(_everything(11)), Workcell(_everything(12))
+    a, b, c = (Workcell(_everything(s), JETARM) for s in (11, 11, 12))
     try:
         for w in (a, b, c):
             w.bus.move(0.5, [(1, 540)])
@@ -97,8 +100,8 @@ def test_same_seed_same_scene_and_same_images():
 
 
 def test_sensor_noise_is_a_few_grey_levels():
-    clean = Workcell(ScenarioConfig(seed=4, blocks=3, overview_camera=False))
-    noisy = Workcell(ScenarioConfig(seed=4, blocks=3, sensor_noise=True, overview_camera=False))
+    clean = Workcell(ScenarioConfig(seed=4, blocks=3, overview_camera=False), profile=JETARM)
+    noisy = Workcell(ScenarioConfig(seed=4, blocks=3, sensor_noise=True, overview_camera=False), profile=JETARM)
     try:
         diff = noisy.render_wrist().astype(float) - clean.render_wrist().astype(float)
         assert 1.5 < diff.std() < 4.0 and abs(diff.mean()) < 0.5
@@ -110,7 +113,7 @@ def test_sensor_noise_is_a_few_grey_levels():
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_varied_light_and_shades_stay_inside_the_thresholds(seed):
     w = Workcell(ScenarioConfig(seed=seed, labels=["red", "green", "blue"] * 2, light_variation=True,
-                                shade_variation=True, overview_camera=False))
+                                shade_variation=True, overview_camera=False), profile=JETARM)
     try:
         gt = w.ground_truth()
         lab = cv2.cvtColor(w.render_wrist(), cv2.COLOR_BGR2LAB)

@@ -9,6 +9,9 @@ import numpy as np
 
 from armsight.cli.main import main
 from armsight.robot.kinematics import forward_kinematics_pulses
+from armsight.robot.profile_registry import get_profile
+
+JETARM = get_profile("jetarm")
 
 
 def test_snapshot_writes_the_scene_and_repeats_for_a_seed(tmp_path, capsys):
@@ -38,7 +41,7 @@ def test_move_reports_the_pulses_read_back_and_the_tool(tmp_path, capsys):
     for got, want in zip(out["pulses"], [500, 520, 210, 50, 500], strict=True):
         assert abs(got - want) <= 2
     assert abs(out["gripper"] - 200) <= 2
-    fk = forward_kinematics_pulses([500, 520, 210, 50, 500]).position
+    fk = forward_kinematics_pulses([500, 520, 210, 50, 500], profile=JETARM).position
     assert np.linalg.norm(np.array(out["tool_position"]) - fk) < 0.002
     assert (tmp_path / "wrist.png").exists() and (tmp_path / "scene.json").exists()
 

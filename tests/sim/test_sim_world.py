@@ -1,11 +1,14 @@
 import pytest
 
 from armsight.bringup.world import WorldOptions, open_world
+from armsight.robot.profile_registry import get_profile
 from armsight.sim.scenario import ScenarioConfig
+
+JETARM = get_profile("jetarm")
 
 
 def test_sim_world_starts_at_the_observation_pose_with_the_gripper_open():
-    world = open_world(WorldOptions(scenario=ScenarioConfig(seed=2, blocks=3, overview_camera=False)))
+    world = open_world(WorldOptions(scenario=ScenarioConfig(seed=2, blocks=3, overview_camera=False), profile=JETARM))
     try:
         got = world.bus.read_positions([1, 2, 3, 4, 5, 10])
         for sid, p in zip([1, 2, 3, 4, 5], world.profile.poses.observation, strict=True):

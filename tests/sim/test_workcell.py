@@ -10,10 +10,12 @@ import pytest
 
 from armsight.geometry.work_area import WORK_AREA_CENTRE
 from armsight.robot.kinematics import camera_pose, fk_T_world_tool
-from armsight.robot.profile import JETARM
+from armsight.robot.profile_registry import get_profile
 from armsight.sim import CALIBRATION_TAG_ID, CALIBRATION_TAG_SIZE
 from armsight.sim.scenario import ScenarioConfig
 from armsight.sim.workcell import Workcell
+
+JETARM = get_profile("jetarm")
 
 # Vendor default LAB thresholds (jetarm.md), 8-bit OpenCV LAB.
 THRESHOLDS = {
@@ -25,7 +27,7 @@ THRESHOLDS = {
 
 @pytest.fixture(scope="module")
 def cell():
-    w = Workcell(ScenarioConfig(seed=3, blocks=6, labels=["red", "green", "blue", "tag1", "tag2", "tag3"]))
+    w = Workcell(ScenarioConfig(seed=3, blocks=6, labels=["red", "green", "blue", "tag1", "tag2", "tag3"]), JETARM)
     yield w
     w.close()
 
@@ -48,7 +50,7 @@ def reach_pulses(x: float, z: float, pitch_deg: float = 80.0) -> list[int]:
     a3 = math.atan2(zw - L.link1 * math.sin(a2), rw - L.link1 * math.cos(a2))
     angles = np.array([0.0, -math.degrees(a2), math.degrees(a2 - a3), pitch_deg - 90 + math.degrees(a3), 0.0])
     assert JETARM.within_limits(angles)
-    np.testing.assert_allclose(fk_T_world_tool(angles)[:3, 3], [x, 0.0, z], atol=1e-9)
+    np.testing.assert_allclose(fk_T_world_tool(angles, profile=JETARM)[:3, 3], [x, 0.0, z], atol=1e-9)
     return [int(round(v)) for v in JETARM.pulses(angles)]
 
 
@@ -70,8 +72,8 @@ def test_tool_site_and_camera_equal_forward_kinematics(cell):
         for _ in range(20):
             a = rng.uniform(lo, hi)
             cell.data.qpos[cell._joint_qadr] = np.radians(a)
-            np.testing.assert_allclose(cell.T_world_tool(), fk_T_world_tool(a), atol=1e-6)
-            np.testing.assert_allclose(cell.T_world_cam(), camera_pose(a), atol=1e-6)
+            np.testing.assert_allclose(cell.T_world_tool(), fk_T_world_tool(a, profile=JETARM), atol=1e-6)
+            np.testing.assert_allclose(cell.T_world_cam(), camera_pose(a, profile=JETARM), atol=1e-6)
     finally:
         cell.data.qpos[:] = saved
         cell.set_pose(JETARM.poses.observation, settle_s=0.0)
@@ -172,7 +174,7 @@ def _calibration_tag_corners_world() -> np.ndarray:
 @pytest.mark.parametrize("lens_distortion", [False, True])
 def test_calibration_tag_is_seen_where_it_lies(lens_distortion):
     w = Workcell(ScenarioConfig(seed=0, blocks=0, calibration_tag=True, lens_distortion=lens_distortion,
-                                overview_camera=False))
+                                overview_camera=False), profile=JETARM)
     try:
         det = _tag_detector()
         corners, ids, _ = det.detectMarkers(w.render_wrist())
@@ -220,7 +222,7 @@ def test_tag_blocks_carry_their_ids_on_top(cell):
 
 
 def test_grasp_at_540_holds_a_lifted_cube():
-    w = Workcell(ScenarioConfig(seed=0, labels=["red"], overview_camera=False))
+    w = Workcell(ScenarioConfig(seed=0, labels=["red"], overview_camera=False), profile=JETARM)
     try:
         x = 0.17
         w.place_block("block0_red", (x, 0.0, 0.015), 0.0)
@@ -246,7 +248,7 @@ def test_grasp_at_540_holds_a_lifted_cube():
 
 
 def test_the_model_follows_another_profile_too():
-    rail = JETARM.with_sliding_rail()
+    rail = get_profile("jetarm_rail")
     w = Workcell(ScenarioConfig(seed=0, blocks=0, overview_camera=False), profile=rail)
     try:
         a = rail.angles_deg(rail.poses.observation)

@@ -8,9 +8,12 @@ import numpy as np
 from armsight.geometry.camera_model import CameraModel
 from armsight.geometry.table_mapping import TableMapping, world_to_pixel
 from armsight.robot.kinematics import camera_pose_pulses
+from armsight.robot.profile_registry import get_profile
+
+JETARM = get_profile("jetarm")
 
 K_SIM = np.array([[450.0, 0.0, 320.0], [0.0, 450.0, 240.0], [0.0, 0.0, 1.0]])
-T_OBS = camera_pose_pulses([500, 520, 210, 50, 500])
+T_OBS = camera_pose_pulses([500, 520, 210, 50, 500], profile=JETARM)
 COLORS = {  # (top, side) BGR: the top is lit from above, the sides are darker
     "red": ((60, 50, 190), (40, 35, 130)),
     "green": ((60, 170, 40), (45, 120, 30)),

@@ -4,6 +4,9 @@ import numpy as np
 import pytest
 
 from armsight.geometry.transforms import invert_T, transform_points
+from armsight.robot.profile_registry import get_profile
+
+JETARM = get_profile("jetarm")
 
 pytest.importorskip("armsight.sim.workcell")  # chooses the headless GL backend before mujoco loads
 
@@ -13,7 +16,7 @@ def tag_scene():
     from armsight.sim.scenario import ScenarioConfig
     from armsight.sim.workcell import Workcell
 
-    cell = Workcell(ScenarioConfig(seed=11, labels=["tag1", "tag2", "tag3", "red"], overview_camera=False))
+    cell = Workcell(ScenarioConfig(seed=11, labels=["tag1", "tag2", "tag3", "red"], overview_camera=False), JETARM)
     try:
         cell.set_pose([500, 520, 210, 50, 500], gripper=200)
         yield cell.render_wrist(), cell.ground_truth()
@@ -38,8 +41,8 @@ def test_rendered_tag_pose_distance_within_one_percent(tag_scene):
 def test_bench_scoring_on_a_few_frames():
     from armsight.bench.vision import render_frames, run
 
-    frames = render_frames(3)
-    out = run(frames=frames)
+    frames = render_frames(3, profile=JETARM)
+    out = run(frames=frames, profile=JETARM)
     for key in ("frames", "ms_per_frame_median", "seed_pipeline_ms_per_frame_median", "speedup", "recall",
                 "precision", "center_err_px_p95", "yaw_err_deg_p95", "touching_split_rate"):
         assert key in out

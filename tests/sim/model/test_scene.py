@@ -8,10 +8,12 @@ import pytest
 
 from armsight.errors import ConfigError
 from armsight.robot.kinematics import forward_kinematics_pulses
-from armsight.robot.profile import JETARM
+from armsight.robot.profile_registry import get_profile
 from armsight.sim.model.mjcf import ModelPart
 from armsight.sim.model.scene import HOME_KEY, compose, scenario_model, scenario_parts
 from armsight.sim.scenario import ScenarioConfig, layout_blocks
+
+JETARM = get_profile("jetarm")
 
 
 def _compile(scenario: ScenarioConfig, profile=JETARM):
@@ -19,7 +21,7 @@ def _compile(scenario: ScenarioConfig, profile=JETARM):
     return mujoco.MjModel.from_xml_string(built.xml, assets=built.assets)
 
 
-@pytest.mark.parametrize("profile", [JETARM, JETARM.with_sliding_rail()], ids=["jetarm", "rail"])
+@pytest.mark.parametrize("profile", [JETARM, get_profile("jetarm_rail")], ids=["jetarm", "rail"])
 def test_home_keyframe_is_the_observation_pose(profile):
     scenario = ScenarioConfig(seed=3, blocks=5)
     m = _compile(scenario, profile)
