@@ -158,7 +158,7 @@ def arm(profile: RobotProfile, wide_canvas: tuple[int, int] | None = None) -> Mo
                        '<intvelocity name="a_finger_right" class="finger" joint="finger_right"/>']
     # Each actuator integrates its control into a reference (its activation): at home it holds the pose.
     angles = home_joint_angles_rad(profile)
-    half = finger_position(profile.poses.gripper_open)
+    half = finger_position(profile.gripper.open_pulse)
     part.key_qpos = [*angles, half, half]
     part.key_act = [*angles, half, half]
     if wide_canvas is not None:
