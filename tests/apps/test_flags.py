@@ -121,7 +121,7 @@ def _no_table(s):
 def test_the_eval_builds_the_sorting_settings_without_a_command_line():
     from armsight.eval.sorting import _app_settings as eval_settings
 
-    spec, s = eval_settings()
+    spec, s = eval_settings(get_profile("jetarm"))
     assert spec.name == "color_sorting" and isinstance(s, color_sorting.Settings)
     assert s.table is not None and s.targets == color_sorting.LABELS
     assert s.places == color_sorting.PLACE_POSITIONS
