@@ -26,6 +26,7 @@ from armsight.errors import ArmsightError, Interrupted, Terminated
 # group -> command -> (module, one-line help). ``run`` takes the app's name as its first argument.
 COMMANDS: dict[str, dict[str, tuple[str, str]]] = {
     "run": {"": ("armsight.cli.run", "run an app of the course (colour sorting, tracking, ...)")},
+    "router": {"": ("armsight.cli.router", "run a Zenoh router for --transport zenoh (loopback unless --listen)")},
     "sim": {
         "snapshot": ("armsight.cli.sim_snapshot", "render a seeded scene: wrist.png, overview.png, scene.json"),
         "move": ("armsight.cli.sim_move", "move the simulated arm and read the pulses back"),

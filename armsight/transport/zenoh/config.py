@@ -1,0 +1,124 @@
+"""Zenoh session and router settings, and the Zenoh configuration they become.
+
+A session is a peer with multicast scouting off (as rmw_zenoh's default session): it finds other peers
+through a router's gossip and then talks to them directly. Everything binds to loopback unless asked:
+a peer listens on ``tcp/127.0.0.1:0`` (an ephemeral port) and connects to a router on
+``tcp/127.0.0.1:7447``; a router listens on ``tcp/127.0.0.1:7447``.
+"""
+
+from __future__ import annotations
+
+import ipaddress
+import json
+import re
+from dataclasses import dataclass
+
+from armsight.errors import ConfigError
+
+DEFAULT_ROUTER_PORT = 7447
+DEFAULT_ROUTER_ENDPOINT = f"tcp/127.0.0.1:{DEFAULT_ROUTER_PORT}"
+DEFAULT_PEER_LISTEN = "tcp/127.0.0.1:0"
+MODES = ("peer", "client", "router")
+
+_ENDPOINT = re.compile(r"^(tcp|udp|tls|quic)/(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})$")
+
+
+@dataclass(frozen=True)
+class Endpoint:
+    protocol: str
+    host: str
+    port: int
+
+    @classmethod
+    def parse(cls, text: str, key: str = "--connect") -> Endpoint:
+        m = _ENDPOINT.match(text.strip())
+        if not m or int(m.group(3)) > 65535:
+            raise ConfigError("a Zenoh endpoint is PROTOCOL/HOST:PORT like tcp/127.0.0.1:7447", key=key,
+                              value=text)
+        return cls(m.group(1), m.group(2), int(m.group(3)))
+
+    def __str__(self) -> str:
+        return f"{self.protocol}/{self.host}:{self.port}"
+
+    @property
+    def is_loopback(self) -> bool:
+        if self.host == "localhost":
+            return True
+        try:
+            return ipaddress.ip_address(self.host.strip("[]")).is_loopback
+        except ValueError:
+            return False  # a host name: whatever it resolves to, it is not promised to be loopback
+
+
+def parse_endpoints(texts, key: str) -> tuple[Endpoint, ...]:
+    return tuple(Endpoint.parse(t, key) for t in texts)
+
+
+@dataclass(frozen=True)
+class SessionSettings:
+    """How a session joins the network; the fields are the ``--transport zenoh`` flags' values."""
+
+    mode: str = "peer"
+    connect: tuple[Endpoint, ...] = (Endpoint.parse(DEFAULT_ROUTER_ENDPOINT),)
+    listen: tuple[Endpoint, ...] = (Endpoint.parse(DEFAULT_PEER_LISTEN),)
+    # Peers learn each other's listen endpoints from the router and connect directly (rmw_zenoh's default).
+    gossip: bool = True
+
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise ConfigError(f"a Zenoh mode is one of {', '.join(MODES)}", key="mode", value=self.mode)
+
+    @classmethod
+    def from_flags(cls, connect=(), listen=(), mode: str = "peer") -> SessionSettings:
+        """From ``--connect``/``--listen`` values (each repeatable); empty lists keep the defaults."""
+        return cls(
+            mode=mode,
+            connect=parse_endpoints(connect, "--connect") if connect else cls.connect,
+            listen=parse_endpoints(listen, "--listen") if listen else cls.listen,
+        )
+
+    @property
+    def loopback_only(self) -> bool:
+        return all(e.is_loopback for e in (*self.connect, *self.listen))
+
+    def to_json5(self) -> dict[str, str]:
+        """Zenoh configuration as ``{path: json value}``, each for ``Config.insert_json5``."""
+        return {
+            "mode": json.dumps(self.mode),
+            "connect/endpoints": json.dumps([str(e) for e in self.connect]),
+            "listen/endpoints": json.dumps([str(e) for e in self.listen]),
+            "scouting/multicast/enabled": "false",
+            "scouting/gossip/enabled": json.dumps(self.gossip),
+            # As rmw_zenoh's sessions: samples carry Zenoh timestamps, which the late-joiner cache of
+            # transient-local publishers needs.
+            "timestamping/enabled": "true",
+        }
+
+
+def router_settings(listen=()) -> SessionSettings:
+    """A router: listens where told (loopback by default), connects nowhere, no multicast."""
+    endpoints = parse_endpoints(listen, "--listen") if listen else (Endpoint.parse(DEFAULT_ROUTER_ENDPOINT),)
+    return SessionSettings(mode="router", connect=(), listen=endpoints)
+
+
+def zenoh_config(settings: SessionSettings, extra: dict[str, str] | None = None):
+    """The ``zenoh.Config`` for ``settings`` plus ``extra`` ``{path: json5}`` (imports the Zenoh package)."""
+    import zenoh
+
+    config = zenoh.Config()
+    for path, value in {**settings.to_json5(), **(extra or {})}.items():
+        config.insert_json5(path, value)
+    return config
+
+
+def open_zenoh(settings: SessionSettings, extra: dict[str, str] | None = None):
+    """A ``zenoh.Session``; a port in use or an address not on this machine is a one-line ConfigError."""
+    import zenoh
+
+    try:
+        return zenoh.open(zenoh_config(settings, extra))
+    except zenoh.ZError as exc:
+        # Zenoh's message ends with Rust source locations, of no use to whoever typed the flag.
+        reason = re.sub(r"\s+at /[^\s\]]+", "", str(exc)).strip()
+        raise ConfigError(f"cannot open the Zenoh {settings.mode}: {reason}", key="--listen",
+                          value=" ".join(str(e) for e in settings.listen)) from None
