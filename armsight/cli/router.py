@@ -8,9 +8,8 @@ asked). To let other machines in (a laptop watching the Jetson, ROS 2 nodes else
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
-import threading
+import time
 
 from armsight.transport.zenoh.config import DEFAULT_ROUTER_ENDPOINT
 
@@ -29,21 +28,15 @@ def main(args: argparse.Namespace) -> int:
     settings = router_settings(args.listen or ())  # a bad endpoint is a ConfigError before anything opens
     from armsight.transport.zenoh.router import ZenohRouter
 
-    stop = threading.Event()
-    previous = signal.signal(signal.SIGTERM, lambda *_: stop.set())
     router = ZenohRouter([str(e) for e in settings.listen])
     try:
         print(f"armsight router: zid {router.zid}, listening on {', '.join(router.locators())}", flush=True)
         if not settings.loopback_only:
             print("armsight router: reachable from other machines (no authentication, no encryption)",
                   file=sys.stderr, flush=True)
-        try:
-            while not stop.wait(0.5):
-                pass
-        except KeyboardInterrupt:
-            pass
-        print("armsight router: stopped", flush=True)
+        # Runs until a signal: the CLI turns SIGTERM and Ctrl-C into exceptions (exit 143 and 130).
+        while True:
+            time.sleep(3600)
     finally:
         router.close()
-        signal.signal(signal.SIGTERM, previous)
-    return 0
+        print("armsight router: stopped", flush=True)

@@ -1,4 +1,4 @@
-"""``armsight router`` as a process: it says where it listens, serves a session, and stops on SIGTERM."""
+"""``armsight router`` as a process: it says where it listens, serves a session, and closes on SIGTERM."""
 
 import queue
 import signal
@@ -40,7 +40,7 @@ def test_router_process_serves_sessions_and_stops_on_sigterm():
                 assert time.monotonic() < deadline, "the session never reached the router"
                 time.sleep(0.02)
         proc.send_signal(signal.SIGTERM)
-        assert proc.wait(timeout=WAIT_S) == 0
+        assert proc.wait(timeout=WAIT_S) == 143  # the CLI's exit for SIGTERM, after closing the router
         rest = []
         while (line := lines.get(timeout=WAIT_S)) is not None:
             rest.append(line)
