@@ -9,13 +9,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from armsight.cli._kinematics_args import add_profile_argument, profile_from
 from armsight.cli.sim_common import add_scenario_arguments, scenario_from_args
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    add_scenario_arguments(parser)
-    add_profile_argument(parser)
+    add_scenario_arguments(parser)  # with --profile
     parser.add_argument("--out", type=Path, required=True, help="folder for scene.xml and the texture files it names")
 
 
@@ -23,7 +21,7 @@ def main(args: argparse.Namespace) -> int:
     from armsight.sim.model.export import export_model, write_model
 
     scenario = scenario_from_args(args)
-    written = write_model(export_model(scenario, profile_from(args)), args.out)
+    written = write_model(export_model(scenario, args.profile), args.out)
     scene, assets = written[0], written[1:]
     print(f"wrote {scene} and {len(assets)} texture files ({', '.join(p.name for p in assets)}); "
           f"open it with: python -m mujoco.viewer --mjcf {scene} (keyframe 'home': the observation pose)")

@@ -34,3 +34,19 @@ def test_an_out_folder_that_is_a_file_is_a_one_line_error(tmp_path, capsys):
     assert main(["sim", "export", "--out", str(f)]) == 2
     err = capsys.readouterr().err
     assert "--out" in err and "not a folder" in err and len(err.strip().splitlines()) == 1
+
+
+def test_the_profile_flag_picks_the_arm(tmp_path, capsys):
+    import numpy as np
+
+    out = tmp_path / "rail"
+    assert main(["sim", "export", "--out", str(out), "--blocks", "0", "--profile", "jetarm_rail"]) == 0
+    m = mujoco.MjModel.from_xml_path(str(out / "scene.xml"))
+    d = mujoco.MjData(m)
+    d.qpos[:] = m.key("home").qpos
+    mujoco.mj_forward(m, d)
+    from armsight.robot.kinematics import forward_kinematics_pulses
+    from armsight.robot.profile_registry import get_profile
+
+    fk = forward_kinematics_pulses([500, 520, 210, 50, 500], get_profile("jetarm_rail")).position
+    assert np.linalg.norm(d.site("tool_site").xpos - fk) < 1e-6

@@ -8,14 +8,16 @@ import pytest
 
 from armsight.errors import ConfigError
 from armsight.robot.kinematics import forward_kinematics_pulses
-from armsight.robot.profile import JETARM
+from armsight.robot.profile_registry import get_profile
 from armsight.sim.model.export import SCENE_FILE, export_model, write_model
 from armsight.sim.scenario import ScenarioConfig
+
+JETARM = get_profile("jetarm")
 
 OBSERVATION = [500, 520, 210, 50, 500]
 
 
-@pytest.mark.parametrize("profile", [JETARM, JETARM.with_sliding_rail()], ids=["jetarm", "rail"])
+@pytest.mark.parametrize("profile", [JETARM, get_profile("jetarm_rail")], ids=["jetarm", "rail"])
 def test_written_scene_loads_from_its_folder_with_the_home_keyframe(tmp_path, profile):
     scenario = ScenarioConfig(seed=5, blocks=6, moving_target="tag1", chessboard=True, lens_distortion=True)
     built = export_model(scenario, profile)
