@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 
@@ -51,3 +53,32 @@ class Interrupted(KeyboardInterrupt):
     def __init__(self, at: float | None = None) -> None:
         self.at = time.time() if at is None else at
         super().__init__()
+
+
+class _Deferral:
+    depth = 0
+    pending: BaseException | None = None
+
+
+@contextmanager
+def signals_deferred() -> Iterator[None]:
+    """A few statements that must not be split by Ctrl-C or SIGTERM (a video frame written and counted):
+    the exception the CLI's handler would raise inside is raised when the block ends. The servos are not
+    kept waiting: the board's own handler writes its stop frame before it gets here."""
+    _Deferral.depth += 1
+    try:
+        yield
+    finally:
+        _Deferral.depth -= 1
+        if _Deferral.depth == 0 and _Deferral.pending is not None:
+            exc, _Deferral.pending = _Deferral.pending, None
+            raise exc
+
+
+def raise_now_or_deferred(exc: BaseException) -> None:
+    """What a signal handler calls: raise ``exc``, or keep it for the end of a :func:`signals_deferred` block."""
+    if _Deferral.depth > 0:
+        if _Deferral.pending is None:
+            _Deferral.pending = exc
+        return
+    raise exc

@@ -10,7 +10,7 @@ import cv2
 import numpy as np
 
 from armsight.bringup.ending import write_atomic
-from armsight.errors import ArmsightError
+from armsight.errors import ArmsightError, signals_deferred
 
 
 def as_bgr(image: np.ndarray) -> np.ndarray:
@@ -88,8 +88,9 @@ class VideoRecorder:
             self._size = (w, h)
         if (frame.shape[1], frame.shape[0]) != self._size:
             frame = cv2.resize(frame, self._size)
-        self._writer.write(frame)
-        self.frames += 1
+        with signals_deferred():  # a frame in the file is a frame counted
+            self._writer.write(frame)
+            self.frames += 1
 
     def close(self) -> None:
         if self._writer is not None:

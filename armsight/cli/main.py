@@ -21,7 +21,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
 
-from armsight.errors import ArmsightError, Interrupted, Terminated
+from armsight.errors import ArmsightError, Interrupted, Terminated, raise_now_or_deferred
 
 # group -> command -> (module, one-line help). ``run`` takes the app's name as its first argument.
 COMMANDS: dict[str, dict[str, tuple[str, str]]] = {
@@ -107,11 +107,11 @@ def build_parser(argv: list[str]) -> argparse.ArgumentParser:
 
 
 def _raise_terminated(signum: int, frame: Any) -> None:
-    raise Terminated(signum)
+    raise_now_or_deferred(Terminated(signum))
 
 
 def _raise_interrupted(signum: int, frame: Any) -> None:
-    raise Interrupted()
+    raise_now_or_deferred(Interrupted())
 
 
 @contextmanager

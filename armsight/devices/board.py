@@ -157,8 +157,8 @@ class BoardServoBus:
     Replies are matched to requests (the board answers in order): a late reply to an earlier read is
     thrown away, never taken for the answer to this one. When the board falls silent altogether (no reply,
     no battery report) a read waits up to ``silence_grace_s`` from the last byte heard for it to come back
-    (a board reset takes under 2 s), reopening the port once, and sends the last move again if it went out
-    during the silence. A port that fails (unplugged, gone) is a :class:`DeviceError` at once.
+    (a board reset takes under 2 s), reopening the port once, and sends the last move again if no answer
+    since it went out showed the board had it. A port that fails (unplugged, gone) is a :class:`DeviceError` at once.
 
     ``handle_signals`` installs SIGINT and SIGTERM handlers (main thread only, and not for a signal that is
     ignored) that write a stop frame at once and then do what the previous handler did (by default: raise
@@ -193,6 +193,9 @@ class BoardServoBus:
         self._call = 0
         self._last_rx = time.monotonic()  # the board counts as heard when the port opens
         self._last_move: tuple[float, bytes] | None = None  # (time sent, frame)
+        # When the latest request we got an answer to was sent: the board handles frames in order, so a
+        # move sent before it certainly arrived.
+        self._confirmed_until = 0.0
         self._prev_handlers: dict[int, Any] = {}
         if handle_sigint is not None:  # the older name of the flag
             handle_signals = handle_sigint
@@ -459,6 +462,7 @@ class BoardServoBus:
         it went out during the silence. None: still silent."""
         quiet_since = self._last_rx
         give_up = quiet_since + self.silence_grace_s
+        unconfirmed = self._last_move is not None and self._last_move[0] > self._confirmed_until
         log.warning("the controller board on %s has been silent for %.1f s (a reset?); waiting up to %.1f s "
                     "for it", self.port, time.monotonic() - quiet_since, self.silence_grace_s)
         self._reopen()
@@ -471,8 +475,9 @@ class BoardServoBus:
                 self.stats.silences_ridden += 1
                 log.warning("the controller board on %s answers again after %.1f s of silence", self.port,
                             time.monotonic() - quiet_since)
-                if self._last_move is not None and self._last_move[0] >= quiet_since:
-                    # The board may have been resetting when that move went out: it is wanted still.
+                if unconfirmed and self._last_move is not None:
+                    # No answer since that move went out: the reset may have swallowed it, and it is wanted
+                    # still (a move is absolute: sending it twice is harmless).
                     self._send(self._last_move[1])
                     self._last_move = (time.monotonic(), self._last_move[1])
                     self.stats.resent_moves += 1
@@ -554,6 +559,7 @@ class BoardServoBus:
         for i, p in enumerate(self._pending):
             if answers(p):
                 del self._pending[i]
+                self._confirmed_until = max(self._confirmed_until, p.sent)
                 self._latencies.append(now - p.sent)
                 if not any(answers(q) for q in self._pending):
                     self._clear_latencies.append(now - p.sent)
