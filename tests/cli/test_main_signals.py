@@ -15,6 +15,9 @@ import pytest
 
 from armsight.devices.emulator import BoardEmulator
 from armsight.errors import Interrupted, Terminated
+from armsight.robot.profile_registry import get_profile
+
+JETARM = get_profile("jetarm")
 
 # As a terminal would have it: SIGINT raises KeyboardInterrupt (a background job inherits it ignored).
 CLI = ("import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
@@ -87,7 +90,7 @@ def test_a_signal_mid_run_on_the_board_stops_the_servos_and_leaves_a_complete_ru
                                                                                    wrist_png):
     log = tmp_path / "frames.jsonl"
     out = tmp_path / "out"
-    with BoardEmulator(battery_period_s=0.2, log_path=log) as emu:
+    with BoardEmulator(battery_period_s=0.2, log_path=log, profile=JETARM) as emu:
         cmd = Command("run", "path_planning", "--robot", f"board:{emu.port}", "--camera", f"file:{wrist_png}",
                       "--target", "0.15,0.05,0.05,80", "--out", str(out), "--video", str(out / "video.mp4"),
                       "--duration", "60")
@@ -117,7 +120,7 @@ def test_a_signal_mid_run_on_the_board_stops_the_servos_and_leaves_a_complete_ru
 
 def test_robot_move_stops_the_servos_on_sigterm(tmp_path):
     log = tmp_path / "frames.jsonl"
-    with BoardEmulator(battery_period_s=0.2, log_path=log) as emu:
+    with BoardEmulator(battery_period_s=0.2, log_path=log, profile=JETARM) as emu:
         cmd = Command("robot", "move", "--robot", f"board:{emu.port}", "--pulses", "900,500,500,500,500",
                       "--duration", "20")
         assert wait_until(lambda: any(f["event"] == "rx" and f["cmd"] == "ServoMove" for f in frames(log)), 120)
@@ -134,7 +137,7 @@ def test_robot_move_stops_the_servos_on_sigterm(tmp_path):
 
 
 def test_robot_doctor_ends_cleanly_on_sigterm(tmp_path):
-    with BoardEmulator(battery_period_s=0.2) as emu:
+    with BoardEmulator(battery_period_s=0.2, profile=JETARM) as emu:
         emu.faults.delay_s = 0.5  # slow replies: the signal comes mid-read
         cmd = Command("robot", "doctor", "--robot", f"board:{emu.port}")
         assert wait_until(lambda: emu.counts["read"] >= 1, 120)
