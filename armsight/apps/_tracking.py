@@ -22,6 +22,7 @@ from armsight.apps.vision_app import VisionApp
 from armsight.control.tracking import ArmTracker, TrackerSettings
 from armsight.graph import Graph
 from armsight.graph.messages import Header, Image
+from armsight.robot.pose_target import set_pose_target
 
 T = TypeVar("T")
 
@@ -107,16 +108,22 @@ class TrackingApp(VisionApp):
 
     def _solve(self, position: Sequence[float], pitch: float, pitch_range: tuple[float, float],
                resolution: float, current: Sequence[int]) -> Sequence[int] | None:
-        resp = self.solve(position, pitch, pitch_range=pitch_range, resolution=resolution)
-        return list(resp.pulses) if resp.success else None
+        # The IK of the per-frame loop runs here, in the app's own computation, not through the kinematics
+        # service: a control loop at camera rate should not wait for a round trip per frame (over a network
+        # that is a frame's latency added to every command, and an answer arriving a frame late acts on a
+        # stale error). It is the same search the service runs (robot.pose_target), from the tracker's own
+        # last command, the pose the arm is ramping to, rather than from a read-back of where it is now.
+        res = set_pose_target(list(position), pitch, pitch_range, resolution, current_pulses=list(current),
+                              profile=self.profile)
+        return list(res.pulses) if res.reachable and res.pulses is not None else None
 
     def _enter(self) -> Generator[float, None, None]:
         home = self.start_pulses or self.profile.poses.home
-        if self._servo_read.service_is_ready():
+        if self.has_arm():
             yield from self.go_to(home, self.move_duration(home, minimum=self.move_time),
                                   gripper=self.profile.gripper.open_pulse, settle=self.settle_time)
         self.tracker = ArmTracker(home, self._solve, self.tracker_settings, profile=self.profile)
-        self.tracking = self._servo_read.service_is_ready()
+        self.tracking = self.has_arm()
         self.report(f"{self.get_name()}: tracking from {list(home)}", event="start")
         self.watch(True)
 

@@ -3,14 +3,17 @@
 progress lines and a summary, plus helpers to move the arm through the graph).
 
 An app never touches a device: it moves the arm by publishing :class:`ServosPosition` on
-``servo_controller``, reads the servos back through ``/servo_controller/get_positions``, asks
-``/kinematics/set_pose_target`` for IK, and sees through ``/depth_cam/rgb/image_raw``.
+``servo_controller``, knows where the servos are from the latest ``/controller_manager/servo_states`` (kept
+by a subscription, so reading it never waits), asks ``/kinematics/set_pose_target`` for IK with a call
+whose answer a task awaits (``resp = yield self.solve_async(...)``), and sees through
+``/depth_cam/rgb/image_raw``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+from collections import Counter, deque
 from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,11 +22,13 @@ from typing import Any
 import numpy as np
 
 from armsight.config.yaml_io import to_plain
-from armsight.errors import UnreachableError
-from armsight.graph import Graph, Node
+from armsight.graph import Future, Graph, Node, qos_profile_latched_state
 from armsight.graph import names as N
-from armsight.graph.messages import GetServoPositions, ServosPosition, SetPoseTarget
+from armsight.graph.messages import ServosPosition, ServoStateList, SetPoseTarget
 from armsight.robot.profile import RobotProfile
+
+# Progress events an app keeps (the latest); counts of every one ever reported stay exact.
+EVENTS_KEEP = 1000
 
 
 @dataclass(frozen=True)
@@ -72,9 +77,12 @@ class App(Node):
         self.profile = ctx.profile
         self.windows: dict[str, np.ndarray] = {}
         self.window_updates = 0  # bumped by show(): lets the recorder tell a fresh window from a stale one
-        self.events: list[dict[str, Any]] = []
+        self.events: deque[dict[str, Any]] = deque(maxlen=EVENTS_KEEP)
+        self.events_total = 0
+        self.event_counts: Counter[str] = Counter()  # by the record's ``event`` field ("" when it has none)
+        self.servo_state: ServoStateList | None = None  # the latest read-back of every servo
         self._servo_pub = self.create_publisher(ServosPosition, N.SERVO_CONTROLLER)
-        self._servo_read = self.create_client(GetServoPositions, N.GET_SERVO_POSITIONS)
+        self.create_subscription(ServoStateList, N.SERVO_STATES, self._on_servo_state, qos_profile_latched_state)
         self._ik = self.create_client(SetPoseTarget, N.SET_POSE_TARGET)
 
     # ---------------------------------------------------------------- lifecycle
@@ -88,7 +96,7 @@ class App(Node):
         """Called once every node of the run exists (bringup's launch)."""
 
     def summary(self) -> dict[str, Any]:
-        return {"app": self.get_name(), "events": len(self.events)}
+        return {"app": self.get_name(), "events": self.events_total}
 
     def finish(self, reason: str = "done") -> None:
         """End the run (the app has done its job, or was told to exit)."""
@@ -97,6 +105,8 @@ class App(Node):
     def report(self, text: str, **fields: Any) -> None:
         record = {"t": round(self.get_clock().now(), 3), "app": self.get_name(), **fields}
         self.events.append(record)
+        self.events_total += 1
+        self.event_counts[str(fields.get("event", ""))] += 1
         if self.ctx.emit is not None:
             self.ctx.emit(text, record)
 
@@ -115,36 +125,34 @@ class App(Node):
     def move_gripper(self, duration: float, pulse: int) -> None:
         self.move_servos(duration, [(self.profile.gripper.servo_id, int(pulse))])
 
+    def _on_servo_state(self, msg: ServoStateList) -> None:
+        self.servo_state = msg
+
+    def has_arm(self) -> bool:
+        """A servo controller is on the graph (not with ``--robot none``)."""
+        return self.count_publishers(N.SERVO_STATES) > 0
+
     def read_pulses(self) -> dict[int, int]:
-        """Pulses read back from every servo (arm 1..5 and the gripper)."""
-        if not self._servo_read.service_is_ready():
-            return {}
-        resp = self._servo_read.call(GetServoPositions.Request(list(self.profile.all_servo_ids)))
-        return dict(resp.positions) if resp.success else {}
+        """Pulses of every servo (arm 1..5 and the gripper) as last read back; empty before the first state."""
+        return self.servo_state.positions() if self.servo_state is not None else {}
 
     def arm_pulses(self) -> list[int] | None:
         p = self.read_pulses()
         ids = self.profile.arm_servo_ids
         return [p[i] for i in ids] if all(i in p for i in ids) else None
 
-    def solve(self, position: Sequence[float], pitch: float | None = None,
-              pitch_range: tuple[float, float] | None = None, resolution: float = 1.0,
-              roll: float = 0.0) -> SetPoseTarget.Response:
-        """Ask the kinematics service for pulses; the response's ``success`` says whether it is reachable."""
+    def solve_async(self, position: Sequence[float], pitch: float | None = None,
+                    pitch_range: tuple[float, float] | None = None, resolution: float = 1.0,
+                    roll: float = 0.0) -> Future:
+        """Ask the kinematics service for pulses; the future's response says whether it is reachable
+        (``success``). In a task: ``resp = yield self.solve_async(...)``."""
         poses = self.profile.poses
         req = SetPoseTarget.Request(
             position=tuple(float(v) for v in position),
             pitch=float(poses.pick_pitch_deg if pitch is None else pitch),
             pitch_range=tuple(pitch_range or poses.pitch_range_deg),
             resolution=float(resolution), roll=float(roll))
-        return self._ik.call(req)
-
-    def solve_or_raise(self, position: Sequence[float], pitch: float | None = None, **kw: Any) -> list[int]:
-        resp = self.solve(position, pitch, **kw)
-        if not resp.success:
-            raise UnreachableError(f"target {tuple(round(v, 4) for v in position)} at pitch "
-                                   f"{pitch} is out of reach: {resp.message or 'no IK solution'}")
-        return list(resp.pulses)
+        return self._ik.call_async(req)
 
     def go_to(self, pulses5: Sequence[int], duration: float, gripper: int | None = None,
               settle: float = 0.0) -> Generator[float, None, None]:

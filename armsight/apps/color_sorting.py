@@ -384,10 +384,11 @@ class ColorSorting(App):
         label = o.label
         position = self.s.table.calibration.kinematics.apply(np.asarray(o.position, dtype=float))
         position = position + [grasp.offset[0], grasp.offset[1], 0.0]
-        pick = self.arm.plan_pick(position, grasp.finger_yaw, grasp.open_pulse)
+        pick = yield from self.arm.plan_pick(position, grasp.finger_yaw, grasp.open_pulse)
         stack = self.stacks[label]
         place_at = np.array(self.s.places[label], dtype=float) + [0.0, 0.0, stack * BLOCK_SIZE]
-        place = self.arm.plan_place(place_at, 0.0) if stack < MAX_STACK else f"the {label} stack is full"
+        place = (yield from self.arm.plan_place(place_at, 0.0)) if stack < MAX_STACK else \
+            f"the {label} stack is full"
         where = f"({o.position[0]:.3f}, {o.position[1]:.3f})"
         if isinstance(pick, str) or isinstance(place, str):
             why = pick if isinstance(pick, str) else place

@@ -65,8 +65,8 @@ class PathPlanning(App):
         poses = self.profile.poses
         yield from self.go_to(poses.home, 1.0, gripper=self.profile.gripper.open_pulse, settle=0.1)
         x, y, z = self.s.position
-        above = self.solve((x, y, z + self.s.approach), self.s.pitch)
-        final = self.solve((x, y, z), self.s.pitch)
+        above = yield self.solve_async((x, y, z + self.s.approach), self.s.pitch)
+        final = yield self.solve_async((x, y, z), self.s.pitch)
         if not (above.success and final.success):
             why = above.message if not above.success else final.message
             self.report(f"target {self.s.position} unreachable ({why}); not moving", reachable=False, reason=why)

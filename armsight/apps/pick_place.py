@@ -3,7 +3,9 @@
 Pick: approach 1 cm above the block's top, lower by 1 cm + 2 cm, close to 540, lift. Place: approach 3 cm
 above the place position with the wrist turned, lower, open, rise 3 cm, gripper back to 200. Every pose of a
 plan is solved by ``/kinematics/set_pose_target`` before the arm moves, so an unreachable block or place
-position is refused without moving. The plans only sequence the kinematics service's answers.
+position is refused without moving. The plans only sequence the kinematics service's answers: planning is a
+task step that awaits them (``plan = yield from manipulator.plan_pick(...)``). The checks after a move
+(``holding``, ``reached``) read the servo controller's latest state, which never waits.
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Generator, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -102,10 +105,10 @@ class Manipulator:
 
     # ---- planning (no motion) ----------------------------------------------------------------------
 
-    def _solve(self, p: Sequence[float], finger_yaw_deg: float | None) -> Pose | str:
+    def _solve(self, p: Sequence[float], finger_yaw_deg: float | None) -> Generator[Any, Any, Pose | str]:
         """The tool at ``p`` as near vertical as the arm allows, the wrist turned so the fingers close along
         ``finger_yaw_deg`` (world); a reason string when unreachable."""
-        first = self.app.solve(p, GRASP_PITCH, pitch_range=GRASP_PITCH_RANGE)
+        first = yield self.app.solve_async(p, GRASP_PITCH, pitch_range=GRASP_PITCH_RANGE)
         if not first.success:
             return f"{first.message or 'unreachable'} at {tuple(round(v, 3) for v in p)}"
         if finger_yaw_deg is None:
@@ -113,30 +116,33 @@ class Manipulator:
         # The roll that lays the fingers along the yaw depends on the pitch found; the roll does not change
         # where the tool is, so the second answer keeps the first one's pitch.
         roll = roll_for_finger_yaw(finger_yaw_deg, math.degrees(math.atan2(p[1], p[0])), first.pitch)
-        resp = self.app.solve(p, first.pitch, pitch_range=(first.pitch, first.pitch), roll=roll)
+        resp = yield self.app.solve_async(p, first.pitch, pitch_range=(first.pitch, first.pitch), roll=roll)
         if not resp.success:
             return f"{resp.message or 'unreachable'} at {tuple(round(v, 3) for v in p)} with roll {roll:.0f}"
         return Pose(tuple(resp.pulses), resp.pitch)
 
     def plan_pick(self, block_centre: Sequence[float], finger_yaw_deg: float | None,
-                  open_pulse: int | None = None) -> PickPlan | str:
+                  open_pulse: int | None = None) -> Generator[Any, Any, PickPlan | str]:
         """Poses to pick a cube whose centre is ``block_centre`` with the fingers closing along
         ``finger_yaw_deg`` (world); a reason string when any pose is unreachable."""
         x, y, zc = (float(v) for v in block_centre)
         top = zc + BLOCK_SIZE / 2
-        poses = [self._solve((x, y, top + APPROACH_ABOVE_TOP), finger_yaw_deg),
-                 self._solve((x, y, top - GRASP_DEPTH), finger_yaw_deg),
-                 self._solve((x, y, max(LIFT_HEIGHT, top + APPROACH_ABOVE_TOP)), finger_yaw_deg)]
+        poses = []
+        for z in (top + APPROACH_ABOVE_TOP, top - GRASP_DEPTH, max(LIFT_HEIGHT, top + APPROACH_ABOVE_TOP)):
+            poses.append((yield from self._solve((x, y, z), finger_yaw_deg)))
         for p in poses:
             if isinstance(p, str):
                 return p
         above, grasp, lift = poses
         return PickPlan(above, grasp, lift, finger_yaw_deg or 0.0, open_pulse)  # type: ignore[arg-type]
 
-    def plan_place(self, place_centre: Sequence[float], finger_yaw_deg: float | None = 0.0) -> PlacePlan | str:
+    def plan_place(self, place_centre: Sequence[float], finger_yaw_deg: float | None = 0.0
+                   ) -> Generator[Any, Any, PlacePlan | str]:
         """Poses to set a held cube down with its centre at ``place_centre``."""
         x, y, zc = (float(v) for v in place_centre)
-        poses = [self._solve((x, y, z), finger_yaw_deg) for z in place_tool_heights(zc)]
+        poses = []
+        for z in place_tool_heights(zc):
+            poses.append((yield from self._solve((x, y, z), finger_yaw_deg)))
         for p in poses:
             if isinstance(p, str):
                 return p

@@ -32,7 +32,7 @@ class VisionApp(App):
         self.create_task(self._enter(), "enter")
 
     def _enter(self) -> Generator[float, None, None]:
-        if self.observe_pose and self._servo_read.service_is_ready():
+        if self.observe_pose and self.has_arm():
             poses = self.profile.poses
             yield from self.go_to(poses.observation, self.move_time, gripper=self.profile.gripper.open_pulse,
                                   settle=0.2)

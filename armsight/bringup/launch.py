@@ -155,6 +155,8 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
     if options.record is not None:
         summary["options"] = plain_options(options.record)
         summary["config_files"] = config_files_used(options.record)
+    # The run is over: its nodes go, and calls from other threads still waiting are refused, not left hanging.
+    graph.close()
     files: list[Path] = []
     try:
         if options.out is not None:

@@ -6,23 +6,32 @@ World's interfaces (:mod:`armsight.bringup.world`), so every app runs unchanged 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any
 
 from armsight.bringup.world import World
-from armsight.graph import Graph, Node
+from armsight.graph import Graph, Node, qos_profile_latched_state, qos_profile_latest_image
 from armsight.graph import names as N
 from armsight.graph.messages import (
     CameraInfo,
-    GetServoPositions,
     Header,
     Image,
+    JointState,
     ServosPosition,
+    ServoState,
+    ServoStateList,
     SetPoseTarget,
 )
 from armsight.robot.pose_target import SetPoseTargetRequest, handle_set_pose_target
+from armsight.robot.profile import DEG_PER_PULSE, PULSE_CENTRE
 
 CAMERA_FPS = 30.0
+# The servo controller's state rate: under the simulator a read costs microseconds, and a fresher state
+# means an app's checks after a move see the arm as it settled; the real bus answers one servo at a time
+# over serial, which 20 Hz leaves room for.
+SIM_STATE_HZ = 100.0
+REAL_STATE_HZ = 20.0
 
 
 class CameraNode(Node):
@@ -40,8 +49,8 @@ class CameraNode(Node):
         self.frames = 0
         self.ended = False
         self.last_image: Image | None = None
-        self._image_pub = self.create_publisher(Image, N.IMAGE_RAW)
-        self._info_pub = self.create_publisher(CameraInfo, N.CAMERA_INFO)
+        self._image_pub = self.create_publisher(Image, N.IMAGE_RAW, qos_profile_latest_image)
+        self._info_pub = self.create_publisher(CameraInfo, N.CAMERA_INFO, qos_profile_latest_image)
         self._frame_listeners: list[Callable[[Image], None]] = []
         self.timer = self.create_timer(1.0 / fps, self._tick)
 
@@ -70,26 +79,51 @@ class CameraNode(Node):
 
 
 class ServoControllerNode(Node):
-    """``servo_controller`` (ServosPosition) -> the servo bus; ``/servo_controller/get_positions`` reads
-    the servos back."""
+    """``servo_controller`` (ServosPosition) -> the servo bus; the servos read back on
+    ``/controller_manager/servo_states`` (ServoStateList) and ``/controller_manager/joint_states``
+    (JointState), at ``state_hz`` of the world's clock and once at start. Both are latched (transient
+    local): an app created after this node has the arm's state before its first move."""
 
-    def __init__(self, graph: Graph, world: World) -> None:
-        super().__init__(graph, "servo_controller")
+    def __init__(self, graph: Graph, world: World, state_hz: float | None = None) -> None:
+        super().__init__(graph, "controller_manager")
         self.world = world
         self.moves = 0
+        self.states = 0
+        profile = world.profile
+        self._ids = tuple(profile.all_servo_ids)
+        self._joint_names = (*(j.name for j in profile.joints), "gripper")
+        self._signs = {j.servo_id: (j.sign, j.offset_deg) for j in profile.joints}
+        self._goals: dict[int, int] = {}
         self.create_subscription(ServosPosition, N.SERVO_CONTROLLER, self._on_move)
-        self.create_service(GetServoPositions, N.GET_SERVO_POSITIONS, self._on_read)
+        self._state_pub = self.create_publisher(ServoStateList, N.SERVO_STATES, qos_profile_latched_state)
+        self._joint_pub = self.create_publisher(JointState, N.JOINT_STATES, qos_profile_latched_state)
+        hz = state_hz if state_hz is not None else (SIM_STATE_HZ if world.is_sim else REAL_STATE_HZ)
+        self.publish_state()
+        self.timer = self.create_timer(1.0 / hz, self.publish_state)
 
     def _on_move(self, msg: ServosPosition) -> None:
         if msg.positions:
             self.moves += 1
             self.world.bus.move(msg.duration, list(msg.positions))
+            self._goals.update(msg.positions)
 
-    def _on_read(self, req: GetServoPositions.Request, resp: GetServoPositions.Response) -> Any:
-        ids = list(req.ids) or list(self.world.profile.all_servo_ids)
-        resp.positions = {int(k): int(v) for k, v in self.world.bus.read_positions(ids).items()}
-        resp.success = True
-        return resp
+    def publish_state(self) -> None:
+        """Read every servo back and publish both states (the timer's callback; a test may call it to have
+        a state from now)."""
+        got = self.world.bus.read_positions(list(self._ids))
+        header = Header(stamp=float(self.get_clock().now()))
+        states = []
+        for sid in self._ids:
+            pos = int(got[sid])
+            goal = int(self._goals.get(sid, pos))
+            states.append(ServoState(id=sid, goal=goal, position=pos, error=goal - pos))
+        self._state_pub.publish(ServoStateList(header, tuple(states)))
+        angles = []
+        for sid in self._ids:
+            sign, offset = self._signs.get(sid, (1.0, 0.0))
+            angles.append(math.radians(sign * DEG_PER_PULSE * (int(got[sid]) - PULSE_CENTRE) + offset))
+        self._joint_pub.publish(JointState(header, self._joint_names, tuple(angles)))
+        self.states += 1
 
 
 class KinematicsNode(Node):

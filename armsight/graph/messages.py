@@ -2,13 +2,16 @@
 
 Messages are frozen dataclasses (a subscriber cannot change what the next subscriber sees; images are the
 exception, their arrays are shared, never copied per subscriber). A service type is a class with nested
-``Request`` and ``Response`` dataclasses, as rclpy's generated types have.
+``Request`` and ``Response`` dataclasses, as rclpy's generated types have. Every type carries its ROS 2
+name in ``__msgtype__`` (the rosbags library's convention): topics and services check types by that name,
+so the CDR-capable classes of :mod:`armsight.wire` can travel on the same topics. Types the course does not
+ship are named in armsight's own package, ``armsight_msgs``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -17,22 +20,26 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Header:
+    __msgtype__: ClassVar[str] = "std_msgs/msg/Header"
     stamp: float = 0.0  # seconds on the graph's clock
     frame_id: str = ""
 
 
 @dataclass(frozen=True)
 class String:
+    __msgtype__: ClassVar[str] = "std_msgs/msg/String"
     data: str = ""
 
 
 @dataclass(frozen=True)
 class Bool:
+    __msgtype__: ClassVar[str] = "std_msgs/msg/Bool"
     data: bool = False
 
 
 @dataclass(frozen=True)
 class Float64:
+    __msgtype__: ClassVar[str] = "std_msgs/msg/Float64"
     data: float = 0.0
 
 
@@ -42,6 +49,8 @@ class Float64:
 @dataclass(frozen=True, eq=False)
 class Image:
     """sensor_msgs/Image: ``data`` is the HxWx3 uint8 array itself (``bgr8``) or HxW (``mono8``)."""
+
+    __msgtype__: ClassVar[str] = "sensor_msgs/msg/Image"
 
     header: Header
     data: np.ndarray
@@ -60,6 +69,8 @@ class Image:
 class CameraInfo:
     """sensor_msgs/CameraInfo. ``info`` is the camera, an :class:`armsight.geometry.camera_model.CameraModel`
     (K, D, size; the graph does not import the core, so it is not typed here)."""
+
+    __msgtype__: ClassVar[str] = "sensor_msgs/msg/CameraInfo"
 
     header: Header
     info: Any
@@ -88,6 +99,8 @@ class CameraInfo:
 class ServosPosition:
     """A bus-servo move: every servo ramps linearly to its pulse over ``duration`` seconds."""
 
+    __msgtype__: ClassVar[str] = "servo_controller_msgs/msg/ServosPosition"
+
     duration: float
     positions: tuple[tuple[int, int], ...]
 
@@ -95,15 +108,49 @@ class ServosPosition:
         object.__setattr__(self, "positions", tuple((int(i), int(p)) for i, p in self.positions))
 
 
+# ------------------------------------------------------------------------- the servo controller's state
+
+
 @dataclass(frozen=True)
-class ServoStates:
-    """Pulses read back from the servos (id -> pulse), stamped."""
+class ServoState:
+    """servo_controller_msgs/ServoState: one servo read back (pulses; ``voltage`` in mV, 0 when the bus
+    does not read it)."""
+
+    __msgtype__: ClassVar[str] = "servo_controller_msgs/msg/ServoState"
+
+    id: int
+    goal: int  # the last commanded pulse
+    position: int  # read back from the servo
+    error: int  # goal - position
+    voltage: int = 0
+
+
+@dataclass(frozen=True)
+class ServoStateList:
+    """servo_controller_msgs/ServoStateList: ``/controller_manager/servo_states``."""
+
+    __msgtype__: ClassVar[str] = "servo_controller_msgs/msg/ServoStateList"
 
     header: Header
-    positions: tuple[tuple[int, int], ...]
+    servo_state: tuple[ServoState, ...] = ()
 
-    def as_dict(self) -> dict[int, int]:
-        return dict(self.positions)
+    def positions(self) -> dict[int, int]:
+        """Servo id -> read-back pulse."""
+        return {s.id: s.position for s in self.servo_state}
+
+
+@dataclass(frozen=True)
+class JointState:
+    """sensor_msgs/JointState: ``/controller_manager/joint_states`` (radians; velocity and effort empty
+    when not measured)."""
+
+    __msgtype__: ClassVar[str] = "sensor_msgs/msg/JointState"
+
+    header: Header
+    name: tuple[str, ...] = ()
+    position: tuple[float, ...] = ()
+    velocity: tuple[float, ...] = ()
+    effort: tuple[float, ...] = ()
 
 
 # ---------------------------------------------------------------------------------- detections (interfaces)
@@ -117,6 +164,8 @@ class ObjectInfo:
     image-plane angle of the block's box; ``position`` the block centre in the world frame (metres) when
     known; ``track_id`` the association's id across frames (-1 before association).
     """
+
+    __msgtype__: ClassVar[str] = "armsight_msgs/msg/ObjectInfo"
 
     label: str
     kind: str  # "color" or "tag"
@@ -132,6 +181,8 @@ class ObjectInfo:
 
 @dataclass(frozen=True)
 class ObjectsInfo:
+    __msgtype__: ClassVar[str] = "armsight_msgs/msg/ObjectsInfo"
+
     header: Header
     objects: tuple[ObjectInfo, ...] = ()
 
@@ -141,6 +192,8 @@ class ObjectsInfo:
 
 class Trigger:
     """std_srvs/Trigger."""
+
+    __msgtype__ = "std_srvs/srv/Trigger"
 
     @dataclass
     class Request:
@@ -155,6 +208,8 @@ class Trigger:
 class SetBool:
     """std_srvs/SetBool."""
 
+    __msgtype__ = "std_srvs/srv/SetBool"
+
     @dataclass
     class Request:
         data: bool = False
@@ -168,6 +223,8 @@ class SetBool:
 class SetStringList:
     """interfaces/SetStringList: the colour sorting app's ``~/set_target`` (labels to sort)."""
 
+    __msgtype__ = "interfaces/srv/SetStringList"
+
     @dataclass
     class Request:
         data: list[str] = field(default_factory=list)
@@ -175,20 +232,6 @@ class SetStringList:
     @dataclass
     class Response:
         success: bool = False
-        message: str = ""
-
-
-class GetServoPositions:
-    """Read servo pulses back from the bus (``/servo_controller/get_positions``)."""
-
-    @dataclass
-    class Request:
-        ids: list[int] = field(default_factory=list)
-
-    @dataclass
-    class Response:
-        success: bool = False
-        positions: dict[int, int] = field(default_factory=dict)
         message: str = ""
 
 
@@ -200,6 +243,8 @@ class SetPoseTarget:
     Response: ``pulses`` for servos 1..5 (empty when unreachable), the ``pitch`` that won, and the pulses
     it started from.
     """
+
+    __msgtype__ = "kinematics_msgs/srv/SetRobotPose"
 
     @dataclass
     class Request:

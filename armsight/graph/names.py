@@ -4,8 +4,8 @@ IMAGE_RAW = "/depth_cam/rgb/image_raw"
 CAMERA_INFO = "/depth_cam/rgb/camera_info"
 RESULT_IMAGE = "/color_detection/result_image"
 SERVO_CONTROLLER = "servo_controller"  # ServosPosition, resolves to /servo_controller
-SERVO_STATES = "/servo_controller/states"  # ServoStates read back from the bus
-GET_SERVO_POSITIONS = "/servo_controller/get_positions"
+SERVO_STATES = "/controller_manager/servo_states"  # ServoStateList: pulses read back from the bus
+JOINT_STATES = "/controller_manager/joint_states"  # JointState: the same, as joint angles in radians
 SET_POSE_TARGET = "/kinematics/set_pose_target"
 
 # The private services an app of the course offers.

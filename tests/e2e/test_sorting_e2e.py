@@ -107,6 +107,8 @@ def test_a_block_that_slips_is_noticed_and_picked_again(monkeypatch, capsys):
             self.app.graph.clock.sleep(0.4)
             self.app.move_gripper(0.2, JETARM.gripper.cube_closed_pulse)
             self.app.graph.clock.sleep(0.4)
+            # The clock moved under the executor: have the servo controller read the servos now.
+            self.app.graph.get_node("controller_manager").publish_state()
         return real(self)
 
     monkeypatch.setattr(pick_place.Manipulator, "holding", first_grasp_slips)
@@ -140,6 +142,7 @@ def test_a_block_lost_after_slipping_is_skipped_with_the_reason(monkeypatch, cap
         mujoco.mj_forward(cell.model, cell.data)
         self.app.move_gripper(0.2, JETARM.gripper.cube_closed_pulse)
         cell.advance(0.3)
+        self.app.graph.get_node("controller_manager").publish_state()
         return real(self)
 
     monkeypatch.setattr(pick_place.Manipulator, "holding", drops_out_of_reach)

@@ -152,7 +152,7 @@ def test_logs_are_stamped_and_kept():
     g = Graph(clock, log_sink=records.append)
     g.create_node("app").get_logger().info("hello")
     assert records[0].stamp == 2.5 and records[0].node == "app" and "hello" in records[0].format()
-    assert g.log == records
+    assert list(g.log) == records
 
 
 def test_header_defaults():
