@@ -10,6 +10,8 @@ and the first frame that finds the target again is reported as re-acquired.
 
 from __future__ import annotations
 
+import math
+from collections import deque
 from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
@@ -43,13 +45,42 @@ class TrackRecord:
     center: tuple[float, float] | None  # None: lost on this frame
 
 
+# Per-frame records kept (the last 30 s at 30 frames per second); the totals below count every frame.
+RECORDS_KEEP = 900
+
+
 @dataclass
 class TrackingState:
+    """Counts and error sums over every frame of the run (exact, kept as they come), the last
+    ``RECORDS_KEEP`` frames' records, and ``listeners`` called with each record (an evaluation scoring
+    every frame)."""
+
     frames: int = 0
     lost_frames: int = 0
     losses: int = 0  # times the target was lost after having been seen
     acquisitions: int = 0  # times it was found (the first time and after each loss)
-    records: list[TrackRecord] = field(default_factory=list)
+    records: deque[TrackRecord] = field(default_factory=lambda: deque(maxlen=RECORDS_KEEP))
+    seen_frames: int = 0  # frames with the target found: the error sums' count
+    err_sum_px: float = 0.0  # the target's distance from the image centre, summed over those frames
+    err_sq_sum_px: float = 0.0
+    err_max_px: float = 0.0
+    listeners: list[Callable[[TrackRecord], None]] = field(default_factory=list)
+
+    def add(self, record: TrackRecord, image_size: tuple[int, int]) -> None:
+        self.records.append(record)
+        if record.center is not None:
+            w, h = image_size
+            err = math.hypot(record.center[0] - w / 2.0, record.center[1] - h / 2.0)
+            self.seen_frames += 1
+            self.err_sum_px += err
+            self.err_sq_sum_px += err * err
+            self.err_max_px = max(self.err_max_px, err)
+        for fn in self.listeners:
+            fn(record)
+
+    @property
+    def err_rms_px(self) -> float | None:
+        return math.sqrt(self.err_sq_sum_px / self.seen_frames) if self.seen_frames else None
 
 
 def search_window(points: np.ndarray, shape: tuple[int, ...], margin: float = 3.0, pad: int = 8,
@@ -155,7 +186,7 @@ class TrackingApp(VisionApp):
             if self.tracking and self.tracker is not None:
                 cmd = self.tracker.step(target.center, (w, h), stamp)
                 self.move_servos(cmd.duration_s, cmd.servo_targets())
-        st.records.append(TrackRecord(stamp, None if target is None else target.center))
+        st.add(TrackRecord(stamp, None if target is None else target.center), (w, h))
         annotated = self.annotate(bgr, target)
         self.show("result_image", annotated)
         self._result_pub.publish(Image(Header(stamp=stamp), annotated))
@@ -182,5 +213,8 @@ class TrackingApp(VisionApp):
 
     def summary(self) -> dict[str, Any]:
         st = self.state
+        rms = st.err_rms_px
         return {"app": self.get_name(), "frames": st.frames, "lost_frames": st.lost_frames,
-                "acquisitions": st.acquisitions, "losses": st.losses}
+                "acquisitions": st.acquisitions, "losses": st.losses,
+                "err_rms_px": None if rms is None else round(rms, 2),
+                "err_max_px": round(st.err_max_px, 2)}

@@ -64,6 +64,7 @@ class Probe:
     duration: float = 20.0
     arrival: float | None = None
     truth: list[tuple[float, float, tuple[float, float], bool]] = field(default_factory=list)
+    seen: dict[float, bool] = field(default_factory=dict)  # frame stamp -> the app found its target
     latencies_s: list[float] = field(default_factory=list)
 
     def tracking(self) -> bool:
@@ -194,6 +195,8 @@ def run_tracking(app: str, path: str = "circle", speed: float = 0.05, radius: fl
 
         def create(graph: Any, ctx: Any, s: Any) -> Any:
             probe.app = spec.create(graph, ctx, s)
+            # Scored as the frames come: the app keeps only its latest records.
+            probe.app.state.listeners.append(lambda rec: probe.seen.__setitem__(rec.stamp, rec.center is not None))
             return probe.app
 
         options = RunOptions(duration=duration + 15.0, quiet=True, video=None if video is None else Path(video))
@@ -204,7 +207,7 @@ def run_tracking(app: str, path: str = "circle", speed: float = 0.05, radius: fl
     if probe.t0 is None:
         raise ConfigError("the app never started tracking", key="--app", value=app)
 
-    seen = {rec.stamp: rec.center is not None for rec in app_obj.state.records}
+    seen = probe.seen
     w, h = world.camera_info.width, world.camera_info.height
     errs, lost = [], 0
     for stamp, t, px, in_front in probe.truth:

@@ -49,7 +49,7 @@ def test_target_leaving_the_view_is_reported_lost_and_reacquired(app):
     assert st.losses == 1 and st.acquisitions == 2
     # lost for about the second the target was away (30 frames), found on every frame before and after
     assert 25 <= run.metrics["lost_frames"] <= 33
-    last = [r.center is not None for r in st.records[-30:]]
+    last = [r.center is not None for r in list(st.records)[-30:]]
     assert all(last)
     if app == "kcf_tracking":
         assert run.app.reselections >= 1  # KCF was started again on the returned target

@@ -158,3 +158,12 @@ def test_logs_are_stamped_and_kept():
 def test_header_defaults():
     assert Header().stamp == 0.0
     assert ServosPosition(0.5, [(1, 500.4)]).positions == ((1, 500),)
+
+
+def test_the_log_is_bounded_and_its_counts_exact():
+    g = Graph(log_keep=50)
+    log = g.create_node("app").get_logger()
+    for i in range(120):
+        (log.warning if i % 3 == 0 else log.info)(f"line {i}")
+    assert len(g.log) == 50 and g.log[-1].message == "line 119" and g.log[0].message == "line 70"
+    assert g.log_counts == {"WARN": 40, "INFO": 80}
