@@ -3,7 +3,7 @@
 Messages are frozen dataclasses (a subscriber cannot change what the next subscriber sees; images are the
 exception, their arrays are shared, never copied per subscriber). A service type is a class with nested
 ``Request`` and ``Response`` dataclasses, as rclpy's generated types have. Every type carries its ROS 2
-name in ``__msgtype__`` (the rosbags library's convention): topics and services check types by that name,
+name in ``TYPE_NAME`` (as :mod:`armsight.wire`'s classes do): topics and services check types by that name,
 so the CDR-capable classes of :mod:`armsight.wire` can travel on the same topics. Types the course does not
 ship are named in armsight's own package, ``armsight_msgs``.
 """
@@ -20,26 +20,26 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Header:
-    __msgtype__: ClassVar[str] = "std_msgs/msg/Header"
+    TYPE_NAME: ClassVar[str] = "std_msgs/msg/Header"
     stamp: float = 0.0  # seconds on the graph's clock
     frame_id: str = ""
 
 
 @dataclass(frozen=True)
 class String:
-    __msgtype__: ClassVar[str] = "std_msgs/msg/String"
+    TYPE_NAME: ClassVar[str] = "std_msgs/msg/String"
     data: str = ""
 
 
 @dataclass(frozen=True)
 class Bool:
-    __msgtype__: ClassVar[str] = "std_msgs/msg/Bool"
+    TYPE_NAME: ClassVar[str] = "std_msgs/msg/Bool"
     data: bool = False
 
 
 @dataclass(frozen=True)
 class Float64:
-    __msgtype__: ClassVar[str] = "std_msgs/msg/Float64"
+    TYPE_NAME: ClassVar[str] = "std_msgs/msg/Float64"
     data: float = 0.0
 
 
@@ -50,7 +50,7 @@ class Float64:
 class Image:
     """sensor_msgs/Image: ``data`` is the HxWx3 uint8 array itself (``bgr8``) or HxW (``mono8``)."""
 
-    __msgtype__: ClassVar[str] = "sensor_msgs/msg/Image"
+    TYPE_NAME: ClassVar[str] = "sensor_msgs/msg/Image"
 
     header: Header
     data: np.ndarray
@@ -70,7 +70,7 @@ class CameraInfo:
     """sensor_msgs/CameraInfo. ``info`` is the camera, an :class:`armsight.geometry.camera_model.CameraModel`
     (K, D, size; the graph does not import the core, so it is not typed here)."""
 
-    __msgtype__: ClassVar[str] = "sensor_msgs/msg/CameraInfo"
+    TYPE_NAME: ClassVar[str] = "sensor_msgs/msg/CameraInfo"
 
     header: Header
     info: Any
@@ -99,7 +99,7 @@ class CameraInfo:
 class ServosPosition:
     """A bus-servo move: every servo ramps linearly to its pulse over ``duration`` seconds."""
 
-    __msgtype__: ClassVar[str] = "servo_controller_msgs/msg/ServosPosition"
+    TYPE_NAME: ClassVar[str] = "servo_controller_msgs/msg/ServosPosition"
 
     duration: float
     positions: tuple[tuple[int, int], ...]
@@ -116,7 +116,7 @@ class ServoState:
     """servo_controller_msgs/ServoState: one servo read back (pulses; ``voltage`` in mV, 0 when the bus
     does not read it)."""
 
-    __msgtype__: ClassVar[str] = "servo_controller_msgs/msg/ServoState"
+    TYPE_NAME: ClassVar[str] = "servo_controller_msgs/msg/ServoState"
 
     id: int
     goal: int  # the last commanded pulse
@@ -129,7 +129,7 @@ class ServoState:
 class ServoStateList:
     """servo_controller_msgs/ServoStateList: ``/controller_manager/servo_states``."""
 
-    __msgtype__: ClassVar[str] = "servo_controller_msgs/msg/ServoStateList"
+    TYPE_NAME: ClassVar[str] = "servo_controller_msgs/msg/ServoStateList"
 
     header: Header
     servo_state: tuple[ServoState, ...] = ()
@@ -144,7 +144,7 @@ class JointState:
     """sensor_msgs/JointState: ``/controller_manager/joint_states`` (radians; velocity and effort empty
     when not measured)."""
 
-    __msgtype__: ClassVar[str] = "sensor_msgs/msg/JointState"
+    TYPE_NAME: ClassVar[str] = "sensor_msgs/msg/JointState"
 
     header: Header
     name: tuple[str, ...] = ()
@@ -165,7 +165,7 @@ class ObjectInfo:
     known; ``track_id`` the association's id across frames (-1 before association).
     """
 
-    __msgtype__: ClassVar[str] = "armsight_msgs/msg/ObjectInfo"
+    TYPE_NAME: ClassVar[str] = "armsight_msgs/msg/ObjectInfo"
 
     label: str
     kind: str  # "color" or "tag"
@@ -181,7 +181,7 @@ class ObjectInfo:
 
 @dataclass(frozen=True)
 class ObjectsInfo:
-    __msgtype__: ClassVar[str] = "armsight_msgs/msg/ObjectsInfo"
+    TYPE_NAME: ClassVar[str] = "armsight_msgs/msg/ObjectsInfo"
 
     header: Header
     objects: tuple[ObjectInfo, ...] = ()
@@ -193,7 +193,7 @@ class ObjectsInfo:
 class Trigger:
     """std_srvs/Trigger."""
 
-    __msgtype__ = "std_srvs/srv/Trigger"
+    TYPE_NAME = "std_srvs/srv/Trigger"
 
     @dataclass
     class Request:
@@ -208,7 +208,7 @@ class Trigger:
 class SetBool:
     """std_srvs/SetBool."""
 
-    __msgtype__ = "std_srvs/srv/SetBool"
+    TYPE_NAME = "std_srvs/srv/SetBool"
 
     @dataclass
     class Request:
@@ -223,7 +223,7 @@ class SetBool:
 class SetStringList:
     """interfaces/SetStringList: the colour sorting app's ``~/set_target`` (labels to sort)."""
 
-    __msgtype__ = "interfaces/srv/SetStringList"
+    TYPE_NAME = "armsight_msgs/srv/SetStringList"
 
     @dataclass
     class Request:
@@ -244,7 +244,7 @@ class SetPoseTarget:
     it started from.
     """
 
-    __msgtype__ = "kinematics_msgs/srv/SetRobotPose"
+    TYPE_NAME = "kinematics_msgs/srv/SetRobotPose"
 
     @dataclass
     class Request:

@@ -1,8 +1,8 @@
 """The registry: what exists on the graph (nodes, topics with their types and endpoints' QoS, services,
 parameters), the part a dashboard lists and a network transport announces.
 
-A topic's type is its ROS 2 name (``sensor_msgs/msg/Image``), read from the class's ``__msgtype__`` (the
-rosbags library's convention, which the wire types follow), so two classes of one ROS type (the graph's
+A topic's type is its ROS 2 name (``sensor_msgs/msg/Image``), read from the class's ``TYPE_NAME`` (as
+:mod:`armsight.wire`'s classes carry it), so two classes of one ROS type (the graph's
 message and a CDR-capable one) are the same type on a topic. A class without a ROS name is known by its
 Python module and name.
 
@@ -35,7 +35,7 @@ def resolve_name(name: str, node_name: str | None = None, namespace: str = "") -
 
 def type_name(t: type) -> str:
     """A message or service type's name: its ROS 2 name when it has one."""
-    name = getattr(t, "__msgtype__", None)
+    name = getattr(t, "TYPE_NAME", None)
     if isinstance(name, str) and name:
         return name
     return f"{t.__module__}.{t.__qualname__}"

@@ -20,7 +20,7 @@ from armsight.graph.qos import as_qos
 class OtherString:
     """Another class of the same ROS 2 type, as armsight.wire's CDR-capable one will be."""
 
-    __msgtype__: ClassVar[str] = "std_msgs/msg/String"
+    TYPE_NAME: ClassVar[str] = "std_msgs/msg/String"
     data: str = ""
 
 
