@@ -54,6 +54,14 @@ class CameraNode(Node):
         self._frame_listeners: list[Callable[[Image], None]] = []
         self.timer = self.create_timer(1.0 / fps, self._tick)
 
+    def destroy_node(self) -> None:
+        super().destroy_node()
+        # Let go of the world and of whatever the listeners hold (the run is over).
+        self.world = None  # type: ignore[assignment]
+        self.on_end = None
+        self._frame_listeners.clear()
+        self.last_image = None
+
     def add_frame_listener(self, fn: Callable[[Image], None]) -> None:
         """Called with every published frame after the subscribers (bringup's recorder)."""
         self._frame_listeners.append(fn)
@@ -101,6 +109,10 @@ class ServoControllerNode(Node):
         self.publish_state()
         self.timer = self.create_timer(1.0 / hz, self.publish_state)
 
+    def destroy_node(self) -> None:
+        super().destroy_node()
+        self.world = None  # type: ignore[assignment]
+
     def _on_move(self, msg: ServosPosition) -> None:
         if msg.positions:
             self.moves += 1
@@ -135,6 +147,10 @@ class KinematicsNode(Node):
         super().__init__(graph, "kinematics")
         self.world = world
         self.create_service(SetPoseTarget, N.SET_POSE_TARGET, self._on_request)
+
+    def destroy_node(self) -> None:
+        super().destroy_node()
+        self.world = None  # type: ignore[assignment]
 
     def _on_request(self, req: SetPoseTarget.Request, resp: SetPoseTarget.Response) -> Any:
         ids = self.world.profile.arm_servo_ids

@@ -9,12 +9,19 @@ simulator's ground truth is read:
 - knocked_out counts blocks that are neither placed correctly nor still inside the work area;
 - sim_seconds_per_block is the simulated time from one block's placement to the next (from the start for
   the first); the median is over every placed block of every scene;
-- deterministic: seed 0 run twice gives identical results (every final block pose and every app event).
+- deterministic: seed 0 run twice gives identical results (every final block pose and every app event);
+- rss_mb_first_scene, rss_mb_last_scene: the process's resident memory after the first and after the last
+  scene. Each scene is released before the next: the world is closed, the graph destroys its nodes, the
+  workcell goes with its owner, and the garbage collector takes the app's own cycles (a node and its
+  callbacks) at once rather than at its next pass.
 """
 
 from __future__ import annotations
 
 import argparse
+import gc
+import os
+import resource
 import statistics
 import sys
 from dataclasses import dataclass
@@ -106,12 +113,24 @@ def run_scene(seed: int, touching_pairs: int, duration: float, spec: Any = None,
     return SceneResult(seed, len(after), correct, knocked, per_block, res.sim_seconds, final, events)
 
 
+def rss_mb() -> float:
+    """Resident memory of this process now (MB); the peak where /proc is missing."""
+    try:
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 1e6
+    except OSError:
+        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3
+
+
 def evaluate(seeds: int, first_seed: int = 0, touching_pairs: int = 2, duration: float = SCENE_DURATION,
              progress: Any = None, *, profile: RobotProfile) -> dict[str, Any]:
     spec, settings = _app_settings(profile)
     scenes = []
+    rss: list[float] = []
     for seed in range(first_seed, first_seed + seeds):
         r = run_scene(seed, touching_pairs, duration, spec, settings, profile=profile)
+        gc.collect()
+        rss.append(rss_mb())
         scenes.append(r)
         if progress is not None:
             progress(r)
@@ -127,6 +146,8 @@ def evaluate(seeds: int, first_seed: int = 0, touching_pairs: int = 2, duration:
         "sim_seconds_per_block_median": round(statistics.median(per_block), 3) if per_block else None,
         "knocked_out": sum(s.knocked_out for s in scenes),
         "deterministic": again.final == scenes[0].final and again.events == scenes[0].events,
+        "rss_mb_first_scene": round(rss[0], 1) if rss else None,
+        "rss_mb_last_scene": round(rss[-1], 1) if rss else None,
     }
 
 

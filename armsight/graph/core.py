@@ -168,9 +168,15 @@ class Graph:
         self.executor.shutdown(reason)
 
     def close(self) -> None:
-        """The run is over: calls from other threads still waiting fail; the transport lets go."""
+        """The run is over: every node is destroyed (its endpoints leave the registry and the transport),
+        calls from other threads still waiting fail, timers and tasks are dropped and the transport lets
+        go. What the nodes hold is then freed as soon as nothing else refers to it, not at the garbage
+        collector's next pass (an evaluation runs scene after scene in one process)."""
+        for node in list(self.registry.nodes.values()):
+            node.destroy_node()
         self.executor.close()
         self.transport.close()
+        self._publishers.clear()
 
     def _emit_log(self, record: LogRecord) -> None:
         self.log.append(record)

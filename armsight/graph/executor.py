@@ -201,13 +201,21 @@ class Executor:
         return fut
 
     def close(self) -> None:
-        """No more spins: calls still waiting from other threads fail with GraphError."""
+        """No more spins: calls still waiting from other threads fail with GraphError; timers, tasks and
+        posted work are dropped (with them the callbacks that hold their nodes)."""
         with self._lock:
             self._closed = True
             pending, self._threadsafe = list(self._threadsafe), deque()
         for _, fut in pending:
             if fut.set_running_or_notify_cancel():
                 fut.set_exception(GraphError("the graph closed before the call ran"))
+        for task in self._tasks:
+            task.cancel()
+        self._tasks.clear()
+        for _, _, timer in self._timer_heap:
+            timer.cancel()
+        self._timer_heap.clear()
+        self._posted.clear()
 
     def in_callback(self) -> bool:
         """True inside a spin: a timer, a task step, a subscription or a service callback is running."""

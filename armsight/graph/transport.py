@@ -234,3 +234,7 @@ class InProcessTransport(Transport):
         for _, _, _, future in self._requests:
             future.set_exception(GraphError("the graph closed before the service answered"))
         self._requests.clear()
+        self._subs.clear()
+        self._pubs.clear()
+        self._latched.clear()
+        self._services.clear()

@@ -8,6 +8,7 @@ function of its inputs.
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -69,11 +70,15 @@ def _wrap(deg: float, period: float) -> float:
     return float((deg + half) % period - half)
 
 
+# The clock, bus and camera a Workcell hands out refer back to it weakly: the cell is freed (with its model,
+# data and renderers) as soon as its owner drops it, not at the garbage collector's next pass.
+
+
 class SimClock:
     """Simulated time: ``sleep`` steps the physics."""
 
     def __init__(self, cell: Workcell) -> None:
-        self._cell = cell
+        self._cell = weakref.proxy(cell)
 
     def now(self) -> float:
         return self._cell.now()
@@ -86,7 +91,7 @@ class SimServoBus:
     """The bus servos of the simulated arm (ids 1..5 and the gripper's 10), moved with linear ramps."""
 
     def __init__(self, cell: Workcell) -> None:
-        self._cell = cell
+        self._cell = weakref.proxy(cell)
 
     def move(self, duration_s: float, targets: Sequence[tuple[int, int]]) -> None:
         self._cell._start_move(duration_s, targets)
@@ -102,7 +107,7 @@ class WristCamera:
     """The wrist camera as a camera source: ``read`` renders the frame at the current simulated time."""
 
     def __init__(self, cell: Workcell) -> None:
-        self._cell = cell
+        self._cell = weakref.proxy(cell)
         self._seq = 0
         self.frame_rate = FRAME_RATE
         # The true camera pose when the last frame was taken (ground truth for that frame).
