@@ -24,7 +24,6 @@ from armsight.graph.messages import (
     SetPoseTarget,
 )
 from armsight.robot.pose_target import SetPoseTargetRequest, handle_set_pose_target
-from armsight.robot.profile import DEG_PER_PULSE, PULSE_CENTRE
 
 CAMERA_FPS = 30.0
 # The servo controller's state rate: under the simulator a read costs microseconds, and a fresher state
@@ -100,7 +99,12 @@ class ServoControllerNode(Node):
         profile = world.profile
         self._ids = tuple(profile.all_servo_ids)
         self._joint_names = (*(j.name for j in profile.joints), "gripper")
-        self._signs = {j.servo_id: (j.sign, j.offset_deg) for j in profile.joints}
+        # Pulse -> degrees, (scale, centre, offset) per servo: the joints' maps, and the gripper servo's own
+        # angle about the middle of its range.
+        g = profile.gripper
+        self._angle_maps = {j.servo_id: (j.sign * j.deg_per_pulse, j.pulse_centre, j.offset_deg)
+                            for j in profile.joints}
+        self._angle_maps[g.servo_id] = (g.deg_per_pulse, (g.pulse_min + g.pulse_max) / 2.0, 0.0)
         self._goals: dict[int, int] = {}
         self.create_subscription(ServosPosition, N.SERVO_CONTROLLER, self._on_move)
         self._state_pub = self.create_publisher(ServoStateList, N.SERVO_STATES, qos_profile_latched_state)
@@ -132,8 +136,8 @@ class ServoControllerNode(Node):
         self._state_pub.publish(ServoStateList(header, tuple(states)))
         angles = []
         for sid in self._ids:
-            sign, offset = self._signs.get(sid, (1.0, 0.0))
-            angles.append(math.radians(sign * DEG_PER_PULSE * (int(got[sid]) - PULSE_CENTRE) + offset))
+            scale, centre, offset = self._angle_maps[sid]
+            angles.append(math.radians(scale * (int(got[sid]) - centre) + offset))
         self._joint_pub.publish(JointState(header, self._joint_names, tuple(angles)))
         self.states += 1
 

@@ -8,6 +8,7 @@ from armsight.bringup.nodes import ServoControllerNode
 from armsight.graph import Graph
 from armsight.graph import names as N
 from armsight.graph.messages import JointState, ServosPosition, ServoStateList
+from armsight.robot.profile_registry import get_profile
 
 from .fake_world import fake_world
 
@@ -73,7 +74,7 @@ def test_app_events_are_bounded_with_exact_counts():
     from armsight.apps import base
 
     g = Graph()
-    app = App(g, AppContext(), "a")
+    app = App(g, AppContext(profile=get_profile("jetarm")), "a")
     n = base.EVENTS_KEEP + 250
     for i in range(n):
         app.report("x", event="tick" if i % 2 else "tock")
