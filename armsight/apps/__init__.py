@@ -19,7 +19,10 @@ module of this package that has a ``SPEC`` (helper modules simply have none). ``
 - ``default_duration``: simulated seconds when ``--duration`` is not given;
 - ``scenario(args) -> dict``: ScenarioConfig fields of the app's default simulated scene;
 - ``records_by_default``: without ``--out``/``--video`` the run still leaves ``runs/<UTC time>/summary.json``
-  and ``video.mp4`` (colour sorting, the README's main command).
+  and ``video.mp4`` (colour sorting, the README's main command);
+- ``moving_target``: a tracking app's :class:`~armsight.apps.base.MovingTarget` (the plane its target
+  moves in, its start pose, the flag that takes the target's first box): ``armsight run`` then takes
+  ``--path/--speed/--radius`` for it and, like ``armsight eval tracking``, moves the simulated target.
 
 Helpers apps build on (they have no ``SPEC``): :mod:`~armsight.apps.base` (``App``, ``AppSpec``,
 ``AppContext``), :mod:`~armsight.apps.vision_app` (observation pose, then every frame to ``on_image``),

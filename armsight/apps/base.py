@@ -32,6 +32,19 @@ EVENTS_KEEP = 1000
 
 
 @dataclass(frozen=True)
+class MovingTarget:
+    """A tracking app's target, as bringup moves it in the simulator (the app itself never sees the
+    simulator): ``plane`` is ``table`` (a block or tag block riding a table-parallel path at the block-top
+    height) or ``upright`` (the face billboard); ``start_pulses`` the pose the app tracks from (None: the
+    profile's home pose); ``roi_flag`` the settings field that takes the target's box in the first frame
+    ("X,Y,W,H"), filled in under the simulator when not given."""
+
+    plane: str
+    start_pulses: tuple[int, ...] | None = None
+    roi_flag: str | None = None
+
+
+@dataclass(frozen=True)
 class AppSpec:
     """One runnable app. ``settings_type`` is the app's settings dataclass: its fields are the app's flags
     (:mod:`armsight.apps.flags`), validated into an instance that ``create`` gets (bad input raises
@@ -47,6 +60,8 @@ class AppSpec:
     scenario: Callable[[argparse.Namespace], dict[str, Any]] | None = None
     # Without --out/--video, still leave runs/<UTC time>/summary.json and a video (the README's main job).
     records_by_default: bool = False
+    # A tracking app: what its target is (bringup's run and eval tracking move it along --path).
+    moving_target: MovingTarget | None = None
 
 
 @dataclass

@@ -15,7 +15,7 @@ import numpy as np
 
 from armsight.apps import flags
 from armsight.apps._tracking import LastSighting, Target, TrackingApp
-from armsight.apps.base import AppContext, AppSpec
+from armsight.apps.base import AppContext, AppSpec, MovingTarget
 from armsight.config.lab_config import LabRange, load_lab_config
 from armsight.control.pid import TAG_TRACKING_GAINS
 from armsight.control.tracking import TrackerSettings
@@ -72,4 +72,5 @@ def _create(graph: Graph, ctx: AppContext, settings: Any) -> ColorTracking:
 
 
 SPEC = AppSpec(name="color_tracking", summary=__doc__.splitlines()[0].split(": ", 1)[1], create=_create,
-               settings_type=ColorTrackingSettings, default_duration=20.0, scenario=_scenario)
+               settings_type=ColorTrackingSettings, default_duration=20.0,
+               scenario=_scenario, moving_target=MovingTarget("table"))

@@ -16,7 +16,7 @@ import cv2
 import numpy as np
 
 from armsight.apps._tracking import LastSighting, Target, TrackingApp
-from armsight.apps.base import AppContext, AppSpec
+from armsight.apps.base import AppContext, AppSpec, MovingTarget
 from armsight.apps.flags import at_least, derived, flag
 from armsight.control.pid import TAG_TRACKING_GAINS
 from armsight.control.tracking import TrackerSettings
@@ -94,4 +94,5 @@ def _create(graph: Graph, ctx: AppContext, settings: Any) -> FaceTracking:
 
 
 SPEC = AppSpec(name="face_tracking", summary=__doc__.splitlines()[0].split(": ", 1)[1], create=_create,
-               settings_type=FaceTrackingSettings, default_duration=20.0, scenario=_scenario)
+               settings_type=FaceTrackingSettings, default_duration=20.0,
+               scenario=_scenario, moving_target=MovingTarget("upright", start_pulses=FACE_START_PULSES))

@@ -21,7 +21,7 @@ import cv2
 import numpy as np
 
 from armsight.apps._tracking import Target, TrackingApp
-from armsight.apps.base import AppContext, AppSpec
+from armsight.apps.base import AppContext, AppSpec, MovingTarget
 from armsight.apps.flags import derived, flag
 from armsight.control.pid import KCF_TRACKING_GAINS
 from armsight.control.tracking import TrackerSettings
@@ -245,4 +245,5 @@ def _create(graph: Graph, ctx: AppContext, settings: Any) -> KcfTracking:
 
 
 SPEC = AppSpec(name="kcf_tracking", summary=__doc__.splitlines()[0].split(": ", 1)[1], create=_create,
-               settings_type=KcfTrackingSettings, default_duration=20.0, scenario=_scenario)
+               settings_type=KcfTrackingSettings, default_duration=20.0,
+               scenario=_scenario, moving_target=MovingTarget("table", roi_flag="roi"))

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from armsight.apps._tracking import LastSighting, Target, TrackingApp
-from armsight.apps.base import AppContext, AppSpec
+from armsight.apps.base import AppContext, AppSpec, MovingTarget
 from armsight.apps.flags import derived, flag
 from armsight.control.pid import TAG_TRACKING_GAINS
 from armsight.control.tracking import TrackerSettings
@@ -60,4 +60,5 @@ def _create(graph: Graph, ctx: AppContext, settings: Any) -> TagTracking:
 
 
 SPEC = AppSpec(name="tag_tracking", summary=__doc__.splitlines()[0].split(": ", 1)[1], create=_create,
-               settings_type=TagTrackingSettings, default_duration=20.0, scenario=_scenario)
+               settings_type=TagTrackingSettings, default_duration=20.0,
+               scenario=_scenario, moving_target=MovingTarget("table"))

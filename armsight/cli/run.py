@@ -23,7 +23,7 @@ from armsight.apps import flags, load_app
 from armsight.apps.base import AppSpec
 from armsight.bringup.ending import EXIT_OUT_OF_TIME
 from armsight.bringup.launch import RunOptions, default_run_dir, launch
-from armsight.bringup.moving_target import TRACKING_APPS, add_path_arguments, apply_sim_defaults, plan_from_args
+from armsight.bringup.moving_target import add_path_arguments, apply_sim_defaults, plan_from_args
 from armsight.bringup.world import WorldOptions, add_profile_argument
 from armsight.errors import ConfigError
 
@@ -83,7 +83,7 @@ def app_parser(spec: AppSpec) -> argparse.ArgumentParser:
     _common(full)
     if spec.settings_type is not None:
         flags.add_flags(full.add_argument_group(spec.name), spec.settings_type)
-    if spec.name in TRACKING_APPS:
+    if spec.moving_target is not None:
         add_path_arguments(full.add_argument_group("moving target (simulator only)"))
     return full
 
@@ -91,7 +91,7 @@ def app_parser(spec: AppSpec) -> argparse.ArgumentParser:
 def main(args: argparse.Namespace) -> int:
     spec = load_app(args.name)
     full = app_parser(spec)
-    tracker = spec.name in TRACKING_APPS
+    tracker = spec.moving_target is not None
     ns = full.parse_args(args.rest, namespace=argparse.Namespace(**{
         k: v for k, v in vars(args).items() if k not in ("name", "rest", "_module", "group", "command")}))
     if ns.duration is not None and ns.duration <= 0:
@@ -100,7 +100,7 @@ def main(args: argparse.Namespace) -> int:
     wopts = world_options(ns, spec.needs_arm)
     plan = None
     if tracker:
-        plan, warning = plan_from_args(spec.name, ns, is_sim=wopts.robot == "sim")
+        plan, warning = plan_from_args(spec, ns, is_sim=wopts.robot == "sim")
         if warning:
             print(f"armsight: warning: {warning}", file=sys.stderr, flush=True)
         if plan is not None:

@@ -27,20 +27,19 @@ from typing import Any
 
 import numpy as np
 
-from armsight.bringup.moving_target import TABLE_APPS, apply_sim_defaults, target_plan
-from armsight.bringup.moving_target import TRACKING_APPS as APPS
+from armsight.bringup.moving_target import apply_sim_defaults, target_plan, tracking_apps
 from armsight.bringup.world import add_profile_argument
 from armsight.errors import ConfigError
 from armsight.figures import print_figures
 from armsight.robot.profile import RobotProfile
 
-__all__ = ["APPS", "TABLE_APPS", "evaluate", "run_tracking"]
+__all__ = ["evaluate", "run_tracking"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from armsight.sim.moving_target import PATH_KINDS
 
-    parser.add_argument("--app", required=True, choices=APPS, help="the tracking app")
+    parser.add_argument("--app", required=True, choices=tracking_apps(), help="the tracking app")
     parser.add_argument("--path", default="circle", choices=PATH_KINDS, help="the carrier's path")
     parser.add_argument("--speed", type=float, default=0.05, help="m/s along the path")
     parser.add_argument("--radius", type=float, default=0.04, help="path size (circle radius), m")
@@ -165,12 +164,13 @@ def run_tracking(app: str, path: str = "circle", speed: float = 0.05, radius: fl
     from armsight.sim.moving_target import CarrierDriver, CarrierPath
     from armsight.sim.scenario import ScenarioConfig
 
-    if app not in APPS:
-        raise ConfigError(f"not a tracking app; use one of {', '.join(APPS)}", key="--app", value=app)
+    apps = tracking_apps()
+    if app not in apps:
+        raise ConfigError(f"not a tracking app; use one of {', '.join(apps)}", key="--app", value=app)
     if duration <= 0 or settle < 0 or settle >= duration:
         raise ConfigError("need duration > settle >= 0", key="--duration/--settle", value=(duration, settle))
-    plan = target_plan(app, path=path, speed=speed, radius=radius, seed=seed, profile=profile)
     spec = load_app(app)
+    plan = target_plan(spec, path=path, speed=speed, radius=radius, seed=seed, profile=profile)
     # The app's own flags, given after --: parsed by the app's settings dataclass.
     parser = argparse.ArgumentParser(prog=f"armsight eval tracking --app {app} --")
     if spec.settings_type is not None:

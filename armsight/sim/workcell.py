@@ -65,6 +65,13 @@ class GroundTruth:
     gripper_gap: float = 0.0  # metres between the finger pads
 
 
+def wrist_camera_model(lens_distortion: bool = False) -> CameraModel:
+    """The simulated wrist camera: the model's intrinsics and image size, with the USB camera's lens when the
+    scenario asks for ``lens_distortion`` (what a workcell's frames carry)."""
+    D = USB_CAMERA_D if lens_distortion else np.zeros(5)
+    return CameraModel(K=camera_matrix(), D=D.copy(), width=WIDTH, height=HEIGHT)
+
+
 def _wrap(deg: float, period: float) -> float:
     half = period / 2
     return float((deg + half) % period - half)
@@ -165,8 +172,7 @@ class Workcell:
         self._wrist_opt = mujoco.MjvOption()
         self._wrist_opt.geomgroup[2] = 0  # the gripper would only clip the bottom edge of the wrist view
         self._last_render: tuple[int, np.ndarray] | None = None
-        D = USB_CAMERA_D if scenario.lens_distortion else np.zeros(5)
-        self.camera_info = CameraModel(K=self.K.copy(), D=D.copy(), width=WIDTH, height=HEIGHT)
+        self.camera_info = wrist_camera_model(scenario.lens_distortion)
         self.clock = SimClock(self)
         self.bus = SimServoBus(self)
         self.wrist_camera = WristCamera(self)

@@ -6,16 +6,18 @@ import json
 import numpy as np
 import pytest
 
+from armsight.apps import load_app
+from armsight.apps.base import AppSpec, MovingTarget
 from armsight.apps.face_tracking import FACE_START_PULSES
 from armsight.bringup import launch as launch_module
 from armsight.bringup.moving_target import (
-    TRACKING_APPS,
     apply_sim_defaults,
     default_roi,
+    pixel_box,
     plan_from_args,
-    project_box,
-    sim_K,
+    sim_camera,
     target_plan,
+    tracking_apps,
 )
 from armsight.cli.main import main
 from armsight.errors import ConfigError
@@ -34,16 +36,35 @@ def _project(p_world, T, K):
     return uv[:2] / uv[2]
 
 
-def test_project_box_bounds_the_projected_points():
-    K = np.array([[450.0, 0, 320], [0, 450.0, 240], [0, 0, 1]])
-    T = np.eye(4)  # camera at the origin looking along +z
-    pts = np.array([[-0.01, -0.01, 0.2], [0.01, 0.01, 0.2]])
-    assert project_box(pts, T, K) == (297, 217, 45, 45)
+def sim_K():
+    return sim_camera().K
+
+
+def plan_for(app, **kwargs):
+    return target_plan(load_app(app), profile=JETARM, **kwargs)
+
+
+def test_pixel_box_bounds_the_pixels_in_whole_pixels():
+    assert pixel_box(np.array([[297.5, 217.5], [342.5, 262.5]])) == (297, 217, 45, 45)
+    assert pixel_box(np.array([[10.2, 20.7], [12.0, 20.9], [11.0, 25.1]])) == (10, 20, 2, 5)
+
+
+def test_the_default_region_is_the_cube_seen_through_the_given_camera():
+    plan = plan_for("kcf_tracking")
+    x, y, w, h = default_roi(plan)
+    assert 30 < w < 120 and 30 < h < 120  # a 3 cm cube a hand's width below the camera
+    # a camera with twice the focal length and the same centre sees it twice as large
+    tele = sim_camera()
+    K = tele.K.copy()
+    K[0, 0] *= 2
+    K[1, 1] *= 2
+    x2, y2, w2, h2 = default_roi(plan, type(tele)(K=K, D=tele.D, width=tele.width, height=tele.height))
+    assert w2 == pytest.approx(2 * w, abs=2) and h2 == pytest.approx(2 * h, abs=2)
 
 
 @pytest.mark.parametrize("app", ["color_tracking", "tag_tracking", "kcf_tracking"])
 def test_table_paths_are_centred_on_the_start_view_at_block_top_height(app):
-    plan = target_plan(app, radius=0.03, profile=JETARM)
+    plan = plan_for(app, radius=0.03)
     assert plan.path.plane == "table" and plan.path.size == 0.03
     assert tuple(plan.start_pulses) == tuple(JETARM.poses.home)
     top = np.asarray(plan.path.centre) + plan.target_offset
@@ -54,28 +75,42 @@ def test_table_paths_are_centred_on_the_start_view_at_block_top_height(app):
 
 
 def test_face_path_is_upright_around_the_face_home():
-    plan = target_plan("face_tracking", profile=JETARM)
+    plan = plan_for("face_tracking")
     assert plan.path.plane == "upright" and plan.path.centre == tuple(FACE_HOME)
     assert plan.start_pulses == FACE_START_PULSES
 
 
 def test_still_stands_at_the_path_start():
-    path = CarrierPath(target_plan("color_tracking", path="still", profile=JETARM).path)
+    path = CarrierPath(plan_for("color_tracking", path="still").path)
     assert not path.moving(3.0)
     np.testing.assert_allclose(path.pose(5.0).position, path.pose(0.0).position)
 
 
 def test_bad_plans_name_the_flag():
-    for kwargs, key in [({"app": "color_sorting"}, "--app"), ({"path": "zigzag"}, "--path"),
+    for kwargs, key in [({"app": load_app("color_sorting")}, "--app"), ({"path": "zigzag"}, "--path"),
                         ({"speed": -0.1}, "--speed"), ({"speed": float("nan")}, "--speed"),
                         ({"radius": 0.0}, "--radius")]:
         with pytest.raises(ConfigError) as exc:
-            target_plan(**{"app": "color_tracking", **kwargs}, profile=JETARM)
+            target_plan(**{"app": load_app("color_tracking"), **kwargs}, profile=JETARM)
         assert exc.value.key == key
 
 
+def test_an_app_is_a_tracker_by_its_spec_not_its_name():
+    spec = AppSpec(name="my_follower", summary="follows", create=lambda g, c, s: None,
+                   moving_target=MovingTarget("table", start_pulses=(500, 600, 200, 100, 500), roi_flag="box"))
+    plan = target_plan(spec, profile=JETARM)
+    assert plan.app == "my_follower" and plan.path.plane == "table"
+    assert plan.start_pulses == (500, 600, 200, 100, 500)
+    ns = argparse.Namespace(box=None)
+    apply_sim_defaults(plan, ns)
+    assert ns.box == ",".join(map(str, default_roi(plan)))
+    with pytest.raises(ConfigError, match="plane"):
+        target_plan(AppSpec(name="x", summary="x", create=lambda g, c, s: None, moving_target=MovingTarget("sky")),
+                    profile=JETARM)
+
+
 def test_kcf_gets_the_target_box_as_its_region_and_others_nothing():
-    plan = target_plan("kcf_tracking", profile=JETARM)
+    plan = plan_for("kcf_tracking")
     ns = argparse.Namespace(roi=None)
     apply_sim_defaults(plan, ns)
     x, y, w, h = (int(v) for v in ns.roi.split(","))
@@ -87,17 +122,17 @@ def test_kcf_gets_the_target_box_as_its_region_and_others_nothing():
     apply_sim_defaults(plan, given)
     assert given.roi == "1,2,30,40"
     other = argparse.Namespace(roi=None)
-    apply_sim_defaults(target_plan("color_tracking", profile=JETARM), other)
+    apply_sim_defaults(plan_for("color_tracking"), other)
     assert other.roi is None
 
 
 def test_path_flags_are_ignored_with_a_warning_off_the_simulator():
     ns = argparse.Namespace(path="figure8", speed=None, radius=0.02, seed=0, profile=JETARM)
-    plan, warning = plan_from_args("color_tracking", ns, is_sim=False)
+    plan, warning = plan_from_args(load_app("color_tracking"), ns, is_sim=False)
     assert plan is None and "--path" in warning and "--radius" in warning and "--speed" not in warning
-    assert plan_from_args("color_tracking", argparse.Namespace(path=None, speed=None, radius=None, profile=JETARM),
-                          is_sim=False) == (None, None)
-    plan, warning = plan_from_args("color_tracking", ns, is_sim=True)
+    no_flags = argparse.Namespace(path=None, speed=None, radius=None, profile=JETARM)
+    assert plan_from_args(load_app("color_tracking"), no_flags, is_sim=False) == (None, None)
+    plan, warning = plan_from_args(load_app("color_tracking"), ns, is_sim=True)
     assert warning is None and plan.path.kind == "figure8" and plan.path.size == 0.02 and plan.path.speed == 0.05
 
 
@@ -139,7 +174,7 @@ def test_run_moves_the_target_and_the_app_follows_it(truth, capsys):
     assert main(["run", "color_tracking", "--duration", "4", "--json"]) == 0
     summary = _summary(capsys.readouterr().out)
     assert summary["acquisitions"] == 1 and summary["losses"] == 0 and summary["frames"] > 30
-    plan = target_plan("color_tracking", profile=JETARM)
+    plan = plan_for("color_tracking")
     start, end = truth[0].target.position, truth[-1].target.position
     # it waited at the path's start while the arm went to the start pose, then went round the circle
     np.testing.assert_allclose(start, CarrierPath(plan.path).pose(0.0).position, atol=1e-6)
@@ -177,6 +212,6 @@ def test_bad_path_flags_are_one_line_errors(capsys):
 
 
 def test_only_trackers_take_path_flags(capsys):
-    assert set(TRACKING_APPS) == {"color_tracking", "tag_tracking", "kcf_tracking", "face_tracking"}
+    assert set(tracking_apps()) == {"color_tracking", "tag_tracking", "kcf_tracking", "face_tracking"}
     with pytest.raises(SystemExit):
         main(["run", "camera_view", "--path", "circle"])
