@@ -31,6 +31,7 @@ from armsight.bringup.moving_target import apply_sim_defaults, target_plan, trac
 from armsight.bringup.world import add_profile_argument
 from armsight.errors import ConfigError
 from armsight.figures import print_figures
+from armsight.geometry.transforms import invert_T, transform_points
 from armsight.robot.profile import RobotProfile
 
 __all__ = ["evaluate", "run_tracking"]
@@ -84,11 +85,9 @@ class Probe:
     def after_frame(self, frame: Any) -> None:
         if self.t0 is not None:
             gt = self.cell.ground_truth()
-            p_world = gt.target.position + self.target_offset
-            T = gt.T_world_cam
-            p_cam = T[:3, :3].T @ (p_world - T[:3, 3])
-            uv = gt.K @ p_cam
-            px = (float(uv[0] / uv[2]), float(uv[1] / uv[2]))
+            p_cam = transform_points(invert_T(gt.T_world_cam), gt.target.position + self.target_offset)
+            uv = self.cell.camera_info.project(p_cam)  # through the workcell's camera, lens and all
+            px = (float(uv[0]), float(uv[1]))
             self.truth.append((float(frame.stamp), float(frame.stamp) - self.t0, px, bool(p_cam[2] > 0)))
         self.arrival = time.perf_counter()
 
