@@ -63,7 +63,10 @@ def serialize_into(msg: Message, buf: bytearray) -> bytearray:
     buffer can be reused (``del buf[:]``) to save an allocation per message."""
     if buf:
         raise ValueError("serialize_into needs an empty buffer")
-    ser = codec(type(msg))[0]
+    cls = type(msg)
+    if not (isinstance(cls, type) and issubclass(cls, Message) and hasattr(cls, "SPEC")):
+        raise WireError(f"{cls.__qualname__} is not a registered message type of armsight.wire")
+    ser = codec(cls)[0]
     buf += ENCAPSULATION_LE
     try:
         ser(msg, buf)
@@ -86,7 +89,9 @@ def deserialize(payload: bytes | bytearray | memoryview, cls: type[T] | str) -> 
     views of ``payload``, not copies."""
     if isinstance(cls, str):
         cls = message_class(cls)  # type: ignore[assignment]
-    de = codec(cls)[1]  # type: ignore[arg-type]
+    if not (isinstance(cls, type) and issubclass(cls, Message) and hasattr(cls, "SPEC")):
+        raise WireError(f"{cls!r} is not a registered message type of armsight.wire")
+    de = codec(cls)[1]
     view = memoryview(payload)
     if view.ndim != 1 or view.itemsize != 1:
         view = view.cast("B")

@@ -160,3 +160,10 @@ def test_a_huge_count_fails_at_once() -> None:
     struct.pack_into("<I", payload, 4 + 16, 0xFFFFFFFF)  # the name count, after stamp and frame_id
     with pytest.raises(WireError, match="count"):
         deserialize(payload, JointState)
+
+
+def test_only_registered_message_types_go_on_the_wire() -> None:
+    with pytest.raises(WireError, match="not a registered message type"):
+        serialize(Trigger())  # a service, not one of its messages
+    with pytest.raises(WireError, match="not a registered message type"):
+        deserialize(serialize(Trigger.Request()), Trigger)  # type: ignore[arg-type]
