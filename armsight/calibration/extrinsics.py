@@ -145,6 +145,14 @@ def run_extrinsics(world, tag_id: int = DEFAULT_TAG_ID, tag_size: float = DEFAUL
     return extrinsics_from_observation(obs, camera, pulses, tag_size, profile, T_tool_cam, T_world_tag)
 
 
+def tag_scene(seed: int = 0):
+    """The simulated scene a tag calibration (extrinsics, hand-eye) runs in: the calibration tag down on the
+    work area, no blocks, no overview camera (a :class:`armsight.sim.scenario.ScenarioConfig`)."""
+    from armsight.sim.scenario import ScenarioConfig
+
+    return ScenarioConfig(seed=seed, blocks=0, calibration_tag=True, overview_camera=False)
+
+
 def sim_tag_height(world) -> float:
     """Height of the simulated calibration tag's face above the table (0 off the simulator)."""
     pose = getattr(world.sim, "T_world_calibration_tag", None)

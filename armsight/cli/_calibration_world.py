@@ -21,10 +21,7 @@ def open_calibration_world(args: argparse.Namespace, scenario=None) -> World:
     """The world the command runs in; under the simulator ``scenario`` (a ScenarioConfig) sets the scene."""
     if args.robot == "none":
         raise ConfigError("calibration moves the arm; use --robot sim or board:PORT", key="--robot", value="none")
-    if args.robot == "sim" and scenario is None:
-        from armsight.sim.scenario import ScenarioConfig
-
-        scenario = ScenarioConfig(seed=args.seed)
+    # Under the simulator without a scenario, bringup lays out the default scene for --seed.
     return open_world(WorldOptions(profile=args.profile, robot=args.robot, camera=args.camera,
                                    camera_info=args.camera_info,
                                    seed=args.seed, scenario=scenario if args.robot == "sim" else None))
@@ -34,6 +31,6 @@ def tag_scenario(args: argparse.Namespace):
     """Under the simulator: the calibration tag switched on, no blocks. None on the real arm."""
     if args.robot != "sim":
         return None
-    from armsight.sim.scenario import ScenarioConfig
+    from armsight.calibration.extrinsics import tag_scene
 
-    return ScenarioConfig(seed=args.seed, blocks=0, calibration_tag=True, overview_camera=False)
+    return tag_scene(args.seed)

@@ -52,11 +52,9 @@ def _stats(errs: list[float]) -> tuple[float, float, float]:
 def calibrate_in_sim(seed: int = 0, *, profile: RobotProfile):
     """What ``armsight calibrate extrinsics`` does under the simulator; returns its result."""
     from armsight.bringup.world import WorldOptions, open_world
-    from armsight.calibration.extrinsics import nominal_T_world_tag, run_extrinsics, sim_tag_height
-    from armsight.sim.scenario import ScenarioConfig
+    from armsight.calibration.extrinsics import nominal_T_world_tag, run_extrinsics, sim_tag_height, tag_scene
 
-    world = open_world(WorldOptions(profile=profile, robot="sim", scenario=ScenarioConfig(
-        seed=seed, blocks=0, calibration_tag=True, overview_camera=False)))
+    world = open_world(WorldOptions(profile=profile, robot="sim", scenario=tag_scene(seed)))
     try:
         return run_extrinsics(world, T_world_tag=nominal_T_world_tag(sim_tag_height(world)))
     finally:
