@@ -12,13 +12,17 @@ simulator's ground truth is read:
 - deterministic: seed 0 run twice gives identical results (every final block pose and every app event);
 - rss_mb_first_scene, rss_mb_last_scene: the process's resident memory after the first and after the last
   scene. Each scene is released before the next: the world is closed, the graph destroys its nodes, the
-  workcell goes with its owner, and the garbage collector takes the app's own cycles (a node and its
-  callbacks) at once rather than at its next pass.
+  workcell goes with its owner, the garbage collector takes the app's own cycles (a node and its
+  callbacks) at once rather than at its next pass, and the C allocator hands its free pages back (glibc's
+  ``malloc_trim``), so that the figure counts what a scene leaves behind, not what the allocator keeps cached
+  from the busiest scene so far.
 """
 
 from __future__ import annotations
 
 import argparse
+import ctypes
+import ctypes.util
 import gc
 import os
 import resource
@@ -113,6 +117,17 @@ def run_scene(seed: int, touching_pairs: int, duration: float, spec: Any = None,
     return SceneResult(seed, len(after), correct, knocked, per_block, res.sim_seconds, final, events)
 
 
+def release_memory() -> None:
+    """Collect the garbage, then give the C heap's free pages back to the system where glibc can."""
+    gc.collect()
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        trim = libc.malloc_trim
+    except (OSError, AttributeError):  # not glibc: nothing to hand back this way
+        return
+    trim(0)
+
+
 def rss_mb() -> float:
     """Resident memory of this process now (MB); the peak where /proc is missing."""
     try:
@@ -129,7 +144,7 @@ def evaluate(seeds: int, first_seed: int = 0, touching_pairs: int = 2, duration:
     rss: list[float] = []
     for seed in range(first_seed, first_seed + seeds):
         r = run_scene(seed, touching_pairs, duration, spec, settings, profile=profile)
-        gc.collect()
+        release_memory()
         rss.append(rss_mb())
         scenes.append(r)
         if progress is not None:
