@@ -303,7 +303,7 @@ class ColorSorting(App):
         # Rather than stop when every block left is hemmed in, try the grasp that touches its neighbours
         # least. Should a finger come down on one, the arm backs off before closing (and the nudge often
         # frees the way); a block keeps its attempts across tries.
-        choice = choose_grasp([(t.index, t.last) for t in stable], objects, self.view, GRASP_RULES,
+        choice = choose_grasp([(t.index, t.last) for t in stable], objects, self.view.mapping, GRASP_RULES,
                               force_when_hemmed=len(stable) == len(waiting))
         self.blocked_labels = [self.tracks[k].label for k in choice.blocked]
         if choice.key is None or choice.grasp is None:

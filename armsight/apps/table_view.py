@@ -18,7 +18,7 @@ import numpy as np
 from armsight.apps.flags import FlagContext, LabFlags, config_file, derived, flag
 from armsight.errors import ConfigError
 from armsight.geometry.camera_model import CameraModel
-from armsight.geometry.table_mapping import BLOCK_TOP_HEIGHT, TableMapping
+from armsight.geometry.table_mapping import TableMapping
 from armsight.graph.messages import ObjectInfo
 from armsight.robot.kinematics import camera_pose_pulses
 from armsight.robot.profile import RobotProfile
@@ -77,14 +77,6 @@ class TableView:
         self.T_world_cam = self.mapping.T_world_cam
         self.labels = labels
         self._detector = (detector or block_detector)(cfg, self.mapping, labels)
-
-    # ---- geometry ------------------------------------------------------------------------------------
-
-    def pixel_to_world(self, uv: np.ndarray | list, height: float = BLOCK_TOP_HEIGHT) -> np.ndarray:
-        return self.mapping.pixel_to_world(uv, height)
-
-    def pixel_length(self, length: float, at: np.ndarray | list) -> float:
-        return self.mapping.pixel_length(length, at)
 
     # ---- detection -----------------------------------------------------------------------------------
 

@@ -157,3 +157,32 @@ def test_choose_grasp_skips_a_hemmed_block_and_forces_only_when_told():
     forced = choose_grasp([(3, b)], objects, t, RULES, force_when_hemmed=True)
     assert forced.key == 3 and forced.forced
     assert forced.grasp == least_touching_grasp(b, objects, t, RULES)[1]
+
+
+def test_through_the_simulated_cameras_mapping_the_fingers_close_along_the_blocks_world_edge():
+    from tests.vision.synth import sim_view
+
+    mapping = sim_view()  # a geometry TableMapping: the wrist camera at the observation pose
+    x, y, yaw = 0.15, 0.02, 25.0
+    top = np.array([x, y, 0.03])
+    edge = np.array([np.cos(np.radians(yaw)), np.sin(np.radians(yaw)), 0.0])
+    pc, pe = mapping.world_to_pixel(np.stack([top, top + 0.015 * edge]))
+    angle = float(np.degrees(np.arctan2(pe[1] - pc[1], pe[0] - pc[0])))
+    b = Block((float(pc[0]), float(pc[1])), angle, (), (x, y, 0.015))
+    g = free_grasp(b, [b], mapping, RULES)
+    assert g is not None and same_yaw(g.finger_yaw, yaw)
+    turned = free_grasp(b, [b, block_at(mapping, x + 0.05 * edge[0], y + 0.05 * edge[1], yaw)], mapping, RULES)
+    # Turned 90 degrees in the image (the vendor's rule): across the edge on the table, give or take the
+    # perspective's skew away from the image centre.
+    assert turned is not None and turned.footprint[0] == 0.09
+    assert abs((turned.finger_yaw - yaw) % 180.0 - 90.0) < 2.0
+
+
+def block_at(mapping, x, y, yaw):
+    """A cube top through a real mapping: its corners projected from the world."""
+    a = np.radians(yaw)
+    u, v = np.array([np.cos(a), np.sin(a), 0.0]), np.array([-np.sin(a), np.cos(a), 0.0])
+    c = np.array([x, y, 0.03])
+    world = [c + 0.015 * (sx * u + sy * v) for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+    px = mapping.world_to_pixel(np.stack([c, *world]))
+    return Block((float(px[0, 0]), float(px[0, 1])), 0.0, tuple(map(tuple, px[1:].tolist())), (x, y, 0.015))
