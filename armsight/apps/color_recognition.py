@@ -9,8 +9,8 @@ import numpy as np
 
 from armsight.apps.base import AppContext, AppSpec
 from armsight.apps.color_threshold import Settings
-from armsight.apps.table_view import LABEL_BGR
 from armsight.apps.vision_app import VisionApp
+from armsight.config.catalogue import default_catalogue
 from armsight.graph import Graph
 from armsight.graph import names as N
 from armsight.graph.messages import Header, Image, ObjectInfo, ObjectsInfo
@@ -36,7 +36,8 @@ class ColorRecognition(VisionApp):
         blob = result.blob
         if blob is not None:
             self.found += 1
-            colour = LABEL_BGR.get(self.s.color, (0, 255, 255))
+            cat = default_catalogue()  # a lab colour the catalogue knows is drawn in its colour
+            colour = cat[self.s.color].draw_bgr if self.s.color in cat else (0, 255, 255)
             cv2.drawContours(out, [np.intp(blob.corners)], -1, colour, 2)
             cv2.circle(out, blob.center_int, 4, colour, -1)
             x, y = blob.center

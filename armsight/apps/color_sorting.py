@@ -39,9 +39,9 @@ from armsight.apps.pick_place import (
     place_tool_heights,
     reachable_from,
 )
-from armsight.apps.table_view import LABELS, DetectorFactory, TableFlags, TableView, block_detector, draw_objects
+from armsight.apps.table_view import DetectorFactory, TableFlags, TableView, block_detector, draw_objects
+from armsight.config.catalogue import Catalogue, catalogue_for
 from armsight.errors import ConfigError, UnreachableError
-from armsight.geometry.work_area import PLACE_POSITIONS  # block centres; blocks of one label stack up
 from armsight.graph import Graph
 from armsight.graph import names as N
 from armsight.graph.messages import CameraInfo, Header, Image, ObjectsInfo, SetBool, SetStringList, Trigger
@@ -60,11 +60,15 @@ RETRY_RADIUS = 0.05  # a block of the same label this near where one slipped is 
 
 
 def parse_targets(text: str | list[str], flag_name: str = "--targets") -> tuple[str, ...]:
+    """Comma-separated labels, in order, once each (checked against the catalogue by ``check_labels``)."""
     items = [t.strip() for t in (text.split(",") if isinstance(text, str) else text) if t.strip()]
-    for t in items:
-        if t not in LABELS:
-            raise ConfigError(f"unknown label; use {', '.join(LABELS)}", key=flag_name, value=t)
     return tuple(dict.fromkeys(items))
+
+
+def check_labels(labels: tuple[str, ...] | list[str], cat: Catalogue, flag_name: str) -> None:
+    for t in labels:
+        if t not in cat:
+            raise ConfigError(f"unknown label; use {', '.join(cat.labels)}", key=flag_name, value=t)
 
 
 def parse_places(items: list[str]) -> dict[str, tuple[float, float, float]]:
@@ -72,20 +76,18 @@ def parse_places(items: list[str]) -> dict[str, tuple[float, float, float]]:
     places = {}
     for item in items:
         label, _, xyz = str(item).partition("=")
-        if label not in LABELS:
-            raise ConfigError(f"unknown label; use {', '.join(LABELS)}", key="--place", value=item)
         places[label] = flags.floats(xyz, 3, "--place")
     return places  # type: ignore[return-value]
 
 
 def check_places_reachable(places: dict[str, tuple[float, float, float]], labels: tuple[str, ...],
-                           profile: RobotProfile) -> None:
+                           profile: RobotProfile, block_size: float) -> None:
     """Every place position, at each height of its stack, must be reachable (checked before anything moves)."""
     observation = profile.poses.observation
     for label in labels:
         x, y, z = places[label]
         for k in range(MAX_STACK):
-            for tz in place_tool_heights(z + k * BLOCK_SIZE):
+            for tz in place_tool_heights(z + k * block_size):
                 why = reachable_from(observation, (x, y, tz), profile)
                 if why is not None:
                     raise UnreachableError(f"place position of {label} {places[label]} is unreachable ({why} "
@@ -94,7 +96,8 @@ def check_places_reachable(places: dict[str, tuple[float, float, float]], labels
 
 @dataclass(frozen=True)
 class Settings(TableFlags):
-    targets: tuple[str, ...] = flag(LABELS, "labels to sort, comma-separated (default: all six)", parse=parse_targets)
+    targets: tuple[str, ...] = flag((), "labels to sort, comma-separated (default: every label of the catalogue)",
+                                    parse=parse_targets)
     place: dict[str, tuple[float, float, float]] = flag(
         default_factory=dict, help="override a label's place position (block centre, metres); repeatable",
         metavar="LABEL=X,Y,Z", repeat=True, parse=parse_places)
@@ -103,7 +106,7 @@ class Settings(TableFlags):
     heartbeat_timeout: float = flag(HEARTBEAT_TIMEOUT, "seconds without ~/heartbeat before the app exits, once a "
                                     f"client has sent one (default {HEARTBEAT_TIMEOUT:g})")
     # Every label's place position (block centre): the defaults with the --place overrides.
-    places: dict[str, tuple[float, float, float]] = derived(default_factory=lambda: dict(PLACE_POSITIONS))
+    places: dict[str, tuple[float, float, float]] = derived(default_factory=dict)
     stable_mm: float = derived(STABLE_MM)
     autostart: bool = derived(True)  # enter, target everything and enable sorting at start (the CLI's run)
     finish_when_done: bool = derived(True)
@@ -113,13 +116,14 @@ class Settings(TableFlags):
 
     def resolve(self, ctx: FlagContext) -> Self:
         s = super().resolve(ctx)
-        places = {**PLACE_POSITIONS, **self.place}
         assert s.table is not None
-        for t in s.targets:
-            if t in ("red", "green", "blue"):
-                s.table.lab.get(t)
-        check_places_reachable(places, s.targets, ctx.profile)
-        return replace(s, places=places)
+        cat = s.table.cat  # checked against the lab_config when read: every colour has its range
+        targets = s.targets or cat.labels
+        check_labels(targets, cat, "--targets")
+        check_labels(list(self.place), cat, "--place")
+        places = {**cat.place_positions, **self.place}
+        check_places_reachable(places, targets, ctx.profile, cat.block_size)
+        return replace(s, targets=targets, places=places)
 
 
 @dataclass
@@ -162,7 +166,7 @@ class ColorSorting(App):
         self.looking = False
         self.candidate: tuple[Track, Grasp] | None = None  # a stable block and a free grasp: pick it
         self.blocked_labels: list[str] = []
-        self.stacks: dict[str, int] = {label: 0 for label in LABELS}
+        self.stacks: dict[str, int] = {label: 0 for label in s.places}
         # Blocks that slipped: picked again as the same block when one of their label lies near (a dropped
         # block lands close to where it was taken from). Each: (label, xy, block number, attempts so far).
         self.retries: list[tuple[str, tuple[float, float], int, int]] = []
@@ -319,7 +323,7 @@ class ColorSorting(App):
             x, y, w, h = self.view.roi.box
             cv2.rectangle(out, (x, y), (x + w, y + h), (0, 255, 255), 1)
         chosen = self.candidate[0].last if self.candidate is not None else None
-        out = draw_objects(out, objects, bold=chosen)
+        out = draw_objects(out, objects, bold=chosen, catalogue=self.s.table.cat)
         cv2.putText(out, f"placed {self.placed}  skipped {self.skipped}", (10, 22), cv2.FONT_HERSHEY_SIMPLEX,
                     0.6, (255, 255, 255), 2, cv2.LINE_AA)
         self.show("BGR", msg.data)
@@ -386,7 +390,7 @@ class ColorSorting(App):
         position = position + [grasp.offset[0], grasp.offset[1], 0.0]
         pick = yield from self.arm.plan_pick(position, grasp.finger_yaw, grasp.open_pulse)
         stack = self.stacks[label]
-        place_at = np.array(self.s.places[label], dtype=float) + [0.0, 0.0, stack * BLOCK_SIZE]
+        place_at = np.array(self.s.places[label], dtype=float) + [0.0, 0.0, stack * self.s.table.cat.block_size]
         place = (yield from self.arm.plan_place(place_at, 0.0)) if stack < MAX_STACK else \
             f"the {label} stack is full"
         where = f"({o.position[0]:.3f}, {o.position[1]:.3f})"
@@ -459,7 +463,9 @@ class ColorSorting(App):
 
 
 def _scenario(args: argparse.Namespace) -> dict[str, Any]:
-    return {"labels": ["red", "red", "green", "green", "blue", "blue", "tag1", "tag2", "tag3"]}
+    """The default sorting scene: each catalogue label as often as its scene_count says (--config-dir's)."""
+    cat = catalogue_for(getattr(args, "config_dir", None))
+    return {"labels": cat.scene_labels(), "catalogue": cat}
 
 
 SPEC = AppSpec(name="color_sorting", summary=__doc__.splitlines()[0],

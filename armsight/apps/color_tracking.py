@@ -16,6 +16,7 @@ import numpy as np
 from armsight.apps import flags
 from armsight.apps._tracking import LastSighting, Target, TrackingApp
 from armsight.apps.base import AppContext, AppSpec, MovingTarget
+from armsight.config.catalogue import catalogue_for
 from armsight.config.lab_config import LabRange, load_lab_config
 from armsight.control.pid import TAG_TRACKING_GAINS
 from armsight.control.tracking import TrackerSettings
@@ -64,7 +65,9 @@ class ColorTracking(TrackingApp):
 
 def _scenario(args: argparse.Namespace) -> dict[str, Any]:
     color = getattr(args, "color", "red")
-    return {"blocks": 0, "labels": [], "moving_target": color if color in ("red", "green", "blue") else "red"}
+    cat = catalogue_for(getattr(args, "config_dir", None))
+    target = color if color in cat.color_labels else cat.color_labels[0]  # a lab colour that is no block: the first
+    return {"blocks": 0, "labels": [], "moving_target": target, "catalogue": cat}
 
 
 def _create(graph: Graph, ctx: AppContext, settings: Any) -> ColorTracking:

@@ -18,12 +18,12 @@ from typing import Any
 import numpy as np
 
 from armsight.apps.base import App
-from armsight.geometry.table_mapping import BLOCK_TOP_HEIGHT
+from armsight.config.catalogue import default_catalogue
 from armsight.robot.kinematics import forward_kinematics_pulses
 from armsight.robot.pose_target import set_pose_target
 from armsight.robot.profile import RobotProfile
 
-BLOCK_SIZE = BLOCK_TOP_HEIGHT  # the cubes' edge
+BLOCK_SIZE = default_catalogue().block_size  # the cubes' edge
 APPROACH_ABOVE_TOP = 0.01  # the tool arrives this far above the block's top
 GRASP_DEPTH = 0.02  # ... then lowers this far below the top (1 cm + 2 cm in all)
 LIFT_HEIGHT = 0.12  # tool height while carrying: even a block held low clears a stack of three

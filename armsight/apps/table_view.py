@@ -16,17 +16,16 @@ from typing import Any, Self
 import numpy as np
 
 from armsight.apps.flags import FlagContext, LabFlags, config_file, derived, flag
+from armsight.config.catalogue import Catalogue, catalogue_for, default_catalogue
 from armsight.errors import ConfigError
 from armsight.geometry.camera_model import CameraModel
 from armsight.geometry.table_mapping import TableMapping
 from armsight.graph.messages import ObjectInfo
 from armsight.robot.kinematics import camera_pose_pulses
 from armsight.robot.profile import RobotProfile
-from armsight.vision.sorting_detector import COLOR_LABELS, TAG_LABELS
 from armsight.vision.table_objects import BlockDetector, ObjectDetector, TableObject
 
 MAPPINGS = ("transform", "kinematics")
-LABELS = COLOR_LABELS + TAG_LABELS
 
 
 @dataclass(frozen=True)
@@ -37,10 +36,15 @@ class TableConfig:
     transform: Any  # TransformConfig
     calibration: Any  # CalibrationConfig
     mapping: str = "transform"
+    catalogue: Catalogue | None = None  # the block labels (None: the shipped catalogue)
+
+    @property
+    def cat(self) -> Catalogue:
+        return self.catalogue if self.catalogue is not None else default_catalogue()
 
 
 def read_table_config(lab_path: Path | None, transform_path: Path | None, calibration_path: Path | None,
-                      mapping: str = "transform") -> TableConfig:
+                      mapping: str = "transform", config_dir: Path | None = None) -> TableConfig:
     from armsight.config.calibration_file import read_calibration
     from armsight.config.lab_config import load_lab_config
     from armsight.config.transform_file import read_transform
@@ -51,8 +55,9 @@ def read_table_config(lab_path: Path | None, transform_path: Path | None, calibr
                     (calibration_path, "--calibration")):
         if p is not None and not Path(p).is_file():
             raise ConfigError("no such file", file=str(p), key=name)
-    return TableConfig(load_lab_config(lab_path), read_transform(transform_path),
-                       read_calibration(calibration_path), mapping)
+    lab = load_lab_config(lab_path)
+    return TableConfig(lab, read_transform(transform_path), read_calibration(calibration_path), mapping,
+                       catalogue_for(config_dir, lab))
 
 
 # Builds the detector a view runs (the table configuration, the view's mapping, the labels to find).
@@ -64,7 +69,7 @@ class TableView:
     :func:`block_detector`)."""
 
     def __init__(self, cfg: TableConfig, camera: CameraModel, pulses: list[int] | None, profile: RobotProfile,
-                 labels: tuple[str, ...] = LABELS, detector: DetectorFactory | None = None) -> None:
+                 labels: tuple[str, ...] | None = None, detector: DetectorFactory | None = None) -> None:
         self.cfg = cfg
         self.camera = camera
         if cfg.mapping == "kinematics":
@@ -75,7 +80,7 @@ class TableView:
         else:
             self.mapping = TableMapping.from_transform(self.camera, cfg.transform)
         self.T_world_cam = self.mapping.T_world_cam
-        self.labels = labels
+        self.labels = labels = cfg.cat.labels if labels is None else labels
         self._detector = (detector or block_detector)(cfg, self.mapping, labels)
 
     # ---- detection -----------------------------------------------------------------------------------
@@ -93,7 +98,7 @@ class TableView:
 def block_detector(cfg: TableConfig, mapping: TableMapping, labels: tuple[str, ...]) -> ObjectDetector:
     """The default detector: every colour block and tag block in the work area, one pass over the frame,
     located with calibration.yaml's pixel correction (:class:`armsight.vision.table_objects.BlockDetector`)."""
-    return BlockDetector(cfg.lab, mapping, labels, cfg.calibration.pixel)
+    return BlockDetector(cfg.lab, mapping, labels, cfg.calibration.pixel, catalogue=cfg.cat)
 
 
 def object_info(o: TableObject) -> ObjectInfo:
@@ -118,25 +123,30 @@ class TableFlags(LabFlags):
         return read_table_config(config_file(self.lab_config, "--lab-config", "lab_config.yaml", ctx.config_dir),
                                  config_file(self.transform, "--transform", "transform.yaml", ctx.config_dir),
                                  config_file(self.calibration, "--calibration", "calibration.yaml", ctx.config_dir),
-                                 self.mapping)
+                                 self.mapping, ctx.config_dir)
 
     def resolve(self, ctx: FlagContext) -> Self:
         return replace(self, table=self.read_table(ctx))
 
 
-LABEL_BGR = {"red": (0, 0, 255), "green": (0, 200, 0), "blue": (255, 0, 0)}
-TAG_BGR = (255, 0, 255)
+UNKNOWN_BGR = (255, 0, 255)  # a label the catalogue does not know
+
+
+def label_bgr(label: str, catalogue: Catalogue | None = None) -> tuple[int, int, int]:
+    """A label's annotation colour (the catalogue's draw_bgr)."""
+    cat = catalogue or default_catalogue()
+    return cat[label].draw_bgr if label in cat else UNKNOWN_BGR
 
 
 def draw_objects(bgr: np.ndarray, objects: list[ObjectInfo], text: dict[int, str] | None = None,
-                 bold: ObjectInfo | None = None) -> np.ndarray:
+                 bold: ObjectInfo | None = None, catalogue: Catalogue | None = None) -> np.ndarray:
     """A copy of ``bgr`` with each object's top face outlined in its label's colour, its centre and a caption
     (``text[i]``, else the label); ``bold`` drawn thicker."""
     import cv2
 
     out = bgr.copy()
     for i, o in enumerate(objects):
-        colour = LABEL_BGR.get(o.label, TAG_BGR)
+        colour = label_bgr(o.label, catalogue)
         pts = np.asarray(o.corners_px, dtype=np.int32).reshape(-1, 1, 2)
         cv2.polylines(out, [pts], True, colour, 3 if o is bold else 2)
         cx, cy = int(round(o.center_px[0])), int(round(o.center_px[1]))

@@ -25,6 +25,7 @@ import numpy as np
 
 from armsight.apps import app_names, load_app
 from armsight.apps.base import AppSpec, MovingTarget
+from armsight.config.catalogue import default_catalogue
 from armsight.errors import ConfigError
 from armsight.geometry.camera_model import CameraModel
 from armsight.geometry.table_mapping import world_to_pixel
@@ -38,7 +39,6 @@ from armsight.sim.moving_target import (
     PathSpec,
     tracking_plane_centre,
 )
-from armsight.sim.scenario import BLOCK_SIZE
 
 STILL = "still"
 RUN_PATHS = PATH_KINDS + (STILL,)
@@ -73,11 +73,12 @@ def target_plan(app: AppSpec, path: str = DEFAULT_PATH, speed: float = DEFAULT_S
         raise ConfigError("must be >= 0 m/s", key="--speed", value=speed)
     if not (radius > 0 and math.isfinite(radius)):
         raise ConfigError("must be > 0 m", key="--radius", value=radius)
-    half = BLOCK_SIZE / 2
+    size = default_catalogue().block_size  # the tracked cube is the shipped catalogue's
+    half = size / 2
     start = tuple(target.start_pulses) if target.start_pulses is not None else tuple(profile.poses.home)
     if target.plane == "table":
         # where the start view's axis meets the top face
-        top = tracking_plane_centre(BLOCK_SIZE, start, profile=profile)
+        top = tracking_plane_centre(size, start, profile=profile)
         centre = (float(top[0]), float(top[1]), half)
         plane, target_offset = "table", np.array([0.0, 0.0, half])
     elif target.plane == "upright":
@@ -112,7 +113,7 @@ def sim_camera() -> CameraModel:
 def default_roi(plan: TargetPlan, camera: CameraModel | None = None) -> tuple[int, int, int, int]:
     """The region a person would draw around the target cube in the first frame at the start pose, seen by
     ``camera`` (the simulated wrist camera unless given)."""
-    half = BLOCK_SIZE / 2
+    half = default_catalogue().block_size / 2
     p0 = CarrierPath(plan.path).pose(0.0).position
     corners = np.array([[sx, sy, sz] for sx in (-half, half) for sy in (-half, half) for sz in (-half, half)])
     camera = camera if camera is not None else sim_camera()

@@ -9,6 +9,7 @@ from pathlib import Path
 import cv2
 
 from armsight.cli._kinematics_args import add_profile_argument, allow_negative_lists, numbers, profile_from
+from armsight.config.catalogue import default_catalogue
 from armsight.errors import ConfigError
 from armsight.robot.workspace import PICK_Z, draw_workspace, workspace_map
 
@@ -32,7 +33,7 @@ def main(args: argparse.Namespace) -> int:
         raise ConfigError("the scale must be positive", key="--mm-per-px", value=args.mm_per_px)
     m = workspace_map(args.z, args.pitch, pitch_range, args.resolution, m_per_px=args.mm_per_px / 1000.0,
                       profile=profile)
-    img, summary = draw_workspace(m, profile)
+    img, summary = draw_workspace(m, profile, default_catalogue())
     out = Path(args.out)
     if out.parent and not out.parent.exists():
         out.parent.mkdir(parents=True, exist_ok=True)

@@ -1,8 +1,9 @@
 """colour sorting success over simulated scenes: armsight eval sorting --seeds 20 --json
 
-Each scene holds 6 colour blocks (two of each colour) and 3 tag blocks at seeded random positions and
-yaws, some pairs touching. ``color_sorting`` runs on it as ``armsight run color_sorting`` would, then the
-simulator's ground truth is read:
+Each scene holds the catalogue's default sorting scene (each label ``scene_count`` times: with the shipped
+catalogue 6 colour blocks, two of each colour, and 3 tag blocks; ``--config-dir`` may hold another
+catalogue.yaml) at seeded random positions and yaws, some pairs touching. ``color_sorting`` runs on it as
+``armsight run color_sorting`` would, then the simulator's ground truth is read:
 
 - a block is placed correctly when it ends resting (still after another half second, on the table or on
   another block) inside the 4 x 4 cm square around its label's place position;
@@ -29,6 +30,7 @@ import resource
 import statistics
 import sys
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -37,13 +39,12 @@ from armsight.apps import load_app
 from armsight.apps.flags import FlagContext, resolve
 from armsight.bringup.launch import RunOptions, run_app
 from armsight.bringup.world import WorldOptions, add_profile_argument, open_world
+from armsight.config.catalogue import Catalogue, catalogue_for, default_catalogue
 from armsight.figures import print_figures
-from armsight.geometry.work_area import PLACE_POSITIONS, in_work_area
+from armsight.geometry.work_area import in_work_area
 from armsight.robot.profile import RobotProfile
 
-LABELS_9 = ["red", "red", "green", "green", "blue", "blue", "tag1", "tag2", "tag3"]
 PLACE_HALF = 0.02  # the 4 x 4 cm square around a place position
-BLOCK = 0.03
 REST_CHECK_S = 0.5
 REST_MOVE_M = 0.001
 REST_Z_TOL = 0.004
@@ -68,23 +69,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--touching-pairs", type=int, default=2, help="touching pairs per scene")
     parser.add_argument("--duration", type=float, default=SCENE_DURATION, help="simulated seconds per scene")
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--config-dir", type=Path, default=None,
+                        help="folder with catalogue.yaml, lab_config.yaml, ... (the scene is its catalogue's)")
     add_profile_argument(parser)
 
 
-def _app_settings(profile: RobotProfile) -> Any:
+def _app_settings(profile: RobotProfile, config_dir: Path | None = None) -> Any:
     from armsight.apps import color_sorting
 
-    # As `armsight run color_sorting --profile NAME` has them with no other flags given.
-    return load_app("color_sorting"), resolve(color_sorting.Settings(), FlagContext(profile=profile))
+    # As `armsight run color_sorting --profile NAME [--config-dir DIR]` has them with no other flags given.
+    return load_app("color_sorting"), resolve(color_sorting.Settings(),
+                                              FlagContext(config_dir=config_dir, profile=profile))
 
 
 def run_scene(seed: int, touching_pairs: int, duration: float, spec: Any = None, settings: Any = None, *,
-              profile: RobotProfile) -> SceneResult:
+              profile: RobotProfile, catalogue: Catalogue | None = None) -> SceneResult:
+    """One scene: each catalogue label ``scene_count`` times (the shipped catalogue unless given)."""
     from armsight.sim.scenario import ScenarioConfig
 
     if spec is None:
         spec, settings = _app_settings(profile)
-    scenario = ScenarioConfig(seed=seed, labels=list(LABELS_9), touching_pairs=touching_pairs)
+    cat = catalogue if catalogue is not None else default_catalogue()
+    scenario = ScenarioConfig(seed=seed, labels=cat.scene_labels(), touching_pairs=touching_pairs, catalogue=cat)
     world = open_world(WorldOptions(profile=profile, robot="sim", seed=seed, scenario=scenario))
     try:
         res = run_app(spec, settings, world, RunOptions(duration=duration, quiet=True))
@@ -99,10 +105,10 @@ def run_scene(seed: int, touching_pairs: int, duration: float, spec: Any = None,
     for b0, b1 in zip(before, after, strict=True):
         p = np.asarray(b1.position, dtype=float)
         final.append((b1.label, tuple(round(float(v), 6) for v in p), round(float(b1.yaw_deg), 4)))
-        px, py, pz = PLACE_POSITIONS[b1.label]
-        level = (p[2] - pz) / BLOCK
+        px, py, pz = cat[b1.label].place
+        level = (p[2] - pz) / cat.block_size
         resting = (np.linalg.norm(p - np.asarray(b0.position)) < REST_MOVE_M
-                   and abs(level - round(level)) * BLOCK < REST_Z_TOL and round(level) >= 0)
+                   and abs(level - round(level)) * cat.block_size < REST_Z_TOL and round(level) >= 0)
         if resting and abs(p[0] - px) <= PLACE_HALF and abs(p[1] - py) <= PLACE_HALF:
             correct += 1
         elif not in_work_area(p[:2]):
@@ -138,18 +144,19 @@ def rss_mb() -> float:
 
 
 def evaluate(seeds: int, first_seed: int = 0, touching_pairs: int = 2, duration: float = SCENE_DURATION,
-             progress: Any = None, *, profile: RobotProfile) -> dict[str, Any]:
-    spec, settings = _app_settings(profile)
+             progress: Any = None, *, profile: RobotProfile, config_dir: Path | None = None) -> dict[str, Any]:
+    spec, settings = _app_settings(profile, config_dir)
+    cat = catalogue_for(config_dir)
     scenes = []
     rss: list[float] = []
     for seed in range(first_seed, first_seed + seeds):
-        r = run_scene(seed, touching_pairs, duration, spec, settings, profile=profile)
+        r = run_scene(seed, touching_pairs, duration, spec, settings, profile=profile, catalogue=cat)
         release_memory()
         rss.append(rss_mb())
         scenes.append(r)
         if progress is not None:
             progress(r)
-    again = run_scene(first_seed, touching_pairs, duration, spec, settings, profile=profile)
+    again = run_scene(first_seed, touching_pairs, duration, spec, settings, profile=profile, catalogue=cat)
     blocks = sum(s.blocks for s in scenes)
     placed = sum(s.placed_correctly for s in scenes)
     per_block = [t for s in scenes for t in s.per_block_seconds]
@@ -172,5 +179,5 @@ def main(args: argparse.Namespace) -> int:
               f"{r.sim_seconds:.1f} s simulated", file=sys.stderr, flush=True)
 
     print_figures(evaluate(args.seeds, args.first_seed, args.touching_pairs, args.duration, progress,
-                           profile=args.profile), args.json)
+                           profile=args.profile, config_dir=args.config_dir), args.json)
     return 0

@@ -1,4 +1,5 @@
-"""The white work area on the table and the sorting app's place positions (jetarm.md), in the world frame.
+"""The white work area on the table (jetarm.md), in the world frame (the place positions are the catalogue's,
+:mod:`armsight.config.catalogue`).
 
 The white rectangle is 0.13 m along x by 0.167 m along y, centred at (0.1655, 0.009, 0); the calibration
 tag sits at its centre. Everything that draws, lays out, crops to or scores against the work area takes
@@ -13,16 +14,6 @@ WORK_AREA_CENTRE = (0.1655, 0.009, 0.0)
 WORK_AREA_SIZE = (0.13, 0.167)  # along x, along y
 WORK_AREA_HALF_SIZE = (WORK_AREA_SIZE[0] / 2, WORK_AREA_SIZE[1] / 2)
 WORK_AREA_BORDER = 0.012  # width of the black border around the white rectangle (as the simulator draws it)
-
-# Where the sorting app sets each block down: x, y, z of the block's centre.
-PLACE_POSITIONS: dict[str, tuple[float, float, float]] = {
-    "red": (0.064, 0.23, 0.015),
-    "green": (-0.006, 0.23, 0.015),
-    "blue": (-0.076, 0.23, 0.015),
-    "tag1": (-0.076, 0.16, 0.015),
-    "tag2": (-0.006, 0.16, 0.015),
-    "tag3": (0.064, 0.16, 0.015),
-}
 
 
 def work_area_corners(centre: tuple[float, float, float] = WORK_AREA_CENTRE,

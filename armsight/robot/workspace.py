@@ -16,7 +16,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from armsight.geometry.work_area import PLACE_POSITIONS, WORK_AREA_CENTRE, WORK_AREA_SIZE
+from armsight.config.catalogue import Catalogue
+from armsight.geometry.work_area import WORK_AREA_CENTRE, WORK_AREA_SIZE
 from armsight.robot.ik import ik_batch
 from armsight.robot.pose_target import TABLE_Z, search_pitches
 from armsight.robot.profile import LIMIT_TOLERANCE_DEG, RobotProfile
@@ -139,13 +140,12 @@ _LABELS = {
     AT_REQUESTED_PITCH: "pickable at the pick pitch",
     AT_OTHER_PITCH: "pickable at another pitch of the search",
 }
-_PLACE_BGR = {"red": (40, 40, 220), "green": (40, 170, 40), "blue": (220, 90, 30),
-              "tag1": (60, 60, 60), "tag2": (60, 60, 60), "tag3": (60, 60, 60)}
 
 
-def draw_workspace(m: WorkspaceMap, profile: RobotProfile) -> tuple[np.ndarray, dict]:
-    """The map as a BGR image with a metric grid, the work area, the place positions and a legend; and a
-    summary (fractions of the work area, the place positions' reachability)."""
+def draw_workspace(m: WorkspaceMap, profile: RobotProfile, catalogue: Catalogue) -> tuple[np.ndarray, dict]:
+    """The map as a BGR image with a metric grid, the work area, the catalogue's place positions (in their
+    labels' colours) and a legend; and a summary (fractions of the work area, the place positions'
+    reachability)."""
     h, w = m.classes.shape
     lut = np.zeros((4, 3), dtype=np.uint8)
     for k, c in _COLOURS.items():
@@ -192,12 +192,14 @@ def draw_workspace(m: WorkspaceMap, profile: RobotProfile) -> tuple[np.ndarray, 
 
     # place positions (3 cm squares), checked with the same search at their own height
     place_ok = {}
-    for name, (x, y, z) in PLACE_POSITIONS.items():
+    half = catalogue.block_size / 2
+    for block in catalogue.blocks:
+        name, (x, y, z) = block.label, block.place
         ok = is_pickable(x, y, z, m.pitch_range, pitch=m.pitch, resolution=m.resolution, profile=profile)
         place_ok[name] = ok
-        a = m.pixel(x + 0.015, y + 0.015)
-        b = m.pixel(x - 0.015, y - 0.015)
-        cv2.rectangle(img, a, b, _PLACE_BGR[name], -1 if not name.startswith("tag") else 2)
+        a = m.pixel(x + half, y + half)
+        b = m.pixel(x - half, y - half)
+        cv2.rectangle(img, a, b, block.draw_bgr, 2 if block.is_tag else -1)
         cv2.putText(img, name, (a[0], b[1] + 14), font, 0.4, (30, 30, 30), 1, cv2.LINE_AA)
 
     # work-area statistics from the map's own pixels
@@ -239,7 +241,7 @@ def draw_workspace(m: WorkspaceMap, profile: RobotProfile) -> tuple[np.ndarray, 
     cv2.rectangle(panel, (12, y2 - 12), (32, y2 + 4), (20, 20, 20), 2)
     area = f"work area {WORK_AREA_SIZE[0]:g} x {WORK_AREA_SIZE[1]:g} m"
     cv2.putText(panel, area, (40, y2), font, 0.42, (30, 30, 30), 1, cv2.LINE_AA)
-    cv2.rectangle(panel, (12, y2 + 14), (32, y2 + 30), _PLACE_BGR["red"], -1)
+    cv2.rectangle(panel, (12, y2 + 14), (32, y2 + 30), catalogue.blocks[0].draw_bgr, -1)
     cv2.putText(panel, "place positions (colour / tag)", (40, y2 + 28), font, 0.42, (30, 30, 30), 1,
                 cv2.LINE_AA)
     cv2.line(panel, (12, y2 + 50), (32, y2 + 50), (120, 120, 120), 1)

@@ -10,15 +10,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from armsight.config.catalogue import Catalogue, default_catalogue
 from armsight.errors import ConfigError
 from armsight.geometry.work_area import WORK_AREA_CENTRE, WORK_AREA_SIZE, in_work_area
 
-COLOR_LABELS = ("red", "green", "blue")
-TAG_LABELS = ("tag1", "tag2", "tag3")
-LABELS = COLOR_LABELS + TAG_LABELS
-MOVING_TARGETS = LABELS + ("face",)
-
-BLOCK_SIZE = 0.03  # edge of every cube, metres
+FACE = "face"  # the moving target that is no block: a face on a billboard
 # Blocks keep this far from the white area's edge and from each other (except touching pairs).
 EDGE_MARGIN = 0.004
 MIN_GAP = 0.004
@@ -30,11 +26,11 @@ CROWDED_CANDIDATES = 6
 TOUCH_GAP = 0.0002
 
 
-def tag_id(label: str) -> int:
-    """tag36h11 id carried by a tag block ("tag2" -> 2)."""
-    if label not in TAG_LABELS:
+def tag_id(label: str, catalogue: Catalogue) -> int:
+    """tag36h11 id carried by a tag block (the catalogue's)."""
+    if label not in catalogue.tag_labels:
         raise ConfigError("not a tag label", key="label", value=label)
-    return int(label[3:])
+    return catalogue.tag_ids[label]
 
 
 @dataclass
@@ -51,25 +47,33 @@ class ScenarioConfig:
     shade_variation: bool = False
     sensor_noise: bool = False
     lens_distortion: bool = False
-    moving_target: str | None = None  # "red"/"green"/"blue"/"tag1".."tag3"/"face" on a scripted carrier
+    moving_target: str | None = None  # a catalogue label or "face", on a scripted carrier
     overview_camera: bool = True
     # A flat chessboard plate on its own mocap body, posed with Workcell.set_board_pose (intrinsic calibration).
     chessboard: bool = False
     chessboard_pattern: tuple[int, int] = (9, 6)  # inner corners, cols x rows
     chessboard_square: float = 0.025  # square edge, metres
+    # The block labels, colours and sizes (armsight.config.catalogue); None: the shipped catalogue.
+    catalogue: Catalogue | None = None
+
+    @property
+    def cat(self) -> Catalogue:
+        return self.catalogue if self.catalogue is not None else default_catalogue()
 
     def validate(self) -> None:
+        labels = self.cat.labels
         if self.labels is None and not (0 <= self.blocks <= 12):
             raise ConfigError("blocks must be 0..12", key="blocks", value=self.blocks)
         if self.labels is not None:
             for lab in self.labels:
-                if lab not in LABELS:
-                    raise ConfigError(f"unknown block label; use one of {', '.join(LABELS)}", key="labels",
+                if lab not in labels:
+                    raise ConfigError(f"unknown block label; use one of {', '.join(labels)}", key="labels",
                                       value=lab)
         if self.touching_pairs < 0:
             raise ConfigError("touching_pairs must be >= 0", key="touching_pairs", value=self.touching_pairs)
-        if self.moving_target is not None and self.moving_target not in MOVING_TARGETS:
-            raise ConfigError(f"unknown moving target; use one of {', '.join(MOVING_TARGETS)}",
+        targets = (*labels, FACE)
+        if self.moving_target is not None and self.moving_target not in targets:
+            raise ConfigError(f"unknown moving target; use one of {', '.join(targets)}",
                               key="moving_target", value=self.moving_target)
         if self.chessboard:
             cols, rows = self.chessboard_pattern
@@ -107,26 +111,24 @@ def _separated(a: np.ndarray, b: np.ndarray, gap: float) -> bool:
     return False
 
 
-_CIRCUM = BLOCK_SIZE / 2 * math.sqrt(2.0)
-
-
 def _collides(poly: np.ndarray, centre: tuple[float, float],
-              placed: dict[int, tuple[float, float, float, np.ndarray]], gap: float = MIN_GAP) -> bool:
+              placed: dict[int, tuple[float, float, float, np.ndarray]], size: float, gap: float = MIN_GAP) -> bool:
+    circum = size / 2 * math.sqrt(2.0)
     for qx, qy, _, qpoly in placed.values():
         dist = math.hypot(centre[0] - qx, centre[1] - qy)
-        if dist >= 2 * _CIRCUM + gap:
+        if dist >= 2 * circum + gap:
             continue  # far apart whatever the yaws
-        if dist < BLOCK_SIZE + gap or not _separated(poly, qpoly, gap):
+        if dist < size + gap or not _separated(poly, qpoly, gap):
             return True
     return False
 
 
-def _yaw_for(label: str, rng: np.random.Generator, spread: float | None = None) -> float:
+def _yaw_for(is_tag: bool, rng: np.random.Generator, spread: float | None = None) -> float:
     # A plain cube looks the same every 90 degrees, so its yaw is drawn (and reported) in [-45, 45); a tag
     # block's tag makes the full turn meaningful. A spread keeps yaws that close to a quarter turn.
     if spread is None:
-        return float(rng.uniform(-45.0, 45.0) if label in COLOR_LABELS else rng.uniform(-180.0, 180.0))
-    base = 0.0 if label in COLOR_LABELS else 90.0 * int(rng.integers(-2, 2))
+        return float(rng.uniform(-45.0, 45.0) if not is_tag else rng.uniform(-180.0, 180.0))
+    base = 0.0 if not is_tag else 90.0 * int(rng.integers(-2, 2))
     return float((base + rng.uniform(-spread, spread) + 180.0) % 360.0 - 180.0)
 
 
@@ -156,13 +158,14 @@ def _choose_labels(cfg: ScenarioConfig, rng: np.random.Generator) -> tuple[list[
         raise ConfigError("touching_pairs needs 2 blocks per pair", key="touching_pairs", value=k)
     labels = []
     pairs = []
+    every = cfg.cat.labels
     for _ in range(k):
-        lab = str(rng.choice(LABELS))
+        lab = str(rng.choice(every))
         pairs.append((len(labels), len(labels) + 1))
         labels += [lab, lab]
     rest = n - 2 * k
-    first = list(rng.permutation(LABELS))[: min(rest, len(LABELS))]
-    more = [str(rng.choice(LABELS)) for _ in range(rest - len(first))]
+    first = list(rng.permutation(every))[: min(rest, len(every))]
+    more = [str(rng.choice(every)) for _ in range(rest - len(first))]
     labels += [str(x) for x in first] + more
     return labels, pairs
 
@@ -173,12 +176,15 @@ def layout_blocks(cfg: ScenarioConfig, restarts: int = 40, crowded_restarts: int
     cfg.validate()
     rng = np.random.default_rng(cfg.seed)
     labels, pairs = _choose_labels(cfg, rng)
+    cat = cfg.cat
+    tags = [cat[lab].is_tag for lab in labels]
+    size = cat.block_size
     placed = None
     for attempt in range(restarts + crowded_restarts):
         # Greedy placement can paint itself into a corner; then start over (still from the same stream).
         # Crowded scenes pack only with yaws near a quarter turn, tighter gaps and a choice of spots.
         crowded = attempt >= restarts
-        placed = _try_layout(labels, pairs, rng, tries_per_block, spread=12.0 if crowded else None,
+        placed = _try_layout(tags, size, pairs, rng, tries_per_block, spread=12.0 if crowded else None,
                              candidates=CROWDED_CANDIDATES if crowded else 1,
                              gap=CROWDED_GAP if crowded else MIN_GAP,
                              margin=CROWDED_MARGIN if crowded else EDGE_MARGIN)
@@ -186,8 +192,8 @@ def layout_blocks(cfg: ScenarioConfig, restarts: int = 40, crowded_restarts: int
             break
     if placed is None:
         # Still jammed (9 or more blocks): one block per cell of a grid over the area, jittered.
-        placed = _grid_layout(labels, pairs, rng)
-    half = BLOCK_SIZE / 2
+        placed = _grid_layout(tags, size, pairs, rng)
+    half = size / 2
     return [BlockPlacement(name=f"block{i}_{lab}", label=lab, position=(placed[i][0], placed[i][1], half),
                            yaw_deg=placed[i][2]) for i, lab in enumerate(labels)]
 
@@ -197,19 +203,19 @@ def _inside_rect(poly: np.ndarray, x0: float, x1: float, y0: float, y1: float) -
                 and np.all(poly[:, 1] <= y1))
 
 
-def _grid_layout(labels: list[str], pairs: list[tuple[int, int]], rng: np.random.Generator,
+def _grid_layout(tags: list[bool], size: float, pairs: list[tuple[int, int]], rng: np.random.Generator,
                  nx: int = 3, ny: int = 4) -> dict[int, tuple[float, float, float, np.ndarray]]:
     """Blocks in the cells of an nx x ny grid (a touching pair spans two neighbouring cells); no two cells
     overlap, so neither do the blocks."""
     partner = {i: j for i, j in pairs}
     in_pair_second = {j for _, j in pairs}
-    half = BLOCK_SIZE / 2
+    half = size / 2
     cx, cy, _ = WORK_AREA_CENTRE
     x_lo, y_lo = cx - WORK_AREA_SIZE[0] / 2 + CROWDED_MARGIN, cy - WORK_AREA_SIZE[1] / 2 + CROWDED_MARGIN
     wx = (WORK_AREA_SIZE[0] - 2 * CROWDED_MARGIN) / nx
     wy = (WORK_AREA_SIZE[1] - 2 * CROWDED_MARGIN) / ny
-    if len(labels) > nx * ny:
-        raise ConfigError(f"at most {nx * ny} blocks fit the work area", key="blocks", value=len(labels))
+    if len(tags) > nx * ny:
+        raise ConfigError(f"at most {nx * ny} blocks fit the work area", key="blocks", value=len(tags))
     free = {(ix, iy) for ix in range(nx) for iy in range(ny)}
     placed: dict[int, tuple[float, float, float, np.ndarray]] = {}
     g = CROWDED_GAP / 2
@@ -217,20 +223,20 @@ def _grid_layout(labels: list[str], pairs: list[tuple[int, int]], rng: np.random
     def fit(idxs: list[int], x0: float, x1: float, y0: float, y1: float, along_x: bool) -> None:
         for k in range(60):
             spread = 14.0 if k < 50 else 0.0
-            yaw = _yaw_for(labels[idxs[0]], rng, spread)
+            yaw = _yaw_for(tags[idxs[0]], rng, spread)
             ux, uy = float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1))
             if len(idxs) == 2:
                 # The pair's own axis runs along the two cells; the blocks share a face across the cell edge.
                 dev = yaw - 90.0 * round(yaw / 90.0)  # any quarter turn of a square shows a face
                 ang = math.radians(dev) + (0.0 if along_x else math.pi / 2)
-                d = (BLOCK_SIZE + TOUCH_GAP) / 2
+                d = (size + TOUCH_GAP) / 2
                 centres = [(ux - d * math.cos(ang), uy - d * math.sin(ang)),
                            (ux + d * math.cos(ang), uy + d * math.sin(ang))]
             else:
                 centres = [(ux, uy)]
             if k == 59:
                 centres = [((x0 + x1) / 2 + (c[0] - ux), (y0 + y1) / 2 + (c[1] - uy)) for c in centres]
-            yaws = [yaw] + ([yaw if labels[idxs[1]] in COLOR_LABELS else
+            yaws = [yaw] + ([yaw if not tags[idxs[1]] else
                              float((yaw + 90.0 * int(rng.integers(0, 4)) + 180.0) % 360.0 - 180.0)]
                             if len(idxs) == 2 else [])
             polys = [_square(px, py, math.radians(w), half) for (px, py), w in zip(centres, yaws, strict=True)]
@@ -250,48 +256,47 @@ def _grid_layout(labels: list[str], pairs: list[tuple[int, int]], rng: np.random
             y_lo + min(a[1], b[1]) * wy, y_lo + (max(a[1], b[1]) + 1) * wy, along_x=a[1] == b[1])
     cells = sorted(free)
     order = rng.permutation(len(cells))
-    singles = [i for i in range(len(labels)) if i not in partner and i not in in_pair_second]
+    singles = [i for i in range(len(tags)) if i not in partner and i not in in_pair_second]
     for i, c in zip(singles, (cells[k] for k in order), strict=False):
         fit([i], x_lo + c[0] * wx, x_lo + (c[0] + 1) * wx, y_lo + c[1] * wy, y_lo + (c[1] + 1) * wy, True)
     return placed
 
 
-def _try_layout(labels: list[str], pairs: list[tuple[int, int]], rng: np.random.Generator,
+def _try_layout(tags: list[bool], size: float, pairs: list[tuple[int, int]], rng: np.random.Generator,
                 tries: int, spread: float | None, candidates: int, gap: float, margin: float
                 ) -> dict[int, tuple[float, float, float, np.ndarray]] | None:
     partner = {i: j for i, j in pairs}
     in_pair_second = {j for _, j in pairs}
-    half = BLOCK_SIZE / 2
+    half = size / 2
     cx, cy, _ = WORK_AREA_CENTRE
     hx, hy = WORK_AREA_SIZE[0] / 2, WORK_AREA_SIZE[1] / 2
     placed: dict[int, tuple[float, float, float, np.ndarray]] = {}
     # Pairs first: they need the most room.
-    order = [i for i, _ in pairs] + [i for i in range(len(labels)) if i not in partner and i not in in_pair_second]
+    order = [i for i, _ in pairs] + [i for i in range(len(tags)) if i not in partner and i not in in_pair_second]
     for i in order:
-        lab = labels[i]
         # Of a few valid spots, the one farthest from the blocks already down: random sequential placement
         # jams long before the area is full, and keeping clear of the others leaves room for the rest.
         best: tuple[float, list, list] | None = None
         found = 0
         for _ in range(tries):
-            yaw = _yaw_for(lab, rng, spread)
+            yaw = _yaw_for(tags[i], rng, spread)
             x = float(rng.uniform(cx - hx, cx + hx))
             y = float(rng.uniform(cy - hy, cy + hy))
             units = [(i, x, y, yaw)]
             if i in partner:
                 # The partner sits one edge away along the block's own x or y axis: face to face.
                 ang = np.radians(yaw) + (np.pi / 2) * int(rng.integers(0, 4))
-                d = BLOCK_SIZE + TOUCH_GAP
+                d = size + TOUCH_GAP
                 j = partner[i]
                 yaw_j = yaw
-                if labels[j] not in COLOR_LABELS:
+                if tags[j]:
                     # A tag block's partner keeps its faces parallel but its tag turned a random quarter.
                     yaw_j = float((yaw + 90.0 * int(rng.integers(0, 4)) + 180.0) % 360.0 - 180.0)
                 units.append((j, x + d * float(np.cos(ang)), y + d * float(np.sin(ang)), yaw_j))
             polys = [_square(ux, uy, np.radians(uyaw), half) for _, ux, uy, uyaw in units]
             if not all(in_work_area(p, margin) for p in polys):
                 continue
-            if any(_collides(p, (ux, uy), placed, gap) for p, (_, ux, uy, _) in zip(polys, units, strict=True)):
+            if any(_collides(p, (ux, uy), placed, size, gap) for p, (_, ux, uy, _) in zip(polys, units, strict=True)):
                 continue
             clearance = min((math.hypot(ux - qx, uy - qy) for _, ux, uy, _ in units
                              for qx, qy, _, _ in placed.values()), default=0.0)

@@ -30,13 +30,7 @@ from armsight.sim.model.arm import finger_position, gripper_gap, gripper_pulse  
 from armsight.sim.model.camera import HEIGHT, WIDTH, camera_matrix  # noqa: E402
 from armsight.sim.model.mjcf import quat_from_R  # noqa: E402
 from armsight.sim.model.scene import scenario_model  # noqa: E402
-from armsight.sim.scenario import (  # noqa: E402
-    BLOCK_SIZE,
-    COLOR_LABELS,
-    BlockPlacement,
-    ScenarioConfig,
-    layout_blocks,
-)
+from armsight.sim.scenario import BlockPlacement, ScenarioConfig, layout_blocks  # noqa: E402
 from armsight.vision.frame import Frame  # noqa: E402
 
 NOISE_SIGMA = 2.5  # grey levels, like a real sensor's read noise
@@ -52,7 +46,7 @@ class BlockTruth:
     label: str
     position: np.ndarray  # (3,) centre of the cube, world frame
     yaw_deg: float  # colour cubes in [-45, 45) (they repeat every 90 degrees), tag blocks in [-180, 180)
-    size: float = BLOCK_SIZE
+    size: float  # cube edge (the catalogue's), metres
 
 
 @dataclass
@@ -406,8 +400,11 @@ class Workcell:
         d = self.data
         R = d.xmat[body_id].reshape(3, 3)
         yaw = math.degrees(math.atan2(R[1, 0], R[0, 0]))
-        yaw = _wrap(yaw, 90.0) if label in COLOR_LABELS else _wrap(yaw, 360.0)
-        return BlockTruth(name=name, label=label, position=d.xpos[body_id].copy(), yaw_deg=yaw)
+        cat = self.scenario.cat
+        plain_cube = label in cat and not cat[label].is_tag  # a colour cube repeats every quarter turn
+        yaw = _wrap(yaw, 90.0) if plain_cube else _wrap(yaw, 360.0)
+        return BlockTruth(name=name, label=label, position=d.xpos[body_id].copy(), yaw_deg=yaw,
+                          size=cat.block_size)
 
     def ground_truth(self) -> GroundTruth:
         self._sync()

@@ -14,13 +14,14 @@ corners in pixels.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import cv2
 import numpy as np
 
+from armsight.config.catalogue import Catalogue, default_catalogue
 from armsight.config.lab_config import LabConfig, load_lab_config
-from armsight.geometry.table_mapping import BLOCK_TOP_HEIGHT, TableMapping
+from armsight.geometry.table_mapping import TableMapping
 from armsight.vision.apriltags import SORTING_TAG_SIZE, TagDetector, default_parameters
 from armsight.vision.blob import normalize_yaw_deg
 from armsight.vision.color_detect import SORTING_AREA_RANGE, blobs_in_mask, blur_to_lab, color_mask
@@ -28,13 +29,10 @@ from armsight.vision.roi import Roi, work_area_roi
 from armsight.vision.top_face import PlaneView, TopFaceFitter, square_corners
 from armsight.vision.touching import split_by_size
 
-COLOR_LABELS = ("red", "green", "blue")
-TAG_LABELS = ("tag1", "tag2", "tag3")
-
 
 @dataclass(frozen=True)
 class Detection:
-    label: str  # "red" / "green" / "blue" / "tag1".."tag3"
+    label: str  # a catalogue label (a colour's, or a tag's by its id)
     center: tuple[float, float]  # px, the top face's centre
     yaw_deg: float  # the top face's image angle, [-45, 45)
     corners: np.ndarray  # (4, 2) px, the top face's corners (a tag's in ArUco order)
@@ -51,10 +49,11 @@ class Detection:
 
 @dataclass
 class SortingDetectorConfig:
-    colors: tuple[str, ...] = COLOR_LABELS
-    tags: tuple[str, ...] = TAG_LABELS
+    colors: tuple[str, ...] | None = None  # colour labels to find (None: every colour of the catalogue)
+    tags: tuple[str, ...] | None = None  # tag labels to find (None: every tag of the catalogue)
+    catalogue: Catalogue | None = None  # labels -> lab entries, tag ids, cube size (None: the shipped one)
     area_range: tuple[float, float] = SORTING_AREA_RANGE  # per block, px
-    block_size: float = BLOCK_TOP_HEIGHT  # m, cube edge
+    block_size: float | None = None  # m, cube edge (None: the catalogue's)
     tag_size: float = SORTING_TAG_SIZE  # m
     roi_margin_px: int = 8
     split_touching: bool = True
@@ -68,10 +67,17 @@ class SortingDetector:
 
     def __init__(self, lab: LabConfig | None = None, camera: TableMapping | None = None,
                  config: SortingDetectorConfig | None = None) -> None:
-        self.config = config or SortingDetectorConfig()
+        cfg = config or SortingDetectorConfig()
+        cat = cfg.catalogue or default_catalogue()
+        self.config = cfg = replace(
+            cfg, catalogue=cat, colors=cat.color_labels if cfg.colors is None else tuple(cfg.colors),
+            tags=cat.tag_labels if cfg.tags is None else tuple(cfg.tags),
+            block_size=cat.block_size if cfg.block_size is None else cfg.block_size)
         self.lab = lab or load_lab_config()
-        self.ranges = self.lab.select(list(self.config.colors))
-        ids = {int(t[3:]) for t in self.config.tags}
+        # (label, range): a colour outside the catalogue is its lab_config entry of the same name.
+        self.ranges = [(c, self.lab.get(str(cat[c].lab) if c in cat else c)) for c in cfg.colors]
+        self._tag_labels = {(cat.tag_ids[t] if t in cat else int(t[3:])): t for t in cfg.tags}
+        ids = set(self._tag_labels)
         self._tag_ids = ids
         self.tags = TagDetector(self.config.tag_params or default_parameters(), ids=ids) if ids else None
         self.fitter = TopFaceFitter(self.config.block_size, pair_gap=0.0002)
@@ -113,18 +119,18 @@ class SortingDetector:
         lab = blur_to_lab(crop)
         out: list[Detection] = []
         lo, hi = cfg.area_range
-        for r in self.ranges:
+        for name, r in self.ranges:
             mask = color_mask(lab, r)
             if self.view is None:
                 for blob in blobs_in_mask(mask, cfg.min_contour_area, float("inf"), largest_only=False):
-                    out.extend(self._blob_detections(r.name, blob, (ox, oy), lo, hi))
+                    out.extend(self._blob_detections(name, blob, (ox, oy), lo, hi))
                 continue
             # With a camera model only the outline matters: no rectangle per contour.
             contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
             for contour in contours:
                 area = cv2.contourArea(contour)
                 if area >= cfg.min_contour_area:
-                    out.extend(self._fitted_detections(r.name, contour, area, (ox, oy), lo, hi))
+                    out.extend(self._fitted_detections(name, contour, area, (ox, oy), lo, hi))
         if self.tags is not None:
             for t in self.tags.detect(lab[:, :, 0]):
                 corners = t.corners + (ox, oy)
@@ -139,7 +145,8 @@ class SortingDetector:
                     # ArUco's top edge runs along the tag's +x; report the block's yaw folded like a cube's.
                     wy = float(normalize_yaw_deg(np.degrees(np.arctan2(e[1], e[0])), 360.0))
                 area = float(cv2.contourArea(corners.astype(np.float32)))
-                out.append(Detection(f"tag{t.id}", c, yaw, corners, area, pw, wy, tag_id=t.id))
+                out.append(Detection(self._tag_labels.get(t.id, f"tag{t.id}"), c, yaw, corners, area, pw, wy,
+                                     tag_id=t.id))
         return out
 
     def _fitted_detections(self, name: str, contour: np.ndarray, area: float, offset: tuple[int, int], lo: float,

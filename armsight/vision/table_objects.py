@@ -13,7 +13,8 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from armsight.vision.sorting_detector import COLOR_LABELS, TAG_LABELS, Detection, SortingDetector, SortingDetectorConfig
+from armsight.config.catalogue import Catalogue, default_catalogue
+from armsight.vision.sorting_detector import Detection, SortingDetector, SortingDetectorConfig
 
 
 @dataclass(frozen=True)
@@ -73,11 +74,14 @@ def table_objects(detections: list[Detection], block_size: float, tag_size: floa
 class BlockDetector:
     """Colour blocks and tag blocks, one pass over the frame (:class:`SortingDetector`), as table objects."""
 
-    def __init__(self, lab: Any, mapping: Any, labels: tuple[str, ...] = COLOR_LABELS + TAG_LABELS,
-                 correction: PointCorrection | None = None) -> None:
-        self.config = SortingDetectorConfig(colors=tuple(c for c in labels if c in COLOR_LABELS),
-                                            tags=tuple(t for t in labels if t in TAG_LABELS))
-        self.detector = SortingDetector(lab, mapping, self.config)
+    def __init__(self, lab: Any, mapping: Any, labels: tuple[str, ...] | None = None,
+                 correction: PointCorrection | None = None, catalogue: Catalogue | None = None) -> None:
+        cat = catalogue or default_catalogue()
+        labels = cat.labels if labels is None else labels
+        config = SortingDetectorConfig(colors=tuple(c for c in labels if c in cat.color_labels),
+                                       tags=tuple(t for t in labels if t in cat.tag_labels), catalogue=cat)
+        self.detector = SortingDetector(lab, mapping, config)
+        self.config = self.detector.config  # with the catalogue's defaults filled in
         self.correction = correction
 
     @property

@@ -8,6 +8,7 @@ import pytest
 
 from armsight.apps import app_names, color_sorting, flags, load_app, path_planning, positioning_clamp
 from armsight.apps.flags import FlagContext, derived, flag
+from armsight.config.catalogue import default_catalogue
 from armsight.errors import ConfigError
 from armsight.robot.profile_registry import get_profile
 
@@ -98,7 +99,7 @@ def test_composite_flags_keep_their_spelling():
                                         "--place", "tag1=0.05,0.2,0.015"])
     assert s.targets == ("red", "tag1")
     assert s.places["red"] == (0.1, 0.15, 0.015) and s.places["tag1"] == (0.05, 0.2, 0.015)
-    assert s.places["green"] == color_sorting.PLACE_POSITIONS["green"]
+    assert s.places["green"] == default_catalogue()["green"].place
     p = _app_settings("path_planning", ["--target", "0.15,0.02,0.04,85"])
     assert (p.position, p.pitch) == ((0.15, 0.02, 0.04), 85.0)
     assert _app_settings("kcf_tracking", ["--roi", "10,20,30,40"]).roi == (10, 20, 30, 40)
@@ -123,5 +124,5 @@ def test_the_eval_builds_the_sorting_settings_without_a_command_line():
 
     spec, s = eval_settings(get_profile("jetarm"))
     assert spec.name == "color_sorting" and isinstance(s, color_sorting.Settings)
-    assert s.table is not None and s.targets == color_sorting.LABELS
-    assert s.places == color_sorting.PLACE_POSITIONS
+    assert s.table is not None and s.targets == default_catalogue().labels
+    assert s.places == default_catalogue().place_positions

@@ -20,12 +20,12 @@ from armsight.bringup.moving_target import (
     tracking_apps,
 )
 from armsight.cli.main import main
+from armsight.config.catalogue import default_catalogue
 from armsight.errors import ConfigError
 from armsight.robot.kinematics import camera_pose_pulses
 from armsight.robot.profile_registry import get_profile
 from armsight.sim.model import FACE_HOME
 from armsight.sim.moving_target import CarrierPath
-from armsight.sim.scenario import BLOCK_SIZE
 
 JETARM = get_profile("jetarm")
 
@@ -68,7 +68,7 @@ def test_table_paths_are_centred_on_the_start_view_at_block_top_height(app):
     assert plan.path.plane == "table" and plan.path.size == 0.03
     assert tuple(plan.start_pulses) == tuple(JETARM.poses.home)
     top = np.asarray(plan.path.centre) + plan.target_offset
-    assert top[2] == pytest.approx(BLOCK_SIZE)
+    assert top[2] == pytest.approx(default_catalogue().block_size)
     # the path's centre (the top face) is seen at the image centre from the start pose
     u, v = _project(top, camera_pose_pulses(plan.start_pulses, profile=JETARM), sim_K())
     assert (u, v) == (pytest.approx(320, abs=0.5), pytest.approx(240, abs=0.5))

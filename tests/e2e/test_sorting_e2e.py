@@ -7,14 +7,16 @@ import pytest
 
 from armsight.apps import load_app
 from armsight.apps.base import AppSpec
-from armsight.apps.color_sorting import PLACE_POSITIONS, ColorSorting, Settings
+from armsight.apps.color_sorting import ColorSorting, Settings
 from armsight.apps.flags import FlagContext, resolve
 from armsight.bringup.launch import RunOptions, run_app
 from armsight.bringup.world import WorldOptions, open_world
+from armsight.config.catalogue import default_catalogue
 from armsight.graph.messages import SetBool, SetStringList, Trigger
 from armsight.robot.profile_registry import get_profile
 
 JETARM = get_profile("jetarm")
+PLACE_POSITIONS = default_catalogue().place_positions
 
 pytestmark = pytest.mark.e2e
 

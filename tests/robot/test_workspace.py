@@ -1,11 +1,11 @@
 import numpy as np
 
+from armsight.config.catalogue import default_catalogue
 from armsight.robot.pose_target import set_pose_target
 from armsight.robot.profile_registry import get_profile
 from armsight.robot.workspace import (
     AT_OTHER_PITCH,
     AT_REQUESTED_PITCH,
-    PLACE_POSITIONS,
     UNREACHABLE_JOINT_LIMIT,
     UNREACHABLE_OUT_OF_REACH,
     draw_workspace,
@@ -15,6 +15,7 @@ from armsight.robot.workspace import (
 )
 
 JETARM = get_profile("jetarm")
+PLACE_POSITIONS = default_catalogue().place_positions
 
 
 def test_pickable_points():
@@ -52,7 +53,7 @@ def test_radial_map_matches_the_direct_search():
 
 def test_drawing_has_the_map_the_legend_and_a_summary():
     m = workspace_map(m_per_px=0.005, profile=JETARM)
-    img, summary = draw_workspace(m, profile=JETARM)
+    img, summary = draw_workspace(m, JETARM, default_catalogue())
     assert img.dtype == np.uint8 and img.shape[0] >= m.classes.shape[0] and img.shape[1] > m.classes.shape[1]
     assert summary["work_area_pickable_fraction"] > 0.95
     assert set(summary["place_positions_pickable"]) == set(PLACE_POSITIONS)

@@ -6,9 +6,9 @@ import cv2
 import numpy as np
 import pytest
 
+from armsight.config.lab_config import load_lab_config
 from armsight.errors import ConfigError
 from armsight.robot.profile_registry import get_profile
-from armsight.sim.colors import VENDOR_THRESHOLDS
 from armsight.sim.scenario import ScenarioConfig
 from armsight.sim.workcell import Workcell
 
@@ -35,7 +35,8 @@ def test_carrier_moves_its_target_under_the_camera(target):
             img = w.render_wrist()
             if target == "green":
                 lab = cv2.cvtColor(img, cv2.COLOR_BGR2LAB)
-                lo, hi = VENDOR_THRESHOLDS["green"]
+                green = load_lab_config()["green"]  # the vendor's defaults
+                lo, hi = green.lower, green.upper
                 uu, vv = _pixel(gt, np.asarray(pos) + [0, 0, 0.015])
                 assert np.all(lab[vv, uu] >= lo) and np.all(lab[vv, uu] <= hi)
             else:

@@ -6,13 +6,11 @@ import cv2
 import numpy as np
 import pytest
 
+from armsight.config.catalogue import default_catalogue
 from armsight.errors import ConfigError
 from armsight.geometry.work_area import WORK_AREA_CENTRE, WORK_AREA_SIZE
 from armsight.robot.profile_registry import get_profile
-from armsight.sim.colors import VENDOR_THRESHOLDS
 from armsight.sim.scenario import (
-    BLOCK_SIZE,
-    LABELS,
     ScenarioConfig,
     _separated,
     _square,
@@ -21,6 +19,9 @@ from armsight.sim.scenario import (
 from armsight.sim.workcell import Workcell
 
 JETARM = get_profile("jetarm")
+CAT = default_catalogue()
+BLOCK_SIZE = CAT.block_size
+LABELS = CAT.labels
 
 
 def _polys(placements):
@@ -122,7 +123,8 @@ def test_varied_light_and_shades_stay_inside_the_thresholds(seed):
             p = T_cam_world[:3, :3] @ (b.position + [0, 0, b.size / 2]) + T_cam_world[:3, 3]
             u, v = np.round((gt.K @ (p / p[2]))[:2]).astype(int)
             patch = lab[v - 3:v + 4, u - 3:u + 4].reshape(-1, 3)
-            lo, hi = VENDOR_THRESHOLDS[b.label]
+            r = CAT.lab_range(b.label)  # the vendor's default thresholds
+            lo, hi = r.lower, r.upper
             assert np.all(patch >= lo) and np.all(patch <= hi), (b.label, patch.min(0), patch.max(0))
     finally:
         w.close()

@@ -7,7 +7,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from armsight.geometry.work_area import PLACE_POSITIONS, WORK_AREA_BORDER, WORK_AREA_CENTRE, WORK_AREA_SIZE
+from armsight.geometry.work_area import WORK_AREA_BORDER, WORK_AREA_CENTRE, WORK_AREA_SIZE
 from armsight.sim import CALIBRATION_TAG_ID, CALIBRATION_TAG_SIZE
 from armsight.sim.model.mjcf import ModelPart, fmt, look_at_xyaxes
 from armsight.sim.textures import png_bytes, tag_image
@@ -17,7 +17,6 @@ TABLE_TOP = 0.0
 HIDDEN_GROUP = 5  # no camera renders this geom group
 CALIBRATION_TAG_Z = 0.0006  # height of the calibration tag's printed face above the table
 CALIBRATION_TAG_FACE = CALIBRATION_TAG_SIZE + 0.02  # the tag's black square and its white margin
-PLACE_ZONES = {label: (x, y) for label, (x, y, _) in PLACE_POSITIONS.items()}  # outlined on the sheet
 PLACE_ZONE_SIZE = 0.04
 PLACE_ZONE_LINE = 0.003
 
@@ -72,7 +71,8 @@ def _outline(name: str, cx: float, cy: float, sx: float, sy: float, w: float, z:
             f'pos="{px:.6f} {py:.6f} {z:.6f}" rgba="{rgba}"/>' for i, (px, py, hx, hy) in enumerate(strips)]
 
 
-def arena(lighting: Lighting, calibration_tag: bool = False, overview_camera: bool = True) -> ModelPart:
+def arena(lighting: Lighting, places: dict[str, tuple[float, float, float]], calibration_tag: bool = False,
+          overview_camera: bool = True) -> ModelPart:
     """The arena. The calibration tag is always there (it lies flat under everything); ``calibration_tag``
     only says whether it starts visible (:data:`HIDDEN_GROUP` hides it)."""
     part = ModelPart("arena")
@@ -115,7 +115,7 @@ def arena(lighting: Lighting, calibration_tag: bool = False, overview_camera: bo
         f'pos="{cx} {cy} {CALIBRATION_TAG_Z - 0.0001:.6f}" quat="0 0 0 1" material="mat_calib" '
         f'group="{0 if calibration_tag else HIDDEN_GROUP}"/>',
     ]
-    for label, (px, py) in PLACE_ZONES.items():
+    for label, (px, py, _) in places.items():  # the place positions, outlined on the sheet
         part.worldbody += _outline(f"zone_{label}", px, py, PLACE_ZONE_SIZE, PLACE_ZONE_SIZE, PLACE_ZONE_LINE,
                                    top + 0.0001, "0.15 0.15 0.15 1")
     return part

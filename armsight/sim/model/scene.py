@@ -98,11 +98,13 @@ def scenario_parts(scenario: ScenarioConfig, profile: RobotProfile, placements: 
                    wide_canvas: tuple[int, int] | None = None) -> list[ModelPart]:
     """The parts of the scene a scenario gives, with its shade and light variation drawn from its seed."""
     rng = np.random.default_rng([scenario.seed, 1])
-    shades = block_shades(placements, rng) if scenario.shade_variation else {}
+    cat = scenario.cat
+    shades = block_shades(placements, rng, cat) if scenario.shade_variation else {}
     lighting = Lighting().varied(rng) if scenario.light_variation else Lighting()
-    parts = [arena(lighting, calibration_tag=scenario.calibration_tag, overview_camera=scenario.overview_camera),
+    parts = [arena(lighting, cat.place_positions, calibration_tag=scenario.calibration_tag,
+                   overview_camera=scenario.overview_camera),
              arm(profile, wide_canvas=wide_canvas),
-             objects(placements, shades, moving_target=scenario.moving_target)]
+             objects(placements, cat, shades, moving_target=scenario.moving_target)]
     if scenario.chessboard:
         parts.append(chessboard(tuple(scenario.chessboard_pattern), scenario.chessboard_square))
     return parts

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from armsight.config.catalogue import default_catalogue
 from armsight.sim.model.arena import AMBIENT, AMBIENT_FACTORS, KEY_DIFFUSE, KEY_DIFFUSE_FACTORS, Lighting, arena
 
 
@@ -19,8 +20,9 @@ def test_varied_lighting_is_seeded_and_within_its_ranges():
 
 
 def test_calibration_tag_starts_hidden_unless_asked_and_the_overview_camera_is_optional():
-    hidden = "\n".join(arena(Lighting(), calibration_tag=False, overview_camera=False).worldbody)
-    shown = "\n".join(arena(Lighting(), calibration_tag=True).worldbody)
+    places = default_catalogue().place_positions
+    hidden = "\n".join(arena(Lighting(), places, calibration_tag=False, overview_camera=False).worldbody)
+    shown = "\n".join(arena(Lighting(), places, calibration_tag=True).worldbody)
     assert 'name="calibration_tag"' in hidden and 'group="5"' in hidden and 'group="0"' in shown
     assert 'camera name="overview"' in shown and "overview" not in hidden
     for label in ("red", "green", "blue", "tag1", "tag2", "tag3"):
