@@ -81,7 +81,7 @@ def block_top_pixels(image: np.ndarray, camera, T_world_cam: np.ndarray, detecto
     return [(d.label, np.array(d.center, dtype=float)) for d in det.detect(image)]
 
 
-def measure_blocks(world, transform, height: float = 0.03, detector=None) -> list[tuple[str, np.ndarray]]:
+def measure_blocks(world, transform, height: float, detector=None) -> list[tuple[str, np.ndarray]]:
     """At the observation pose: every detected block's top centre mapped the vendor's way, uncorrected."""
     from armsight.calibration.extrinsics import grab_frames, move_and_settle
     from armsight.geometry.table_mapping import VendorTableMapping

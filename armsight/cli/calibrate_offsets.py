@@ -19,10 +19,11 @@ import numpy as np
 from armsight.calibration.offsets import fit_axis_correction, match_nearest, measure_blocks
 from armsight.cli._calibration_world import add_world_arguments, open_calibration_world
 from armsight.config.calibration_file import read_calibration, write_calibration
+from armsight.config.catalogue import default_catalogue
 from armsight.config.transform_file import read_transform
 from armsight.errors import ConfigError
 
-BLOCK_TOP = 0.03
+BLOCK_TOP = default_catalogue().block_size  # the cubes' top faces
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

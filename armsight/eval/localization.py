@@ -23,10 +23,11 @@ import json
 
 import numpy as np
 
+from armsight.config.catalogue import default_catalogue
 from armsight.errors import ConfigError
 from armsight.robot.profile import RobotProfile
 
-BLOCK_TOP = 0.03
+BLOCK_TOP = default_catalogue().block_size  # the cubes' top faces
 SEED_BASE = 7000
 
 

@@ -33,8 +33,6 @@ from armsight.geometry.axis_correction import AxisCorrection
 from armsight.geometry.camera_model import CameraModel, as_points
 from armsight.geometry.transforms import invert_T, make_T, transform_points
 
-BLOCK_TOP_HEIGHT = 0.03  # a 3 cm cube's top face
-
 
 class TagTransform(Protocol):
     """What a transform.yaml tells a mapping: the tag's pose in the camera (the vendor's ``extristric``),
@@ -202,7 +200,7 @@ class VendorTableMapping:
             undistort = self.camera.has_distortion
         return self.camera.undistort_points(uv, method="vendor") if undistort else uv
 
-    def pixel_to_world(self, uv: np.ndarray | list, height: float = BLOCK_TOP_HEIGHT, correct: bool = True,
+    def pixel_to_world(self, uv: np.ndarray | list, height: float, correct: bool = True,
                        undistort: bool | None = None) -> np.ndarray:
         """Pixels (2,) or (N, 2) -> world points (3,) or (N, 3) with z = ``height``, the vendor's way.
         ``undistort`` None: only when the camera model has distortion (the vendor's USB-camera path)."""
@@ -234,6 +232,6 @@ class VendorTableMapping:
             out = self.camera.distort_points(out)
         return out[0] if single else out
 
-    def pixel_length(self, world_length: float, height: float = BLOCK_TOP_HEIGHT) -> int:
+    def pixel_length(self, world_length: float, height: float) -> int:
         """The vendor's calculate_pixel_length on the shifted plane (the apps' gripper size in pixels)."""
         return vendor_calculate_pixel_length(world_length, self.camera.K, self.T_cam_plane(height))

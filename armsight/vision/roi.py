@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armsight.geometry.table_mapping import BLOCK_TOP_HEIGHT, TableMapping
+from armsight.geometry.table_mapping import TableMapping
 from armsight.geometry.work_area import work_area_corners
 
 
@@ -42,7 +42,7 @@ class Roi:
 
 
 def work_area_roi(mapping: TableMapping, corners_world: np.ndarray | None = None,
-                  block_height: float = BLOCK_TOP_HEIGHT, margin_px: int = 8) -> Roi:
+                  *, block_height: float, margin_px: int = 8) -> Roi:
     """The region that holds the work area raised by ``block_height`` (and the area itself at table height,
     so a block's lower side faces are kept as well), clipped to the camera's image."""
     c = work_area_corners() if corners_world is None else np.asarray(corners_world, dtype=float)

@@ -185,7 +185,7 @@ class _RectModel:
 class TopFaceFitter:
     """Fits top faces of ``side``-metre cubes to blob outlines: one block, or two touching face to face."""
 
-    def __init__(self, side: float = 0.03, pair_gap: float = 0.0, step_deg: float = 0.5,
+    def __init__(self, side: float, pair_gap: float = 0.0, step_deg: float = 0.5,
                  edge_bias_px: float = 0.5, sides: str = "interval") -> None:
         # sides: "in_mask" (side faces fully in the mask), "out_of_mask" (only top faces), "interval" (either)
         self.sides = sides
