@@ -61,6 +61,7 @@ COMMANDS: dict[str, dict[str, tuple[str, str]]] = {
         "localization": ("armsight.eval.localization", "pixel-to-world error over simulated scenes"),
         "sorting": ("armsight.eval.sorting", "colour sorting success over simulated scenes"),
         "tracking": ("armsight.eval.tracking", "tracking error on a moving target"),
+        "faults": ("armsight.eval.faults", "doctor, move and an app against the board emulator's link faults"),
     },
 }
 

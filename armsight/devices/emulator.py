@@ -478,7 +478,9 @@ class BoardEmulator:
             self.replies_corrupted += 1
             self.log("corrupt", frame=frame.hex())
         if f.garbage_rate and rng.random() < f.garbage_rate:
-            frame = bytes(rng.choice((0xAA, 0x55, rng.randrange(256))) for _ in range(rng.randrange(1, 12))) + frame
+            junk = bytes(rng.choice((0xAA, 0x55, rng.randrange(256))) for _ in range(rng.randrange(1, 12)))
+            frame = junk + frame
+            self.log("garbage", bytes=junk.hex())
         self._seq += 1
         heapq.heappush(self._outbox, (time.monotonic() + f.delay_s, self._seq, frame))
         if f.delay_s <= 0:
