@@ -178,6 +178,7 @@ class BoardEmulator:
         self._seq = 0
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
+        self._closed = False
         self._wake_r, self._wake_w = os.pipe()
         self._master, self._slave = os.openpty()
         tty.setraw(self._slave)  # no echo, no line editing: the bytes go through as they are
@@ -200,10 +201,14 @@ class BoardEmulator:
         return self
 
     def close(self) -> None:
-        if self._stop.is_set():
+        if self._closed:
             return
+        self._closed = True
         self._stop.set()
-        os.write(self._wake_w, b"x")
+        try:
+            os.write(self._wake_w, b"x")
+        except OSError:
+            pass
         if self._thread is not None:
             self._thread.join(timeout=2.0)
             self._thread = None
@@ -582,10 +587,17 @@ def main(argv: list[str] | None = None) -> int:
     f.reset_when, f.reset_for_s, f.vanish_when = args.reset, args.reset_for, args.vanish
     emu.log("start", port=emu.port, servos=emu.positions(), argv=list(sys.argv[1:] if argv is None else argv))
 
-    def on_term(signum: int, frame: Any) -> None:
-        raise KeyboardInterrupt
+    def on_signal(signum: int, frame: Any) -> None:
+        # Ends the loop between two frames (an exception here could cut one in half), then drains.
+        emu._stop.set()
+        try:
+            os.write(emu._wake_w, b"x")
+        except OSError:
+            pass
 
-    signal.signal(signal.SIGTERM, on_term)
+    signal.signal(signal.SIGTERM, on_signal)
+    if signal.getsignal(signal.SIGINT) != signal.SIG_IGN:
+        signal.signal(signal.SIGINT, on_signal)
     print(emu.port, flush=True)
     print(f"board emulator on {emu.port} (servos {', '.join(map(str, ids))}); try:\n"
           f"  armsight robot doctor --robot board:{emu.port}\nCtrl-C to stop.", file=sys.stderr, flush=True)

@@ -69,6 +69,15 @@ def test_python_dash_m_prints_its_port_and_serves_until_ctrl_c():
             proc.wait()
 
 
+def wait_until(pred, timeout):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if pred():
+            return True
+        time.sleep(0.01)
+    return pred()
+
+
 def _start_emulator(*flags):
     proc = subprocess.Popen([sys.executable, "-m", "armsight.devices.emulator", *flags],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -88,6 +97,7 @@ def test_the_command_line_injects_faults_and_logs_frames_with_servo_state(tmp_pa
             bus.move(0.05, [(2, 600)])
             with pytest.raises(ServoNoAnswer):
                 bus.read_position(1)
+        assert wait_until(lambda: '"ServoStop"' in log.read_text(), 20)
         proc.send_signal(signal.SIGTERM)
         assert proc.wait(timeout=10) == 0
     finally:
