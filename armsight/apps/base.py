@@ -25,7 +25,9 @@ from armsight.config.yaml_io import to_plain
 from armsight.graph import Future, Graph, Node, qos_profile_latched_state
 from armsight.graph import names as N
 from armsight.graph.messages import ServosPosition, ServoStateList, SetPoseTarget
+from armsight.graph.wire_form import event_message
 from armsight.robot.profile import RobotProfile
+from armsight.wire.msgs.armsight_msgs import Event
 
 # Progress events an app keeps (the latest); counts of every one ever reported stay exact.
 EVENTS_KEEP = 1000
@@ -99,6 +101,7 @@ class App(Node):
         self._servo_pub = self.create_publisher(ServosPosition, N.SERVO_CONTROLLER)
         self.create_subscription(ServoStateList, N.SERVO_STATES, self._on_servo_state, qos_profile_latched_state)
         self._ik = self.create_client(SetPoseTarget, N.SET_POSE_TARGET)
+        self._events_pub = self.create_publisher(Event, N.EVENTS, 100)
 
     # ---------------------------------------------------------------- lifecycle
 
@@ -124,6 +127,8 @@ class App(Node):
         self.event_counts[str(fields.get("event", ""))] += 1
         if self.ctx.emit is not None:
             self.ctx.emit(text, record)
+        if self._events_pub.get_subscription_count() > 0:
+            self._events_pub.publish(event_message(record))
 
     # ---------------------------------------------------------------- the arm, through the graph
 

@@ -53,6 +53,8 @@ class RunOptions:
     stderr: TextIO | None = None
     seed: int | None = None  # recorded in summary.json
     record: dict[str, Any] | None = None  # the command's options, recorded in summary.json
+    bag: Path | None = None  # --record: a rosbag2 bag of the run's topics
+    bag_topics: list[str] | None = None  # --topics: only these (None: every topic)
 
 
 @dataclass
@@ -106,6 +108,12 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
     ctx = AppContext(profile=world.profile, is_sim=world.is_sim, emit=emit, config_dir=options.config_dir)
     app = spec.create(graph, ctx, settings)
 
+    bag = None
+    if options.bag is not None:
+        from armsight.bringup.bag import BagRecorder
+
+        bag = BagRecorder(graph, options.bag, options.bag_topics)
+
     video_path = options.video
     if video_path is None and options.run_dir is not None:
         video_path = options.run_dir / "video.mp4"
@@ -120,6 +128,8 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
         Path(options.out).mkdir(parents=True, exist_ok=True)  # up front: a run cut short still leaves it
     failure: BaseException | None = None
     try:
+        if bag is not None:
+            bag.start()
         app.start()
         graph.run(until=start + duration)
     except BaseException as exc:  # Ctrl-C, SIGTERM (errors.Terminated), errors: end the run cleanly first
@@ -133,6 +143,11 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
             recorder.close()
         except Exception as exc:  # noqa: BLE001 - a video that cannot be finished must not hide the run's end
             print(f"armsight: warning: could not finish the video {recorder.path}: {exc}", file=err, flush=True)
+    if bag is not None:
+        try:
+            bag.close()
+        except Exception as exc:  # noqa: BLE001 - as the video: say so, finish the run
+            print(f"armsight: warning: could not finish the bag {bag.path}: {exc}", file=err, flush=True)
     sim_seconds = now - start
     ended = ended_by(failure) if failure is not None else (graph.shutdown_reason or "duration")
     summary = {**app.summary(), ("sim_seconds" if world.is_sim else "seconds"): round(sim_seconds, 3),
@@ -150,6 +165,8 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
         summary["arm_stopped"] = stopped_at is not None
     if recorder is not None:
         summary["video_frames"] = recorder.frames
+    if bag is not None:
+        summary["bag"] = {**bag.summary(), "camera_frames": camera.frames}
     if options.seed is not None:
         summary["seed"] = options.seed
     if options.record is not None:
@@ -169,6 +186,8 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
         print("armsight: warning: could not write the run's files", file=err, flush=True)
     if recorder is not None and recorder.frames:
         files.append(recorder.path)
+    if bag is not None:
+        files.append(bag.path)
     if failure is not None:
         raise failure
     return RunResult(summary=summary, app=app, graph=graph, sim_seconds=sim_seconds, files=files,

@@ -26,6 +26,8 @@ from armsight.errors import ArmsightError, Interrupted, Terminated, raise_now_or
 # group -> command -> (module, one-line help). ``run`` takes the app's name as its first argument.
 COMMANDS: dict[str, dict[str, tuple[str, str]]] = {
     "run": {"": ("armsight.cli.run", "run an app of the course (colour sorting, tracking, ...)")},
+    "replay": {"": ("armsight.cli.replay", "run a vision app on a recorded bag's camera stream (no arm)")},
+    "bag": {"info": ("armsight.cli.bag_info", "summarise a rosbag2 bag: topics, types, counts, duration, size")},
     "router": {"": ("armsight.cli.router", "run a Zenoh router for --transport zenoh (loopback unless --listen)")},
     "sim": {
         "snapshot": ("armsight.cli.sim_snapshot", "render a seeded scene: wrist.png, overview.png, scene.json"),
@@ -67,6 +69,7 @@ COMMANDS: dict[str, dict[str, tuple[str, str]]] = {
 
 GROUP_HELP = {
     "run": "run an app",
+    "bag": "rosbag2 bags (armsight run APP --record DIR writes one)",
     "sim": "the simulated JetArm workcell",
     "robot": "kinematics and the real arm",
     "geometry": "camera geometry",

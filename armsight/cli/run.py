@@ -21,6 +21,7 @@ from pathlib import Path
 
 from armsight.apps import flags, load_app
 from armsight.apps.base import AppSpec
+from armsight.bringup.bag import parse_topics
 from armsight.bringup.ending import EXIT_OUT_OF_TIME
 from armsight.bringup.launch import RunOptions, default_run_dir, launch
 from armsight.bringup.moving_target import add_path_arguments, apply_sim_defaults, plan_from_args
@@ -41,6 +42,10 @@ def _common(parser: argparse.ArgumentParser) -> None:
     run.add_argument("--json", action="store_true", help="progress and coordinates as JSON lines")
     run.add_argument("--out", type=Path, default=None, help="write the course's windows as PNGs here")
     run.add_argument("--video", type=Path, default=None, help="write a side-by-side mp4 video")
+    run.add_argument("--record", type=Path, default=None, metavar="DIR",
+                     help="record the run's topics into a new rosbag2 bag (MCAP) in DIR")
+    run.add_argument("--topics", default=None, metavar="A,B",
+                     help="with --record: only these topics (default: every topic and /rosout)")
     run.add_argument("--config-dir", type=Path, default=None,
                      help="folder with transform.yaml, lab_config.yaml, calibration.yaml")
     run.add_argument("--verbose", action="store_true", help="print INFO logs too")
@@ -105,13 +110,20 @@ def main(args: argparse.Namespace) -> int:
             print(f"armsight: warning: {warning}", file=sys.stderr, flush=True)
         if plan is not None:
             apply_sim_defaults(plan, ns)
+    if ns.topics is not None and ns.record is None:
+        raise ConfigError("--topics says what --record records; give --record DIR", key="--topics",
+                          value=ns.topics)
+    bag_topics = parse_topics(ns.topics)
+    if ns.record is not None and ns.record.exists():
+        raise ConfigError("the bag folder exists already; rosbag2 writes a new one", key="--record",
+                          value=str(ns.record))
     settings = flags.from_args(spec.settings_type, ns) if spec.settings_type is not None else None
     run_dir = None
     if spec.records_by_default and ns.out is None:
         run_dir = default_run_dir()
     options = RunOptions(duration=ns.duration, json=ns.json, out=ns.out, video=ns.video, run_dir=run_dir,
                          verbose=ns.verbose, config_dir=ns.config_dir, seed=ns.seed,
-                         record={"app": spec.name, **vars(ns)})
+                         record={"app": spec.name, **vars(ns)}, bag=ns.record, bag_topics=bag_topics)
     result = launch(spec, settings, wopts, options, args=ns, target_path=None if plan is None else plan.path)
     if ns.json:
         print(json.dumps({"summary": result.summary}, default=str), flush=True)

@@ -23,8 +23,10 @@ from armsight.graph.node import LogRecord, Node
 from armsight.graph.qos import QoSProfile, as_qos
 from armsight.graph.registry import Endpoint, Registry, resolve_name, type_name
 from armsight.graph.transport import InProcessTransport, PublisherHandle, Transport
+from armsight.graph.wire_form import log_message
 
 LOG_KEEP = 2000
+ROSOUT = "/rosout"  # rcl_interfaces/msg/Log, every node's log records
 
 
 class Graph:
@@ -183,3 +185,6 @@ class Graph:
         self.log_counts[record.level] += 1
         if self.log_sink is not None:
             self.log_sink(record)
+        # /rosout as rcl does it; built only when someone listens (a recorder, a remote console).
+        if self.transport.subscriber_count(ROSOUT) > 0:
+            self.publish(ROSOUT, log_message(record), QoSProfile(depth=1000))
