@@ -1,7 +1,8 @@
 """path_planning: move the tool to --target X,Y,Z,PITCH: the base turns first, then the arm, then it lowers.
 
-The target and the point above it are both solved before anything moves; an unreachable target is refused
-with a one-line error and the arm stays where it is.
+The target and the point above it are both solved before anything moves; an unreachable target (out of reach,
+joint limits, or an arm pose that would hit the table, its base or itself) is refused with a one-line error
+and the arm stays where it is. The summary's ``pitch_used`` is the pitch the search found.
 """
 
 from __future__ import annotations
@@ -57,6 +58,7 @@ class PathPlanning(App):
         self.s = s
         self.reached: list[int] | None = None
         self.steps: list[str] = []
+        self.pitch_used: float | None = None
 
     def start(self) -> None:
         self.create_task(self._run(), "plan")
@@ -91,13 +93,16 @@ class PathPlanning(App):
         yield from self.go_to(final.pulses, d, settle=0.2)
         self.steps.append("lower")
         self.reached = self.arm_pulses()
+        self.pitch_used = final.pitch
         self.report(f"lowered to {self.s.position} at pitch {final.pitch:.0f}: pulses {final.pulses}",
                     step="lower", pulses=final.pulses, pitch=final.pitch, position=list(self.s.position))
         self.finish("done")
 
     def summary(self) -> dict[str, Any]:
+        # "pitch" is the one asked for; the search may settle on another (the asked one unreachable or
+        # colliding), and "pitch_used" says which.
         return {"app": "path_planning", "target": list(self.s.position), "pitch": self.s.pitch,
-                "steps": self.steps, "reached_pulses": self.reached}
+                "pitch_used": self.pitch_used, "steps": self.steps, "reached_pulses": self.reached}
 
 
 SPEC = AppSpec(name="path_planning", summary=__doc__.splitlines()[0],

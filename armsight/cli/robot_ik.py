@@ -33,12 +33,12 @@ def main(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps({"reachable": res.reachable, "pulses": list(res.pulses) if res.pulses else None,
                           "pitch_deg": res.pitch_deg, "reason": res.reason}))
-        return 0
+        return 0 if res.reachable else 1
     where = ", ".join(f"{v:g}" for v in position)
     if not res.reachable:
         print(f"({where}) at pitch {args.pitch:g} in [{pitch_range[0]:g}, {pitch_range[1]:g}]: "
               f"unreachable ({res.reason})")
-        return 0
+        return 1
     print(f"({where}) reachable at pitch {res.pitch_deg:g} deg (requested {args.pitch:g}; "
           f"{res.pitches_tried} pitch(es) tried)")
     print(f"pulses      {', '.join(str(p) for p in res.pulses)}   (servos 1..5)")

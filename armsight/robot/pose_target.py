@@ -7,7 +7,10 @@ closest to the current pulses (smallest sum of absolute pulse changes) is return
 servos 1..5. The roll is its own argument (the vendor passes the resolution in its place). No solution
 means unreachable, with the reason; the answer is never a clamped pose.
 
-The whole search is one :func:`armsight.robot.ik.ik_batch` call over every candidate pitch.
+The whole search is one :func:`armsight.robot.ik.ik_batch` call over every candidate pitch. A solution whose
+arm would hit the table, the base or itself (:mod:`armsight.robot.collision`) is skipped like an unreachable
+one; when every pitch is skipped so, the reason says which collision stopped the requested pitch (or the
+nearest one to it that had a solution).
 """
 
 from __future__ import annotations
@@ -18,7 +21,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from armsight.errors import ConfigError
-from armsight.robot.ik import arm_constants, ik_batch
+from armsight.robot.collision import NONE, REASONS, collision_codes
+from armsight.robot.ik import N_BRANCHES, arm_constants, ik_batch
 from armsight.robot.profile import RobotProfile
 
 REASON_OUT_OF_REACH = "out of reach"
@@ -172,7 +176,8 @@ def set_pose_target(position, pitch: float, pitch_range: tuple[float, float] | l
                     table_z: float = TABLE_Z, fk_rounding: bool = True) -> PoseTargetResult:
     """Pulses for servos 1..5 that put the tool point at ``position`` (metres, world frame) at the first pitch
     of the search that has a solution, closest to ``current_pulses``; or unreachable with the reason
-    ("below the table", "out of reach", "joint limit").
+    ("below the table", "out of reach", "joint limit", or the collision:
+    :data:`~armsight.robot.collision.REASON_HITS_TABLE`, ``REASON_HITS_BASE``, ``REASON_HITS_ITSELF``).
 
     The chosen solution is exact (``angles_deg``, ``pulses_exact``); the integer ``pulses`` are the floor/ceil
     choice whose tool point is closest to the target (:func:`integer_pulses_nearest_fk`), or the nearest
@@ -192,13 +197,33 @@ def set_pose_target(position, pitch: float, pitch_range: tuple[float, float] | l
 
     batch = ik_batch(np.array(p), pitches, roll, profile=profile)
     has = batch.any_valid
-    i = int(np.argmax(has))
-    if not has[i]:
-        reason = REASON_JOINT_LIMIT if batch.reachable.any() else REASON_OUT_OF_REACH
+    consts = arm_constants(profile)
+    valid_at = np.flatnonzero(has)
+    solutions: list[tuple[float, ...]] = []
+    collided: int = NONE
+    if valid_at.size:
+        # The first pitch with a solution alone, as it nearly always wins; the rest in one batch if it does not.
+        i = int(valid_at[0])
+        first = batch.solutions_at(i)
+        codes = collision_codes(np.array(first), profile, table_z)
+        solutions = [sol for sol, c in zip(first, codes, strict=True) if c == NONE]
+        collided = int(codes[0]) if not solutions else NONE
+        if not solutions and valid_at.size > 1:
+            rest = valid_at[1:]
+            codes = collision_codes(batch.angles_deg[rest], profile, table_z)  # (m, 2)
+            clear = batch.valid[rest] & (codes == NONE)
+            ok = np.flatnonzero(clear.any(axis=1))
+            if ok.size:
+                i = int(rest[ok[0]])
+                solutions = [tuple(float(v) for v in batch.angles_deg[i, br]) for br in range(N_BRANCHES)
+                             if clear[ok[0], br]]
+    if not solutions:
+        if collided != NONE:
+            reason = REASONS[collided]
+        else:
+            reason = REASON_JOINT_LIMIT if batch.reachable.any() else REASON_OUT_OF_REACH
         return PoseTargetResult(False, None, None, reason, roll_deg=roll, pitches_tried=int(pitches.size))
 
-    solutions = batch.solutions_at(i)
-    consts = arm_constants(profile)
     best, best_exact, best_cost = solutions[0], consts.pulses_of(solutions[0]), math.inf
     for sol in solutions:
         exact = consts.pulses_of(sol)

@@ -1,7 +1,8 @@
 """Where the arm can pick: reachability of table points under the pose-target search, and a top-view map.
 
 A point is pickable when :func:`armsight.robot.pose_target.set_pose_target` would find a solution for it
-(requested pitch, pitch range, resolution): some pitch of the search has an in-limit IK solution.
+(requested pitch, pitch range, resolution): some pitch of the search has an in-limit IK solution whose arm hits
+neither the table, the base nor itself (:mod:`armsight.robot.collision`).
 
 The map uses a symmetry of the arm: apart from the base joint, nothing depends on the yaw, and the base
 joint is always inside its limits after the fold-over rule. So reachability at height z depends only on the
@@ -18,6 +19,7 @@ import numpy as np
 
 from armsight.config.catalogue import Catalogue
 from armsight.geometry.work_area import WORK_AREA_CENTRE, WORK_AREA_SIZE
+from armsight.robot.collision import NONE, collision_codes
 from armsight.robot.ik import ik_batch
 from armsight.robot.pose_target import TABLE_Z, search_pitches
 from armsight.robot.profile import LIMIT_TOLERANCE_DEG, RobotProfile
@@ -29,6 +31,7 @@ UNREACHABLE_OUT_OF_REACH = 0
 UNREACHABLE_JOINT_LIMIT = 1
 AT_REQUESTED_PITCH = 2
 AT_OTHER_PITCH = 3
+UNREACHABLE_COLLISION = 4
 
 _CHUNK = 4096  # points per IK evaluation: bounds memory to a few tens of MB at 181 pitches
 
@@ -53,14 +56,34 @@ def search_outcome(points: np.ndarray, pitch: float | None = None, pitch_range: 
         chunk = flat[s:s + _CHUNK]
         b = ik_batch(chunk[:, None, :], pitches[None, :], 0.0, profile=profile)
         has = b.any_valid & (chunk[:, 2] >= table_z)[:, None]
+        collided = has.any(axis=1)
+        has = _without_collisions(b, has, profile, table_z)
         any_ = has.any(axis=1)
+        collided &= ~any_
         first = np.argmax(has, axis=1)
         found[s:s + len(chunk)] = np.where(any_, pitches[first], np.nan)
         c = np.where(b.reachable.any(axis=1) & (chunk[:, 2] >= table_z), UNREACHABLE_JOINT_LIMIT,
                      UNREACHABLE_OUT_OF_REACH)
+        c = np.where(collided, UNREACHABLE_COLLISION, c)
         c = np.where(any_, np.where(first == 0, AT_REQUESTED_PITCH, AT_OTHER_PITCH), c)
         cls[s:s + len(chunk)] = c
     return found.reshape(pts.shape[:-1]), cls.reshape(pts.shape[:-1])
+
+
+def _without_collisions(b, has: np.ndarray, profile: RobotProfile, table_z: float) -> np.ndarray:
+    """``has`` (points, pitches) with the pitches whose every valid solution collides cleared, as far as the
+    search looks: each point's first remaining pitch is checked until one is clear or none is left."""
+    has = has.copy()
+    valid = b.valid & has[..., None]
+    pending = np.flatnonzero(has.any(axis=1))
+    while pending.size:
+        cur = np.argmax(has[pending], axis=1)
+        angles = b.angles_deg[pending, cur]  # (m, 2, 5)
+        clear = (valid[pending, cur] & (collision_codes(angles, profile, table_z) == NONE)).any(axis=1)
+        has[pending[~clear], cur[~clear]] = False
+        pending = pending[~clear]
+        pending = pending[has[pending].any(axis=1)]
+    return has
 
 
 def pickable_mask(points: np.ndarray, pitch: float | None = None, pitch_range: tuple[float, float] | None = None,
@@ -133,12 +156,14 @@ _COLOURS = {
     UNREACHABLE_JOINT_LIMIT: (200, 200, 245),
     AT_REQUESTED_PITCH: (150, 215, 150),
     AT_OTHER_PITCH: (140, 225, 245),
+    UNREACHABLE_COLLISION: (190, 190, 190),
 }
 _LABELS = {
     UNREACHABLE_OUT_OF_REACH: "unreachable: out of reach",
     UNREACHABLE_JOINT_LIMIT: "unreachable: joint limits",
     AT_REQUESTED_PITCH: "pickable at the pick pitch",
     AT_OTHER_PITCH: "pickable at another pitch of the search",
+    UNREACHABLE_COLLISION: "unreachable: the arm would hit the table, its base or itself",
 }
 
 
@@ -147,7 +172,7 @@ def draw_workspace(m: WorkspaceMap, profile: RobotProfile, catalogue: Catalogue)
     labels' colours) and a legend; and a summary (fractions of the work area, the place positions'
     reachability)."""
     h, w = m.classes.shape
-    lut = np.zeros((4, 3), dtype=np.uint8)
+    lut = np.zeros((len(_COLOURS), 3), dtype=np.uint8)
     for k, c in _COLOURS.items():
         lut[k] = c
     img = lut[m.classes]

@@ -46,11 +46,19 @@ def test_path_planning_turns_the_base_first_then_the_arm_then_lowers(tmp_path, c
     assert main(["run", "path_planning", "--target", "0.15,0.05,0.04,80", "--out", str(tmp_path), "--json"]) == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["steps"] == ["base", "arm", "lower"] and summary["ended"] == "done"
+    assert summary["pitch"] == 80 and summary["pitch_used"] == 80
     reached = summary["reached_pulses"]
     from armsight.robot.kinematics import forward_kinematics_pulses
 
     pos = forward_kinematics_pulses(reached, profile=JETARM).position
     assert abs(pos[0] - 0.15) < 0.01 and abs(pos[1] - 0.05) < 0.01 and abs(pos[2] - 0.04) < 0.01
+
+
+def test_path_planning_reports_the_pitch_the_search_used(tmp_path):
+    # Straight down is out of reach this far out; the search settles on a shallower pitch and says so.
+    assert main(["run", "path_planning", "--target", "0.3,0,0.03,90", "--out", str(tmp_path)]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["ended"] == "done" and summary["pitch"] == 90 and summary["pitch_used"] < 90
 
 
 def test_positioning_clamp_picks_one_stable_block(tmp_path):

@@ -22,6 +22,7 @@ def no_world(monkeypatch):
     (["run", "color_sorting", "--lab-config", "/nonexistent/lab_config.yaml"], ["no such file", "lab_config"]),
     (["run", "object_pose", "--transform", "/nonexistent/transform.yaml"], ["no such file", "transform"]),
     (["run", "path_planning", "--target", "0.6,0,0.05,80"], ["unreachable", "nothing moved"]),
+    (["run", "path_planning", "--target", "0,0,0,80"], ["unreachable (the arm would hit its base)", "nothing moved"]),
     (["run", "path_planning", "--target", "0.1,0"], ["--target", "4 comma-separated"]),
     (["run", "no_such_app"], ["unknown app"]),
     (["run", "object_pose", "--camera", "file:x.png", "--mapping", "kinematics"], ["--mapping", "without an arm"]),

@@ -4,6 +4,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from armsight.errors import ConfigError
+from armsight.robot.collision import REASONS, collision_reason
 from armsight.robot.ik import ik_batch, solve_ik
 from armsight.robot.kinematics import fk_position_pitch, forward_kinematics_pulses
 from armsight.robot.pose_target import (
@@ -122,7 +123,10 @@ def test_round_trip_on_random_reachable_targets(angles, current):
         return
     res = set_pose_target(pos, float(pitch), (-90, 90), 1, current, profile=JETARM)
     if not res.reachable:  # only the fold-over representation can be missing at this exact pitch
-        assert res.reason == REASON_JOINT_LIMIT or res.reason == REASON_OUT_OF_REACH
+        if res.reason in REASONS.values():  # or every pose of the search collides, this one too
+            assert collision_reason(angles, JETARM) is not None
+        else:
+            assert res.reason == REASON_JOINT_LIMIT or res.reason == REASON_OUT_OF_REACH
         return
     fk = forward_kinematics_pulses(res.pulses_exact, profile=JETARM)
     assert np.linalg.norm(fk.position - pos) < 1e-7  # 0.1 micrometre; the requirement is 0.1 mm

@@ -10,8 +10,8 @@ from armsight.robot.profile_registry import get_profile
 JETARM = get_profile("jetarm")
 
 
-def _json(capsys, argv):
-    assert main(argv) == 0
+def _json(capsys, argv, code=0):
+    assert main(argv) == code
     return json.loads(capsys.readouterr().out)
 
 
@@ -28,8 +28,17 @@ def test_ik_json_shape_and_negative_range(capsys):
     assert set(out) == {"reachable", "pulses", "pitch_deg", "reason"}
     assert out["reachable"] and out["pitch_deg"] == 80 and len(out["pulses"]) == 5 and out["reason"] is None
     far = _json(capsys, ["robot", "ik", "--position", "0.6,0,0.1", "--pitch", "80", "--pitch-range", "-90,90",
-                         "--json"])
+                         "--json"], code=1)
     assert far == {"reachable": False, "pulses": None, "pitch_deg": None, "reason": "out of reach"}
+
+
+def test_a_target_the_arm_would_collide_at_is_unreachable_with_the_reason(capsys):
+    # The tool point inside the base: every pitch of the search folds the arm into it. Exit 1, as for any
+    # unreachable target.
+    assert main(["robot", "ik", "--position", "0,0,0", "--pitch", "80"]) == 1
+    assert "unreachable (the arm would hit its base)" in capsys.readouterr().out
+    out = _json(capsys, ["robot", "ik", "--position", "0,0,0", "--pitch", "80", "--json"], code=1)
+    assert out == {"reachable": False, "pulses": None, "pitch_deg": None, "reason": "the arm would hit its base"}
 
 
 def test_human_output_and_bad_input(capsys):

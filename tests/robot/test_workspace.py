@@ -1,11 +1,13 @@
 import numpy as np
 
 from armsight.config.catalogue import default_catalogue
+from armsight.robot.collision import REASONS
 from armsight.robot.pose_target import set_pose_target
 from armsight.robot.profile_registry import get_profile
 from armsight.robot.workspace import (
     AT_OTHER_PITCH,
     AT_REQUESTED_PITCH,
+    UNREACHABLE_COLLISION,
     UNREACHABLE_JOINT_LIMIT,
     UNREACHABLE_OUT_OF_REACH,
     draw_workspace,
@@ -36,7 +38,9 @@ def test_pickable_agrees_with_the_pose_target_search():
         if res.reachable:
             assert res.pitch_deg == f and c == (AT_REQUESTED_PITCH if f == 80.0 else AT_OTHER_PITCH)
         else:
-            assert c == {"out of reach": UNREACHABLE_OUT_OF_REACH, "joint limit": UNREACHABLE_JOINT_LIMIT}[res.reason]
+            expected = {"out of reach": UNREACHABLE_OUT_OF_REACH, "joint limit": UNREACHABLE_JOINT_LIMIT,
+                        **dict.fromkeys(REASONS.values(), UNREACHABLE_COLLISION)}
+            assert c == expected[res.reason]
 
 
 def test_radial_map_matches_the_direct_search():

@@ -10,6 +10,7 @@ import pytest
 
 from armsight.geometry.work_area import WORK_AREA_CENTRE
 from armsight.robot.kinematics import camera_pose, fk_T_world_tool
+from armsight.robot.pose_target import set_pose_target
 from armsight.robot.profile_registry import get_profile
 from armsight.sim import CALIBRATION_TAG_ID, CALIBRATION_TAG_SIZE
 from armsight.sim.scenario import ScenarioConfig
@@ -254,5 +255,40 @@ def test_the_model_follows_another_profile_too():
         a = rail.angles_deg(rail.poses.observation)
         np.testing.assert_allclose(w.joint_angles_deg(), a, atol=0.01)
         np.testing.assert_allclose(w.T_world_cam(), camera_pose(a, rail), atol=1e-4)
+    finally:
+        w.close()
+
+
+def test_the_forearm_sweeping_through_a_block_knocks_it_away():
+    # The arm reaching out low with its forearm nearly vertical (the wrist 2 cm above the table) turns on its
+    # base through a cube standing under the forearm, well inside the fingers' reach: the links push it.
+    w = Workcell(ScenarioConfig(seed=0, labels=["red"], overview_camera=False), profile=JETARM)
+    try:
+        low = set_pose_target((0.30, 0.0, 0.02), 0, (0, 0), 1, JETARM.poses.home, profile=JETARM)
+        assert low.reachable
+        start = [JETARM.pulses([-35.0, *low.angles_deg[1:]])[0], *low.pulses[1:]]
+        end = [JETARM.pulses([35.0, *low.angles_deg[1:]])[0], *low.pulses[1:]]
+        w.place_block("block0_red", (0.13, 0.0, 0.015), 0.0)
+        w.set_pose([int(round(p)) for p in start], gripper=200, settle_s=0.3)
+        before = w.ground_truth().blocks[0]
+        m, d = w.model, w.data
+        block = m.body("block0_red").id
+        pads = {m.geom("pad_left").id, m.geom("pad_right").id}
+        base = m.body("base").id
+        touched: set[str] = set()
+        w.bus.move(2.0, [(1, int(round(end[0])))])
+        for _ in range(25):
+            w.clock.sleep(0.1)
+            for c in d.contact[:d.ncon]:
+                g = {int(c.geom1), int(c.geom2)}
+                if any(m.geom_bodyid[i] == block for i in g):
+                    touched |= {m.geom(i).name for i in g if m.body_rootid[m.geom_bodyid[i]] == base}
+        after = w.ground_truth().blocks[0]
+        assert touched and not touched & {m.geom(i).name for i in pads}
+        assert touched & {"forearm", "wrist_servo", "hand"}
+        moved = np.linalg.norm(after.position[:2] - before.position[:2])
+        R = d.xmat[block].reshape(3, 3)
+        tipped = math.degrees(math.acos(min(1.0, abs(float(R[2, 2])))))
+        assert moved > 0.02 or tipped > 20.0
     finally:
         w.close()

@@ -47,9 +47,13 @@ def test_parts_keep_their_bodies_in_order():
     assert names.index("base") < names.index(blocks[0]) < names.index("carrier") < names.index("chessboard")
     assert [m.actuator(i).name for i in range(m.nu)] == [f"a_j{k}" for k in range(1, 6)] + [
         "a_finger_left", "a_finger_right"]
-    # Only the table, the finger pads and the blocks collide.
-    colliding = {m.geom(i).name for i in range(m.ngeom) if m.geom_contype[i] or m.geom_conaffinity[i]}
-    assert colliding == {"table", "pad_left", "pad_right", *blocks}
+    # The table, the blocks and every geom of the arm collide, nothing else (the carrier, the chessboard, decals).
+    colliding = {i for i in range(m.ngeom) if m.geom_contype[i] or m.geom_conaffinity[i]}
+    base = m.body("base").id
+    arm = {i for i in range(m.ngeom) if m.body_rootid[m.geom_bodyid[i]] == base}
+    assert len(arm) >= 12
+    assert {m.geom(i).name for i in colliding - arm} == {"table", *blocks}
+    assert arm <= colliding
 
 
 def test_two_parts_cannot_write_different_files_of_one_name():
