@@ -19,11 +19,10 @@ from typing import Any, TypeVar
 import cv2
 import numpy as np
 
-from armsight.apps.base import AppContext
+from armsight.apps.base import AppContext, Window
 from armsight.apps.vision_app import VisionApp
 from armsight.control.tracking import ArmTracker, TrackerSettings
 from armsight.graph import Graph
-from armsight.graph.messages import Header, Image
 from armsight.robot.pose_target import set_pose_target
 
 T = TypeVar("T")
@@ -122,6 +121,7 @@ class LastSighting:
 class TrackingApp(VisionApp):
     """Subclasses set ``tracker_settings`` and implement ``find``."""
 
+    WINDOWS = (Window("result_image"),)
     move_time = 1.0
     settle_time = 0.3
     start_pulses: tuple[int, ...] | None = None  # the tracking start pose; None: the home pose
@@ -133,7 +133,6 @@ class TrackingApp(VisionApp):
         self.tracking = False  # the arm is at the start pose and follows the target
         self.seen = False  # the target is in view (as of the last frame)
         self.state = TrackingState()
-        self._result_pub = self.create_publisher(Image, "~/result_image")
 
     # ---------------------------------------------------------------- start-up
 
@@ -187,9 +186,8 @@ class TrackingApp(VisionApp):
                 cmd = self.tracker.step(target.center, (w, h), stamp)
                 self.move_servos(cmd.duration_s, cmd.servo_targets())
         st.add(TrackRecord(stamp, None if target is None else target.center), (w, h))
-        annotated = self.annotate(bgr, target)
-        self.show("result_image", annotated)
-        self._result_pub.publish(Image(Header(stamp=stamp), annotated))
+        if self.watched("result_image"):
+            self.show("result_image", self.annotate(bgr, target), stamp)
 
     def annotate(self, bgr: np.ndarray, target: Target | None) -> np.ndarray:
         out = bgr.copy()

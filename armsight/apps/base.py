@@ -17,20 +17,34 @@ from collections import Counter, deque
 from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
 from armsight.config.yaml_io import to_plain
-from armsight.graph import Future, Graph, Node, qos_profile_latched_state
+from armsight.graph import Future, Graph, Node, qos_profile_latched_state, qos_profile_latest_image
 from armsight.graph import names as N
-from armsight.graph.messages import ServosPosition, ServoStateList, SetPoseTarget
+from armsight.graph.futures import GraphError
+from armsight.graph.messages import Header, Image, ServosPosition, ServoStateList, SetPoseTarget
 from armsight.graph.wire_form import event_message
 from armsight.robot.profile import RobotProfile
 from armsight.wire.msgs.armsight_msgs import Event
 
 # Progress events an app keeps (the latest); counts of every one ever reported stay exact.
 EVENTS_KEEP = 1000
+
+
+@dataclass(frozen=True)
+class Window:
+    """One window the course shows (``cv2.imshow``), published as a ``sensor_msgs/msg/Image`` on ``topic``
+    (``~/<name>`` unless the course names it, e.g. ``/color_detection/result_image``)."""
+
+    name: str
+    topic: str | None = None
+
+    @property
+    def topic_name(self) -> str:
+        return self.topic or f"~/{self.name}"
 
 
 @dataclass(frozen=True)
@@ -80,20 +94,22 @@ class AppContext:
 class App(Node):
     """A graph node that is also an app of the course.
 
-    ``windows`` holds the latest image of each window the course shows (``"BGR"``, ``"result_image"``,
-    ``"lab_image"`` ...): bringup writes them as ``<name>.png`` with ``--out`` and puts ``video_window`` beside
-    the overview camera in ``--video``. ``report`` prints a line as the course does (or a JSON line with
+    ``WINDOWS`` lists the windows the course shows (``"BGR"``, ``"result_image"``, ``"lab_image"`` ...), each
+    an Image topic that ``show`` publishes on while anyone subscribes (nothing is built for nobody): bringup's
+    ``--out`` subscribes and writes them as ``<name>.png``, ``--video`` puts ``video_window`` beside the
+    overview camera, a recorder records them. ``report`` prints a line as the course does (or a JSON line with
     ``--json``); ``summary()`` is what the run returns and writes.
     """
 
     video_window: str | None = "result_image"
+    WINDOWS: ClassVar[tuple[Window, ...]] = ()
 
     def __init__(self, graph: Graph, ctx: AppContext, name: str) -> None:
         super().__init__(graph, name)
         self.ctx = ctx
         self.profile = ctx.profile
-        self.windows: dict[str, np.ndarray] = {}
-        self.window_updates = 0  # bumped by show(): lets the recorder tell a fresh window from a stale one
+        self._window_pubs = {w.name: self.create_publisher(Image, w.topic_name, qos_profile_latest_image)
+                             for w in type(self).WINDOWS}
         self.events: deque[dict[str, Any]] = deque(maxlen=EVENTS_KEEP)
         self.events_total = 0
         self.event_counts: Counter[str] = Counter()  # by the record's ``event`` field ("" when it has none)
@@ -105,10 +121,24 @@ class App(Node):
 
     # ---------------------------------------------------------------- lifecycle
 
-    def show(self, window: str, image: np.ndarray) -> None:
-        """cv2.imshow's part: keep the latest image of a course window."""
-        self.windows[window] = image
-        self.window_updates += 1
+    def window_topics(self) -> dict[str, str]:
+        """Window name -> its topic (resolved)."""
+        return {name: pub.topic_name for name, pub in self._window_pubs.items()}
+
+    def watched(self, window: str) -> bool:
+        """Someone subscribes to the window: worth drawing it."""
+        pub = self._window_pubs.get(window)
+        return pub is not None and pub.get_subscription_count() > 0
+
+    def show(self, window: str, image: np.ndarray, stamp: float | None = None, frame_id: str = "") -> None:
+        """cv2.imshow's part: publish a course window (mono8 for one channel, else bgr8) to whoever watches."""
+        pub = self._window_pubs.get(window)
+        if pub is None:
+            raise GraphError(f"{self.get_name()} shows a window it does not declare in WINDOWS: {window!r}")
+        if pub.get_subscription_count() == 0:
+            return
+        header = Header(self.get_clock().now() if stamp is None else float(stamp), frame_id)
+        pub.publish(Image(header, image, "mono8" if image.ndim == 2 else "bgr8"))
 
     def start(self) -> None:
         """Called once every node of the run exists (bringup's launch)."""

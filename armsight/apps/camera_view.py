@@ -6,13 +6,14 @@ from typing import Any
 
 import numpy as np
 
-from armsight.apps.base import AppContext, AppSpec
+from armsight.apps.base import AppContext, AppSpec, Window
 from armsight.apps.vision_app import VisionApp
 from armsight.graph import Graph
 
 
 class CameraView(VisionApp):
     video_window = "BGR"
+    WINDOWS = (Window("BGR"),)
 
     def on_image(self, bgr: np.ndarray, info: Any, stamp: float) -> None:
         self.show("BGR", bgr)

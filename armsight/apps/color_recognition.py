@@ -7,25 +7,25 @@ from typing import Any
 import cv2
 import numpy as np
 
-from armsight.apps.base import AppContext, AppSpec
+from armsight.apps.base import AppContext, AppSpec, Window
 from armsight.apps.color_threshold import Settings
 from armsight.apps.vision_app import VisionApp
 from armsight.config.catalogue import default_catalogue
 from armsight.graph import Graph
 from armsight.graph import names as N
-from armsight.graph.messages import Header, Image, ObjectInfo, ObjectsInfo
+from armsight.graph.messages import Header, ObjectInfo, ObjectsInfo
 from armsight.vision.color_detect import detect_color
 
 
 class ColorRecognition(VisionApp):
     video_window = "result_image"
+    WINDOWS = (Window("BGR"), Window("result_image", N.RESULT_IMAGE))
 
     def __init__(self, graph: Graph, ctx: AppContext, s: Settings) -> None:
         super().__init__(graph, ctx, "color_detection")
         self.s = s
         self.found = 0
         self.last: dict[str, Any] | None = None
-        self._result_pub = self.create_publisher(Image, N.RESULT_IMAGE)
         self._objects_pub = self.create_publisher(ObjectsInfo, "~/objects")
 
     def on_image(self, bgr: np.ndarray, info: Any, stamp: float) -> None:
@@ -46,9 +46,8 @@ class ColorRecognition(VisionApp):
             self.last = {"color": self.s.color, "x": round(x, 1), "y": round(y, 1), "area": round(blob.area, 1)}
             if self.found == 1 or self.found % 30 == 0:
                 self.report(f"{self.s.color}: centre ({x:.1f}, {y:.1f}) px, area {blob.area:.0f}", **self.last)
-        self.show("BGR", bgr)
-        self.show("result_image", out)
-        self._result_pub.publish(Image(header, out))
+        self.show("BGR", bgr, stamp, header.frame_id)
+        self.show("result_image", out, stamp, header.frame_id)
         self._objects_pub.publish(ObjectsInfo(header, objects))
 
     def summary(self) -> dict[str, Any]:

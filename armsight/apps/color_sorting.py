@@ -28,7 +28,7 @@ import cv2
 import numpy as np
 
 from armsight.apps import flags
-from armsight.apps.base import App, AppContext, AppSpec
+from armsight.apps.base import App, AppContext, AppSpec, Window
 from armsight.apps.flags import FlagContext, derived, flag
 from armsight.apps.pick_place import (
     BLOCK_SIZE,
@@ -144,6 +144,7 @@ class Track:
 
 class ColorSorting(App):
     video_window = "result_image"
+    WINDOWS = (Window("BGR"), Window("result_image", "~/image_result"))
     node_name = "color_sorting"
 
     def __init__(self, graph: Graph, ctx: AppContext, s: Settings, detector: DetectorFactory | None = None
@@ -178,7 +179,6 @@ class ColorSorting(App):
         self._heartbeat_timer = None
         self._image_sub = None
         self.create_subscription(CameraInfo, N.CAMERA_INFO, self._on_info)
-        self._result_pub = self.create_publisher(Image, "~/image_result")
         self._objects_pub = self.create_publisher(ObjectsInfo, "~/objects")
         self.create_service(Trigger, N.ENTER, self._srv_enter)
         self.create_service(Trigger, N.EXIT, self._srv_exit)
@@ -318,6 +318,11 @@ class ColorSorting(App):
         return track, choice.grasp
 
     def _draw(self, msg: Image, objects: list[Any]) -> None:
+        header = Header(msg.header.stamp, msg.header.frame_id)
+        self._objects_pub.publish(ObjectsInfo(header, tuple(objects)))
+        self.show("BGR", msg.data, header.stamp, header.frame_id)
+        if not self.watched("result_image"):
+            return  # nobody looks: nothing to draw
         out = msg.data.copy()
         if self.view is not None and self.view.roi is not None:
             x, y, w, h = self.view.roi.box
@@ -326,11 +331,7 @@ class ColorSorting(App):
         out = draw_objects(out, objects, bold=chosen, catalogue=self.s.table.cat)
         cv2.putText(out, f"placed {self.placed}  skipped {self.skipped}", (10, 22), cv2.FONT_HERSHEY_SIMPLEX,
                     0.6, (255, 255, 255), 2, cv2.LINE_AA)
-        self.show("BGR", msg.data)
-        self.show("result_image", out)
-        header = Header(msg.header.stamp, msg.header.frame_id)
-        self._result_pub.publish(Image(header, out))
-        self._objects_pub.publish(ObjectsInfo(header, tuple(objects)))
+        self.show("result_image", out, header.stamp, header.frame_id)
 
     # ---- acting --------------------------------------------------------------------------------------
 

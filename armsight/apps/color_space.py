@@ -6,13 +6,14 @@ from typing import Any
 
 import numpy as np
 
-from armsight.apps.base import AppSpec
+from armsight.apps.base import AppSpec, Window
 from armsight.apps.vision_app import VisionApp
 from armsight.vision.color_spaces import SPACES, color_space_panel, convert
 
 
 class ColorSpace(VisionApp):
     video_window = "color_space"
+    WINDOWS = (Window("BGR"), *(Window(f"{space.lower()}_image") for space in SPACES[1:]), Window("color_space"))
 
     def on_image(self, bgr: np.ndarray, info: Any, stamp: float) -> None:
         self.show("BGR", bgr)

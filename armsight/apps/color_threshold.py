@@ -9,7 +9,7 @@ import cv2
 import numpy as np
 
 from armsight.apps import flags
-from armsight.apps.base import AppContext, AppSpec
+from armsight.apps.base import AppContext, AppSpec, Window
 from armsight.apps.vision_app import VisionApp
 from armsight.graph import Graph
 from armsight.vision.color_detect import blur_to_lab, color_mask
@@ -26,6 +26,7 @@ class Settings(flags.LabFlags):
 
 class ColorThreshold(VisionApp):
     video_window = "result_image"
+    WINDOWS = (Window("BGR"), Window("lab_image"), Window("mask"), Window("result_image"))
 
     def __init__(self, graph: Graph, ctx: AppContext, s: Settings) -> None:
         super().__init__(graph, ctx, "color_threshold")

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from armsight.apps.base import AppSpec
+from armsight.apps.base import AppSpec, Window
 from armsight.apps.table_app import TableApp
 from armsight.apps.table_view import TableFlags
 from armsight.geometry.transforms import invert_T, transform_points
@@ -15,6 +15,7 @@ from armsight.graph.messages import ObjectInfo
 
 class CoordinateTransform(TableApp):
     video_window = "result_image"
+    WINDOWS = (Window("BGR"), Window("result_image"))
 
     def _chain(self, o: ObjectInfo) -> dict[str, Any]:
         assert self.view is not None

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from armsight.apps.base import AppSpec
+from armsight.apps.base import AppSpec, Window
 from armsight.apps.table_app import TableApp
 from armsight.apps.table_view import TableFlags
 from armsight.graph.messages import ObjectInfo
@@ -19,6 +19,7 @@ def _pose(o: ObjectInfo) -> dict[str, Any]:
 
 class ObjectPose(TableApp):
     video_window = "result_image"
+    WINDOWS = (Window("BGR"), Window("result_image"))
 
     def on_table(self, bgr: np.ndarray, objects: list[ObjectInfo], stamp: float, print_now: bool) -> None:
         text = {}

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from armsight.apps.base import AppSpec
+from armsight.apps.base import AppSpec, Window
 from armsight.apps.table_app import TableApp
 from armsight.apps.table_view import TableFlags
 from armsight.geometry.perspective import birds_eye_view
@@ -16,6 +16,7 @@ from armsight.graph.messages import ObjectInfo
 
 class Perspective(TableApp):
     video_window = "perspective"
+    WINDOWS = (Window("BGR"), Window("perspective"))
 
     def on_table(self, bgr: np.ndarray, objects: list[ObjectInfo], stamp: float, print_now: bool) -> None:
         assert self.view is not None

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from armsight.apps.base import AppSpec
+from armsight.apps.base import AppSpec, Window
 from armsight.apps.table_app import TableApp
 from armsight.apps.table_view import TableFlags
 from armsight.graph.messages import ObjectInfo
@@ -14,6 +14,7 @@ from armsight.graph.messages import ObjectInfo
 
 class PixelCoordinate(TableApp):
     video_window = "result_image"
+    WINDOWS = (Window("BGR"), Window("result_image"))
 
     def on_table(self, bgr: np.ndarray, objects: list[ObjectInfo], stamp: float, print_now: bool) -> None:
         text = {i: f"{o.label} ({o.center_px[0]:.0f}, {o.center_px[1]:.0f})" for i, o in enumerate(objects)}

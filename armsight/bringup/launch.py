@@ -27,7 +27,7 @@ from armsight.bringup.ending import (
     write_json_atomic,
 )
 from armsight.bringup.nodes import CAMERA_FPS, CameraNode, KinematicsNode, ServoControllerNode
-from armsight.bringup.recording import VideoRecorder, write_windows
+from armsight.bringup.recording import VideoRecorder, WindowSink, write_windows
 from armsight.bringup.world import World, WorldOptions, open_world
 from armsight.config.yaml_io import to_plain
 from armsight.errors import ConfigError
@@ -65,6 +65,7 @@ class RunResult:
     sim_seconds: float
     files: list[Path] = field(default_factory=list)
     out_of_time: bool = False  # the duration ran out while the app was still at work (exit status 3)
+    windows: dict[str, np.ndarray] = field(default_factory=dict)  # the latest of each window (with --out)
 
 
 def default_run_dir(root: Path = Path("runs")) -> Path:
@@ -117,9 +118,14 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
     video_path = options.video
     if video_path is None and options.run_dir is not None:
         video_path = options.run_dir / "video.mp4"
+    # --out's PNGs and the video's wrist panel are clients of the app's window topics like any other.
+    topics = app.window_topics()
+    watch_windows = {k: v for k, v in topics.items() if options.out is not None or
+                     (video_path is not None and k == app.video_window)}
+    sink = WindowSink(graph, watch_windows) if watch_windows else None
     recorder = None
     if video_path is not None:
-        recorder = _recorder(video_path, options.video_fps, app, camera, world)
+        recorder = _recorder(video_path, options.video_fps, app, sink, camera, world)
         camera.add_frame_listener(lambda msg: recorder.maybe_add(msg.header.stamp))
 
     start = world.clock.now()
@@ -177,7 +183,7 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
     files: list[Path] = []
     try:
         if options.out is not None:
-            files += write_windows(Path(options.out), app.windows)
+            files += write_windows(Path(options.out), sink.latest if sink is not None else {})
         for folder in {p for p in (options.out, options.run_dir) if p is not None}:
             files.append(write_json_atomic(Path(folder) / "summary.json", to_plain(summary)))
     except BaseException:
@@ -191,7 +197,7 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
     if failure is not None:
         raise failure
     return RunResult(summary=summary, app=app, graph=graph, sim_seconds=sim_seconds, files=files,
-                     out_of_time=out_of_time)
+                     out_of_time=out_of_time, windows=dict(sink.latest) if sink is not None else {})
 
 
 def _stop_arm(world: World, err: TextIO) -> float | None:
@@ -230,15 +236,16 @@ def _say_out_of_time(app: App, tasks: list[str], move: LastMove | None, duration
     return info
 
 
-def _recorder(path: Path, fps: float, app: App, camera: CameraNode, world: World) -> VideoRecorder:
+def _recorder(path: Path, fps: float, app: App, sink: WindowSink | None, camera: CameraNode,
+              world: World) -> VideoRecorder:
     seen = {"updates": -1}
 
     def left() -> np.ndarray | None:
         # The app's annotated view when it drew one since the last video frame, else the raw wrist view.
         window = app.video_window
-        if window and window in app.windows and app.window_updates != seen["updates"]:
-            seen["updates"] = app.window_updates
-            return app.windows[window]
+        if sink is not None and window in sink.latest and sink.updates[window] != seen["updates"]:
+            seen["updates"] = sink.updates[window]
+            return sink.latest[window]
         return camera.last_image.data if camera.last_image is not None else None
 
     right: Callable[[], np.ndarray | None] | None = None

@@ -11,6 +11,27 @@ import numpy as np
 
 from armsight.bringup.ending import write_atomic
 from armsight.errors import ArmsightError, signals_deferred
+from armsight.graph import Graph, Node, qos_profile_latest_image
+from armsight.graph.messages import Image as GraphImage
+
+
+class WindowSink(Node):
+    """A client of an app's window topics (``App.window_topics``): the latest image of each, and how many
+    times each was updated. ``--out`` writes its images as PNGs, ``--video`` takes the video window from it."""
+
+    def __init__(self, graph: Graph, topics: dict[str, str], name: str = "window_sink") -> None:
+        super().__init__(graph, name)
+        self.latest: dict[str, np.ndarray] = {}
+        self.updates: dict[str, int] = {}
+        for window, topic in topics.items():
+            self.create_subscription(GraphImage, topic, self._keeper(window), qos_profile_latest_image)
+
+    def _keeper(self, window: str) -> Callable[[GraphImage], None]:
+        def keep(msg: GraphImage) -> None:
+            self.latest[window] = msg.data
+            self.updates[window] = self.updates.get(window, 0) + 1
+
+        return keep
 
 
 def as_bgr(image: np.ndarray) -> np.ndarray:

@@ -23,7 +23,7 @@ def test_tracker_follows_a_slow_target(app):
     assert m["latency_ms_median"] is not None and m["latency_ms_median"] > 0
     # the arm did follow: it moved on (almost) every frame after the start
     assert len(run.probe.latencies_s) >= m["frames"]
-    assert run.app.windows["result_image"].shape == (480, 640, 3)
+    assert run.app.window_topics() == {"result_image": f"/{run.app.get_name()}/result_image"}
 
 
 class OutOfViewFor:
