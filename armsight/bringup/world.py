@@ -12,13 +12,15 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
+from armsight.config.servo_offsets_file import read_servo_offsets
 from armsight.errors import ConfigError
 from armsight.geometry.camera_model import CameraModel
 from armsight.robot.profile import RobotProfile
 from armsight.robot.profile_registry import DEFAULT_PROFILE, get_profile, profile_names
-from armsight.robot.servo_bus import ServoBus
+from armsight.robot.servo_bus import DeviatedServoBus, ServoBus
 from armsight.vision.frame import CameraSource
 
 
@@ -58,6 +60,8 @@ class WorldOptions:
     camera_info: str | None = None  # camera_info YAML for a real camera
     seed: int = 0
     scenario: Any = None  # armsight.sim.scenario.ScenarioConfig under the simulator
+    # servo_offsets.yaml (armsight calibrate servos): deviations the bus adds to every command
+    servo_offsets: Path | None = None
 
 
 def add_profile_argument(parser: Any) -> None:
@@ -68,12 +72,20 @@ def add_profile_argument(parser: Any) -> None:
 
 
 def open_world(options: WorldOptions) -> World:
+    # Read before the world opens, so that a bad file fails with nothing to close.
+    deviation = read_servo_offsets(options.servo_offsets) if options.servo_offsets is not None else None
     if options.robot == "sim":
         from armsight.bringup.sim_world import open_sim_world
 
-        return open_sim_world(options)
+        return _with_deviations(open_sim_world(options), deviation)
     if options.robot.startswith("board:") or options.robot == "none":
         from armsight.bringup.real_world import open_real_world
 
-        return open_real_world(options)
+        return _with_deviations(open_real_world(options), deviation)
     raise ConfigError("unknown robot; use 'sim', 'board:/dev/rrc' or 'none'", key="--robot", value=options.robot)
+
+
+def _with_deviations(world: World, deviation: dict[int, int] | None) -> World:
+    if deviation is not None:
+        world.bus = DeviatedServoBus(world.bus, deviation)
+    return world

@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 from armsight.apps import flags, load_app
@@ -26,6 +27,7 @@ from armsight.bringup.ending import EXIT_OUT_OF_TIME
 from armsight.bringup.launch import RunOptions, default_run_dir, launch
 from armsight.bringup.moving_target import add_path_arguments, apply_sim_defaults, plan_from_args
 from armsight.bringup.world import WorldOptions, add_profile_argument
+from armsight.config.servo_offsets_file import FILE_NAME as SERVO_OFFSETS_FILE
 from armsight.errors import ConfigError
 
 
@@ -47,7 +49,7 @@ def _common(parser: argparse.ArgumentParser) -> None:
     run.add_argument("--topics", default=None, metavar="A,B",
                      help="with --record: only these topics (default: every topic and /rosout)")
     run.add_argument("--config-dir", type=Path, default=None,
-                     help="folder with transform.yaml, lab_config.yaml, calibration.yaml")
+                     help="folder with transform.yaml, lab_config.yaml, calibration.yaml, servo_offsets.yaml")
     run.add_argument("--verbose", action="store_true", help="print INFO logs too")
 
 
@@ -103,6 +105,8 @@ def main(args: argparse.Namespace) -> int:
         raise ConfigError("must be positive", key="--duration", value=ns.duration)
     # Every setting is checked before the world opens: nothing moves on bad input.
     wopts = world_options(ns, spec.needs_arm)
+    if ns.config_dir is not None and (ns.config_dir / SERVO_OFFSETS_FILE).is_file():  # from calibrate servos
+        wopts = replace(wopts, servo_offsets=ns.config_dir / SERVO_OFFSETS_FILE)
     plan = None
     if tracker:
         plan, warning = plan_from_args(spec, ns, is_sim=wopts.robot == "sim")

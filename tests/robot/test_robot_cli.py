@@ -75,6 +75,7 @@ def test_profile_flag_picks_the_arm(capsys):
     ["robot", "doctor", "--robot", "board:x"], ["robot", "move", "--robot", "b", "--pulses", "1", "--duration", "1"],
     ["geometry", "pixel-to-world", "--pixel", "1,1", "--pulses", "1"],
     ["calibrate", "intrinsics"], ["calibrate", "extrinsics"], ["calibrate", "hand-eye"], ["calibrate", "offsets"],
+    ["calibrate", "servos"],
     ["bench", "ik"], ["bench", "sim"], ["bench", "vision"],
     ["eval", "localization"], ["eval", "sorting"], ["eval", "tracking", "--app", "color_tracking"],
 ])

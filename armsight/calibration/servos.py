@@ -1,0 +1,182 @@
+"""Servo zero offsets from the calibration tag seen at several arm poses: least squares over the kinematic chain.
+
+A servo whose zero is off by ``o`` pulses stands at ``p + o`` when told ``p`` and reports ``p`` back. Seen
+through the wrist camera, the offsets move the camera: at pose i (pulses read back ``r_i``) the camera sits at
+``FK(r_i + o) @ T_tool_cam``, and the tag (laid at its known place on the sheet) projects to its corners.
+The offsets of servos 1..4 and the camera mount (6 numbers) are fitted together to the corners of every pose
+(Levenberg-Marquardt, numeric Jacobian, in pixels), from zero offsets and the profile's mount.
+
+Servo 5 (the wrist roll) turns the camera about the tool's x axis just as a mount rolled about that axis
+would: ``R_x(t5 + o5) X = R_x(t5) (R_x(o5) X)`` for every pose, so no view can tell the two apart. Its offset
+is left at 0 and the roll goes into the fitted mount (which the apps then get from `calibrate hand-eye`, run
+after the offsets are applied); :attr:`ServoOffsetFit.unobservable` says so.
+
+Deviation values: what the board adds to every commanded pulse so that the servo lands where it is told, the
+vendor's servo deviation (same unit, pulses of 0.24 degrees), is ``-o`` rounded to whole pulses.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from armsight.calibration.extrinsics import (
+    DEFAULT_TAG_ID,
+    DEFAULT_TAG_SIZE,
+    TagNotFound,
+    grab_frames,
+    move_and_settle,
+    observe_tag,
+)
+from armsight.errors import ArmsightError
+from armsight.geometry.camera_model import CameraModel
+from armsight.geometry.table_mapping import world_to_pixel
+from armsight.geometry.transforms import make_T, transform_points
+from armsight.robot.collision import NONE, collision_codes
+from armsight.robot.kinematics import fk_T_world_tool
+from armsight.robot.profile import RobotProfile
+from armsight.vision.apriltags import tag_object_points
+
+FITTED_SERVOS = (1, 2, 3, 4)  # servo 5's offset is the mount's roll (module docstring)
+# The poses: the observation pose and offsets from it drawn (seeded, so always the same list) within these spans
+# (pulses of servos 1..5), keeping the first POSES that are inside the limits, clear of the table, the base and
+# the arm, and see the whole tag well inside the image. Wide spans matter: shoulder, elbow and wrist offsets
+# differ from a shifted mount only through poses far apart (a dozen poses near the observation pose leave
+# about 2 pulses of confusion between them; these, a tenth of a pulse).
+POSE_SPANS = (150, 150, 150, 150, 200)
+POSES = 30
+_CANDIDATES = 3000
+
+
+@dataclass
+class TagView:
+    """One pose's observation: the arm's pulses as read back (servos 1..5) and the tag's corner pixels (4, 2)."""
+
+    pulses: np.ndarray
+    corners: np.ndarray
+
+
+@dataclass
+class ServoOffsetFit:
+    offsets: dict[int, float]  # zero offset per arm servo id, pulses (commanded p acts as p + offset)
+    T_tool_cam: np.ndarray  # the mount fitted with them
+    residual_px: float  # RMS of the corners after the fit
+    residual_before_px: float  # with zero offsets and the profile's mount
+    per_view_px: list[float]
+    views: int
+    unobservable: list[int] = field(default_factory=lambda: [5])
+
+    @property
+    def deviations(self) -> dict[int, int]:
+        """What the board adds to every commanded pulse (the vendor's deviation): -offset in whole pulses."""
+        return {sid: -int(round(v)) for sid, v in self.offsets.items()}
+
+
+def _exp(v: np.ndarray) -> np.ndarray:
+    R, _ = cv2.Rodrigues(np.asarray(v[:3], dtype=float).reshape(3, 1))
+    return make_T(R, v[3:6])
+
+
+def tag_corners_world(T_world_tag: np.ndarray, tag_size: float) -> np.ndarray:
+    return transform_points(T_world_tag, tag_object_points(tag_size))
+
+
+def project_views(offsets: np.ndarray, T_tool_cam: np.ndarray, pulses: np.ndarray, corners_world: np.ndarray,
+                  camera: CameraModel, profile: RobotProfile) -> np.ndarray:
+    """Corner pixels (N, 4, 2) of the tag at poses ``pulses`` (N, 5) with servo ``offsets`` (5,) and the mount."""
+    angles = profile.angles_deg(np.asarray(pulses, dtype=float) + np.asarray(offsets, dtype=float))
+    T_wt = fk_T_world_tool(angles, profile)
+    return np.array([world_to_pixel(corners_world, camera, T @ T_tool_cam) for T in T_wt])
+
+
+def solve_servo_offsets(views: list[TagView], camera: CameraModel, profile: RobotProfile, T_world_tag: np.ndarray,
+                        tag_size: float = DEFAULT_TAG_SIZE, iterations: int = 50) -> ServoOffsetFit:
+    """The zero offsets of servos 1..4 and the mount that best explain the tag's corners at every view."""
+    n_fit = len(FITTED_SERVOS)
+    if len(views) < 6:
+        raise ArmsightError(f"servo offsets need at least 6 poses that see the tag; got {len(views)}")
+    pulses = np.array([v.pulses for v in views], dtype=float)
+    observed = np.array([v.corners for v in views], dtype=float).reshape(-1)
+    corners_world = tag_corners_world(T_world_tag, tag_size)
+    X0 = np.asarray(profile.T_tool_cam, dtype=float)
+    idx = [profile.arm_servo_ids.index(s) for s in FITTED_SERVOS]
+
+    def unpack(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        o = np.zeros(len(profile.arm_servo_ids))
+        o[idx] = x[:n_fit]
+        return o, X0 @ _exp(x[n_fit:])
+
+    def residual(x: np.ndarray) -> np.ndarray:
+        o, X = unpack(x)
+        return project_views(o, X, pulses, corners_world, camera, profile).reshape(-1) - observed
+
+    x = np.zeros(n_fit + 6)
+    # Steps: a pulse for the offsets, 1e-6 rad / m for the mount.
+    h = np.array([1e-3] * n_fit + [1e-6] * 6)
+    r = residual(x)
+    before = r.copy()
+    lam = 1e-3
+    for _ in range(iterations):
+        J = np.empty((len(r), len(x)))
+        for k in range(len(x)):
+            dx = np.zeros(len(x))
+            dx[k] = h[k]
+            J[:, k] = (residual(x + dx) - r) / h[k]
+        A, g = J.T @ J, J.T @ r
+        step = np.zeros(len(x))
+        while True:
+            step = -np.linalg.solve(A + lam * np.diag(np.diag(A) + 1e-12), g)
+            r_new = residual(x + step)
+            if r_new @ r_new < r @ r:
+                x, r, lam = x + step, r_new, lam * 0.3
+                break
+            lam *= 10.0
+            if lam > 1e8:
+                break
+        if lam > 1e8 or np.abs(step).max() < 1e-9:
+            break
+    o, X = unpack(x)
+
+    def rms(e: np.ndarray) -> float:
+        return float(np.sqrt(np.mean(np.sum(e.reshape(-1, 2) ** 2, axis=1))))
+
+    per_view = [rms(e) for e in r.reshape(len(views), -1)]
+    return ServoOffsetFit(offsets={sid: float(o[i]) for i, sid in enumerate(profile.arm_servo_ids)}, T_tool_cam=X,
+                          residual_px=rms(r), residual_before_px=rms(before), per_view_px=per_view, views=len(views))
+
+
+def servo_poses(profile: RobotProfile, camera: CameraModel, tag_size: float = DEFAULT_TAG_SIZE,
+                count: int = POSES) -> list[tuple[int, ...]]:
+    """The observation pose and up to ``count - 1`` poses around it (:data:`POSE_SPANS`)."""
+    from armsight.calibration.hand_eye import hand_eye_poses
+
+    rng = np.random.default_rng(0)
+    span = np.asarray(POSE_SPANS, dtype=float)
+    offsets = [(0,) * len(span)] + [tuple(int(v) for v in np.round(rng.uniform(-1.0, 1.0, len(span)) * span))
+                                    for _ in range(_CANDIDATES)]
+    seen = hand_eye_poses(profile, offsets=offsets, tag_size=tag_size, margin_px=60.0, camera=camera)
+    clear = [p for p in seen if collision_codes(profile.angles_deg(p), profile) == NONE]
+    return clear[:count]
+
+
+def run_servo_calibration(world, T_world_tag: np.ndarray, camera: CameraModel | None = None,
+                          tag_id: int = DEFAULT_TAG_ID, tag_size: float = DEFAULT_TAG_SIZE, frames: int = 3,
+                          poses: list[tuple[int, ...]] | None = None) -> tuple[ServoOffsetFit, list[list[int]]]:
+    """Visit the poses, find the tag's corners at each (poses where it is not seen are skipped), solve."""
+    profile = world.profile
+    camera = camera or world.camera_info
+    poses = poses or servo_poses(profile, camera, tag_size)
+    views, used = [], []
+    for p in poses:
+        back = move_and_settle(world, p, gripper=profile.gripper.open_pulse)
+        try:
+            obs = observe_tag(grab_frames(world, frames), tag_id, min_frames=min(2, frames))
+        except TagNotFound:
+            continue
+        # world_to_pixel projects through the camera's lens model: the corners are compared as seen.
+        views.append(TagView(pulses=np.asarray(back, dtype=float), corners=np.asarray(obs.corners, dtype=float)))
+        used.append(list(back))
+    move_and_settle(world, profile.poses.observation, gripper=profile.gripper.open_pulse)
+    return solve_servo_offsets(views, camera, profile, T_world_tag, tag_size), used
