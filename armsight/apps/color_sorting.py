@@ -119,7 +119,7 @@ class Settings(TableFlags):
         assert s.table is not None
         cat = s.table.cat  # checked against the lab_config when read: every colour has its range
         targets = s.targets or cat.labels
-        check_labels(targets, cat, "--targets")
+        check_labels(targets, cat, flags.flag_of(s, "targets"))
         check_labels(list(self.place), cat, "--place")
         places = {**cat.place_positions, **self.place}
         check_places_reachable(places, targets, ctx.profile, cat.block_size)

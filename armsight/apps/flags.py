@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import typing
 from collections.abc import Callable
 from dataclasses import MISSING, dataclass
@@ -25,6 +26,7 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 from armsight.errors import ConfigError
+from armsight.validate import Number, check_number
 
 S = TypeVar("S")
 
@@ -68,6 +70,14 @@ def option_name(f: dataclasses.Field) -> str:
     return f.metadata.get("name") or "--" + f.name.replace("_", "-")
 
 
+def flag_of(settings: Any, field_name: str) -> str:
+    """The option that sets ``field_name`` of ``settings`` (a subclass may rename it: ``--color``)."""
+    for f in dataclasses.fields(settings):
+        if f.name == field_name:
+            return option_name(f) if f.metadata.get("flag") else "--" + field_name.replace("_", "-")
+    raise KeyError(field_name)
+
+
 def flag_fields(cls: type) -> list[dataclasses.Field]:
     return [f for f in dataclasses.fields(cls) if f.metadata.get("flag")]
 
@@ -99,7 +109,8 @@ def add_flags(parser: Any, cls: type) -> None:
         elif m["parse"] is not None:
             kw.update(default=None)  # not given: the field's default (already a value, not text)
         else:
-            kw.update(type=_scalar_type(cls, f), default=_default(f))
+            kind = _scalar_type(cls, f)
+            kw.update(type=Number(kind, key=name) if kind in (int, float) else kind, default=_default(f))
         parser.add_argument(name, **kw)
 
 
@@ -171,6 +182,9 @@ def floats(text: str, n: int, flag_name: str) -> tuple[float, ...]:
         raise ConfigError(f"expected {n} comma-separated numbers", key=flag_name, value=text) from None
     if len(values) != n:
         raise ConfigError(f"expected {n} comma-separated numbers", key=flag_name, value=text)
+    for v in values:
+        if not math.isfinite(v):
+            raise ConfigError("every number must be finite", key=flag_name, value=text)
     return values
 
 
@@ -184,5 +198,9 @@ def ints(text: str, n: int, flag_name: str) -> tuple[int, ...]:
 def at_least(lo: float, what: str | None = None) -> Callable[[Any], str | None]:
     """A ``check``: the value must be >= ``lo``."""
     def check(value: Any) -> str | None:
-        return None if value >= lo else (what or f"must be at least {lo}")
+        try:
+            check_number(value, lo=lo)
+        except ConfigError:
+            return what or f"must be a finite number, at least {lo:g}"
+        return None
     return check

@@ -14,10 +14,11 @@ import time
 
 from armsight.figures import print_figures
 from armsight.robot.profile import RobotProfile
+from armsight.validate import positive
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--seconds", type=float, default=10.0, help="simulated seconds of the camera run")
+    parser.add_argument("--seconds", type=positive(), default=10.0, help="simulated seconds of the camera run")
     parser.add_argument("--seed", type=int, default=0, help="scene seed")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
     from armsight.bringup.world import add_profile_argument

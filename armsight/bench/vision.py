@@ -28,6 +28,7 @@ import numpy as np
 
 from armsight.figures import print_figures
 from armsight.robot.profile import RobotProfile
+from armsight.validate import OUT_FILE, Number, positive
 
 SCENE_SEED_BASE = 4000
 
@@ -43,13 +44,13 @@ class BenchFrame:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--frames", type=int, default=300, help="number of simulated frames (default 300)")
+    p.add_argument("--frames", type=Number(int, lo=1), default=300, help="number of simulated frames (default 300)")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
     from armsight.bringup.world import add_profile_argument
 
     add_profile_argument(p)
-    p.add_argument("--match-px", type=float, default=10.0, help="match gate in pixels (default 10)")
-    p.add_argument("--annotate", default=None, help="write an annotated PNG of the first frame here")
+    p.add_argument("--match-px", type=positive(), default=10.0, help="match gate in pixels (default 10)")
+    p.add_argument("--annotate", type=OUT_FILE, default=None, help="write an annotated PNG of the first frame here")
     p.add_argument("--camera", choices=("truth", "fk"), default="fk",
                    help="camera pose given to the detector: forward kinematics of the commanded pulses (the "
                         "apps' view, default) or the simulator's true pose")
@@ -211,7 +212,11 @@ def run(n_frames: int = 300, match_px: float = 10.0, camera: str = "fk", annotat
     out["seed_pipeline_ms_per_frame_wall_median"] = round(statistics.median(seed_wall), 3)
     out["_counts"] = s["_counts"]
     if annotate:
-        cv2.imwrite(annotate, annotate_frame(frames[0], results[0]))
+        from armsight.errors import ConfigError
+
+        if not cv2.imwrite(str(annotate), annotate_frame(frames[0], results[0])):
+            raise ConfigError("could not write the image (a .png name in a writable folder?)", key="--annotate",
+                              value=str(annotate))
     return out
 
 

@@ -39,6 +39,7 @@ from armsight.sim.moving_target import (
     PathSpec,
     tracking_plane_centre,
 )
+from armsight.validate import non_negative, positive
 
 STILL = "still"
 RUN_PATHS = PATH_KINDS + (STILL,)
@@ -132,9 +133,9 @@ def add_path_arguments(parser: Any) -> None:
     """``--path/--speed/--radius`` of ``armsight run``; None when not given (see :func:`plan_from_args`)."""
     parser.add_argument("--path", default=None, choices=RUN_PATHS,
                         help=f"the target's path (default {DEFAULT_PATH})")
-    parser.add_argument("--speed", type=float, default=None,
+    parser.add_argument("--speed", type=non_negative(), default=None,
                         help=f"m/s along the path (default {DEFAULT_SPEED})")
-    parser.add_argument("--radius", type=float, default=None,
+    parser.add_argument("--radius", type=positive(), default=None,
                         help=f"path size (circle radius), m (default {DEFAULT_RADIUS})")
 
 

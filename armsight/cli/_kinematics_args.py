@@ -3,20 +3,17 @@
 from __future__ import annotations
 
 import argparse
-import re
 
 from armsight.bringup.world import add_profile_argument as _add_profile
 from armsight.errors import ConfigError
 from armsight.robot.profile import RobotProfile
 from armsight.robot.profile_registry import get_profile
-
-# argparse takes "-90,90" for an unknown option; numbers and number lists starting with "-" are values here.
-_NEGATIVE_VALUES = re.compile(r"^-[\d.]+([eE][-+]?\d+)?(,[-+]?[\d.]+([eE][-+]?\d+)?)*$")
+from armsight.validate import NEGATIVE_VALUES
 
 
 def allow_negative_lists(parser: argparse.ArgumentParser) -> None:
     """Let ``--pitch-range -90,90`` through (argparse would read ``-90,90`` as an option)."""
-    parser._negative_number_matcher = _NEGATIVE_VALUES  # argparse has no public switch for this
+    parser._negative_number_matcher = NEGATIVE_VALUES  # argparse has no public switch for this
 
 
 def numbers(text: str, n: int, key: str) -> list[float]:

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 
 from armsight.calibration.extrinsics import (
     DEFAULT_TAG_ID,
@@ -25,19 +24,20 @@ from armsight.calibration.extrinsics import (
 from armsight.cli._calibration_world import add_world_arguments, open_calibration_world, tag_scenario
 from armsight.config.transform_file import read_hand_camera, read_transform, write_transform
 from armsight.errors import ConfigError
+from armsight.validate import OUT_FILE, Number, positive
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_world_arguments(parser)
     parser.add_argument("--tag-id", type=int, default=DEFAULT_TAG_ID, help="calibration tag id (default 100)")
-    parser.add_argument("--tag-size", type=float, default=DEFAULT_TAG_SIZE,
+    parser.add_argument("--tag-size", type=positive(), default=DEFAULT_TAG_SIZE,
                         help="black square's edge, m (default 0.05)")
     parser.add_argument("--tag-height", type=float, default=None,
                         help="height of the tag's face above the table, m (default 0; the simulator's own)")
-    parser.add_argument("--frames", type=int, default=10, help="frames to average (default 10)")
+    parser.add_argument("--frames", type=Number(int, lo=1), default=10, help="frames to average (default 10)")
     parser.add_argument("--hand-eye", default=None, metavar="FILE",
                         help="hand2cam_tf_matrix for white_area_pose_world (default: the robot profile's mount)")
-    parser.add_argument("--out", type=Path, default=Path("transform.yaml"), help="transform.yaml to write")
+    parser.add_argument("--out", type=OUT_FILE, default="transform.yaml", help="transform.yaml to write")
     parser.add_argument("--json", action="store_true", help="print JSON")
 
 

@@ -23,14 +23,15 @@ from armsight.config.transform_file import read_transform, write_transform
 from armsight.config.yaml_io import write_yaml
 from armsight.errors import ConfigError
 from armsight.geometry.transforms import rotation_angle_deg
+from armsight.validate import OUT_FILE, Number, positive
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_world_arguments(parser)
     parser.add_argument("--tag-id", type=int, default=DEFAULT_TAG_ID, help="calibration tag id (default 100)")
-    parser.add_argument("--tag-size", type=float, default=DEFAULT_TAG_SIZE, help="black square's edge, m")
-    parser.add_argument("--frames", type=int, default=5, help="frames averaged per pose (default 5)")
-    parser.add_argument("--out", type=Path, default=Path("hand_eye.yaml"), help="YAML to write")
+    parser.add_argument("--tag-size", type=positive(), default=DEFAULT_TAG_SIZE, help="black square's edge, m")
+    parser.add_argument("--frames", type=Number(int, lo=1), default=5, help="frames averaged per pose (default 5)")
+    parser.add_argument("--out", type=OUT_FILE, default="hand_eye.yaml", help="YAML to write")
     parser.add_argument("--transform", type=Path, default=None, help="also set hand2cam_tf_matrix in this file")
     parser.add_argument("--json", action="store_true", help="print JSON")
 

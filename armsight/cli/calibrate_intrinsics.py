@@ -20,16 +20,17 @@ from armsight.calibration.chessboard import Board, render_sim_views
 from armsight.calibration.intrinsics import calibrate_intrinsics, calibrate_intrinsics_folder
 from armsight.config.camera_info_file import write_camera_info_file
 from armsight.errors import ConfigError
+from armsight.validate import OUT_FILE, non_negative, positive
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--images", type=Path, default=None, metavar="DIR",
                         help="folder of chessboard photos (with --render-views: where to save the renders)")
     parser.add_argument("--board", default="9x6", help="inner corners COLSxROWS (default 9x6)")
-    parser.add_argument("--square", type=float, default=0.025, help="square edge in metres (default 0.025)")
-    parser.add_argument("--out", type=Path, default=Path("camera_info.yaml"), help="camera_info YAML to write")
+    parser.add_argument("--square", type=positive(), default=0.025, help="square edge in metres (default 0.025)")
+    parser.add_argument("--out", type=OUT_FILE, default="camera_info.yaml", help="camera_info YAML to write")
     parser.add_argument("--camera-name", default="depth_cam", help="camera_name in the YAML")
-    parser.add_argument("--render-views", type=int, default=0, metavar="N",
+    parser.add_argument("--render-views", type=non_negative(int), default=0, metavar="N",
                         help="calibrate on N views of the simulator's chessboard, rendered by its wrist camera")
     parser.add_argument("--lens-distortion", action="store_true",
                         help="with --render-views: render through the simulated USB lens")

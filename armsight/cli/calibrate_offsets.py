@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 
 import numpy as np
 
@@ -22,6 +21,7 @@ from armsight.config.calibration_file import read_calibration, write_calibration
 from armsight.config.catalogue import default_catalogue
 from armsight.config.transform_file import read_transform
 from armsight.errors import ConfigError
+from armsight.validate import OUT_FILE, Number
 
 BLOCK_TOP = default_catalogue().block_size  # the cubes' top faces
 
@@ -31,10 +31,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--transform", default=None, help="transform.yaml (default: the shipped one)")
     parser.add_argument("--calibration", default=None, help="calibration.yaml whose other sections to keep")
     parser.add_argument("--known", default=None, metavar="X,Y;X,Y", help="known block centres (real arm)")
-    parser.add_argument("--scenes", type=int, default=3, help="simulated layouts to use (default 3)")
-    parser.add_argument("--blocks", type=int, default=8, help="blocks per simulated layout (default 8)")
+    parser.add_argument("--scenes", type=Number(int, lo=1), default=3, help="simulated layouts to use (default 3)")
+    parser.add_argument("--blocks", type=Number(int, lo=1), default=8, help="blocks per simulated layout (default 8)")
     parser.add_argument("--no-scale", action="store_true", help="fit offsets only (scale stays 1)")
-    parser.add_argument("--out", type=Path, default=Path("calibration.yaml"), help="calibration.yaml to write")
+    parser.add_argument("--out", type=OUT_FILE, default="calibration.yaml", help="calibration.yaml to write")
     parser.add_argument("--json", action="store_true", help="print JSON")
 
 

@@ -22,6 +22,7 @@ from contextlib import contextmanager
 from typing import Any
 
 from armsight.errors import ArmsightError, Interrupted, Terminated, raise_now_or_deferred
+from armsight.validate import bind_numbers
 
 # group -> command -> (module, one-line help). ``run`` takes the app's name as its first argument.
 COMMANDS: dict[str, dict[str, tuple[str, str]]] = {
@@ -108,7 +109,7 @@ def build_parser(argv: list[str]) -> argparse.ArgumentParser:
             if group == chosen_group and cmd == chosen_cmd:
                 _load(module).add_arguments(cp)
             cp.set_defaults(_module=module)
-    return parser
+    return bind_numbers(parser)
 
 
 def _raise_terminated(signum: int, frame: Any) -> None:

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from armsight.bringup.world import add_profile_argument
 from armsight.errors import ConfigError
 from armsight.robot.profile import RobotProfile
+from armsight.validate import positive
 
 # Bus servos (HTD-35H, HTS-35H, HX-12H, HTS-21H) want a 9..12.6 V supply; the board's adapter gives 12 V.
 VOLTAGE_MIN = 9.0
@@ -37,7 +38,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--robot", required=True, metavar="board:PORT", help="the controller board, board:/dev/rrc")
     parser.add_argument("--servos", default=None, metavar="IDS",
                         help="comma-separated servo ids (default: the arm's 1-5 and the gripper's 10)")
-    parser.add_argument("--timeout", type=float, default=0.1, help="seconds to wait for each reply (default 0.1)")
+    parser.add_argument("--timeout", type=positive(), default=0.1, help="seconds to wait for each reply (default 0.1)")
     parser.add_argument("--no-beep", action="store_true", help="do not beep")
     add_profile_argument(parser)
 

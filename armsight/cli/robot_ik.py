@@ -7,6 +7,7 @@ import json
 
 from armsight.cli._kinematics_args import add_profile_argument, allow_negative_lists, numbers, profile_from
 from armsight.robot.pose_target import set_pose_target
+from armsight.validate import positive
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -15,7 +16,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--pitch", type=float, default=80.0, help="requested pitch, degrees (90 = straight down)")
     parser.add_argument("--pitch-range", default="-90,90", metavar="MIN,MAX",
                         help="absolute pitch bounds of the search, degrees")
-    parser.add_argument("--resolution", type=float, default=1.0, help="pitch step of the search, degrees")
+    parser.add_argument("--resolution", type=positive(), default=1.0, help="pitch step of the search, degrees")
     parser.add_argument("--roll", type=float, default=0.0, help="wrist roll, degrees")
     parser.add_argument("--current", default=None, metavar="P1,P2,P3,P4,P5",
                         help="current pulses (the closest solution to them wins); default: the home pose")

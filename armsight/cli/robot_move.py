@@ -14,6 +14,7 @@ import logging
 from armsight.bringup.world import add_profile_argument
 from armsight.errors import ConfigError
 from armsight.robot.profile import RobotProfile
+from armsight.validate import non_negative, positive
 
 TOLERANCE = 10  # pulses; a bus servo settles within a few
 
@@ -22,10 +23,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--robot", required=True, metavar="board:PORT", help="the controller board, board:/dev/rrc")
     parser.add_argument("--pulses", required=True, metavar="P1,P2,P3,P4,P5", help="pulses of servos 1..5")
     parser.add_argument("--gripper", type=int, default=None, metavar="G", help="gripper pulse (200 open, 700 shut)")
-    parser.add_argument("--duration", type=float, required=True, metavar="S",
+    parser.add_argument("--duration", type=positive(), required=True, metavar="S",
                         help="seconds the move takes (the board takes 0.02..30)")
-    parser.add_argument("--timeout", type=float, default=0.2, help="seconds to wait for each reply (default 0.2)")
-    parser.add_argument("--settle", type=float, default=0.3,
+    parser.add_argument("--timeout", type=positive(), default=0.2, help="seconds to wait for each reply (default 0.2)")
+    parser.add_argument("--settle", type=non_negative(), default=0.3,
                         help="seconds to wait after the move before reading back (default 0.3)")
     add_profile_argument(parser)
 

@@ -12,16 +12,17 @@ from armsight.cli._kinematics_args import add_profile_argument, allow_negative_l
 from armsight.config.catalogue import default_catalogue
 from armsight.errors import ConfigError
 from armsight.robot.workspace import PICK_Z, draw_workspace, workspace_map
+from armsight.validate import OUT_FILE, positive
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     allow_negative_lists(parser)
-    parser.add_argument("--out", default="ws.png", help="PNG to write")
+    parser.add_argument("--out", type=OUT_FILE, default="ws.png", help="PNG to write")
     parser.add_argument("--z", type=float, default=PICK_Z, help="tool-point height, metres (a cube's centre)")
     parser.add_argument("--pitch", type=float, default=None, help="requested pitch, degrees (default 80)")
     parser.add_argument("--pitch-range", default=None, metavar="MIN,MAX", help="absolute bounds (default -90,90)")
-    parser.add_argument("--resolution", type=float, default=1.0, help="pitch step, degrees")
-    parser.add_argument("--mm-per-px", type=float, default=1.0, help="map scale")
+    parser.add_argument("--resolution", type=positive(), default=1.0, help="pitch step, degrees")
+    parser.add_argument("--mm-per-px", type=positive(), default=1.0, help="map scale")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     add_profile_argument(parser)
 

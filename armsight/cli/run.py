@@ -29,6 +29,7 @@ from armsight.bringup.moving_target import add_path_arguments, apply_sim_default
 from armsight.bringup.world import WorldOptions, add_profile_argument
 from armsight.config.servo_offsets_file import FILE_NAME as SERVO_OFFSETS_FILE
 from armsight.errors import ConfigError
+from armsight.validate import OUT_DIR, OUT_FILE, bind_numbers, positive
 
 
 def _common(parser: argparse.ArgumentParser) -> None:
@@ -40,11 +41,11 @@ def _common(parser: argparse.ArgumentParser) -> None:
     world.add_argument("--seed", type=int, default=0, help="simulated scene seed")
     add_profile_argument(world)
     run = parser.add_argument_group("run")
-    run.add_argument("--duration", type=float, default=None, help="seconds to run (default: the app's)")
+    run.add_argument("--duration", type=positive(), default=None, help="seconds to run (default: the app's)")
     run.add_argument("--json", action="store_true", help="progress and coordinates as JSON lines")
-    run.add_argument("--out", type=Path, default=None, help="write the course's windows as PNGs here")
-    run.add_argument("--video", type=Path, default=None, help="write a side-by-side mp4 video")
-    run.add_argument("--record", type=Path, default=None, metavar="DIR",
+    run.add_argument("--out", type=OUT_DIR, default=None, help="write the course's windows as PNGs here")
+    run.add_argument("--video", type=OUT_FILE, default=None, help="write a side-by-side mp4 video")
+    run.add_argument("--record", type=OUT_DIR, default=None, metavar="DIR",
                      help="record the run's topics into a new rosbag2 bag (MCAP) in DIR")
     run.add_argument("--topics", default=None, metavar="A,B",
                      help="with --record: only these topics (default: every topic and /rosout)")
@@ -61,7 +62,8 @@ EXIT_STATUS = ("exit status: 0 done (or the duration ended an app that runs unti
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.epilog = EXIT_STATUS
-    parser.add_argument("name", metavar="NAME", help="the app (camera_view, color_sorting, ...)")
+    parser.add_argument("name", metavar="NAME", nargs="?", default=None,
+                        help="the app (camera_view, color_sorting, ...)")
     parser.add_argument("rest", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
     _common(parser)
 
@@ -92,17 +94,22 @@ def app_parser(spec: AppSpec) -> argparse.ArgumentParser:
         flags.add_flags(full.add_argument_group(spec.name), spec.settings_type)
     if spec.moving_target is not None:
         add_path_arguments(full.add_argument_group("moving target (simulator only)"))
-    return full
+    return bind_numbers(full)
 
 
 def main(args: argparse.Namespace) -> int:
+    if args.name is None or args.name.startswith("-"):
+        from armsight.apps import app_names
+
+        print("usage: armsight run NAME [--sim | --camera SOURCE --robot ROBOT] [flags]; "
+              "`armsight run NAME --help` lists an app's flags.\napps: " + ", ".join(app_names()),
+              file=sys.stderr)
+        return 2
     spec = load_app(args.name)
     full = app_parser(spec)
     tracker = spec.moving_target is not None
     ns = full.parse_args(args.rest, namespace=argparse.Namespace(**{
         k: v for k, v in vars(args).items() if k not in ("name", "rest", "_module", "group", "command")}))
-    if ns.duration is not None and ns.duration <= 0:
-        raise ConfigError("must be positive", key="--duration", value=ns.duration)
     # Every setting is checked before the world opens: nothing moves on bad input.
     wopts = world_options(ns, spec.needs_arm)
     if ns.config_dir is not None and (ns.config_dir / SERVO_OFFSETS_FILE).is_file():  # from calibrate servos

@@ -6,16 +6,18 @@ import argparse
 
 from armsight.bringup.world import add_profile_argument
 from armsight.errors import ConfigError
+from armsight.validate import non_negative
 
 
 def add_scenario_arguments(parser: argparse.ArgumentParser, blocks_default: int = 6) -> None:
     g = parser.add_argument_group("scenario")
     g.add_argument("--seed", type=int, default=0, help="scene seed (same seed, same scene)")
     add_profile_argument(parser)
-    g.add_argument("--blocks", type=int, default=blocks_default, help="number of blocks")
+    g.add_argument("--blocks", type=non_negative(int), default=blocks_default, help="number of blocks")
     g.add_argument("--labels", default=None,
                    help="comma-separated block labels (red,green,blue,tag1,tag2,tag3); overrides --blocks")
-    g.add_argument("--touching-pairs", type=int, default=0, help="pairs of same-label blocks face to face")
+    g.add_argument("--touching-pairs", type=non_negative(int), default=0,
+                   help="pairs of same-label blocks face to face")
     g.add_argument("--calibration-tag", action="store_true", help="lay the calibration tag (id 100) down")
     g.add_argument("--light-variation", action="store_true", help="random light intensity and position")
     g.add_argument("--shade-variation", action="store_true", help="random block shades (inside thresholds)")

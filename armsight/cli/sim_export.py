@@ -7,14 +7,15 @@ observation pose with the gripper open. Nothing is simulated: the model is only 
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from armsight.cli.sim_common import add_scenario_arguments, scenario_from_args
+from armsight.validate import OUT_DIR
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_scenario_arguments(parser)  # with --profile
-    parser.add_argument("--out", type=Path, required=True, help="folder for scene.xml and the texture files it names")
+    parser.add_argument("--out", type=OUT_DIR, required=True,
+                        help="folder for scene.xml and the texture files it names")
 
 
 def main(args: argparse.Namespace) -> int:

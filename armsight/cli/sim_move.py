@@ -9,18 +9,18 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 
 from armsight.cli.sim_common import add_scenario_arguments, parse_pulses, scenario_from_args
+from armsight.validate import OUT_DIR, non_negative, positive
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--pulses", required=True, help="five pulses for servos 1..5, e.g. 500,520,210,50,500")
     parser.add_argument("--gripper", type=int, default=None, help="gripper pulse (200 open .. 700 closed)")
-    parser.add_argument("--duration", type=float, default=1.0, help="move duration in seconds")
-    parser.add_argument("--settle", type=float, default=0.5, help="seconds to wait after the move")
+    parser.add_argument("--duration", type=positive(), default=1.0, help="move duration in seconds")
+    parser.add_argument("--settle", type=non_negative(), default=0.5, help="seconds to wait after the move")
     parser.add_argument("--start", default=None, help="five start pulses (default: the home pose)")
-    parser.add_argument("--out", type=Path, default=None, help="write wrist.png, overview.png, scene.json here")
+    parser.add_argument("--out", type=OUT_DIR, default=None, help="write wrist.png, overview.png, scene.json here")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
     add_scenario_arguments(parser, blocks_default=0)
 

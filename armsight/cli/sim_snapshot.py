@@ -11,11 +11,12 @@ import json
 from pathlib import Path
 
 from armsight.cli.sim_common import add_scenario_arguments, scenario_from_args
+from armsight.validate import OUT_DIR
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_scenario_arguments(parser)
-    parser.add_argument("--out", type=Path, required=True, help="folder for wrist.png, overview.png, scene.json")
+    parser.add_argument("--out", type=OUT_DIR, required=True, help="folder for wrist.png, overview.png, scene.json")
     parser.add_argument("--json", action="store_true", help="print the scene as JSON")
 
 

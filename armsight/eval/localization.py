@@ -26,14 +26,15 @@ import numpy as np
 from armsight.config.catalogue import default_catalogue
 from armsight.errors import ConfigError
 from armsight.robot.profile import RobotProfile
+from armsight.validate import Number
 
 BLOCK_TOP = default_catalogue().block_size  # the cubes' top faces
 SEED_BASE = 7000
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--seeds", type=int, default=20, help="simulated layouts (default 20)")
-    parser.add_argument("--blocks", type=int, default=6, help="blocks per layout (default 6)")
+    parser.add_argument("--seeds", type=Number(int, lo=1), default=20, help="simulated layouts (default 20)")
+    parser.add_argument("--blocks", type=Number(int, lo=1), default=6, help="blocks per layout (default 6)")
     parser.add_argument("--seed-base", type=int, default=SEED_BASE, help="first layout's seed")
     parser.add_argument("--gate", type=float, default=0.02, help="match gate, m (default 0.02)")
     parser.add_argument("--clean", action="store_true", help="no light/shade variation, no sensor noise")

@@ -43,6 +43,7 @@ from armsight.config.catalogue import Catalogue, catalogue_for, default_catalogu
 from armsight.figures import print_figures
 from armsight.geometry.work_area import in_work_area
 from armsight.robot.profile import RobotProfile
+from armsight.validate import Number, non_negative, positive
 
 PLACE_HALF = 0.02  # the 4 x 4 cm square around a place position
 REST_CHECK_S = 0.5
@@ -64,10 +65,10 @@ class SceneResult:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--seeds", type=int, default=20, help="number of scenes (seeds 0..N-1)")
-    parser.add_argument("--first-seed", type=int, default=0)
-    parser.add_argument("--touching-pairs", type=int, default=2, help="touching pairs per scene")
-    parser.add_argument("--duration", type=float, default=SCENE_DURATION, help="simulated seconds per scene")
+    parser.add_argument("--seeds", type=Number(int, lo=1), default=20, help="number of scenes (seeds 0..N-1)")
+    parser.add_argument("--first-seed", type=non_negative(int), default=0)
+    parser.add_argument("--touching-pairs", type=non_negative(int), default=2, help="touching pairs per scene")
+    parser.add_argument("--duration", type=positive(), default=SCENE_DURATION, help="simulated seconds per scene")
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--config-dir", type=Path, default=None,
                         help="folder with catalogue.yaml, lab_config.yaml, ... (the scene is its catalogue's)")

@@ -33,6 +33,7 @@ from armsight.errors import ConfigError
 from armsight.figures import print_figures
 from armsight.geometry.transforms import invert_T, transform_points
 from armsight.robot.profile import RobotProfile
+from armsight.validate import OUT_FILE, non_negative, positive
 
 __all__ = ["evaluate", "run_tracking"]
 
@@ -42,14 +43,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
     parser.add_argument("--app", required=True, choices=tracking_apps(), help="the tracking app")
     parser.add_argument("--path", default="circle", choices=PATH_KINDS, help="the carrier's path")
-    parser.add_argument("--speed", type=float, default=0.05, help="m/s along the path")
-    parser.add_argument("--radius", type=float, default=0.04, help="path size (circle radius), m")
-    parser.add_argument("--duration", type=float, default=20.0, help="seconds of tracking (simulated)")
-    parser.add_argument("--settle", type=float, default=2.0, help="seconds not scored at the start")
+    parser.add_argument("--speed", type=non_negative(), default=0.05, help="m/s along the path")
+    parser.add_argument("--radius", type=positive(), default=0.04, help="path size (circle radius), m")
+    parser.add_argument("--duration", type=positive(), default=20.0, help="seconds of tracking (simulated)")
+    parser.add_argument("--settle", type=non_negative(), default=2.0, help="seconds not scored at the start")
     parser.add_argument("--seed", type=int, default=0, help="scene and random-walk seed")
     add_profile_argument(parser)
     parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
-    parser.add_argument("--video", default=None, help="also write the run's video here")
+    parser.add_argument("--video", type=OUT_FILE, default=None, help="also write the run's video here")
     parser.add_argument("app_args", nargs="*", help="the app's own flags after --, e.g. -- --color green")
 
 
