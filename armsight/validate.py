@@ -12,6 +12,7 @@ import argparse
 import math
 import os
 import re
+import tempfile
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -127,7 +128,8 @@ def bind_numbers(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
 # ---- output paths ------------------------------------------------------------------------------------------
 
 def _creatable_dir(path: Path, key: str) -> None:
-    """``path`` is a folder, or could be made one: its nearest existing ancestor is a writable folder."""
+    """``path`` is a folder, or could be made one: its nearest existing ancestor is a folder we can write in.
+    Nothing is left behind: a folder the run will make is made when the run writes."""
     probe = path
     while not probe.exists():
         if probe.parent == probe:
@@ -137,40 +139,23 @@ def _creatable_dir(path: Path, key: str) -> None:
         raise ConfigError(f"{probe} is a file, not a folder", key=key, value=str(path))
     if not os.access(probe, os.W_OK | os.X_OK):
         raise ConfigError(f"folder {probe} is not writable", key=key, value=str(path))
-    if probe == path:
-        return
     # Writable by mode bits is not enough (root, read-only mounts, /proc): try it.
     try:
-        path.mkdir(parents=True, exist_ok=True)
+        os.rmdir(tempfile.mkdtemp(prefix=".armsight-write-test-", dir=probe))
     except OSError as exc:
-        raise ConfigError(f"cannot create the folder: {exc.strerror or exc}", key=key, value=str(path)) from None
-    _try_write(path, key)
-
-
-def _try_write(folder: Path, key: str) -> None:
-    probe = folder / f".armsight-write-test-{os.getpid()}"
-    try:
-        with open(probe, "wb"):
-            pass
-    except OSError as exc:
-        raise ConfigError(f"cannot write in folder {folder}: {exc.strerror or exc}", key=key,
-                          value=str(folder)) from None
-    try:
-        probe.unlink()
-    except OSError:
-        pass
+        where = "create the folder" if probe != path else f"write in folder {probe}"
+        raise ConfigError(f"cannot {where}: {exc.strerror or exc}", key=key, value=str(path)) from None
 
 
 def output_dir(path: Path | str | None, key: str) -> Path | None:
-    """Check (and create) an output folder before any work: a folder, or one that can be created, where
-    files can be written. Returns it as a Path (None stays None)."""
+    """Check an output folder before any work: a folder where files can be written, or one that can be
+    created. Returns it as a Path (None stays None)."""
     if path is None:
         return None
     path = Path(path)
     if path.exists() and not path.is_dir():
-        raise ConfigError("is an existing file; a folder is needed", key=key, value=str(path))
+        raise ConfigError("is an existing file, not a folder", key=key, value=str(path))
     _creatable_dir(path, key)
-    _try_write(path, key)
     return path
 
 

@@ -13,7 +13,7 @@ from typing import Any
 
 from armsight.apps import flags
 from armsight.apps.base import App, AppContext, AppSpec
-from armsight.errors import UnreachableError
+from armsight.errors import ConfigError, UnreachableError
 from armsight.graph import Graph
 from armsight.robot.pose_target import set_pose_target
 
@@ -40,6 +40,11 @@ class Settings:
     def resolve(self, ctx: flags.FlagContext) -> Settings:
         # Refused here, before the world opens: checked from the home pose, where the app starts.
         poses = ctx.profile.poses
+        lo, hi = sorted(poses.pitch_range_deg)
+        if not lo <= self.pitch <= hi:
+            # Refused rather than searched from the nearest bound: the run would report a pitch it never used.
+            raise ConfigError(f"the pitch must be within the profile's {lo:g}..{hi:g} degrees", key="--target",
+                              value=",".join(f"{v:g}" for v in self.target))
         x, y, z = self.position
         for label, p in (("target", self.position), ("approach point", (x, y, z + self.approach))):
             res = set_pose_target(p, self.pitch, poses.pitch_range_deg, 1.0, current_pulses=list(poses.home),

@@ -23,6 +23,7 @@ import argparse
 import statistics
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -214,6 +215,7 @@ def run(n_frames: int = 300, match_px: float = 10.0, camera: str = "fk", annotat
     if annotate:
         from armsight.errors import ConfigError
 
+        Path(annotate).parent.mkdir(parents=True, exist_ok=True)
         if not cv2.imwrite(str(annotate), annotate_frame(frames[0], results[0])):
             raise ConfigError("could not write the image (a .png name in a writable folder?)", key="--annotate",
                               value=str(annotate))

@@ -1,4 +1,6 @@
-"""Inverse kinematics with the pose-target pitch search: pulses for servos 1..5, or why not."""
+"""Inverse kinematics with the pose-target pitch search: pulses for servos 1..5, or why not.
+
+Exit status 0 reachable, 1 unreachable (with the reason), 2 bad input (a pitch outside --pitch-range)."""
 
 from __future__ import annotations
 
@@ -6,8 +8,11 @@ import argparse
 import json
 
 from armsight.cli._kinematics_args import add_profile_argument, allow_negative_lists, numbers, profile_from
+from armsight.errors import ConfigError
 from armsight.robot.pose_target import set_pose_target
 from armsight.validate import positive
+
+EXIT_UNREACHABLE = 1  # the answer is "no": not bad input (2), but not a solution either
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -28,18 +33,21 @@ def main(args: argparse.Namespace) -> int:
     profile = profile_from(args)
     position = numbers(args.position, 3, "--position")
     pitch_range = numbers(args.pitch_range, 2, "--pitch-range")
+    lo, hi = sorted(pitch_range)
+    if not lo <= args.pitch <= hi:
+        raise ConfigError(f"the pitch must be within --pitch-range {lo:g}..{hi:g}", key="--pitch", value=args.pitch)
     current = list(profile.poses.home) if args.current is None else numbers(args.current, 5, "--current")
     res = set_pose_target(position, args.pitch, pitch_range, args.resolution, current, roll=args.roll,
                           profile=profile)
     if args.json:
         print(json.dumps({"reachable": res.reachable, "pulses": list(res.pulses) if res.pulses else None,
                           "pitch_deg": res.pitch_deg, "reason": res.reason}))
-        return 0 if res.reachable else 1
+        return 0 if res.reachable else EXIT_UNREACHABLE
     where = ", ".join(f"{v:g}" for v in position)
     if not res.reachable:
         print(f"({where}) at pitch {args.pitch:g} in [{pitch_range[0]:g}, {pitch_range[1]:g}]: "
               f"unreachable ({res.reason})")
-        return 1
+        return EXIT_UNREACHABLE
     print(f"({where}) reachable at pitch {res.pitch_deg:g} deg (requested {args.pitch:g}; "
           f"{res.pitches_tried} pitch(es) tried)")
     print(f"pulses      {', '.join(str(p) for p in res.pulses)}   (servos 1..5)")

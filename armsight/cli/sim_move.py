@@ -16,7 +16,8 @@ from armsight.validate import OUT_DIR, non_negative, positive
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--pulses", required=True, help="five pulses for servos 1..5, e.g. 500,520,210,50,500")
-    parser.add_argument("--gripper", type=int, default=None, help="gripper pulse (200 open .. 700 closed)")
+    parser.add_argument("--gripper", type=int, default=None,
+                        help="gripper pulse (the profile's range: 200 open .. 700 closed)")
     parser.add_argument("--duration", type=positive(), default=1.0, help="move duration in seconds")
     parser.add_argument("--settle", type=non_negative(), default=0.5, help="seconds to wait after the move")
     parser.add_argument("--start", default=None, help="five start pulses (default: the home pose)")
@@ -31,8 +32,10 @@ def main(args: argparse.Namespace) -> int:
     from armsight.robot.kinematics import forward_kinematics_pulses
 
     pulses = parse_pulses(args.pulses, 5, "--pulses")
-    if args.gripper is not None and not 0 <= args.gripper <= 1000:
-        raise ConfigError("pulses run 0..1000", key="--gripper", value=args.gripper)
+    g = args.profile.gripper
+    if args.gripper is not None and not g.pulse_in_range(args.gripper):
+        raise ConfigError(f"the gripper takes pulses {g.pulse_min}..{g.pulse_max}", key="--gripper",
+                          value=args.gripper)
     if not 0.0 < args.duration <= 30.0:
         raise ConfigError("duration must be in (0, 30] seconds", key="--duration", value=args.duration)
     scenario = scenario_from_args(args)

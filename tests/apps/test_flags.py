@@ -40,8 +40,9 @@ def test_each_field_is_one_flag_with_its_type_default_and_help():
     parser = flags.parser_for(Demo)
     options = {a.option_strings[0]: a for a in parser._actions if a.option_strings and a.dest != "help"}
     assert sorted(options) == ["--count", "--mode", "--pair", "--ratio", "--tag", "--where"]  # not total
-    assert options["--count"].type is int and options["--count"].default == 3
-    assert options["--ratio"].type is float and options["--where"].type is Path
+    # Numbers are checked by armsight.validate.Number (finite, named): its kind is the field's type.
+    assert options["--count"].type.kind is int and options["--count"].default == 3
+    assert options["--ratio"].type.kind is float and options["--where"].type is Path
     assert options["--mode"].choices == ("a", "b")
     assert options["--count"].help == "how many"
 
@@ -61,8 +62,10 @@ def test_bad_values_raise_config_error_naming_the_flag():
         parse(["--count", "0"])
     with pytest.raises(ConfigError, match="--pair"):
         parse(["--pair", "1,2,3"])
-    with pytest.raises(SystemExit):  # argparse's own: not an int
+    with pytest.raises(ConfigError, match="--count"):  # not an int: one line naming the flag
         parse(["--count", "many"])
+    with pytest.raises(ConfigError, match="--ratio"):
+        parse(["--ratio", "nan"])
 
 
 def test_a_composite_field_without_a_parser_is_refused():

@@ -69,13 +69,13 @@ def test_output_paths_are_checked_before_the_world_opens(argv, flag, a_file, no_
     _one_line_error(rc, err, flag)
 
 
-def test_output_folder_that_can_be_made_is_made(tmp_path: Path):
+def test_output_folder_that_can_be_made_passes_and_nothing_is_left(tmp_path: Path):
     from armsight.validate import output_dir, output_file
 
     assert output_dir(tmp_path / "a" / "b", "--out") == tmp_path / "a" / "b"
-    assert (tmp_path / "a" / "b").is_dir()
     assert output_file(tmp_path / "c" / "x.yaml", "--out") == tmp_path / "c" / "x.yaml"
-    assert list((tmp_path / "a" / "b").iterdir()) == []  # the write probe leaves nothing behind
+    assert output_dir(tmp_path, "--out") == tmp_path
+    assert list(tmp_path.iterdir()) == []  # the write probes leave nothing behind
 
 
 # ---- item 8: numeric flags ------------------------------------------------------------------------------
@@ -147,3 +147,31 @@ def test_positioning_clamp_blames_color(no_world, capsys):
     rc, _, err = _run(["run", "positioning_clamp", "--color", "purple"], capsys)
     _one_line_error(rc, err, "--color", "purple")
     assert "--targets" not in err
+
+
+# ---- item 9: ranges refused, not clamped, the same everywhere ---------------------------------------------
+
+def test_a_pitch_out_of_range_is_refused_not_clamped(no_world, capsys):
+    rc, _, err = _run(["run", "path_planning", "--target", "0.15,0.05,0.05,200"], capsys)
+    _one_line_error(rc, err, "--target", "-90..90")
+
+
+def test_robot_ik_unreachable_exits_non_zero(capsys):
+    assert main(["robot", "ik", "--position", "0.6,0,0.1"]) == 1
+    assert "unreachable" in capsys.readouterr().out
+    rc, _, err = _run(["robot", "ik", "--position", "0.15,0,0.05", "--pitch", "200"], capsys)
+    _one_line_error(rc, err, "--pitch")
+
+
+@pytest.mark.parametrize("argv", [
+    ["sim", "move", "--pulses", "500,500,500,500,500", "--gripper", "900"],
+    ["robot", "move", "--robot", "board:/nonexistent", "--pulses", "500,500,500,500,500", "--gripper", "900",
+     "--duration", "1"],
+])
+def test_the_gripper_range_is_the_profiles_everywhere(argv, no_world, capsys):
+    from armsight.robot.profile_registry import get_profile
+
+    g = get_profile("jetarm").gripper
+    assert (g.pulse_min, g.pulse_max) == (g.open_pulse, g.full_closed_pulse)  # the fingers' travel
+    rc, _, err = _run(argv, capsys)
+    _one_line_error(rc, err, "--gripper", f"{g.pulse_min}..{g.pulse_max}")

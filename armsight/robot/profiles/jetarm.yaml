@@ -18,9 +18,10 @@ joints:
   - {name: j5, servo_id: 5, sign: 1.0, offset_deg: 0.0, lower_deg: -120.0, upper_deg: 120.0,
      servo_model: HX-12H, description: wrist roll,
      deg_per_pulse: 0.24, pulse_min: 0, pulse_max: 1000, pulse_centre: 500}
-# A higher pulse closes the gripper; cube_closed_pulse holds a 3 cm cube firmly.
+# A higher pulse closes the gripper; cube_closed_pulse holds a 3 cm cube firmly. The fingers travel from
+# open_pulse to full_closed_pulse: pulse_min..pulse_max is that travel, refused outside by every command.
 gripper: {servo_id: 10, open_pulse: 200, cube_closed_pulse: 540, full_closed_pulse: 700, servo_model: HTS-21H,
-          deg_per_pulse: 0.24, pulse_min: 0, pulse_max: 1000}
+          deg_per_pulse: 0.24, pulse_min: 200, pulse_max: 700}
 links:  # metres
   base_height: 0.10314916202  # table to shoulder axis
   link1: 0.12941763737  # shoulder to elbow
