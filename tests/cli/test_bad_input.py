@@ -31,11 +31,9 @@ def no_world(monkeypatch):
     def refuse(*a, **k):
         raise AssertionError("a world was opened before the bad flag was refused")
 
-    import armsight.bringup.launch as launch
     import armsight.bringup.sim_world as sim_world
 
     monkeypatch.setattr(sim_world, "open_workcell", refuse)
-    monkeypatch.setattr(launch, "launch", refuse, raising=False)
     import armsight.cli.run as run
 
     monkeypatch.setattr(run, "launch", refuse)
