@@ -6,6 +6,11 @@ LAB, ``inRange``, erode, dilate, take external contours and keep those inside th
 rectangles; then convert the frame to grey and run a dedicated AprilTag library (pupil_apriltags, tag36h11)
 over the full frame at decimation 1 with pose estimation. Nothing is cached between frames except the tag
 detector object, which the node builds once.
+
+:class:`LeanSeedPipeline` is the same pipeline written without its avoidable waste, the fairer baseline:
+``lab_config.yaml`` read once, one blur and one LAB conversion per frame shared by all colours, and the tag
+library at ``quad_decimate=2`` (on the bench's frames it finds the same tags as at 1). Everything else (full
+frame, per-colour erode and dilate, a rectangle per contour, the grey conversion, tag poses) is kept.
 """
 
 from __future__ import annotations
@@ -27,6 +32,8 @@ class SeedDetection:
 
 
 class SeedPipeline:
+    quad_decimate = 1.0
+
     def __init__(self, lab_config_path: str | Path, K: np.ndarray, colors=("red", "green", "blue"),
                  tag_size: float = 0.025, area_range=(500.0, 7000.0)) -> None:
         from pupil_apriltags import Detector
@@ -36,7 +43,7 @@ class SeedPipeline:
         self.camera_params = (float(K[0, 0]), float(K[1, 1]), float(K[0, 2]), float(K[1, 2]))
         self.tag_size = tag_size
         self.area_range = area_range
-        self.detector = Detector(families="tag36h11", nthreads=1, quad_decimate=1.0)
+        self.detector = Detector(families="tag36h11", nthreads=1, quad_decimate=self.quad_decimate)
         self.kernel = np.ones((3, 3), np.uint8)
 
     def close(self) -> None:
@@ -62,13 +69,24 @@ class SeedPipeline:
     def __del__(self) -> None:
         self.close()
 
-    def detect(self, bgr: np.ndarray) -> list[SeedDetection]:
+    def _ranges(self) -> dict:
         with open(self.path) as f:
-            ranges = yaml.safe_load(f)["/**"]["ros__parameters"]["color_range_list"]
+            return yaml.safe_load(f)["/**"]["ros__parameters"]["color_range_list"]
+
+    def _lab(self, bgr: np.ndarray, name: str) -> np.ndarray:
+        """The course blurs and converts the whole frame again for every colour."""
+        blur = cv2.GaussianBlur(bgr, (3, 3), 3)
+        return cv2.cvtColor(blur, cv2.COLOR_BGR2LAB)
+
+    def _frame_start(self) -> None:
+        """Per-frame preparation shared by all colours (the course has none)."""
+
+    def detect(self, bgr: np.ndarray) -> list[SeedDetection]:
+        ranges = self._ranges()
+        self._frame_start()
         out: list[SeedDetection] = []
         for name in self.colors:
-            blur = cv2.GaussianBlur(bgr, (3, 3), 3)
-            lab = cv2.cvtColor(blur, cv2.COLOR_BGR2LAB)
+            lab = self._lab(bgr, name)
             mask = cv2.inRange(lab, tuple(ranges[name]["min"]), tuple(ranges[name]["max"]))
             eroded = cv2.erode(mask, cv2.getStructuringElement(cv2.MORPH_RECT, (3, 3)))
             dilated = cv2.dilate(eroded, cv2.getStructuringElement(cv2.MORPH_RECT, (3, 3)))
@@ -86,3 +104,25 @@ class SeedPipeline:
             out.append(SeedDetection(f"tag{t.tag_id}", (float(c[0]), float(c[1])),
                                      float(np.degrees(np.arctan2(d[1], d[0]))), 0.0))
         return out
+
+
+class LeanSeedPipeline(SeedPipeline):
+    """The course's pipeline without its avoidable waste (see the module docstring)."""
+
+    quad_decimate = 2.0
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._range_table = super()._ranges()
+        self._frame_lab: np.ndarray | None = None
+
+    def _ranges(self) -> dict:
+        return self._range_table
+
+    def _frame_start(self) -> None:
+        self._frame_lab = None
+
+    def _lab(self, bgr: np.ndarray, name: str) -> np.ndarray:
+        if self._frame_lab is None:
+            self._frame_lab = super()._lab(bgr, name)
+        return self._frame_lab

@@ -3,10 +3,13 @@
 ``armsight bench vision --json`` renders simulated wrist frames at the observation pose (fixed seeds; 3 to 9
 blocks, colours and tags; light and shade variation and sensor noise on; a touching pair in every third
 scene), keeps them in memory, then times the one-pass sorting detector (three colours, three tags, the
-work-area region computed per frame) and the course's own per-frame pipeline
-(:mod:`armsight.bench.seed_pipeline`) on one core, and scores the detector against the simulator's truth.
+work-area region computed per frame), the course's own per-frame pipeline and a lean form of it (the
+same steps without the course's repeated work; :mod:`armsight.bench.seed_pipeline`) on one core, and scores
+the detector against the simulator's truth. ``speedup`` is over the course's pipeline, ``lean_speedup`` over
+the lean one.
 
-Times: ``ms_per_frame_median`` and ``seed_pipeline_ms_per_frame_median`` are the CPU time of the detecting
+Times: ``ms_per_frame_median``, ``seed_pipeline_ms_per_frame_median`` and
+``lean_seed_pipeline_ms_per_frame_median`` are the CPU time of the detecting
 thread (``time.thread_time``) with OpenCV held to one thread, so that other processes on a shared machine do
 not inflate them; the wall-clock medians are reported beside them (``*_wall_median``).
 
@@ -173,7 +176,7 @@ def run(n_frames: int = 300, match_px: float = 10.0, camera: str = "fk", annotat
         frames: list[BenchFrame] | None = None, *, profile: RobotProfile) -> dict:
     import cv2
 
-    from armsight.bench.seed_pipeline import SeedPipeline
+    from armsight.bench.seed_pipeline import LeanSeedPipeline, SeedPipeline
     from armsight.config.lab_config import default_lab_config_path, load_lab_config
     from armsight.vision.sorting_detector import SortingDetector
 
@@ -182,11 +185,13 @@ def run(n_frames: int = 300, match_px: float = 10.0, camera: str = "fk", annotat
     lab = load_lab_config()
     det = SortingDetector(lab)
     seed = SeedPipeline(default_lab_config_path(), frames[0].K)
+    lean = LeanSeedPipeline(default_lab_config_path(), frames[0].K)
     ours_ms, seed_ms, ours_wall, seed_wall, results = [], [], [], [], []
     for f in frames:  # warm-up: first calls allocate
         det.set_camera(_camera_for(f, camera, profile))
         det.detect(f.image)
         seed.detect(f.image)
+        lean.detect(f.image)
         break
     # Each pipeline runs over all frames in its own loop, as it would in an app (interleaving them would let
     # one evict the other's tables from the caches between frames).
@@ -204,10 +209,17 @@ def run(n_frames: int = 300, match_px: float = 10.0, camera: str = "fk", annotat
         seed_ms.append((time.thread_time() - c0) * 1e3)
         seed_wall.append((time.perf_counter() - w0) * 1e3)
     seed.close()
+    lean_ms = []
+    for f in frames:
+        c0 = time.thread_time()
+        lean.detect(f.image)
+        lean_ms.append((time.thread_time() - c0) * 1e3)
+    lean.close()
     s = score(frames, results, match_px)
-    med, seed_med = statistics.median(ours_ms), statistics.median(seed_ms)
+    med, seed_med, lean_med = statistics.median(ours_ms), statistics.median(seed_ms), statistics.median(lean_ms)
     out = {"frames": len(frames), "ms_per_frame_median": round(med, 3),
-           "seed_pipeline_ms_per_frame_median": round(seed_med, 3), "speedup": round(seed_med / med, 2)}
+           "seed_pipeline_ms_per_frame_median": round(seed_med, 3), "speedup": round(seed_med / med, 2),
+           "lean_seed_pipeline_ms_per_frame_median": round(lean_med, 3), "lean_speedup": round(lean_med / med, 2)}
     out.update({k: (round(v, 4) if isinstance(v, float) else v) for k, v in s.items() if not k.startswith("_")})
     out["ms_per_frame_wall_median"] = round(statistics.median(ours_wall), 3)
     out["seed_pipeline_ms_per_frame_wall_median"] = round(statistics.median(seed_wall), 3)

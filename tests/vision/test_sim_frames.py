@@ -44,7 +44,27 @@ def test_bench_scoring_on_a_few_frames():
     frames = render_frames(3, profile=JETARM)
     out = run(frames=frames, profile=JETARM)
     for key in ("frames", "ms_per_frame_median", "seed_pipeline_ms_per_frame_median", "speedup", "recall",
-                "precision", "center_err_px_p95", "yaw_err_deg_p95", "touching_split_rate"):
+                "precision", "center_err_px_p95", "yaw_err_deg_p95", "touching_split_rate",
+                "lean_seed_pipeline_ms_per_frame_median", "lean_speedup"):
         assert key in out
     assert out["frames"] == 3
     assert out["recall"] > 0.9 and out["precision"] > 0.9
+
+
+def test_lean_seed_pipeline_finds_what_the_course_pipeline_finds():
+    from armsight.bench.seed_pipeline import LeanSeedPipeline, SeedPipeline
+    from armsight.bench.vision import render_frames
+    from armsight.config.lab_config import default_lab_config_path
+
+    frames = render_frames(3, profile=JETARM)
+    course = SeedPipeline(default_lab_config_path(), frames[0].K)
+    lean = LeanSeedPipeline(default_lab_config_path(), frames[0].K)
+    try:
+        for f in frames:
+            a = sorted((d.label, round(d.center[0], 1), round(d.center[1], 1)) for d in course.detect(f.image))
+            b = sorted((d.label, round(d.center[0], 1), round(d.center[1], 1)) for d in lean.detect(f.image))
+            assert [x[0] for x in a] == [x[0] for x in b]
+            assert any(lab.startswith("tag") for lab, _, _ in a)
+    finally:
+        course.close()
+        lean.close()
