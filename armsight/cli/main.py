@@ -30,6 +30,20 @@ COMMANDS: dict[str, dict[str, tuple[str, str]]] = {
     "replay": {"": ("armsight.cli.replay", "run a vision app on a recorded bag's camera stream (no arm)")},
     "bag": {"info": ("armsight.cli.bag_info", "summarise a rosbag2 bag: topics, types, counts, duration, size")},
     "router": {"": ("armsight.cli.router", "run a Zenoh router for --transport zenoh (loopback unless --listen)")},
+    "topic": {
+        "list": ("armsight.cli.topic_list", "the topics of every rmw_zenoh peer (armsight or ROS 2)"),
+        "info": ("armsight.cli.topic_info", "a topic's type, publisher and subscription counts"),
+        "echo": ("armsight.cli.topic_echo", "print a topic's messages as YAML, like ros2 topic echo"),
+        "hz": ("armsight.cli.topic_hz", "a topic's rate: average, min, max, std dev, window"),
+        "pub": ("armsight.cli.topic_pub", "publish a message given as YAML"),
+    },
+    "service": {
+        "list": ("armsight.cli.service_list", "the services of every rmw_zenoh peer (armsight or ROS 2)"),
+        "call": ("armsight.cli.service_call", "call a service with a YAML request, print the response"),
+    },
+    "node": {
+        "list": ("armsight.cli.node_list", "the nodes of every rmw_zenoh peer (armsight or ROS 2)"),
+    },
     "sim": {
         "snapshot": ("armsight.cli.sim_snapshot", "render a seeded scene: wrist.png, overview.png, scene.json"),
         "move": ("armsight.cli.sim_move", "move the simulated arm and read the pulses back"),
@@ -72,6 +86,9 @@ COMMANDS: dict[str, dict[str, tuple[str, str]]] = {
 GROUP_HELP = {
     "run": "run an app",
     "bag": "rosbag2 bags (armsight run APP --record DIR writes one)",
+    "topic": "ROS 2 topics over Zenoh (rmw_zenoh peers), like ros2 topic",
+    "service": "ROS 2 services over Zenoh (rmw_zenoh peers), like ros2 service",
+    "node": "ROS 2 nodes over Zenoh (rmw_zenoh peers), like ros2 node",
     "sim": "the simulated JetArm workcell",
     "robot": "kinematics and the real arm",
     "geometry": "camera geometry",

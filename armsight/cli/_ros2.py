@@ -1,0 +1,166 @@
+"""What the ros2-style commands (``topic``, ``service``, ``node``) share: the session flags, opening a
+session that has really reached a router or peer, and ROS 2 types by name through armsight.wire."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from dataclasses import dataclass
+
+from armsight.errors import ConfigError
+from armsight.transport.zenoh import names
+from armsight.transport.zenoh.config import DEFAULT_ROUTER_ENDPOINT, SessionSettings
+
+# How long a command waits for its first link before saying the router is unreachable.
+CONNECT_WAIT_S = 5.0
+
+
+def add_session_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--connect", action="append", default=None, metavar="ENDPOINT",
+        help=f"the Zenoh router or peer to join, PROTOCOL/HOST:PORT (repeatable; default {DEFAULT_ROUTER_ENDPOINT})")
+    parser.add_argument(
+        "--listen", action="append", default=None, metavar="ENDPOINT",
+        help="where this peer listens (repeatable; default tcp/127.0.0.1:0, loopback only)")
+    parser.add_argument(
+        "--ros-distro", default=names.DEFAULT_DISTRO, choices=names.DISTROS,
+        help=f"the ROS 2 distribution of the peers (humble: no type hash in keys; default {names.DEFAULT_DISTRO})")
+
+
+def open_session(args: argparse.Namespace):
+    """A :class:`ZenohSession` on the flags' endpoints and ``ROS_DOMAIN_ID``, once it has a link.
+
+    A peer opens even when nothing answers at ``--connect`` (Zenoh retries in the background), so this waits
+    for a router or peer to appear and otherwise says, in one line, that none is reachable.
+    """
+    settings = SessionSettings.from_flags(connect=args.connect or (), listen=args.listen or ())
+    domain_id = names.domain_id_from_env()  # a bad ROS_DOMAIN_ID fails before anything opens
+    from armsight.transport.zenoh.session import ZenohSession
+
+    session = ZenohSession(settings, domain_id=domain_id, distro=args.ros_distro)
+    deadline = time.monotonic() + CONNECT_WAIT_S
+    while not (session.routers() or session.peers()):
+        if time.monotonic() > deadline:
+            session.close()
+            raise ConfigError(f"no Zenoh router or peer answers within {CONNECT_WAIT_S:g} s (is `armsight router` "
+                              "or zenohd running there?)", key="--connect",
+                              value=" ".join(str(e) for e in settings.connect))
+        time.sleep(0.02)
+    return session
+
+
+@dataclass(frozen=True)
+class RosType:
+    """A message or service type known to armsight.wire, with the hash chunk its keys carry."""
+
+    name: str
+    is_service: bool
+    type_hash: str  # RIHS01 (a Humble session puts its placeholder in the key itself)
+
+    @property
+    def message_class(self):
+        from armsight.wire import message_class
+
+        return message_class(self.name)
+
+    @property
+    def service_class(self):
+        from armsight.wire import service_class
+
+        return service_class(self.name)
+
+
+def resolve_type(name: str, want_service: bool) -> RosType:
+    """``std_msgs/msg/String`` or ``std_srvs/srv/SetBool``; anything else is a one-line ConfigError."""
+    from armsight.wire import message_names, service_names, type_hash
+
+    kind = "service" if want_service else "message"
+    known = service_names() if want_service else [n for n in message_names() if "/msg/" in n]
+    if name not in known:
+        shown = ", ".join(known) if len(known) <= 8 else f"{len(known)}, from armsight.wire.{kind}_names()"
+        raise ConfigError(f"unknown {kind} type (armsight knows {shown})", key="type", value=name)
+    return RosType(name, want_service, type_hash(name))
+
+
+def check_name(name: str, what: str) -> str:
+    """A topic or service name as the user typed it: fully qualified, a leading ``/`` added if missing."""
+    full = name if name.startswith("/") else "/" + name
+    return names.check_full_name(full, what)
+
+
+# Just after a session opens, while it links to the other peers the router told it of, a liveliness get
+# may answer with nothing at all; so a listing is the union of several gets spread over this long.
+GRAPH_SETTLE_S = 0.5
+WAIT_NOTE_AFTER_S = 1.0  # a topic not seen by then is said to be waited for
+GRAPH_GET_EVERY_S = 0.1
+
+
+def graph_now(session, timeout: float = 2.0):
+    """The domain's graph from liveliness gets, without this session's own entities."""
+    from armsight.transport.zenoh.discovery import GraphView
+
+    view = GraphView()
+    deadline = time.monotonic() + GRAPH_SETTLE_S
+    while True:
+        got = session.graph(timeout=timeout, attempts=1)
+        view.nodes.update(got.nodes)
+        view.endpoints.update(got.endpoints)
+        if time.monotonic() >= deadline:
+            break
+        time.sleep(GRAPH_GET_EVERY_S)
+    view.nodes = {k: n for k, n in view.nodes.items() if n.zid != session.zid}
+    view.endpoints = {k: e for k, e in view.endpoints.items() if e.node.zid != session.zid}
+    return view
+
+
+def wait_topic_endpoint(session, topic: str, timeout: float | None):
+    """A publisher of the topic (or, failing that, a subscription), as its token describes it (type, QoS),
+    waiting for one to appear (``timeout`` None: as long as it takes, as ``ros2 topic echo`` does)."""
+    import sys
+
+    from armsight.transport.zenoh.liveliness import EntityKind
+
+    started = time.monotonic()
+    deadline = None if timeout is None else time.monotonic() + timeout
+    warned = False
+    # Gets, not a watcher: a watcher's one history query may come back empty just after the session opens.
+    while True:
+        view = session.graph(timeout=2.0, attempts=1)
+        for kind in (EntityKind.PUBLISHER, EntityKind.SUBSCRIPTION):
+            endpoints = [e for e in view.endpoints_of(topic, kind) if e.node.zid != session.zid]
+            types = sorted({e.ros_type for e in endpoints})
+            if len(types) > 1:
+                raise ConfigError(f"{topic} has more than one type ({', '.join(types)}): give the type",
+                                  key="topic", value=topic)
+            if endpoints:
+                return endpoints[0]
+        if deadline is not None and time.monotonic() > deadline:
+            raise ConfigError(f"no publisher or subscription on {topic} within {timeout:g} s", key="topic",
+                              value=topic)
+        if not warned and time.monotonic() > started + WAIT_NOTE_AFTER_S:
+            print(f"waiting for {topic} to appear (give its type to start at once)", file=sys.stderr,
+                  flush=True)
+            warned = True
+        time.sleep(GRAPH_GET_EVERY_S)
+
+
+def parse_values(text: str, cls, what: str):
+    """A message of ``cls`` from the YAML the user typed (``'{data: false}'``; empty: every default)."""
+    import yaml
+
+    from armsight.wire.convert import from_dict
+
+    try:
+        values = yaml.safe_load(text) if text.strip() else {}
+    except yaml.YAMLError as exc:
+        first = str(exc).splitlines()[0]
+        raise ConfigError(f"not YAML: {first}", key=what, value=text) from None
+    return from_dict(cls, values, cls.TYPE_NAME)
+
+
+def message_repr(msg, array_limit: int = 16) -> str:
+    """One line as rclpy's repr prints a message: ``std_srvs.srv.SetBool_Request(data=False)``."""
+    from armsight.wire.convert import to_dict
+
+    fields = ", ".join(f"{k}={v!r}" for k, v in to_dict(msg, array_limit).items())
+    return f"{msg.TYPE_NAME.replace('/', '.')}({fields})"
