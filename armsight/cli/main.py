@@ -74,6 +74,8 @@ COMMANDS: dict[str, dict[str, tuple[str, str]]] = {
         "vision": ("armsight.bench.vision", "sorting detection speed and accuracy against ground truth"),
         "board": ("armsight.bench.board", "controller protocol against the board emulator, decoder fuzz"),
         "wire": ("armsight.bench.wire", "ROS 2 CDR speed: a camera frame and the other messages, both ways"),
+        "transport": ("armsight.bench.transport",
+                      "Zenoh between two processes: image rate and latency, service round trip, CPU"),
     },
     "eval": {
         "localization": ("armsight.eval.localization", "pixel-to-world error over simulated scenes"),
