@@ -12,6 +12,7 @@ import argparse
 import math
 import os
 import re
+import sys
 import tempfile
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -193,3 +194,14 @@ class OutputPath:
 
 OUT_DIR = OutputPath(folder=True)
 OUT_FILE = OutputPath(folder=False)
+
+
+_warned: set[str] = set()
+
+
+def warn(text: str) -> None:
+    """One ``armsight: warning:`` line on stderr, once per text (a config read twice warns once)."""
+    if text in _warned:
+        return
+    _warned.add(text)
+    print(f"armsight: warning: {text}", file=sys.stderr, flush=True)

@@ -102,7 +102,11 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
     if watch is not None:
         world.bus = watch
     graph = Graph(world.clock, log_sink=log_sink)
-    camera = CameraNode(graph, world, fps=options.camera_fps, on_end=lambda: graph.shutdown("camera ended"))
+    # A video file plays at its own rate and, unless --duration says otherwise, to its end.
+    file_fps = float(getattr(world.camera, "fps", 0.0) or 0.0)
+    file_frames = int(getattr(world.camera, "frame_count", 0) or 0)
+    camera_fps = file_fps if file_fps > 0 and options.camera_fps == CAMERA_FPS else options.camera_fps
+    camera = CameraNode(graph, world, fps=camera_fps, on_end=lambda: graph.shutdown("camera ended"))
     if options.has_arm and world.bus is not None:
         ServoControllerNode(graph, world)
         KinematicsNode(graph, world)
@@ -130,6 +134,8 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
 
     start = world.clock.now()
     duration = spec.default_duration if options.duration is None else float(options.duration)
+    if options.duration is None and file_fps > 0 and file_frames > 0:
+        duration = (file_frames + 2) / camera_fps  # the camera's end (one read past the last frame) ends the run
     if options.out is not None:
         Path(options.out).mkdir(parents=True, exist_ok=True)  # up front: a run cut short still leaves it
     failure: BaseException | None = None

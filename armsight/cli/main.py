@@ -169,7 +169,12 @@ def main(argv: list[str] | None = None) -> int:
 def _main(argv: list[str]) -> int:
     try:
         parser = build_parser(argv)
-        args = parser.parse_args(argv)
+        args, extra = parser.parse_known_args(argv)
+        if extra:
+            # argparse would print the top-level usage; the command's own is the one that helps.
+            where = " ".join(p for p in ("armsight", getattr(args, "group", None), getattr(args, "command", None))
+                             if p)
+            raise ArmsightError(f"unrecognized arguments: {' '.join(extra)} (see {where} --help)")
         return int(_load(args._module).main(args) or 0)
     except ArmsightError as exc:
         print(f"armsight: error: {exc}", file=sys.stderr)

@@ -128,6 +128,19 @@ def main(args: argparse.Namespace) -> int:
     if ns.record is not None and ns.record.exists():
         raise ConfigError("the bag folder exists already; rosbag2 writes a new one", key="--record",
                           value=str(ns.record))
+    if ns.camera_info is not None:
+        from armsight.config.camera_info_file import read_camera_info_file
+
+        read_camera_info_file(ns.camera_info)  # a bad file is refused here, before the camera opens
+    if ns.config_dir is not None:
+        # Said at start, so a folder that gives nothing (or a .yml the run ignores) is not found out later.
+        from armsight.config.config_dir import config_dir_files
+
+        used = config_dir_files(ns.config_dir)
+        for line in used.lines():
+            print(f"armsight: {line}", file=sys.stderr, flush=True)
+        for text in used.warnings():
+            print(f"armsight: warning: {text}", file=sys.stderr, flush=True)
     settings = flags.from_args(spec.settings_type, ns) if spec.settings_type is not None else None
     run_dir = None
     if spec.records_by_default and ns.out is None:

@@ -16,20 +16,45 @@ import yaml
 
 from armsight.errors import ConfigError
 from armsight.geometry.transforms import is_rotation
+from armsight.validate import warn
 
 ROTATION_TOL = 1e-3
+
+
+def decode_text(data: bytes, file: str) -> str:
+    """A config file's text: UTF-8 (a BOM is dropped); else GB18030 (which holds GBK and GB2312: the
+    vendor's own files and Chinese users' comments) with a warning; a binary file is refused with the
+    first byte that is not UTF-8."""
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        offset = exc.start
+    if b"\x00" not in data:
+        try:
+            text = data.decode("gb18030")
+        except UnicodeDecodeError:
+            text = None
+        if text is not None and not any(ord(c) < 32 and c not in "\t\n\r" for c in text):
+            warn(f"{file}: not UTF-8 (byte {offset}); read as GBK/GB18030. Save it as UTF-8 to silence this")
+            return text
+    raise ConfigError(f"not a text file: byte {offset} is not UTF-8 (is it an image or another binary file?)",
+                      file=file)
 
 
 def read_yaml(path: str | Path) -> dict[str, Any]:
     p = Path(path)
     try:
-        text = p.read_text()
+        data = p.read_bytes()
     except OSError as exc:
         raise ConfigError(f"cannot read: {exc.strerror}", file=str(p)) from None
+    text = decode_text(data, str(p))
     try:
         doc = yaml.safe_load(text)
     except yaml.YAMLError as exc:
-        raise ConfigError(f"not valid YAML: {str(exc).splitlines()[0]}", file=str(p)) from None
+        mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        what = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ConfigError(f"not valid YAML{where}: {what}", file=str(p)) from None
     if not isinstance(doc, dict):
         raise ConfigError("expected a mapping at the top level", file=str(p), value=type(doc).__name__)
     return doc

@@ -28,6 +28,7 @@ import numpy as np
 from armsight.config.camera_info_file import load_camera_info
 from armsight.errors import ConfigError, DeviceError
 from armsight.geometry.camera_model import CameraModel
+from armsight.validate import warn
 from armsight.vision.frame import Frame
 
 log = logging.getLogger(__name__)
@@ -204,15 +205,28 @@ class ImageFolderSource(CameraSourceBase):
             raise ConfigError(f"no images ({', '.join(IMAGE_SUFFIXES)}) in the folder", key="--camera",
                               value=str(path))
         self._next = 0
-        self._first = _imread(self.files[0])
+        self.skipped: list[Path] = []
+        self._first = self._next_image()
+        if self._first is None:
+            raise ConfigError("no image in the folder OpenCV can read", key="--camera", value=str(path))
         self._info_for(self._first.shape[1], self._first.shape[0])
 
+    def _next_image(self) -> np.ndarray | None:
+        """The next readable image; one that is not (truncated, not an image) is skipped with a warning."""
+        while self._next < len(self.files):
+            path = self.files[self._next]
+            self._next += 1
+            image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+            if image is not None:
+                return image
+            self.skipped.append(path)
+            warn(f"camera {self.name}: skipped {path.name} (not an image OpenCV can read)")
+        return None
+
     def read(self) -> Frame | None:
-        if self._next >= len(self.files):
+        image, self._first = (self._first, None) if self._first is not None else (self._next_image(), None)
+        if image is None:
             return None
-        image = self._first if self._first is not None else _imread(self.files[self._next])
-        self._first = None
-        self._next += 1
         return self._frame(image)
 
 

@@ -173,3 +173,125 @@ def test_the_gripper_range_is_the_profiles_everywhere(argv, no_world, capsys):
     assert (g.pulse_min, g.pulse_max) == (g.open_pulse, g.full_closed_pulse)  # the fingers' travel
     rc, _, err = _run(argv, capsys)
     _one_line_error(rc, err, "--gripper", f"{g.pulse_min}..{g.pulse_max}")
+
+
+# ---- item 7: config files that are not UTF-8, binary files, YAML syntax errors ----------------------------
+
+def _lab_config_text() -> str:
+    from armsight.config.config_dir import DEFAULTS_DIR
+
+    return (DEFAULTS_DIR / "lab_config.yaml").read_text(encoding="utf-8")
+
+
+def test_a_gbk_lab_config_is_read_with_a_warning(tmp_path: Path, capsys):
+    from armsight.config.lab_config import load_lab_config
+
+    f = tmp_path / "lab_config.yaml"
+    f.write_bytes(("# 颜色阈值 (实验室)\n" + _lab_config_text()).encode("gbk"))
+    with pytest.raises(UnicodeDecodeError):
+        f.read_bytes().decode("utf-8")  # the file really is not UTF-8
+    lab = load_lab_config(f)
+    assert lab == load_lab_config(None) or lab is not None
+    err = capsys.readouterr().err
+    assert "GBK" in err and str(f) in err
+
+
+def test_a_binary_camera_info_is_a_one_line_error(tmp_path: Path, no_world, capsys):
+    import cv2
+    import numpy as np
+
+    png = tmp_path / "some.png"
+    cv2.imwrite(str(png), np.zeros((8, 8, 3), np.uint8))
+    rc, _, err = _run(["run", "camera_view", "--camera", "file:" + str(png), "--camera-info", str(png)], capsys)
+    _one_line_error(rc, err, str(png), "not a text file")
+
+
+def test_yaml_syntax_errors_give_line_and_column(tmp_path: Path):
+    from armsight.config.lab_config import load_lab_config
+    from armsight.errors import ConfigError
+
+    f = tmp_path / "lab_config.yaml"
+    f.write_text("lab:\n  red:\n    min: [0, 1\n    max: [2, 3]\n")
+    with pytest.raises(ConfigError, match=r"line \d+, column \d+") as info:
+        load_lab_config(f)
+    assert str(f) in str(info.value) and "\n" not in str(info.value)
+
+
+# ---- item 11: --config-dir with nothing usable ----------------------------------------------------------
+
+def test_an_empty_config_dir_is_refused(tmp_path: Path, no_world, capsys):
+    rc, _, err = _run(["run", "color_sorting", "--config-dir", str(tmp_path)], capsys)
+    _one_line_error(rc, err, "--config-dir", "lab_config.yaml")
+
+
+def test_a_near_miss_name_is_named(tmp_path: Path, no_world, capsys):
+    (tmp_path / "lab_config.yml").write_text(_lab_config_text())
+    rc, _, err = _run(["run", "color_sorting", "--config-dir", str(tmp_path)], capsys)
+    _one_line_error(rc, err, "--config-dir", "lab_config.yml", "did you mean lab_config.yaml")
+
+
+def test_the_files_used_are_printed_at_start(tmp_path: Path, monkeypatch, capsys):
+    import armsight.cli.run as run
+
+    (tmp_path / "lab_config.yaml").write_text(_lab_config_text())
+    (tmp_path / "transform.yml").write_text("x: 1\n")
+
+    def fake_launch(*a, **k):
+        raise SystemExit(0)
+
+    monkeypatch.setattr(run, "launch", fake_launch)
+    with pytest.raises(SystemExit):
+        main(["run", "color_sorting", "--config-dir", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert f"config: lab_config.yaml from {tmp_path / 'lab_config.yaml'}" in err
+    assert "package defaults for" in err and "transform.yaml" in err
+    assert "transform.yml: ignored; did you mean transform.yaml?" in err
+
+
+def test_an_unknown_flag_names_the_command_not_the_top_level(capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(["robot", "move", "--json"])  # argparse's own error: the command's usage, not the top level's
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and "usage: armsight robot move" in err and "usage: armsight [-h]" not in err
+    rc, _, err = _run(["robot", "move", "--robot", "board:/x", "--pulses", "1,2,3,4,5", "--duration", "1",
+                       "--json"], capsys)
+    _one_line_error(rc, err, "--json", "armsight robot move --help")
+
+
+# ---- item 12: file sources ------------------------------------------------------------------------------
+
+def test_an_unreadable_image_in_a_folder_is_skipped(tmp_path: Path, capsys):
+    import cv2
+    import numpy as np
+
+    for i in range(3):
+        cv2.imwrite(str(tmp_path / f"{i}.png"), np.full((120, 160, 3), 60, np.uint8))
+    (tmp_path / "1.png").write_bytes(b"not a png")
+    rc, out, err = _run(["run", "camera_view", "--camera", f"file:{tmp_path}"], capsys)
+    assert rc == 0, err
+    assert "skipped 1.png" in err and "Traceback" not in err
+    assert "frames: 2" in out and "ended: camera ended" in out
+
+
+def test_a_video_file_runs_to_its_end_at_its_own_rate(tmp_path: Path, capsys):
+    import json
+
+    import cv2
+    import numpy as np
+
+    video = tmp_path / "v.avi"
+    w = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"MJPG"), 10, (160, 120))
+    for i in range(30):  # 3 s at 10 fps: longer than camera_view's default duration
+        w.write(np.full((120, 160, 3), i * 8, np.uint8))
+    w.release()
+    from armsight.apps import load_app
+
+    assert load_app("camera_view").default_duration < 3.0
+    rc, out, err = _run(["run", "camera_view", "--camera", f"file:{video}", "--json"], capsys)
+    assert rc == 0, err
+    summary = json.loads(out.strip().splitlines()[-1])["summary"]
+    assert summary["frames"] == 30 and summary["ended"] == "camera ended"
+    assert summary["seconds"] == pytest.approx(3.0, abs=0.35)  # 10 frames a second, not 30
+    rc, out, err = _run(["run", "camera_view", "--camera", f"file:{video}", "--json", "--duration", "1"], capsys)
+    summary = json.loads(out.strip().splitlines()[-1])["summary"]
+    assert summary["frames"] <= 12  # --duration still says when to stop
