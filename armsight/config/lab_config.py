@@ -142,6 +142,10 @@ def parse_lab_config(doc: Any, source: str = "<lab_config>") -> LabConfig:
                 raise ConfigError(f"missing '{k}'", file=source, key=f"{key}.{k}")
         lo = _bound(entry["min"], source, f"{key}.min")
         hi = _bound(entry["max"], source, f"{key}.max")
+        bad = [c for c, (a, b) in zip("Lab", zip(lo, hi, strict=True), strict=True) if a > b]
+        if bad:  # said once, with both bounds
+            raise ConfigError(f"min exceeds max on channel {', '.join(bad)}", file=source, key=key,
+                              value={"min": list(lo), "max": list(hi)})
         try:
             ranges[str(name)] = LabRange(str(name), lo, hi)
         except ConfigError as exc:

@@ -295,3 +295,16 @@ def test_a_video_file_runs_to_its_end_at_its_own_rate(tmp_path: Path, capsys):
     rc, out, err = _run(["run", "camera_view", "--camera", f"file:{video}", "--json", "--duration", "1"], capsys)
     summary = json.loads(out.strip().splitlines()[-1])["summary"]
     assert summary["frames"] <= 12  # --duration still says when to stop
+
+
+def test_the_min_over_max_lab_error_states_the_values_once(tmp_path: Path):
+    from armsight.config.lab_config import load_lab_config
+    from armsight.errors import ConfigError
+
+    f = tmp_path / "lab_config.yaml"
+    f.write_text("/**:\n  ros__parameters:\n    color_range_list:\n      red:\n        min: [200, 0, 0]\n"
+                 "        max: [100, 255, 255]\n")
+    with pytest.raises(ConfigError) as info:
+        load_lab_config(f)
+    text = str(info.value)
+    assert "min exceeds max" in text and text.count("200") == 1 and text.count("100") == 1, text
