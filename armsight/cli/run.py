@@ -137,11 +137,12 @@ def main(args: argparse.Namespace) -> int:
         from armsight.config.config_dir import config_dir_files
 
         used = config_dir_files(ns.config_dir)
+    settings = flags.from_args(spec.settings_type, ns) if spec.settings_type is not None else None
+    if ns.config_dir is not None:  # once the settings read them: a bad file is still a one-line error
         for line in used.lines():
             print(f"armsight: {line}", file=sys.stderr, flush=True)
         for text in used.warnings():
             print(f"armsight: warning: {text}", file=sys.stderr, flush=True)
-    settings = flags.from_args(spec.settings_type, ns) if spec.settings_type is not None else None
     run_dir = None
     if spec.records_by_default and ns.out is None:
         run_dir = default_run_dir()
