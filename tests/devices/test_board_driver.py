@@ -296,8 +296,10 @@ def test_a_bad_checksum_is_asked_again_at_once_and_named_when_it_never_comes_rig
 
 
 def test_dropped_replies_blame_the_link_not_the_servo():
-    with BoardEmulator(battery_period_s=0.03, profile=JETARM) as emu, \
-            Bus(emu.port, read_timeout_s=0.03, retries=2, handle_sigint=False) as bus:
+    # Battery reports far more often than a try lasts: every try sees the board alive (a loaded machine
+    # could otherwise starve a short window of any byte, and the try would count as silent).
+    with BoardEmulator(battery_period_s=0.01, profile=JETARM) as emu, \
+            Bus(emu.port, read_timeout_s=0.2, retries=2, handle_sigint=False) as bus:
         emu.faults.drop_rate = 1.0
         with pytest.raises(ServoNoAnswer, match=r"no valid reply .*seen: 3 dropped") as info:
             bus.read_position(4)
@@ -305,8 +307,8 @@ def test_dropped_replies_blame_the_link_not_the_servo():
 
 
 def test_garbage_is_counted_in_the_error():
-    with BoardEmulator(battery_period_s=0.03, profile=JETARM) as emu, \
-            Bus(emu.port, read_timeout_s=0.03, retries=1, handle_sigint=False) as bus:
+    with BoardEmulator(battery_period_s=0.01, profile=JETARM) as emu, \
+            Bus(emu.port, read_timeout_s=0.2, retries=1, handle_sigint=False) as bus:
         emu.faults.drop_rate, emu.faults.garbage_rate = 1.0, 1.0
         emu.faults.drop_rate = 0.0
         emu.faults.corrupt_rate = 1.0
