@@ -45,6 +45,9 @@ class BenchFrame:
     T_world_cam: np.ndarray
     size: tuple[int, int]
     truth: list  # BlockTruth
+    # What the detector is told about the camera (the shipped camera_info); None: the true K and D above.
+    info_K: np.ndarray | None = None
+    info_D: np.ndarray | None = None
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -58,26 +61,32 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--camera", choices=("truth", "fk"), default="fk",
                    help="camera pose given to the detector: forward kinematics of the commanded pulses (the "
                         "apps' view, default) or the simulator's true pose")
+    from armsight.sim.realism import add_realism_argument
+
+    add_realism_argument(p)
+    p.add_argument("--lab-config", default=None,
+                   help="colour thresholds (lab_config.yaml, e.g. from `armsight calibrate colors`; default the "
+                        "vendor's)")
 
 
-def scene_config(i: int):
+def scene_config(i: int, realism: str = "nominal"):
     from armsight.sim.scenario import ScenarioConfig
 
     rng = np.random.default_rng(SCENE_SEED_BASE + i)
     n = int(rng.integers(3, 10))
     pairs = 1 if (i % 3 == 0 and n >= 4) else 0
     return ScenarioConfig(seed=SCENE_SEED_BASE + i, blocks=n, touching_pairs=pairs, light_variation=True,
-                          shade_variation=True, sensor_noise=True, overview_camera=False)
+                          shade_variation=True, sensor_noise=True, overview_camera=False, realism=realism)
 
 
-def render_frames(n: int, profile: RobotProfile) -> list[BenchFrame]:
+def render_frames(n: int, profile: RobotProfile, realism: str = "nominal") -> list[BenchFrame]:
     from armsight.bringup.sim_world import open_workcell
     from armsight.errors import ConfigError
 
     frames = []
     i = 0
     while len(frames) < n:
-        cfg = scene_config(i)
+        cfg = scene_config(i, realism)
         i += 1
         try:
             cell = open_workcell(cfg, profile)
@@ -88,8 +97,11 @@ def render_frames(n: int, profile: RobotProfile) -> list[BenchFrame]:
             img = cell.render_wrist()
             gt = cell.ground_truth()
             info = cell.camera_info
-            frames.append(BenchFrame(img, np.asarray(gt.K, float), np.asarray(info.D, float),
-                                     np.asarray(gt.T_world_cam, float), (info.width, info.height), list(gt.blocks)))
+            # The true camera (K and lens) projects the truth; the detector is given the nominal camera_info.
+            D = np.asarray(gt.D if gt.D is not None else info.D, float)
+            frames.append(BenchFrame(img, np.asarray(gt.K, float), D,
+                                     np.asarray(gt.T_world_cam, float), (info.width, info.height), list(gt.blocks),
+                                     info_K=np.asarray(info.K, float), info_D=np.asarray(info.D, float)))
         finally:
             cell.close()
     return frames
@@ -165,15 +177,19 @@ def _lens(frame: BenchFrame):
 
 
 def _camera_for(frame: BenchFrame, which: str, profile: RobotProfile):
+    from armsight.geometry.camera_model import CameraModel
     from armsight.geometry.table_mapping import TableMapping
     from armsight.robot.kinematics import camera_pose_pulses
 
     T = frame.T_world_cam if which == "truth" else camera_pose_pulses(list(profile.poses.observation), profile)
-    return TableMapping(_lens(frame), T)
+    lens = _lens(frame) if frame.info_K is None else CameraModel(K=frame.info_K, D=frame.info_D, width=frame.size[0],
+                                                                   height=frame.size[1])
+    return TableMapping(lens, T)
 
 
 def run(n_frames: int = 300, match_px: float = 10.0, camera: str = "fk", annotate: str | None = None,
-        frames: list[BenchFrame] | None = None, *, profile: RobotProfile) -> dict:
+        frames: list[BenchFrame] | None = None, *, profile: RobotProfile, realism: str = "nominal",
+        lab_config: str | None = None) -> dict:
     import cv2
 
     from armsight.bench.seed_pipeline import LeanSeedPipeline, SeedPipeline
@@ -181,11 +197,12 @@ def run(n_frames: int = 300, match_px: float = 10.0, camera: str = "fk", annotat
     from armsight.vision.sorting_detector import SortingDetector
 
     cv2.setNumThreads(1)
-    frames = frames if frames is not None else render_frames(n_frames, profile)
-    lab = load_lab_config()
+    frames = frames if frames is not None else render_frames(n_frames, profile, realism)
+    lab = load_lab_config(lab_config)
     det = SortingDetector(lab)
-    seed = SeedPipeline(default_lab_config_path(), frames[0].K)
-    lean = LeanSeedPipeline(default_lab_config_path(), frames[0].K)
+    seed_K = frames[0].K if frames[0].info_K is None else frames[0].info_K
+    seed = SeedPipeline(lab_config or default_lab_config_path(), seed_K)
+    lean = LeanSeedPipeline(lab_config or default_lab_config_path(), seed_K)
     ours_ms, seed_ms, ours_wall, seed_wall, results = [], [], [], [], []
     for f in frames:  # warm-up: first calls allocate
         det.set_camera(_camera_for(f, camera, profile))
@@ -224,6 +241,9 @@ def run(n_frames: int = 300, match_px: float = 10.0, camera: str = "fk", annotat
     out["ms_per_frame_wall_median"] = round(statistics.median(ours_wall), 3)
     out["seed_pipeline_ms_per_frame_wall_median"] = round(statistics.median(seed_wall), 3)
     out["_counts"] = s["_counts"]
+    if realism != "nominal" or lab_config is not None:
+        out["realism"] = realism
+        out["lab_config"] = str(lab_config) if lab_config else "vendor defaults"
     if annotate:
         from armsight.errors import ConfigError
 
@@ -250,7 +270,8 @@ def annotate_frame(frame: BenchFrame, dets: list) -> np.ndarray:
 
 
 def main(args: argparse.Namespace) -> int:
-    res = run(args.frames, args.match_px, args.camera, args.annotate, profile=args.profile)
+    res = run(args.frames, args.match_px, args.camera, args.annotate, profile=args.profile, realism=args.realism,
+              lab_config=args.lab_config)
     counts = res.pop("_counts")
     print_figures(res, args.json, width=36)
     if not args.json:

@@ -73,12 +73,12 @@ def default_run_dir(root: Path = Path("runs")) -> Path:
     return unique_run_dir(root)
 
 
-def scenario_for(spec: AppSpec, args: Any, seed: int) -> Any:
-    """The app's default simulated scene (its ScenarioConfig fields) with the run's seed."""
+def scenario_for(spec: AppSpec, args: Any, seed: int, realism: str = "nominal") -> Any:
+    """The app's default simulated scene (its ScenarioConfig fields) with the run's seed and realism level."""
     from armsight.sim.scenario import ScenarioConfig
 
     fields = spec.scenario(args) if spec.scenario is not None else {}
-    return ScenarioConfig(**{**fields, "seed": seed})
+    return ScenarioConfig(**{**fields, "seed": seed, "realism": realism})
 
 
 def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> RunResult:
@@ -268,7 +268,8 @@ def launch(spec: AppSpec, settings: Any, world_options: WorldOptions, options: R
     :func:`armsight.bringup.moving_target.target_plan`) moves the scene's moving target along it with the
     sim clock, from when the app starts tracking; it is ignored when the world has no such target."""
     if world_options.robot == "sim" and world_options.scenario is None:
-        world_options = replace(world_options, scenario=scenario_for(spec, args, world_options.seed))
+        world_options = replace(world_options, scenario=scenario_for(spec, args, world_options.seed,
+                                                                       world_options.realism))
     if spec.needs_arm and world_options.robot == "none":
         raise ConfigError(f"{spec.name} moves the arm; give --sim or --robot board:PORT", key="--robot",
                           value="none")

@@ -14,16 +14,18 @@ from armsight.errors import ConfigError
 
 if TYPE_CHECKING:
     from armsight.robot.profile import RobotProfile
+    from armsight.sim.realism import Errors
     from armsight.sim.scenario import ScenarioConfig
     from armsight.sim.workcell import Workcell
 
 
-def open_workcell(scenario: ScenarioConfig, profile: RobotProfile) -> Workcell:
+def open_workcell(scenario: ScenarioConfig, profile: RobotProfile, errors: Errors | None = None) -> Workcell:
     """A fresh workcell laid out as ``scenario`` says (the arm at the observation pose); the caller closes it
-    (it is a context manager)."""
+    (it is a context manager). ``errors`` (armsight.sim.realism) overrides the draw of the scenario's realism
+    level."""
     from armsight.sim.workcell import Workcell
 
-    return Workcell(scenario, profile)
+    return Workcell(scenario, profile, errors)
 
 
 def open_sim_world(options: WorldOptions) -> World:
@@ -36,7 +38,8 @@ def open_sim_world(options: WorldOptions) -> World:
     if options.camera is not None:
         raise ConfigError("the simulator has only its own wrist camera; drop --camera", key="--camera",
                           value=options.camera)
-    scenario = options.scenario if options.scenario is not None else ScenarioConfig(seed=options.seed)
+    scenario = options.scenario if options.scenario is not None else ScenarioConfig(seed=options.seed,
+                                                                                   realism=options.realism)
     if not isinstance(scenario, ScenarioConfig):
         raise ConfigError("scenario must be a ScenarioConfig", key="scenario", value=type(scenario).__name__)
     cell = open_workcell(scenario, options.profile)

@@ -62,6 +62,7 @@ class WorldOptions:
     scenario: Any = None  # armsight.sim.scenario.ScenarioConfig under the simulator
     # servo_offsets.yaml (armsight calibrate servos): deviations the bus adds to every command
     servo_offsets: Path | None = None
+    realism: str = "nominal"  # the simulator's realism level (armsight.sim.realism) for the default scenario
 
 
 def add_profile_argument(parser: Any) -> None:

@@ -39,6 +39,9 @@ def _common(parser: argparse.ArgumentParser) -> None:
     world.add_argument("--camera", default=None, help="usb:0, file:PATH (image, video or folder)")
     world.add_argument("--camera-info", default=None, help="camera_info YAML of a real camera")
     world.add_argument("--seed", type=int, default=0, help="simulated scene seed")
+    from armsight.sim.realism import add_realism_argument
+
+    add_realism_argument(world)
     add_profile_argument(world)
     run = parser.add_argument_group("run")
     run.add_argument("--duration", type=positive(), default=None, help="seconds to run (default: the app's)")
@@ -82,7 +85,7 @@ def world_options(args: argparse.Namespace, needs_arm: bool) -> WorldOptions:
     if robot == "none" and needs_arm:
         raise ConfigError("this app moves the arm; give --robot board:PORT or --sim", key="--robot", value=robot)
     return WorldOptions(profile=args.profile, robot=robot, camera=args.camera, camera_info=args.camera_info,
-                        seed=args.seed)
+                        seed=args.seed, realism=args.realism)
 
 
 def app_parser(spec: AppSpec) -> argparse.ArgumentParser:

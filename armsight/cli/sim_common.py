@@ -23,6 +23,9 @@ def add_scenario_arguments(parser: argparse.ArgumentParser, blocks_default: int 
     g.add_argument("--shade-variation", action="store_true", help="random block shades (inside thresholds)")
     g.add_argument("--sensor-noise", action="store_true", help="Gaussian sensor noise on the wrist camera")
     g.add_argument("--lens-distortion", action="store_true", help="the USB camera's lens distortion")
+    from armsight.sim.realism import add_realism_argument
+
+    add_realism_argument(g)
     g.add_argument("--moving-target", default=None, help="red/green/blue/tag1..tag3/face on a carrier")
 
 
@@ -37,7 +40,8 @@ def scenario_from_args(args: argparse.Namespace):
     cfg = ScenarioConfig(seed=args.seed, blocks=args.blocks, labels=labels, touching_pairs=args.touching_pairs,
                          calibration_tag=args.calibration_tag, light_variation=args.light_variation,
                          shade_variation=args.shade_variation, sensor_noise=args.sensor_noise,
-                         lens_distortion=args.lens_distortion, moving_target=args.moving_target)
+                         lens_distortion=args.lens_distortion, moving_target=args.moving_target,
+                         realism=args.realism)
     cfg.validate()
     return cfg
 

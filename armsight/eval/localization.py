@@ -40,8 +40,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--clean", action="store_true", help="no light/shade variation, no sensor noise")
     parser.add_argument("--json", action="store_true", help="print JSON")
     from armsight.bringup.world import add_profile_argument
+    from armsight.sim.realism import add_realism_argument
 
     add_profile_argument(parser)
+    add_realism_argument(parser)
 
 
 def _stats(errs: list[float]) -> tuple[float, float, float]:
@@ -64,7 +66,7 @@ def calibrate_in_sim(seed: int = 0, *, profile: RobotProfile):
 
 
 def evaluate(seeds: int = 20, blocks: int = 6, seed_base: int = SEED_BASE, gate: float = 0.02,
-             variation: bool = True, *, profile: RobotProfile) -> dict:
+             variation: bool = True, *, profile: RobotProfile, realism: str = "nominal") -> dict:
     from armsight.bringup.world import WorldOptions, open_world
     from armsight.calibration.extrinsics import grab_frames, move_and_settle
     from armsight.calibration.offsets import block_top_pixels, match_nearest
@@ -82,7 +84,8 @@ def evaluate(seeds: int = 20, blocks: int = 6, seed_base: int = SEED_BASE, gate:
     k = 0
     while scenes < seeds:
         scenario = ScenarioConfig(seed=seed_base + k, blocks=blocks, light_variation=variation,
-                                  shade_variation=variation, sensor_noise=variation, overview_camera=False)
+                                  shade_variation=variation, sensor_noise=variation, overview_camera=False,
+                                  realism=realism)
         k += 1
         try:
             world = open_world(WorldOptions(profile=profile, robot="sim", scenario=scenario))
@@ -128,6 +131,7 @@ def evaluate(seeds: int = 20, blocks: int = 6, seed_base: int = SEED_BASE, gate:
         "extra": extra,
         "scenes": scenes,
         "calibration_reprojection_px": round(cal.reprojection_px, 4),
+        **({"realism": realism} if realism != "nominal" else {}),
     }
 
 
@@ -135,7 +139,8 @@ def main(args: argparse.Namespace) -> int:
     if args.seeds < 1 or args.blocks < 1:
         raise ConfigError("need at least one seed and one block", key="--seeds/--blocks",
                           value=(args.seeds, args.blocks))
-    res = evaluate(args.seeds, args.blocks, args.seed_base, args.gate, variation=not args.clean, profile=args.profile)
+    res = evaluate(args.seeds, args.blocks, args.seed_base, args.gate, variation=not args.clean, profile=args.profile,
+                   realism=args.realism)
     if args.json:
         print(json.dumps(res))
     else:

@@ -43,6 +43,7 @@ from armsight.config.catalogue import Catalogue, catalogue_for, default_catalogu
 from armsight.figures import print_figures
 from armsight.geometry.work_area import in_work_area
 from armsight.robot.profile import RobotProfile
+from armsight.sim.realism import add_realism_argument
 from armsight.validate import Number, non_negative, positive
 
 PLACE_HALF = 0.02  # the 4 x 4 cm square around a place position
@@ -73,6 +74,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--config-dir", type=Path, default=None,
                         help="folder with catalogue.yaml, lab_config.yaml, ... (the scene is its catalogue's)")
     add_profile_argument(parser)
+    add_realism_argument(parser)
 
 
 def _app_settings(profile: RobotProfile, config_dir: Path | None = None) -> Any:
@@ -84,14 +86,15 @@ def _app_settings(profile: RobotProfile, config_dir: Path | None = None) -> Any:
 
 
 def run_scene(seed: int, touching_pairs: int, duration: float, spec: Any = None, settings: Any = None, *,
-              profile: RobotProfile, catalogue: Catalogue | None = None) -> SceneResult:
+              profile: RobotProfile, catalogue: Catalogue | None = None, realism: str = "nominal") -> SceneResult:
     """One scene: each catalogue label ``scene_count`` times (the shipped catalogue unless given)."""
     from armsight.sim.scenario import ScenarioConfig
 
     if spec is None:
         spec, settings = _app_settings(profile)
     cat = catalogue if catalogue is not None else default_catalogue()
-    scenario = ScenarioConfig(seed=seed, labels=cat.scene_labels(), touching_pairs=touching_pairs, catalogue=cat)
+    scenario = ScenarioConfig(seed=seed, labels=cat.scene_labels(), touching_pairs=touching_pairs, catalogue=cat,
+                              realism=realism)
     world = open_world(WorldOptions(profile=profile, robot="sim", seed=seed, scenario=scenario))
     try:
         res = run_app(spec, settings, world, RunOptions(duration=duration, quiet=True))
@@ -145,23 +148,26 @@ def rss_mb() -> float:
 
 
 def evaluate(seeds: int, first_seed: int = 0, touching_pairs: int = 2, duration: float = SCENE_DURATION,
-             progress: Any = None, *, profile: RobotProfile, config_dir: Path | None = None) -> dict[str, Any]:
+             progress: Any = None, *, profile: RobotProfile, config_dir: Path | None = None,
+             realism: str = "nominal") -> dict[str, Any]:
     spec, settings = _app_settings(profile, config_dir)
     cat = catalogue_for(config_dir)
     scenes = []
     rss: list[float] = []
     for seed in range(first_seed, first_seed + seeds):
-        r = run_scene(seed, touching_pairs, duration, spec, settings, profile=profile, catalogue=cat)
+        r = run_scene(seed, touching_pairs, duration, spec, settings, profile=profile, catalogue=cat,
+                      realism=realism)
         release_memory()
         rss.append(rss_mb())
         scenes.append(r)
         if progress is not None:
             progress(r)
-    again = run_scene(first_seed, touching_pairs, duration, spec, settings, profile=profile, catalogue=cat)
+    again = run_scene(first_seed, touching_pairs, duration, spec, settings, profile=profile, catalogue=cat,
+                      realism=realism)
     blocks = sum(s.blocks for s in scenes)
     placed = sum(s.placed_correctly for s in scenes)
     per_block = [t for s in scenes for t in s.per_block_seconds]
-    return {
+    out = {
         "scenes": len(scenes),
         "blocks": blocks,
         "placed_correctly": placed,
@@ -172,6 +178,9 @@ def evaluate(seeds: int, first_seed: int = 0, touching_pairs: int = 2, duration:
         "rss_mb_first_scene": round(rss[0], 1) if rss else None,
         "rss_mb_last_scene": round(rss[-1], 1) if rss else None,
     }
+    if realism != "nominal":
+        out["realism"] = realism
+    return out
 
 
 def main(args: argparse.Namespace) -> int:
@@ -180,5 +189,5 @@ def main(args: argparse.Namespace) -> int:
               f"{r.sim_seconds:.1f} s simulated", file=sys.stderr, flush=True)
 
     print_figures(evaluate(args.seeds, args.first_seed, args.touching_pairs, args.duration, progress,
-                           profile=args.profile, config_dir=args.config_dir), args.json)
+                           profile=args.profile, config_dir=args.config_dir, realism=args.realism), args.json)
     return 0

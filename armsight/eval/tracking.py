@@ -50,6 +50,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="scene and random-walk seed")
     add_profile_argument(parser)
     parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    from armsight.sim.realism import add_realism_argument
+
+    add_realism_argument(parser)
     parser.add_argument("--video", type=OUT_FILE, default=None, help="also write the run's video here")
     parser.add_argument("app_args", nargs="*", help="the app's own flags after --, e.g. -- --color green")
 
@@ -148,15 +151,16 @@ class TrackingRun:
 
 def evaluate(app: str, path: str = "circle", speed: float = 0.05, radius: float = 0.04, duration: float = 20.0,
              settle: float = 2.0, seed: int = 0, app_args: list[str] | None = None,
-             video: str | None = None, *, profile: RobotProfile) -> dict[str, Any]:
+             video: str | None = None, *, profile: RobotProfile, realism: str = "nominal") -> dict[str, Any]:
     """The measured figures (see the module docstring)."""
-    return run_tracking(app, path, speed, radius, duration, settle, seed, app_args, video, profile=profile).metrics
+    return run_tracking(app, path, speed, radius, duration, settle, seed, app_args, video, profile=profile,
+                        realism=realism).metrics
 
 
 def run_tracking(app: str, path: str = "circle", speed: float = 0.05, radius: float = 0.04,
                  duration: float = 20.0, settle: float = 2.0, seed: int = 0, app_args: list[str] | None = None,
                  video: str | None = None, wrap_path: Callable[[Any], Any] | None = None, *,
-                 profile: RobotProfile) -> TrackingRun:
+                 profile: RobotProfile, realism: str = "nominal") -> TrackingRun:
     """Run and score one app; ``wrap_path`` may replace the scripted path by anything with ``pose(t)``
     (given the path the arguments describe, e.g. to take the target out of view for a while)."""
     from armsight.apps import flags, load_app
@@ -178,7 +182,7 @@ def run_tracking(app: str, path: str = "circle", speed: float = 0.05, radius: fl
     ns = parser.parse_args(list(app_args or []))
     ns.profile = profile
     fields = spec.scenario(ns) if spec.scenario is not None else {}
-    scenario = ScenarioConfig(**{**fields, "seed": seed, "overview_camera": video is not None})
+    scenario = ScenarioConfig(**{**fields, "seed": seed, "overview_camera": video is not None, "realism": realism})
     apply_sim_defaults(plan, ns)
     target_offset = plan.target_offset
     carrier_path: Any = CarrierPath(plan.path)
@@ -231,6 +235,6 @@ def run_tracking(app: str, path: str = "circle", speed: float = 0.05, radius: fl
 def main(args: argparse.Namespace) -> int:
     result = evaluate(args.app, path=args.path, speed=args.speed, radius=args.radius, duration=args.duration,
                       settle=args.settle, seed=args.seed, app_args=args.app_args, video=args.video,
-                      profile=args.profile)
+                      profile=args.profile, realism=args.realism)
     print_figures(result, args.json)
     return 0

@@ -37,3 +37,11 @@ def shade_within_thresholds(lab_range: Any, rgb, rng: np.random.Generator, tries
         if inside_thresholds(lab_range, cand):
             return tuple(float(c) for c in cand)
     return tuple(float(c) for c in base)
+
+
+def real_shade(rgb, rng: np.random.Generator, spread: float) -> tuple[float, ...]:
+    """A random shade of ``rgb`` as real blocks of one colour vary (dye, plastic, wear): brightness within
+    +-``spread`` and each channel's tint within +-``spread`` / 2, not held inside any thresholds."""
+    base = np.asarray(rgb, float)
+    cand = np.clip(base * rng.uniform(1 - spread, 1 + spread) + rng.uniform(-spread / 2, spread / 2, size=3), 0, 1)
+    return tuple(float(c) for c in cand)

@@ -55,12 +55,18 @@ class ScenarioConfig:
     chessboard_square: float = 0.025  # square edge, metres
     # The block labels, colours and sizes (armsight.config.catalogue); None: the shipped catalogue.
     catalogue: Catalogue | None = None
+    # How far the simulated arm, camera and scene stray from the model (armsight.sim.realism): nominal,
+    # realistic or harsh, the errors drawn from ``seed``.
+    realism: str = "nominal"
 
     @property
     def cat(self) -> Catalogue:
         return self.catalogue if self.catalogue is not None else default_catalogue()
 
     def validate(self) -> None:
+        if self.realism not in ("nominal", "realistic", "harsh"):
+            raise ConfigError("unknown realism level; use nominal, realistic or harsh", key="realism",
+                              value=self.realism)
         labels = self.cat.labels
         if self.labels is None and not (0 <= self.blocks <= 12):
             raise ConfigError("blocks must be 0..12", key="blocks", value=self.blocks)

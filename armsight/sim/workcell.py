@@ -30,6 +30,7 @@ from armsight.sim.model.arm import finger_position, gripper_gap, gripper_pulse  
 from armsight.sim.model.camera import HEIGHT, WIDTH, camera_matrix  # noqa: E402
 from armsight.sim.model.mjcf import quat_from_R  # noqa: E402
 from armsight.sim.model.scene import scenario_model  # noqa: E402
+from armsight.sim.realism import ErrorModel, Errors  # noqa: E402
 from armsight.sim.scenario import BlockPlacement, ScenarioConfig, layout_blocks  # noqa: E402
 from armsight.vision.frame import Frame  # noqa: E402
 
@@ -57,6 +58,7 @@ class GroundTruth:
     time: float
     target: BlockTruth | None = None  # the moving target's carrier, when the scenario has one
     gripper_gap: float = 0.0  # metres between the finger pads
+    D: np.ndarray | None = None  # the true lens distortion of the wrist frames (K above is the true K too)
 
 
 def wrist_camera_model(lens_distortion: bool = False) -> CameraModel:
@@ -125,15 +127,29 @@ class WristCamera:
 
 
 class Workcell:
-    def __init__(self, scenario: ScenarioConfig | None, profile: RobotProfile) -> None:
+    def __init__(self, scenario: ScenarioConfig | None, profile: RobotProfile, errors: Errors | None = None) -> None:
+        """``errors`` overrides the realism level's draw (tests, calibrations scored against known errors)."""
         self.scenario = scenario = scenario if scenario is not None else ScenarioConfig()
         scenario.validate()
         self.profile = profile
         self.placements: list[BlockPlacement] = layout_blocks(scenario)
         self._noise_rng = np.random.default_rng([scenario.seed, 2])
-        self._distortion = distortion_maps(self.K, USB_CAMERA_D) if scenario.lens_distortion else None
+        # The errors of the realism level (none at nominal): the apps get ``profile`` and the nominal
+        # camera_info, the model is built with the true arm and camera.
+        self.errors = errors if errors is not None else ErrorModel.draw(scenario.realism, scenario.seed)
+        self._servo_rng = np.random.default_rng([scenario.seed, 3])
+        cam = self.errors.camera
+        self._K_true = cam.K_true(camera_matrix())
+        if cam.distorted:
+            self._D_true = cam.D_true(USB_CAMERA_D)
+        else:
+            self._D_true = USB_CAMERA_D.copy() if scenario.lens_distortion else np.zeros(5)
+        distorted = scenario.lens_distortion or cam.distorted
+        self._distortion = distortion_maps(self._K_true, self._D_true) if distorted else None
         built = scenario_model(scenario, profile, self.placements,
-                               wide_canvas=self._distortion.canvas if self._distortion else None)
+                               wide_canvas=self._distortion.canvas if self._distortion else None,
+                               errors=None if self.errors.nominal else self.errors,
+                               K=None if self.errors.nominal else self._K_true)
         self.xml = built.xml
         self.model = mujoco.MjModel.from_xml_string(built.xml, assets=built.assets)
         self.data = mujoco.MjData(self.model)
@@ -215,9 +231,12 @@ class Workcell:
 
     # ---- servos ----------------------------------------------------------------------------------------
     def _servo_value(self, servo_id: int, pulse: float) -> float:
+        """Where a servo commanded to ``pulse`` puts its joint: a mis-zeroed servo turns to the angle of
+        ``pulse + offset`` (the realism level's zero offset)."""
         g = self.profile.gripper
         if servo_id == g.servo_id:
             return gripper_gap(pulse) / 2
+        pulse = pulse + self.errors.robot.servo_offsets.get(int(servo_id), 0)
         return math.radians(float(self.profile.joint(servo_id).angle_deg(pulse)))
 
     def _clip_pulse(self, servo_id: int, pulse: float) -> float:
@@ -245,6 +264,10 @@ class Workcell:
         for servo_id, pulse in targets:
             i = self._index(servo_id)
             pulse = self._clip_pulse(servo_id, pulse)
+            band = self.errors.robot.deadband_pulses
+            if band > 0 and i != 5:
+                # A servo stops anywhere inside its deadband around the target.
+                pulse = pulse + float(self._servo_rng.uniform(-band, band))
             goal = self._servo_value(servo_id, pulse)
             if i == 5:
                 # The gripper servo turns as far as its pulses say, whatever the fingers then do.
@@ -274,7 +297,12 @@ class Workcell:
             if i == 5:
                 p = gripper_pulse(2 * cur[i])
             else:
+                # The servo reads its own position less its zero offset (it "reads" where it thinks it is),
+                # with read-back noise.
                 p = float(self.profile.joint(sid).pulse(math.degrees(cur[i])))
+                p -= self.errors.robot.servo_offsets.get(int(sid), 0)
+                if self.errors.robot.read_noise_pulses > 0:
+                    p += float(self._servo_rng.normal(0.0, self.errors.robot.read_noise_pulses))
             out[int(sid)] = int(round(self._clip_pulse(sid, p)))
         return out
 
@@ -307,7 +335,8 @@ class Workcell:
     # ---- cameras ---------------------------------------------------------------------------------------
     @property
     def K(self) -> np.ndarray:
-        return camera_matrix()
+        """The wrist camera's true intrinsics (the nominal ones unless the realism level draws others)."""
+        return self._K_true.copy()
 
     def _sync(self) -> None:
         # mj_step leaves positions one step ahead of the derived frames; bring those up to date.
@@ -353,6 +382,8 @@ class Workcell:
     def render_wrist(self) -> np.ndarray:
         """What the wrist camera sees now: BGR uint8 480x640x3, with the scenario's noise and distortion."""
         img = self._distort() if self._distortion is not None else self.render_pinhole_wrist()
+        if self.errors.look.shadow is not None:
+            img = self._shade(img)
         if self.scenario.sensor_noise:
             noise = self._noise_rng.normal(0.0, NOISE_SIGMA, size=img.shape)
             img = np.clip(img.astype(np.float32) + noise.astype(np.float32), 0, 255).astype(np.uint8)
@@ -367,14 +398,36 @@ class Workcell:
         return cv2.remap(wide, dist.map_x, dist.map_y, interpolation=cv2.INTER_LINEAR,
                          borderMode=cv2.BORDER_REPLICATE)
 
+    def _shade(self, img: np.ndarray) -> np.ndarray:
+        """The moving shadow: each pixel darkened by the shadow's factor where its ray meets the table plane
+        (a block's top is darkened as the table point behind it: a few mm of parallax at the block's height)."""
+        if getattr(self, "_rays", None) is None:
+            h, w = img.shape[:2]
+            u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
+            pts = np.stack([u.ravel(), v.ravel()], axis=-1).reshape(-1, 1, 2)
+            n = cv2.undistortPoints(pts, self._K_true, self._D_true).reshape(-1, 2)
+            self._rays = np.hstack([n, np.ones((n.shape[0], 1))])
+        T = self.T_world_cam()
+        d = self._rays @ T[:3, :3].T
+        c = T[:3, 3]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.where(d[:, 2] < -1e-9, -c[2] / d[:, 2], np.nan)
+        x, y = c[0] + t * d[:, 0], c[1] + t * d[:, 1]
+        f = np.where(np.isfinite(t), self.errors.look.shadow.factor(x, y, self.now()), 1.0)
+        f = f.reshape(img.shape[:2]).astype(np.float32)
+        return np.clip(img.astype(np.float32) * f[..., None], 0, 255).round().astype(np.uint8)
+
     def render_segmentation(self) -> np.ndarray:
-        """Per wrist-camera pixel (pinhole), the name of the block (or ``carrier``) drawn there, else ""."""
+        """Per wrist-camera pixel, the name of the block (or ``carrier``) drawn there, else "": of the pinhole
+        view, or at a realistic level of the distorted frame :meth:`render_wrist` gives."""
         self._sync()
         m = self.model
-        r = self._renderer("wrist", WIDTH, HEIGHT)
+        wide = self.errors.camera.distorted
+        r = self._renderer("wrist_wide", *self._distortion.canvas) if wide else self._renderer("wrist", WIDTH, HEIGHT)
         r.enable_segmentation_rendering()
         try:
-            r.update_scene(self.data, camera=self._wrist_cam_id, scene_option=self._wrist_opt)
+            r.update_scene(self.data, camera="wrist_wide" if wide else self._wrist_cam_id,
+                           scene_option=self._wrist_opt)
             seg = r.render()
         finally:
             r.disable_segmentation_rendering()
@@ -384,6 +437,10 @@ class Workcell:
             if body in self._block_names or body == "carrier":
                 names[g] = body
         ids = np.where(seg[..., 1] == mujoco.mjtObj.mjOBJ_GEOM, seg[..., 0], m.ngeom)
+        if wide:
+            dist = self._distortion
+            ids = cv2.remap(ids.astype(np.float32), dist.map_x, dist.map_y, interpolation=cv2.INTER_NEAREST,
+                            borderMode=cv2.BORDER_REPLICATE).astype(np.int64)
         return names[ids]
 
     def render_overview(self, width: int = 640, height: int = 480) -> np.ndarray:
@@ -415,7 +472,7 @@ class Workcell:
             target = self._body_truth(self.model.body("carrier").id, "carrier", self.scenario.moving_target)
         gap = float(self.data.qpos[self._finger_qadr].sum())
         return GroundTruth(blocks=blocks, T_world_cam=self.T_world_cam(), K=self.K, time=self.now(),
-                           target=target, gripper_gap=gap)
+                           target=target, gripper_gap=gap, D=self._D_true.copy())
 
     def set_carrier_pose(self, position: Sequence[float], yaw_deg: float = 0.0) -> None:
         """Move the moving target's carrier (a mocap body) to this position and yaw, now."""

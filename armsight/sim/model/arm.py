@@ -83,16 +83,19 @@ def _defaults() -> list[str]:
     ]
 
 
-def _cameras(profile: RobotProfile, wide_canvas: tuple[int, int] | None) -> str:
+def _cameras(profile: RobotProfile, wide_canvas: tuple[int, int] | None, K: np.ndarray | None = None) -> str:
     """The wrist camera, its housing and, for lens distortion, a wide twin (children of the tool body)."""
     T_tc = np.asarray(profile.T_tool_cam, dtype=float)
     pos = fmt(T_tc[:3, 3])
     quat = fmt(quat_from_R(T_tc[:3, :3] @ np.diag([1.0, -1.0, -1.0])))
-    xml = f'<camera name="wrist" pos="{pos}" quat="{quat}" {intrinsics_attrs(WIDTH, HEIGHT)}/>'
+    xml = f'<camera name="wrist" pos="{pos}" quat="{quat}" {intrinsics_attrs(WIDTH, HEIGHT, K)}/>'
     if wide_canvas is not None:
         # Same pose and focal length as the wrist camera on a larger canvas: lens distortion pulls pixels
         # from beyond the 640x480 pinhole frame.
-        xml += f'<camera name="wrist_wide" pos="{pos}" quat="{quat}" {intrinsics_attrs(*wide_canvas)}/>'
+        wide_K = None
+        if K is not None:  # the wide twin keeps the focal lengths, its axis at the canvas centre
+            wide_K = np.array([[K[0, 0], 0, wide_canvas[0] / 2], [0, K[1, 1], wide_canvas[1] / 2], [0, 0, 1]])
+        xml += f'<camera name="wrist_wide" pos="{pos}" quat="{quat}" {intrinsics_attrs(*wide_canvas, wide_K)}/>'
     return xml + (f'<body name="camera_housing" pos="{pos}" gravcomp="1">'
                   f'<geom name="camera_housing" class="arm" type="box" size="{fmt(SHAPES.housing_half)}" '
                   f'pos="{fmt(SHAPES.housing_offset)}" group="2"/></body>')
@@ -132,10 +135,11 @@ def _self_pairs() -> list[tuple[str, str]]:
     return pairs
 
 
-def arm(profile: RobotProfile, wide_canvas: tuple[int, int] | None = None) -> ModelPart:
+def arm(profile: RobotProfile, wide_canvas: tuple[int, int] | None = None, K: np.ndarray | None = None) -> ModelPart:
     """The arm of ``profile`` standing at the world origin; its home is the observation pose, gripper open.
 
-    ``wide_canvas`` (width, height) adds the wrist camera's wide twin that lens distortion renders from.
+    ``wide_canvas`` (width, height) adds the wrist camera's wide twin that lens distortion renders from; ``K``
+    gives the wrist camera other intrinsics than the nominal ones (a real camera's).
     """
     L = profile.links
     rng = {name: fmt(r) for name, r in joint_ranges_rad(profile).items()}
@@ -174,7 +178,7 @@ def arm(profile: RobotProfile, wide_canvas: tuple[int, int] | None = None) -> Mo
                 <geom name="hand" class="arm" type="box" {g_hand}/>
                 <body name="tool" pos="{L.tool_length:.9f} 0 0" gravcomp="1">
                   <site name="tool_site" size="0.003" rgba="1 1 0 1" group="4"/>
-                  {_cameras(profile, wide_canvas)}
+                  {_cameras(profile, wide_canvas, K)}
                   {_gripper(L)}
                 </body>
               </body>

@@ -12,7 +12,7 @@ import numpy as np
 
 from armsight.config.catalogue import Catalogue
 from armsight.geometry.work_area import WORK_AREA_CENTRE
-from armsight.sim.colors import shade_within_thresholds
+from armsight.sim.colors import real_shade, shade_within_thresholds
 from armsight.sim.model.mjcf import ModelPart, fmt, yaw_quat
 from armsight.sim.scenario import FACE, BlockPlacement, tag_id
 from armsight.sim.textures import face_image, png_bytes, tag_image
@@ -33,8 +33,12 @@ def block_rgb(label: str, cat: Catalogue) -> tuple[float, float, float]:
 
 
 def block_shades(placements: Sequence[BlockPlacement], rng: np.random.Generator,
-                 cat: Catalogue) -> dict[str, tuple[float, ...]]:
-    """Per colour block (by name) a random shade of its colour that still renders inside its LAB thresholds."""
+                 cat: Catalogue, real_spread: float = 0.0) -> dict[str, tuple[float, ...]]:
+    """Per colour block (by name) a random shade of its colour: one that still renders inside its LAB
+    thresholds, or with ``real_spread`` one from the spread real blocks have (not clipped)."""
+    if real_spread > 0:
+        return {p.name: real_shade(block_rgb(p.label, cat), rng, real_spread) for p in placements
+                if not cat[p.label].is_tag}
     return {p.name: shade_within_thresholds(cat.lab_range(p.label), block_rgb(p.label, cat), rng)
             for p in placements if not cat[p.label].is_tag}
 

@@ -1,11 +1,15 @@
-"""Props: things in the scene that are neither arm, arena nor something to pick. Now the posable chessboard plate
-(intrinsic calibration)."""
+"""Props: things in the scene that are neither arm, arena nor something to pick: the posable chessboard plate
+(intrinsic calibration) and the distractors of the realistic levels (a yellow cylinder, a grey sphere, a sheet
+of paper: on the table, never blocks)."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
-from armsight.sim.model.mjcf import ModelPart, fmt, quat_from_R
+from armsight.sim.model.mjcf import ModelPart, fmt, quat_from_R, yaw_quat
+from armsight.sim.realism import Distractor
 from armsight.sim.textures import chessboard_image, png_bytes
 
 # The chessboard plate: its frame is OpenCV's board frame (origin at the first inner corner, x along a row of
@@ -42,4 +46,17 @@ def chessboard(pattern: tuple[int, int], square: float) -> ModelPart:
         f'<body name="chessboard" mocap="true" pos="{fmt(CHESSBOARD_HOME)}" quat="{fmt(quat)}">'
         f'<geom name="chessboard_plate" class="decal" type="box" size="{hx:.9g} {hy:.9g} '
         f'{CHESSBOARD_THICKNESS / 2:.9g}" pos="{fmt(centre)}" quat="0 1 0 0" material="mat_chessboard"/></body>')
+    return part
+
+
+def distractors(items: Sequence[Distractor]) -> ModelPart:
+    """Fixed things on the table that are not blocks; the solid ones collide (the arm can hit them), a paper
+    sheet is drawn only."""
+    part = ModelPart("distractors")
+    for d in items:
+        solid = d.kind != "sheet"
+        kind = "box" if d.kind == "sheet" else d.kind
+        contact = 'contype="1" conaffinity="1" group="0"' if solid else 'class="decal"'
+        part.worldbody.append(f'<geom name="{d.name}" type="{kind}" size="{fmt(d.size)}" pos="{fmt(d.position)}" '
+                              f'quat="{fmt(yaw_quat(d.yaw_deg))}" rgba="{fmt(d.rgb)} 1" {contact}/>')
     return part

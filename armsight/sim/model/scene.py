@@ -15,7 +15,8 @@ from armsight.sim.model.arena import Lighting, arena
 from armsight.sim.model.arm import arm
 from armsight.sim.model.mjcf import ModelPart, fmt, lines
 from armsight.sim.model.objects import block_shades, objects
-from armsight.sim.model.props import chessboard
+from armsight.sim.model.props import chessboard, distractors
+from armsight.sim.realism import Errors
 from armsight.sim.scenario import BlockPlacement, ScenarioConfig
 
 MODEL_NAME = "jetarm_workcell"
@@ -95,23 +96,39 @@ def compose(parts: Sequence[ModelPart], name: str = MODEL_NAME) -> BuiltModel:
 
 
 def scenario_parts(scenario: ScenarioConfig, profile: RobotProfile, placements: Sequence[BlockPlacement],
-                   wide_canvas: tuple[int, int] | None = None) -> list[ModelPart]:
-    """The parts of the scene a scenario gives, with its shade and light variation drawn from its seed."""
+                   wide_canvas: tuple[int, int] | None = None, errors: Errors | None = None,
+                   K: np.ndarray | None = None) -> list[ModelPart]:
+    """The parts of the scene a scenario gives, with its shade and light variation drawn from its seed.
+
+    With ``errors`` (a realistic level's draw, armsight.sim.realism) the arm is the true one (its link lengths
+    and camera mount; ``K`` the true camera's intrinsics), the light has the drawn level and colour, shades the
+    real spread, the table its texture and the distractors are on it. ``profile`` is always the nominal one."""
+    real = errors is not None and not errors.nominal
+    look = errors.look if real else None
     rng = np.random.default_rng([scenario.seed, 1])
     cat = scenario.cat
-    shades = block_shades(placements, rng, cat) if scenario.shade_variation else {}
-    lighting = Lighting().varied(rng) if scenario.light_variation else Lighting()
+    if scenario.shade_variation or real:
+        shades = block_shades(placements, rng, cat, real_spread=look.shade_spread if look else 0.0)
+    else:
+        shades = {}
+    lighting = Lighting().varied(rng, move=real) if scenario.light_variation else Lighting()
+    if look is not None:
+        lighting = lighting.scaled(look.light_intensity, look.light_rgb)
     parts = [arena(lighting, cat.place_positions, calibration_tag=scenario.calibration_tag,
-                   overview_camera=scenario.overview_camera),
-             arm(profile, wide_canvas=wide_canvas),
+                   overview_camera=scenario.overview_camera,
+                   table_texture_seed=scenario.seed if look and look.textured_table else None),
+             arm(errors.robot.true_profile(profile) if real else profile, wide_canvas=wide_canvas, K=K),
              objects(placements, cat, shades, moving_target=scenario.moving_target)]
     if scenario.chessboard:
         parts.append(chessboard(tuple(scenario.chessboard_pattern), scenario.chessboard_square))
+    if look is not None and look.distractors:
+        parts.append(distractors(look.distractors))
     return parts
 
 
 def scenario_model(scenario: ScenarioConfig, profile: RobotProfile, placements: Sequence[BlockPlacement],
-                   wide_canvas: tuple[int, int] | None = None) -> BuiltModel:
+                   wide_canvas: tuple[int, int] | None = None, errors: Errors | None = None,
+                   K: np.ndarray | None = None) -> BuiltModel:
     """The MJCF of the scene a scenario gives (``placements`` its block layout; ``wide_canvas`` the wide wrist
-    render lens distortion needs)."""
-    return compose(scenario_parts(scenario, profile, placements, wide_canvas))
+    render lens distortion needs; ``errors`` and ``K`` as for :func:`scenario_parts`)."""
+    return compose(scenario_parts(scenario, profile, placements, wide_canvas, errors, K))
