@@ -67,6 +67,7 @@ COMMANDS: dict[str, dict[str, tuple[str, str]]] = {
                      "several poses looking at the tag -> hand-camera transform"),
         "offsets": ("armsight.cli.calibrate_offsets", "blocks at known points -> calibration.yaml"),
         "servos": ("armsight.cli.calibrate_servos", "the tag at many poses -> servo zero offsets (servo_offsets.yaml)"),
+        "colors": ("armsight.cli.calibrate_colors", "labelled frames -> lab_config.yaml colour thresholds"),
     },
     "bench": {
         "ik": ("armsight.bench.ik", "IK pitch-search speed against ikpy, round-trip error"),

@@ -82,6 +82,9 @@ def world_options(args: argparse.Namespace, needs_arm: bool) -> WorldOptions:
         robot = "sim"
     if robot is None:
         robot = "none" if args.camera is not None else "sim"
+    if args.realism != "nominal" and robot != "sim":
+        raise ConfigError("--realism is the simulator's; a real arm is as real as it gets", key="--realism",
+                          value=args.realism)
     if robot == "none" and needs_arm:
         raise ConfigError("this app moves the arm; give --robot board:PORT or --sim", key="--robot", value=robot)
     return WorldOptions(profile=args.profile, robot=robot, camera=args.camera, camera_info=args.camera_info,

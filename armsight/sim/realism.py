@@ -188,6 +188,24 @@ class Errors:
     def nominal(self) -> bool:
         return self.level == "nominal"
 
+    def as_dict(self) -> dict:
+        """The true errors, for scene.json (rounded so the file repeats byte for byte)."""
+        r, c, lk = self.robot, self.camera, self.look
+        return {
+            "level": self.level,
+            "servo_offsets": {str(k): v for k, v in r.servo_offsets.items()},
+            "deadband_pulses": r.deadband_pulses,
+            "read_noise_pulses": r.read_noise_pulses,
+            "link_deltas_m": {k: round(v, 9) for k, v in r.link_deltas.items()},
+            "T_mount_error": np.round(r.T_mount_error, 9).tolist(),
+            "focal_scale": [round(v, 9) for v in c.focal_scale],
+            "principal_shift_px": [round(v, 6) for v in c.principal_shift_px],
+            "distortion_scale": round(c.distortion_scale, 9),
+            "light_intensity": round(lk.light_intensity, 6),
+            "colour_temp_k": round(lk.colour_temp_k, 1),
+            "distractors": [d.name for d in lk.distractors],
+        }
+
 
 # Blackbody colour (linear rgb, green = 1) at a few temperatures, from the CIE daylight locus; interpolated.
 _TEMPS_K = (3000.0, 4000.0, 5000.0, 6500.0, 8000.0)

@@ -417,9 +417,10 @@ class Workcell:
         f = f.reshape(img.shape[:2]).astype(np.float32)
         return np.clip(img.astype(np.float32) * f[..., None], 0, 255).round().astype(np.uint8)
 
-    def render_segmentation(self) -> np.ndarray:
-        """Per wrist-camera pixel, the name of the block (or ``carrier``) drawn there, else "": of the pinhole
-        view, or at a realistic level of the distorted frame :meth:`render_wrist` gives."""
+    def render_segmentation(self, geoms: bool = False) -> np.ndarray:
+        """Per wrist-camera pixel, the name of the block (or ``carrier``) drawn there, else "" (with ``geoms``:
+        the name of the geom drawn there, e.g. ``table``, ``work_area``, a block's, a distractor's): of the
+        pinhole view, or at a realistic level of the distorted frame :meth:`render_wrist` gives."""
         self._sync()
         m = self.model
         wide = self.errors.camera.distorted
@@ -434,7 +435,9 @@ class Workcell:
         names = np.array([""] * m.ngeom + [""], dtype=object)
         for g in range(m.ngeom):
             body = m.body(m.geom_bodyid[g]).name
-            if body in self._block_names or body == "carrier":
+            if geoms:
+                names[g] = m.geom(g).name
+            elif body in self._block_names or body == "carrier":
                 names[g] = body
         ids = np.where(seg[..., 1] == mujoco.mjtObj.mjOBJ_GEOM, seg[..., 0], m.ngeom)
         if wide:

@@ -205,3 +205,21 @@ def test_real_shades_are_not_clipped_to_the_thresholds():
     # The clipped draw keeps brightness within 0.88..1.1 of the base colour (and then only what stays inside
     # the thresholds); real shades spread wider.
     assert min(ratios) < 0.86 and max(ratios) > 1.12
+
+
+def test_scene_json_keeps_the_truth_and_the_drawn_errors():
+    from armsight.sim.scene_file import scene_dict
+
+    e = ErrorModel.draw("realistic", 4)
+    cell = _cell(e, blocks=2, seed=4)
+    try:
+        d = scene_dict(cell)
+        assert d["realism"]["servo_offsets"] == {str(k): v for k, v in e.robot.servo_offsets.items()}
+        np.testing.assert_allclose(d["camera"]["K"], e.camera.K_true(np.array([[450, 0, 320], [0, 450, 240],
+                                                                               [0, 0, 1.0]])), atol=1e-6)
+        assert d["camera"]["D"][0] != 0.0  # the real lens, not the shipped camera_info's
+        assert cell.camera_info.D.tolist() == [0.0] * 5
+        truth = cell.ground_truth().blocks
+        np.testing.assert_allclose([b["position"] for b in d["blocks"]], [b.position for b in truth], atol=1e-8)
+    finally:
+        cell.close()
