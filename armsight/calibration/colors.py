@@ -274,7 +274,7 @@ def simulated_frames(profile: Any, realism: str, scenes: int = 12, seed_base: in
     (light and shade variation and sensor noise on): each colour's blocks by the segmentation, the table's
     pixels, everything else background."""
     from armsight.bringup.sim_world import open_workcell
-    from armsight.sim.scenario import COLOR_LABELS, ScenarioConfig
+    from armsight.sim.scenario import ScenarioConfig
 
     frames = []
     k = 0
@@ -290,17 +290,18 @@ def simulated_frames(profile: Any, realism: str, scenes: int = 12, seed_base: in
             continue
         try:
             label_of = {p.name: p.label for p in cell.placements}
+            colour_labels = cfg.cat.color_labels
             last = 0.0
             for t in SIM_TIMES_S:
                 cell.advance(t - last)
                 last = t
                 img = cell.render_wrist()
                 seg = cell.render_segmentation(geoms=True)
-                masks = {c: np.zeros(seg.shape, bool) for c in COLOR_LABELS}
+                masks = {c: np.zeros(seg.shape, bool) for c in colour_labels}
                 for name, label in label_of.items():
                     if label in masks:
                         masks[label] |= seg == name
-                on_colour = np.logical_or.reduce([masks[c] for c in COLOR_LABELS])
+                on_colour = np.logical_or.reduce([masks[c] for c in colour_labels])
                 masks[TABLE] = seg == "table"
                 # Everything else (the sheet, tag blocks, distractors, the arm) no colour may take.
                 masks[BACKGROUND] = ~on_colour & ~masks[TABLE]
