@@ -8,6 +8,11 @@ same steps without the course's repeated work; :mod:`armsight.bench.seed_pipelin
 the detector against the simulator's truth. ``speedup`` is over the course's pipeline, ``lean_speedup`` over
 the lean one.
 
+``--realism realistic|harsh`` renders the frames with that level's errors (armsight.sim.realism: the real
+camera's intrinsics and lens, light level and colour, the moving shadow, real block shades, the textured table,
+distractors) and scores against the true camera; the detector gets the shipped camera_info (``--camera fk``) or
+the true camera (``--camera truth``), and the thresholds of ``--lab-config`` (default the vendor's).
+
 Times: ``ms_per_frame_median``, ``seed_pipeline_ms_per_frame_median`` and
 ``lean_seed_pipeline_ms_per_frame_median`` are the CPU time of the detecting
 thread (``time.thread_time``) with OpenCV held to one thread, so that other processes on a shared machine do
@@ -59,8 +64,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--match-px", type=positive(), default=10.0, help="match gate in pixels (default 10)")
     p.add_argument("--annotate", type=OUT_FILE, default=None, help="write an annotated PNG of the first frame here")
     p.add_argument("--camera", choices=("truth", "fk"), default="fk",
-                   help="camera pose given to the detector: forward kinematics of the commanded pulses (the "
-                        "apps' view, default) or the simulator's true pose")
+                   help="camera given to the detector: forward kinematics of the commanded pulses with the shipped "
+                        "camera_info (the apps' view, default) or the simulator's true camera (pose, intrinsics, "
+                        "lens: what a perfect calibration would give)")
     from armsight.sim.realism import add_realism_argument
 
     add_realism_argument(p)
@@ -181,7 +187,9 @@ def _camera_for(frame: BenchFrame, which: str, profile: RobotProfile):
     from armsight.geometry.table_mapping import TableMapping
     from armsight.robot.kinematics import camera_pose_pulses
 
-    T = frame.T_world_cam if which == "truth" else camera_pose_pulses(list(profile.poses.observation), profile)
+    if which == "truth":  # the true camera: pose, intrinsics and lens (a perfectly calibrated one)
+        return TableMapping(_lens(frame), frame.T_world_cam)
+    T = camera_pose_pulses(list(profile.poses.observation), profile)
     lens = _lens(frame) if frame.info_K is None else CameraModel(K=frame.info_K, D=frame.info_D, width=frame.size[0],
                                                                    height=frame.size[1])
     return TableMapping(lens, T)
