@@ -55,6 +55,10 @@ class RunOptions:
     record: dict[str, Any] | None = None  # the command's options, recorded in summary.json
     bag: Path | None = None  # --record: a rosbag2 bag of the run's topics
     bag_topics: list[str] | None = None  # --topics: only these (None: every topic)
+    # A client of the graph from a layer above (the dashboard): called with the graph and the app once both
+    # exist, in the executor's thread; what it returns is called when the run has ended.
+    attach: Callable[[Graph, App], Callable[[], None] | None] | None = None
+    real_time: bool = False  # under the simulator, keep the clock at the wall clock's pace (a person watches)
 
 
 @dataclass
@@ -112,6 +116,7 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
         KinematicsNode(graph, world)
     ctx = AppContext(profile=world.profile, is_sim=world.is_sim, emit=emit, config_dir=options.config_dir)
     app = spec.create(graph, ctx, settings)
+    detach = options.attach(graph, app) if options.attach is not None else None
 
     bag = None
     if options.bag is not None:
@@ -143,9 +148,14 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
         if bag is not None:
             bag.start()
         app.start()
-        graph.run(until=start + duration)
+        graph.run(until=start + duration, advance=_paced(world) if options.real_time and world.is_sim else None)
     except BaseException as exc:  # Ctrl-C, SIGTERM (errors.Terminated), errors: end the run cleanly first
         failure = exc
+    if detach is not None:
+        try:
+            detach()
+        except Exception as exc:  # noqa: BLE001 - the run's end matters more than a client's
+            print(f"armsight: warning: {exc}", file=err, flush=True)
     now = world.clock.now()
     in_flight = watch.in_flight(now) if watch is not None else None
     stopped_at = _stop_arm(world, err)
@@ -204,6 +214,22 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
         raise failure
     return RunResult(summary=summary, app=app, graph=graph, sim_seconds=sim_seconds, files=files,
                      out_of_time=out_of_time, windows=dict(sink.latest) if sink is not None else {})
+
+
+def _paced(world: World) -> Callable[[float], None]:
+    """The simulator's step, then a wait until the wall clock has caught up with the sim clock (a step that
+    takes longer than real time is not made up for later: the pace restarts from there)."""
+    mark = {"wall": time.monotonic(), "sim": world.clock.now()}
+
+    def advance(seconds: float) -> None:
+        world.clock.sleep(seconds)  # type: ignore[attr-defined]
+        ahead = (world.clock.now() - mark["sim"]) - (time.monotonic() - mark["wall"])
+        if ahead > 0:
+            time.sleep(ahead)
+        elif ahead < -0.25:
+            mark["wall"], mark["sim"] = time.monotonic(), world.clock.now()
+
+    return advance
 
 
 def _stop_arm(world: World, err: TextIO) -> float | None:

@@ -30,6 +30,7 @@ from armsight.bringup.world import WorldOptions, add_profile_argument
 from armsight.config.servo_offsets_file import FILE_NAME as SERVO_OFFSETS_FILE
 from armsight.errors import ConfigError
 from armsight.validate import OUT_DIR, OUT_FILE, bind_numbers, positive
+from armsight.web.attach import add_dashboard_arguments, attach_dashboard, check_port, dashboard_token
 
 
 def _common(parser: argparse.ArgumentParser) -> None:
@@ -55,6 +56,7 @@ def _common(parser: argparse.ArgumentParser) -> None:
     run.add_argument("--config-dir", type=Path, default=None,
                      help="folder with transform.yaml, lab_config.yaml, calibration.yaml, servo_offsets.yaml")
     run.add_argument("--verbose", action="store_true", help="print INFO logs too")
+    add_dashboard_arguments(parser)
 
 
 EXIT_STATUS = ("exit status: 0 done (or the duration ended an app that runs until then); 3 the duration ran out "
@@ -152,9 +154,17 @@ def main(args: argparse.Namespace) -> int:
     run_dir = None
     if spec.records_by_default and ns.out is None:
         run_dir = default_run_dir()
+    attach = None
+    if ns.dashboard:
+        check_port(ns.port)
+        ns.token = dashboard_token(ns.host, ns.token)
+        attach = attach_dashboard(ns.host, ns.port, ns.token, labels=_labels(ns.config_dir))
+    record = {"app": spec.name, **vars(ns)}
+    record.pop("token", None)  # a secret stays out of summary.json
     options = RunOptions(duration=ns.duration, json=ns.json, out=ns.out, video=ns.video, run_dir=run_dir,
                          verbose=ns.verbose, config_dir=ns.config_dir, seed=ns.seed,
-                         record={"app": spec.name, **vars(ns)}, bag=ns.record, bag_topics=bag_topics)
+                         record=record, bag=ns.record, bag_topics=bag_topics, attach=attach,
+                         real_time=ns.dashboard and not ns.fast)
     result = launch(spec, settings, wopts, options, args=ns, target_path=None if plan is None else plan.path)
     if ns.json:
         print(json.dumps({"summary": result.summary}, default=str), flush=True)
@@ -166,3 +176,10 @@ def main(args: argparse.Namespace) -> int:
         for path in result.files:
             print(f"wrote {path}")
     return EXIT_OUT_OF_TIME if result.out_of_time else 0
+
+
+def _labels(config_dir: Path | None) -> tuple[str, ...]:
+    """The workcell catalogue's block labels: the dashboard's choices for set_target."""
+    from armsight.config.catalogue import catalogue_for
+
+    return tuple(b.label for b in catalogue_for(config_dir).blocks)

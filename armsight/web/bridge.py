@@ -1,0 +1,184 @@
+"""The dashboard's seat on the graph: a node of its own, created in the executor's thread, and every later
+step (a new subscription, a snapshot of the state, a service call) sent in through the graph's thread-safe
+entry. The web server's threads never touch the graph directly.
+
+Images are kept one slot per topic (the latest message, overwritten); a waiting WebSocket is woken through
+its event loop's ``call_soon_threadsafe`` and encodes whatever is latest when it gets round to it, so a slow
+browser skips frames and nothing queues up.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import concurrent.futures
+import dataclasses
+import threading
+from collections import deque
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from armsight.graph import Graph, LogRecord
+from armsight.graph.qos import qos_profile_latched_state
+
+IMAGE_TYPE = "sensor_msgs/msg/Image"
+SERVO_STATES = "/controller_manager/servo_states"
+JOINT_STATES = "/controller_manager/joint_states"
+LOG_KEEP = 500
+ARRAY_LIMIT = 64  # longer arrays in /api/topics become a one-line summary, as `topic echo --no-arr`
+CALL_TIMEOUT_S = 10.0
+
+
+def plain(msg: Any, array_limit: int | None = ARRAY_LIMIT) -> Any:
+    """A message as plain data (JSON-ready): armsight.wire's conversion for its classes, field by field for
+    the graph's dataclasses."""
+    if hasattr(msg, "SPEC"):
+        from armsight.wire.convert import to_dict
+
+        return to_dict(msg, array_limit)
+    if dataclasses.is_dataclass(msg) and not isinstance(msg, type):
+        return {f.name: plain(getattr(msg, f.name), array_limit) for f in dataclasses.fields(msg)}
+    if isinstance(msg, np.ndarray):
+        if array_limit is not None and msg.size > array_limit:
+            return f"<array {msg.dtype} shape {list(msg.shape)}>"
+        return msg.tolist()
+    if isinstance(msg, np.generic):
+        return msg.item()
+    if isinstance(msg, dict):
+        return {str(k): plain(v, array_limit) for k, v in msg.items()}
+    if isinstance(msg, list | tuple | deque):
+        return [plain(v, array_limit) for v in msg]
+    if isinstance(msg, float | int | str | bool) or msg is None:
+        return msg
+    return repr(msg)
+
+
+class Slot:
+    """The latest message of one topic and a count of how many arrived; waiters are woken, never queued."""
+
+    def __init__(self) -> None:
+        self.msg: Any = None
+        self.count = 0
+        self._waiters: set[tuple[asyncio.AbstractEventLoop, asyncio.Event]] = set()
+        self._lock = threading.Lock()
+
+    def put(self, msg: Any) -> None:  # the executor's thread
+        with self._lock:
+            self.msg = msg
+            self.count += 1
+            waiters = list(self._waiters)
+        for loop, event in waiters:
+            try:
+                loop.call_soon_threadsafe(event.set)
+            except RuntimeError:  # that loop has closed
+                pass
+
+    def watch(self, loop: asyncio.AbstractEventLoop, event: asyncio.Event) -> None:
+        with self._lock:
+            self._waiters.add((loop, event))
+
+    def unwatch(self, loop: asyncio.AbstractEventLoop, event: asyncio.Event) -> None:
+        with self._lock:
+            self._waiters.discard((loop, event))
+
+
+class GraphBridge:
+    """Create in the executor's thread (before the run spins, or from a thread-safe call); then use from any
+    thread."""
+
+    def __init__(self, graph: Graph, app: Any = None, node_name: str = "dashboard",
+                 labels: list[str] | tuple[str, ...] = ()) -> None:
+        self.graph = graph
+        self.app = app
+        self.labels = tuple(labels)  # what set_target may name (the workcell catalogue's block labels)
+        self.node = graph.create_node(node_name)
+        self.slots: dict[str, Slot] = {}
+        self._subs: dict[str, Any] = {}
+        self._lock = threading.Lock()
+        self.logs: deque[tuple[int, dict[str, Any]]] = deque(maxlen=LOG_KEEP)
+        self._log_seq = 0
+        previous = graph.log_sink
+
+        def sink(rec: LogRecord) -> None:
+            if previous is not None:
+                previous(rec)
+            self._on_log(rec)
+
+        graph.log_sink = sink
+        self._subscribe_now(SERVO_STATES)
+        self._subscribe_now(JOINT_STATES)
+
+    # ---------------------------------------------------------------- in the executor's thread
+
+    def _on_log(self, rec: LogRecord) -> None:
+        with self._lock:
+            self._log_seq += 1
+            self.logs.append((self._log_seq, {"stamp": round(rec.stamp, 3), "node": rec.node, "level": rec.level,
+                                              "message": rec.message}))
+
+    def _subscribe_now(self, topic: str) -> Slot | None:
+        slot = self.slots.get(topic)
+        if slot is not None:
+            return slot
+        entry = self.graph.registry.topics.get(topic)
+        if entry is None:
+            return None
+        slot = Slot()
+        # Latched topics keep their QoS, so that the latest state arrives at once.
+        qos = entry.publishers[0].qos if entry.publishers else qos_profile_latched_state
+        self._subs[topic] = self.node.create_subscription(entry.msg_type, topic, slot.put, qos)
+        self.slots[topic] = slot
+        return slot
+
+    def _state_now(self, since_log: int, since_event: int) -> dict[str, Any]:
+        arm = {}
+        for key, topic in (("servo_states", SERVO_STATES), ("joint_states", JOINT_STATES)):
+            slot = self.slots.get(topic)
+            if slot is not None and slot.msg is not None:
+                arm[key] = plain(slot.msg)
+        events: list[dict[str, Any]] = []
+        total = since_event
+        app_state: dict[str, Any] = {}
+        if self.app is not None:
+            total = int(getattr(self.app, "events_total", 0))
+            fresh = min(max(0, total - since_event), len(self.app.events))
+            events = [plain(e) for e in list(self.app.events)[len(self.app.events) - fresh:]] if fresh else []
+            app_state = {"name": self.app.get_name(), "events_total": total,
+                         "state": plain(getattr(self.app, "state", None)),
+                         "event_counts": plain(dict(getattr(self.app, "event_counts", {})))}
+        with self._lock:
+            logs = [r for seq, r in self.logs if seq > since_log]
+            log_seq = self._log_seq
+        return {"t": round(float(self.graph.clock.now()), 3), "arm": arm, "app": app_state, "events": events,
+                "event_seq": total, "logs": logs, "log_seq": log_seq}
+
+    # ---------------------------------------------------------------- from any thread
+
+    def run_in_graph(self, fn: Callable[[], Any]) -> concurrent.futures.Future:
+        return self.graph.call_soon_threadsafe(fn)
+
+    def describe(self) -> concurrent.futures.Future:
+        return self.run_in_graph(self.graph.describe)
+
+    def subscribe(self, topic: str) -> concurrent.futures.Future:
+        """A future of the topic's Slot (None: no such topic)."""
+        slot = self.slots.get(topic)
+        if slot is not None:
+            done: concurrent.futures.Future = concurrent.futures.Future()
+            done.set_result(slot)
+            return done
+        return self.run_in_graph(lambda: self._subscribe_now(topic))
+
+    def state(self, since_log: int = 0, since_event: int = 0) -> concurrent.futures.Future:
+        return self.run_in_graph(lambda: self._state_now(since_log, since_event))
+
+    def service_type(self, name: str) -> concurrent.futures.Future:
+        def find() -> Any:
+            entry = self.graph.registry.services.get(name)
+            return None if entry is None else entry.srv_type
+
+        return self.run_in_graph(find)
+
+    def call_service(self, name: str, request: Any) -> concurrent.futures.Future:
+        return self.graph.call_service_threadsafe(name, request)

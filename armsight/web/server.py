@@ -1,0 +1,281 @@
+"""The dashboard's HTTP API and WebSockets (FastAPI), and the uvicorn server that runs them in a thread of
+their own while the run's executor keeps the main thread.
+
+- ``GET /`` the page, ``GET /static/...`` its files (shipped in the package), ``GET /favicon.ico``
+- ``GET /api/graph``: nodes, topics with their types, services
+- ``GET /api/topics/{name}``: the topic's latest message as JSON (images are refused: use the WebSocket)
+- ``WS /ws/image?topic=NAME``: binary JPEG frames, the latest one each time the client is ready for one
+- ``WS /ws/state``: JSON, every ``STATE_PERIOD_S``: arm state, the app's state, new events, new log records
+- ``POST /api/services/{name}``: the request as JSON, checked against the service type (400 with the reason,
+  nothing sent, when it does not fit); the response as JSON
+
+With a token, every HTTP request and WebSocket must carry it (``Authorization: Bearer T``, an
+``X-Armsight-Token`` header or ``?token=T``); a refusal is logged and gets 401 (a WebSocket is closed with
+1008 before it is accepted, which the browser sees as a refused handshake).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import dataclasses
+import hmac
+import logging
+import secrets
+import threading
+import time
+from importlib import resources
+from typing import Any
+
+import cv2
+import numpy as np
+from fastapi import FastAPI, HTTPException, Request, WebSocket, WebSocketDisconnect
+from fastapi.responses import JSONResponse, Response
+
+from armsight.errors import ConfigError
+from armsight.web.bridge import CALL_TIMEOUT_S, IMAGE_TYPE, GraphBridge, plain
+
+STATE_PERIOD_S = 0.2
+JPEG_QUALITY = 80
+log = logging.getLogger("armsight.web")
+
+
+def new_token() -> str:
+    return secrets.token_urlsafe(18)
+
+
+def _static(name: str) -> bytes:
+    return resources.files("armsight.web").joinpath("static", name).read_bytes()
+
+
+def jpeg(msg: Any, quality: int = JPEG_QUALITY) -> bytes:
+    """An Image message as JPEG bytes (bgr8, rgb8 or mono8)."""
+    data = np.asarray(msg.data)
+    if getattr(msg, "encoding", "bgr8") == "rgb8":
+        data = cv2.cvtColor(data, cv2.COLOR_RGB2BGR)
+    ok, buf = cv2.imencode(".jpg", data, [cv2.IMWRITE_JPEG_QUALITY, quality])
+    if not ok:
+        raise ValueError("JPEG encoding failed")
+    return buf.tobytes()
+
+
+def build_request(srv_type: type, body: Any) -> Any:
+    """The service's request from JSON, checked against the service type: unknown fields, wrong types and
+    out-of-range values raise ConfigError naming the field."""
+    from armsight.wire.convert import from_dict
+    from armsight.wire.registry import service_class
+
+    type_name = getattr(srv_type, "TYPE_NAME", "")
+    if hasattr(srv_type, "SPEC"):  # already a wire type
+        return from_dict(srv_type.Request, body, f"{type_name} request")
+    checked = from_dict(service_class(type_name).Request, body, f"{type_name} request")
+    cls = srv_type.Request
+    values = {}
+    for f in dataclasses.fields(cls):
+        if f.name not in (body or {}):
+            continue
+        v = getattr(checked, f.name)
+        if isinstance(v, np.ndarray):
+            v = v.tolist()
+        default = cls().__dict__.get(f.name)
+        if isinstance(default, tuple) and isinstance(v, list):
+            v = tuple(v)
+        values[f.name] = v
+    return cls(**values)
+
+
+def create_app(bridge: GraphBridge, token: str | None = None) -> FastAPI:
+    app = FastAPI(title="armsight dashboard", docs_url=None, redoc_url=None, openapi_url=None)
+
+    def token_ok(headers: Any, query: Any) -> bool:
+        if token is None:
+            return True
+        given = query.get("token") or headers.get("x-armsight-token") or ""
+        auth = headers.get("authorization") or ""
+        if not given and auth.lower().startswith("bearer "):
+            given = auth[7:].strip()
+        return hmac.compare_digest(given.encode(), token.encode())
+
+    @app.middleware("http")
+    async def check_token(request: Request, call_next: Any) -> Any:
+        if not token_ok(request.headers, request.query_params):
+            client = request.client.host if request.client else "?"
+            log.warning("refused %s %s from %s: no valid token", request.method, request.url.path, client)
+            return JSONResponse({"detail": "a valid token is required"}, status_code=401)
+        return await call_next(request)
+
+    async def ws_allowed(ws: WebSocket) -> bool:
+        if token_ok(ws.headers, ws.query_params):
+            return True
+        client = ws.client.host if ws.client else "?"
+        log.warning("refused WebSocket %s from %s: no valid token", ws.url.path, client)
+        await ws.close(code=1008)
+        return False
+
+    async def wait(fut: Any, timeout: float = CALL_TIMEOUT_S) -> Any:
+        try:
+            return await asyncio.wait_for(asyncio.wrap_future(fut), timeout)
+        except TimeoutError:
+            raise HTTPException(504, "the graph did not answer in time") from None
+        except Exception as exc:  # noqa: BLE001 - the graph closed, a service raised: the client hears why
+            if isinstance(exc, HTTPException):
+                raise
+            raise HTTPException(503, f"{type(exc).__name__}: {exc}") from None
+
+    @app.get("/")
+    async def page() -> Response:
+        return Response(_static("index.html"), media_type="text/html; charset=utf-8")
+
+    @app.get("/favicon.ico")
+    async def favicon() -> Response:
+        return Response(_static("favicon.svg"), media_type="image/svg+xml")
+
+    @app.get("/static/{name}")
+    async def static(name: str) -> Response:
+        kinds = {".js": "text/javascript", ".css": "text/css", ".svg": "image/svg+xml", ".html": "text/html"}
+        kind = next((v for k, v in kinds.items() if name.endswith(k)), None)
+        if kind is None or "/" in name or name.startswith("."):
+            raise HTTPException(404, "no such file")
+        try:
+            return Response(_static(name), media_type=f"{kind}; charset=utf-8" if "svg" not in kind else kind)
+        except FileNotFoundError:
+            raise HTTPException(404, "no such file") from None
+
+    @app.get("/api/graph")
+    async def graph() -> Any:
+        d = await wait(bridge.describe())
+        return {"nodes": d["nodes"], "topics": [{"name": t["name"], "type": t["type"]} for t in d["topics"]],
+                "services": d["services"], "labels": list(bridge.labels)}
+
+    @app.get("/api/topics/{name:path}")
+    async def topic(name: str) -> Any:
+        name = "/" + name.lstrip("/")
+        slot = await wait(bridge.subscribe(name))
+        if slot is None:
+            raise HTTPException(404, f"no topic {name}")
+        deadline = time.monotonic() + 3.0
+        while slot.msg is None and time.monotonic() < deadline:
+            await asyncio.sleep(0.05)
+        if slot.msg is None:
+            raise HTTPException(404, f"no message on {name} yet")
+        if getattr(slot.msg, "TYPE_NAME", "") == IMAGE_TYPE:
+            raise HTTPException(400, f"{name} carries images: use /ws/image?topic={name}")
+        return {"topic": name, "type": getattr(slot.msg, "TYPE_NAME", type(slot.msg).__name__),
+                "count": slot.count, "message": plain(slot.msg)}
+
+    @app.post("/api/services/{name:path}")
+    async def service(name: str, request: Request) -> Any:
+        name = "/" + name.lstrip("/")
+        try:
+            body = await request.json() if await request.body() else {}
+        except ValueError as exc:
+            raise HTTPException(400, f"the request is not JSON: {exc}") from None
+        srv_type = await wait(bridge.service_type(name))
+        if srv_type is None:
+            raise HTTPException(404, f"no service {name}")
+        try:
+            req = build_request(srv_type, body)
+        except (ConfigError, TypeError, ValueError) as exc:
+            raise HTTPException(400, str(exc)) from None
+        response = await wait(bridge.call_service(name, req))
+        return {"service": name, "type": srv_type.TYPE_NAME, "response": plain(response, None)}
+
+    @app.websocket("/ws/image")
+    async def image(ws: WebSocket) -> None:
+        if not await ws_allowed(ws):
+            return
+        name = ws.query_params.get("topic", "")
+        await ws.accept()
+        try:
+            slot = await wait(bridge.subscribe(name))
+        except HTTPException as exc:
+            await ws.close(code=1011, reason=str(exc.detail)[:120])
+            return
+        if slot is None:
+            await ws.close(code=1008, reason=f"no topic {name}"[:120])
+            return
+        loop = asyncio.get_running_loop()
+        fresh = asyncio.Event()
+        slot.watch(loop, fresh)
+        sent = 0
+        try:
+            if slot.msg is not None:
+                fresh.set()
+            while True:
+                await fresh.wait()
+                fresh.clear()
+                msg, count = slot.msg, slot.count
+                if msg is None or count == sent:
+                    continue
+                # Only the latest frame is encoded; those that arrived while the last was being sent are gone.
+                data = await asyncio.to_thread(jpeg, msg)
+                await ws.send_bytes(data)
+                sent = count
+        except (WebSocketDisconnect, RuntimeError):
+            pass
+        finally:
+            slot.unwatch(loop, fresh)
+
+    @app.websocket("/ws/state")
+    async def state(ws: WebSocket) -> None:
+        if not await ws_allowed(ws):
+            return
+        await ws.accept()
+        since_log = since_event = 0
+        try:
+            while True:
+                snap = await asyncio.wait_for(asyncio.wrap_future(bridge.state(since_log, since_event)),
+                                              CALL_TIMEOUT_S)
+                since_log, since_event = snap["log_seq"], snap["event_seq"]
+                await ws.send_json(snap)
+                await asyncio.sleep(STATE_PERIOD_S)
+        except (WebSocketDisconnect, RuntimeError, TimeoutError):
+            pass
+        except Exception:  # noqa: BLE001 - the graph closed under us: the run is over
+            pass
+
+    return app
+
+
+class DashboardServer:
+    """uvicorn in a daemon thread. ``start`` returns once it listens (or raises why it could not)."""
+
+    def __init__(self, bridge: GraphBridge, host: str = "127.0.0.1", port: int = 8080,
+                 token: str | None = None) -> None:
+        import uvicorn
+
+        self.host, self.token = host, token
+        config = uvicorn.Config(create_app(bridge, token), host=host, port=port, log_level="warning",
+                                access_log=False, lifespan="off", ws_max_size=1 << 20)
+        self._server = uvicorn.Server(config)
+        self._server.install_signal_handlers = lambda: None  # type: ignore[method-assign]  # main thread's
+        self._thread = threading.Thread(target=self._server.run, name="armsight-dashboard", daemon=True)
+
+    @property
+    def port(self) -> int:
+        servers = getattr(self._server, "servers", None) or []
+        for s in servers:
+            for sock in s.sockets:
+                return int(sock.getsockname()[1])
+        return int(self._server.config.port)
+
+    @property
+    def url(self) -> str:
+        host = self.host if ":" not in self.host else f"[{self.host}]"
+        return f"http://{host}:{self.port}/" + (f"?token={self.token}" if self.token else "")
+
+    def start(self, timeout: float = 20.0) -> DashboardServer:
+        self._thread.start()
+        deadline = time.monotonic() + timeout
+        while not self._server.started:
+            if not self._thread.is_alive():
+                raise ConfigError(f"the dashboard could not listen on {self.host}:{self._server.config.port}",
+                                  key="--port", value=self._server.config.port)
+            if time.monotonic() > deadline:
+                raise ConfigError("the dashboard server did not start in time", key="--port",
+                                  value=self._server.config.port)
+            time.sleep(0.02)
+        return self
+
+    def stop(self) -> None:
+        self._server.should_exit = True
+        self._thread.join(timeout=5.0)
