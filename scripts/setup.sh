@@ -17,7 +17,8 @@ if command -v dpkg-query >/dev/null; then
     # python3-venv: a bare Debian python3 cannot make a venv without it
     if ! "$PY" -c 'import venv, ensurepip' 2>/dev/null; then missing+=(python3-venv); fi
     # EGL for MuJoCo's GPU-less EGL path, mesa DRI for its software driver, OSMesa as the fallback
-    for pkg in libegl1 libgl1-mesa-dri libosmesa6; do
+    # chromium: the dashboard's browser tests drive Debian's build through Playwright (no browser download)
+    for pkg in libegl1 libgl1-mesa-dri libosmesa6 chromium; do
         if [ "$(dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null)" != "install ok installed" ]; then
             missing+=("$pkg")
         fi
@@ -37,6 +38,8 @@ if [ ${#missing[@]} -gt 0 ]; then
     fi
 fi
 
+# Playwright's own browsers are never downloaded: the tests use Debian's /usr/bin/chromium.
+export PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1
 if [ ! -x .venv/bin/python ]; then
     echo "setup: creating .venv"
     "$PY" -m venv .venv

@@ -28,6 +28,9 @@ JOINT_STATES = "/controller_manager/joint_states"
 LOG_KEEP = 500
 ARRAY_LIMIT = 64  # longer arrays in /api/topics become a one-line summary, as `topic echo --no-arr`
 CALL_TIMEOUT_S = 10.0
+# the apps' plain state attributes the page shows (whichever an app has): what its services switch
+APP_FLAGS = ("state", "entered", "enabled", "init_done", "placed", "skipped", "tracking", "target_labels",
+             "target_color")
 
 
 def plain(msg: Any, array_limit: int | None = ARRAY_LIMIT) -> Any:
@@ -145,7 +148,7 @@ class GraphBridge:
             fresh = min(max(0, total - since_event), len(self.app.events))
             events = [plain(e) for e in list(self.app.events)[len(self.app.events) - fresh:]] if fresh else []
             app_state = {"name": self.app.get_name(), "events_total": total,
-                         "state": plain(getattr(self.app, "state", None)),
+                         "state": {k: plain(getattr(self.app, k)) for k in APP_FLAGS if hasattr(self.app, k)},
                          "event_counts": plain(dict(getattr(self.app, "event_counts", {})))}
         with self._lock:
             logs = [r for seq, r in self.logs if seq > since_log]

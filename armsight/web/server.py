@@ -10,8 +10,9 @@ their own while the run's executor keeps the main thread.
   nothing sent, when it does not fit); the response as JSON
 
 With a token, every HTTP request and WebSocket must carry it (``Authorization: Bearer T``, an
-``X-Armsight-Token`` header or ``?token=T``); a refusal is logged and gets 401 (a WebSocket is closed with
-1008 before it is accepted, which the browser sees as a refused handshake).
+``X-Armsight-Token`` header, ``?token=T``, or the cookie set when the page was opened with it); a refusal is
+logged and gets 401 (a WebSocket is closed with 1008 before it is accepted, which the browser sees as a refused
+handshake).
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ from armsight.errors import ConfigError
 from armsight.web.bridge import CALL_TIMEOUT_S, IMAGE_TYPE, GraphBridge, plain
 
 STATE_PERIOD_S = 0.2
+COOKIE = "armsight_token"
 JPEG_QUALITY = 80
 log = logging.getLogger("armsight.web")
 
@@ -86,10 +88,10 @@ def build_request(srv_type: type, body: Any) -> Any:
 def create_app(bridge: GraphBridge, token: str | None = None) -> FastAPI:
     app = FastAPI(title="armsight dashboard", docs_url=None, redoc_url=None, openapi_url=None)
 
-    def token_ok(headers: Any, query: Any) -> bool:
+    def token_ok(headers: Any, query: Any, cookies: Any) -> bool:
         if token is None:
             return True
-        given = query.get("token") or headers.get("x-armsight-token") or ""
+        given = query.get("token") or headers.get("x-armsight-token") or cookies.get(COOKIE) or ""
         auth = headers.get("authorization") or ""
         if not given and auth.lower().startswith("bearer "):
             given = auth[7:].strip()
@@ -97,14 +99,18 @@ def create_app(bridge: GraphBridge, token: str | None = None) -> FastAPI:
 
     @app.middleware("http")
     async def check_token(request: Request, call_next: Any) -> Any:
-        if not token_ok(request.headers, request.query_params):
+        if not token_ok(request.headers, request.query_params, request.cookies):
             client = request.client.host if request.client else "?"
             log.warning("refused %s %s from %s: no valid token", request.method, request.url.path, client)
             return JSONResponse({"detail": "a valid token is required"}, status_code=401)
-        return await call_next(request)
+        response = await call_next(request)
+        if token is not None and request.cookies.get(COOKIE) != token:
+            # The page's own files, its favicon and its WebSockets then carry the token the page was opened with.
+            response.set_cookie(COOKIE, token, httponly=True, samesite="strict")
+        return response
 
     async def ws_allowed(ws: WebSocket) -> bool:
-        if token_ok(ws.headers, ws.query_params):
+        if token_ok(ws.headers, ws.query_params, ws.cookies):
             return True
         client = ws.client.host if ws.client else "?"
         log.warning("refused WebSocket %s from %s: no valid token", ws.url.path, client)

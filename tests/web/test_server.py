@@ -183,3 +183,14 @@ def test_a_wrong_token_is_refused_everywhere(toy, caplog):
     with c.websocket_connect("/ws/state?token=s3cret") as ws:
         assert "arm" in ws.receive_json()
     assert any("refused" in r.message for r in caplog.records)
+
+
+def test_the_page_opened_with_the_token_carries_it_in_a_cookie(toy):
+    c = client(toy, token="s3cret")
+    assert c.get("/?token=s3cret").status_code == 200
+    assert c.get("/static/app.js").status_code == 200  # the cookie, no query
+    assert c.get("/favicon.ico").status_code == 200
+    with c.websocket_connect("/ws/state") as ws:
+        assert "arm" in ws.receive_json()
+    c.cookies.set("armsight_token", "wrong")
+    assert c.get("/api/graph").status_code == 401

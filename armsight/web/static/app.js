@@ -19,7 +19,9 @@ const el = (tag, attrs = {}, text = "") => {
 let imageSocket = null;
 let frames = 0;
 let lastUrl = null;
-window.armsight = { framesReceived: () => frames };
+let simTime = null;
+// for tests and the curious: frames received so far, and the run's clock as last streamed
+window.armsight = { framesReceived: () => frames, simTime: () => simTime };
 
 function showTopic(name) {
   if (imageSocket) imageSocket.close();
@@ -117,9 +119,9 @@ function renderArm(arm) {
     });
   }
   const ss = arm.servo_states;
-  if (ss && ss.servos) {
+  if (ss && ss.servo_state) {
     const tr = el("tr");
-    tr.append(el("td", {}, "pulses"), el("td", {}, ss.servos.map((s) => `${s.id}:${s.position}`).join(" ")));
+    tr.append(el("td", {}, "pulses"), el("td", {}, ss.servo_state.map((s) => `${s.id}:${s.position}`).join(" ")));
     table.append(tr);
   }
 }
@@ -137,6 +139,7 @@ function openState() {
   ws.onclose = () => { $("conn").textContent = "disconnected"; $("conn").className = "bad"; };
   ws.onmessage = (ev) => {
     const s = JSON.parse(ev.data);
+    simTime = s.t;
     $("clock").textContent = `t = ${s.t.toFixed(2)} s`;
     renderArm(s.arm || {});
     if (s.app && s.app.name) {

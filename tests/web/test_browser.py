@@ -1,0 +1,198 @@
+"""The dashboard in a real browser: Debian's Chromium driven by Playwright against a simulated colour sorting
+run served by ``armsight run color_sorting --dashboard``.
+
+Chromium is walled off from the network (a dead proxy and a resolver that knows only localhost): Debian's
+build reaches out to Google's hosts even headless. It is not in our process group, so it is ended by PID.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+import urllib.error
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+CHROMIUM = "/usr/bin/chromium"
+pytestmark = [pytest.mark.e2e,
+              pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="Debian's chromium is not installed")]
+sync_api = pytest.importorskip("playwright.sync_api")
+
+CHROMIUM_ARGS = ["--proxy-server=http://127.0.0.1:9",
+                 "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE localhost, EXCLUDE 127.0.0.1"]
+TOKEN = "browser-test-token"
+SHOTS = Path(os.environ.get("ARMSIGHT_SCREENSHOTS", "/tmp/armsight-dashboard-shots"))
+WAIT_MS = 120_000  # a loaded 2-core machine: conditions, not sleeps, with room to spare
+
+
+@pytest.fixture(scope="module")
+def served():
+    """A paced simulated sorting run with a dashboard on a free port; its base URL."""
+    proc = subprocess.Popen([sys.executable, "-m", "armsight", "run", "color_sorting", "--sim", "--seed", "0",
+                             "--duration", "900", "--dashboard", "--port", "0", "--token", TOKEN],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        url = None
+        deadline = time.monotonic() + 180
+        while url is None and time.monotonic() < deadline:
+            line = proc.stderr.readline()
+            if not line:
+                break
+            if m := re.search(r"dashboard at (http://[^?\s]+)", line):
+                url = m.group(1).rstrip("/")
+        assert url, "the run did not print the dashboard's address"
+        yield url
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            proc.wait(60)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+def _chromium_pids(marker: str) -> list[int]:
+    pids = []
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            cmd = (d / "cmdline").read_bytes().decode(errors="replace")
+        except OSError:
+            continue
+        if marker in cmd and "chrom" in cmd:
+            pids.append(int(d.name))
+    return pids
+
+
+@pytest.fixture(scope="module")
+def browser_context(tmp_path_factory):
+    os.environ["PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD"] = "1"
+    profile = tmp_path_factory.mktemp("chromium-profile")
+    pw = sync_api.sync_playwright().start()
+    context = pw.chromium.launch_persistent_context(str(profile), executable_path=CHROMIUM, headless=True,
+                                                    args=CHROMIUM_ARGS, viewport={"width": 1280, "height": 900})
+    try:
+        yield context
+    finally:
+        pids = _chromium_pids(str(profile))
+        try:
+            context.close()
+        finally:
+            pw.stop()
+            for pid in pids:
+                try:
+                    os.kill(pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+
+
+@pytest.fixture
+def page(browser_context, served):
+    page = browser_context.new_page()
+    errors: list[str] = []
+    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(f"{served}/?token={TOKEN}", wait_until="load", timeout=WAIT_MS)
+    page.errors = errors  # type: ignore[attr-defined]
+    yield page
+    page.close()
+
+
+def _app_state(page) -> dict:
+    text = page.locator("#app-state").text_content() or "{}"
+    return json.loads(text) if text.strip() else {}
+
+
+def test_page_loads_without_console_errors_and_frames_arrive(page):
+    page.wait_for_function("() => window.armsight && window.armsight.framesReceived() > 3", timeout=WAIT_MS)
+    page.wait_for_function("() => document.querySelector('#app-state').textContent.includes('enabled')",
+                           timeout=WAIT_MS)
+    # The rate is counted against the run's own clock as the page receives it: on a loaded machine the
+    # simulator falls behind the wall clock, and what is asked of the dashboard is that it keeps up with the
+    # camera (the latest frame winning), not that the machine is fast. The wall-clock rate is printed too.
+    f0, t0, w0 = page.evaluate("[window.armsight.framesReceived(), window.armsight.simTime()]") + [time.monotonic()]
+    page.wait_for_function(f"() => window.armsight.simTime() >= {t0 + 3.0}", timeout=WAIT_MS)
+    f1, t1 = page.evaluate("[window.armsight.framesReceived(), window.armsight.simTime()]")
+    wall = time.monotonic() - w0
+    fps = (f1 - f0) / (t1 - t0)
+    print(f"dashboard frames: {f1 - f0} in {t1 - t0:.2f} s of the run's clock = {fps:.1f} fps; "
+          f"{(f1 - f0) / wall:.1f} per wall-clock second")
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(SHOTS / "dashboard.png"), full_page=True)
+    assert fps >= 10.0  # the issue's behaviour: at camera rate under the simulator, at least 10 fps
+    assert page.locator("#topic option").count() >= 1
+    assert "/depth_cam/rgb/image_raw" in page.locator("#topic").inner_text()
+    assert page.locator("#arm tr").count() >= 5  # joints and pulses
+    assert page.errors == []  # type: ignore[attr-defined]
+
+
+def test_enable_sorting_pauses_and_resumes_through_the_page(page):
+    row = page.locator('.service[data-service$="/enable_sorting"]')
+    row.wait_for(timeout=WAIT_MS)
+    toggle = row.locator("input[type=checkbox]")
+    page.wait_for_function("() => document.querySelector('#app-state').textContent.includes('\"enabled\": true')",
+                           timeout=WAIT_MS)
+    toggle.uncheck()
+    page.wait_for_function(
+        "() => document.querySelector('#app-state').textContent.includes('\"enabled\": false')", timeout=WAIT_MS)
+    assert "sorting off" in row.locator(".reply").inner_text()
+
+    # A pick under way finishes; then none starts while sorting is off.
+    def picks() -> int:
+        return int(_app_state(page).get("events", {}).get("pick", 0))
+
+    settled, last = time.monotonic(), picks()
+    while time.monotonic() - settled < 20:
+        page.wait_for_timeout(1000)
+        if picks() != last:
+            settled, last = time.monotonic(), picks()
+    paused = picks()
+    page.wait_for_timeout(6000)
+    assert picks() == paused
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(SHOTS / "paused.png"), full_page=True)
+
+    toggle.check()
+    page.wait_for_function(
+        "() => document.querySelector('#app-state').textContent.includes('\"enabled\": true')", timeout=WAIT_MS)
+    page.wait_for_function(f"""() => {{
+        const s = JSON.parse(document.querySelector('#app-state').textContent || '{{}}');
+        return ((s.events || {{}}).pick || 0) > {paused} || (s.events || {{}}).done > 0;
+    }}""", timeout=WAIT_MS)
+    page.screenshot(path=str(SHOTS / "resumed.png"), full_page=True)
+    assert page.errors == []  # type: ignore[attr-defined]
+
+
+def test_a_wrong_token_is_refused(browser_context, served):
+    try:
+        urllib.request.urlopen(f"{served}/api/graph?token=wrong", timeout=60)
+        status = 200
+    except urllib.error.HTTPError as e:
+        status = e.code
+    assert status == 401
+    page = browser_context.new_page()
+    try:
+        response = page.goto(f"{served}/?token=wrong", timeout=WAIT_MS)
+        assert response is not None and response.status == 401
+        outcome = page.evaluate("""(url) => new Promise((resolve) => {
+            const ws = new WebSocket(url);
+            ws.onopen = () => resolve("open");
+            ws.onclose = (e) => resolve("closed " + e.code);
+        })""", served.replace("http://", "ws://") + "/ws/state?token=wrong")
+        assert outcome.startswith("closed")
+        good = page.evaluate("""(url) => new Promise((resolve) => {
+            const ws = new WebSocket(url);
+            ws.onopen = () => { ws.close(); resolve("open"); };
+            ws.onclose = (e) => resolve("closed " + e.code);
+        })""", served.replace("http://", "ws://") + f"/ws/state?token={TOKEN}")
+        assert good == "open"
+    finally:
+        page.close()
