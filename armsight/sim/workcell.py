@@ -20,7 +20,7 @@ import cv2  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from armsight.errors import ConfigError  # noqa: E402
+from armsight.errors import ConfigError, signals_deferred  # noqa: E402
 from armsight.geometry.camera_model import CameraModel  # noqa: E402
 from armsight.geometry.work_area import WORK_AREA_CENTRE  # noqa: E402
 from armsight.robot.profile import RobotProfile  # noqa: E402
@@ -365,6 +365,7 @@ class Workcell:
             r = mujoco.Renderer(self.model, height=height, width=width)
             # The wrist camera never sees the sky, and drawing it costs a third of a frame.
             r.scene.flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = int(skybox)
+            _unsplittable(r)
             self._renderers[name] = r
         return r
 
@@ -548,3 +549,17 @@ class Workcell:
 
 
 __all__ = ["BlockTruth", "GroundTruth", "SimClock", "SimServoBus", "WristCamera", "Workcell"]
+
+
+def _unsplittable(renderer: mujoco.Renderer) -> None:
+    """Ctrl-C or SIGTERM raised inside a GL call surfaces as a ctypes.ArgumentError traceback (the exception
+    lands in the argument conversion of an EGL call): the CLI's signal exception waits until the call is over."""
+    for name in ("update_scene", "render", "close"):
+        method = getattr(renderer, name)
+
+        def deferred(*args, _method=method, **kwargs):  # type: ignore[no-untyped-def]
+            with signals_deferred():
+                return _method(*args, **kwargs)
+
+        setattr(renderer, name, deferred)
+
