@@ -31,8 +31,8 @@ def test_router_listens_on_loopback_by_default():
 
 
 def test_flags():
-    settings = SessionSettings.from_flags(connect=["tcp/192.168.1.20:7447"], listen=["tcp/[::1]:0"])
-    assert [str(e) for e in settings.connect] == ["tcp/192.168.1.20:7447"]
+    settings = SessionSettings.from_flags(connect=["tcp/jetson.local:7447"], listen=["tcp/[::1]:0"])
+    assert [str(e) for e in settings.connect] == ["tcp/jetson.local:7447"]
     assert settings.listen[0].is_loopback and not settings.connect[0].is_loopback
     assert not settings.loopback_only
     assert SessionSettings.from_flags() == SessionSettings()
