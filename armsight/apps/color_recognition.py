@@ -9,6 +9,7 @@ import numpy as np
 
 from armsight.apps.base import AppContext, AppSpec, Window
 from armsight.apps.color_threshold import Settings
+from armsight.apps.sightings import Sightings
 from armsight.apps.vision_app import VisionApp
 from armsight.config.catalogue import default_catalogue
 from armsight.graph import Graph
@@ -27,6 +28,7 @@ class ColorRecognition(VisionApp):
         self.found = 0
         self.last: dict[str, Any] | None = None
         self._objects_pub = self.create_publisher(ObjectsInfo, "~/objects")
+        self.sightings = Sightings({s.color: s.lab_range}, s.unseen_warning)
 
     def on_image(self, bgr: np.ndarray, info: Any, stamp: float) -> None:
         result = detect_color(bgr, self.s.lab_range)
@@ -34,6 +36,7 @@ class ColorRecognition(VisionApp):
         header = Header(stamp, "depth_cam_color_frame")
         objects: tuple[ObjectInfo, ...] = ()
         blob = result.blob
+        self.sightings.note(self.get_clock().now(), [self.s.color] if blob is not None else [], self.get_logger())
         if blob is not None:
             self.found += 1
             cat = default_catalogue()  # a lab colour the catalogue knows is drawn in its colour

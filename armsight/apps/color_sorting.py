@@ -39,6 +39,8 @@ from armsight.apps.pick_place import (
     place_tool_heights,
     reachable_from,
 )
+from armsight.apps.sightings import Sightings
+from armsight.apps.table_app import colour_sightings
 from armsight.apps.table_view import DetectorFactory, TableFlags, TableView, block_detector, draw_objects
 from armsight.config.catalogue import Catalogue, catalogue_for
 from armsight.errors import ConfigError, UnreachableError
@@ -160,6 +162,7 @@ class ColorSorting(App):
         self.init_done = False
         self.enabled = False
         self.view: TableView | None = None
+        self.sightings = Sightings({}, s.unseen_warning)
         self.camera_info: Any = None
         self.keeper = IndexKeeper()
         self.tracks: dict[int, Track] = {}
@@ -277,8 +280,10 @@ class ColorSorting(App):
         if self.view is None:
             self.view = TableView(self.s.table, self.camera_info, self.arm_pulses(), self.profile,
                                   detector=self.detector)
+            self.sightings = colour_sightings(self.s.table, self.targets, self.s.unseen_warning)
         self.frames += 1
         objects = self.view.detect(msg.data)
+        self.sightings.note(self.get_clock().now(), [o.label for o in objects], self.get_logger())
         idx = self.keeper.update([o.label for o in objects], [o.center_px for o in objects])
         seen = set()
         for i, o in zip(idx, objects, strict=True):

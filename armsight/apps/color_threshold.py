@@ -21,7 +21,7 @@ class Settings(flags.LabFlags):
     lab_range: Any = flags.derived()  # armsight.config.lab_config.LabRange of the colour
 
     def resolve(self, ctx: flags.FlagContext) -> Self:
-        return replace(self, lab_range=self.lab(ctx).get(self.color))
+        return replace(self, lab_range=self.colour_range(ctx, self.color))
 
 
 class ColorThreshold(VisionApp):

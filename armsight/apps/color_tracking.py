@@ -38,7 +38,7 @@ class ColorTrackingSettings(flags.LabFlags):
     tracker: TrackerSettings = flags.derived(TrackerSettings(gains=TAG_TRACKING_GAINS))
 
     def resolve(self, ctx: flags.FlagContext) -> Self:
-        return replace(self, lab_range=self.lab(ctx).get(self.color))
+        return replace(self, lab_range=self.colour_range(ctx, self.color))
 
 
 class ColorTracking(TrackingApp):

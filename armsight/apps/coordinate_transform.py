@@ -44,5 +44,5 @@ class CoordinateTransform(TableApp):
 
 
 SPEC = AppSpec(name="coordinate_transform", summary=__doc__.splitlines()[0],
-               create=lambda g, ctx, s: CoordinateTransform(g, ctx, "coordinate_transform", s.table),
+               create=lambda g, ctx, s: CoordinateTransform(g, ctx, "coordinate_transform", s.table, s.unseen_warning),
                settings_type=TableFlags, needs_arm=False, default_duration=2.0)

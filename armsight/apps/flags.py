@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 from armsight.errors import ConfigError
-from armsight.validate import Number, check_number
+from armsight.validate import Number, check_number, warn
 
 S = TypeVar("S")
 
@@ -168,11 +168,23 @@ class LabFlags:
     """``--lab-config``: the colour ranges (for settings that read lab_config.yaml)."""
 
     lab_config: Path | None = flag(None, "lab_config.yaml (default: --config-dir's, else the vendor's defaults)")
+    unseen_warning: float = flag(10.0, "warn when a colour looked for has not been seen in this many seconds of "
+                                 "frames (0: never warn)", metavar="SECONDS", check=lambda v: at_least(0)(v))
 
     def lab(self, ctx: FlagContext) -> Any:
         from armsight.config.lab_config import load_lab_config
 
         return load_lab_config(config_file(self.lab_config, "--lab-config", "lab_config.yaml", ctx.config_dir))
+
+    def colour_range(self, ctx: FlagContext, name: str) -> Any:
+        """``name``'s LabRange from the lab config, with a warning when no camera pixel can fall into it."""
+        from armsight.config.plausibility import lab_warnings
+
+        lab = self.lab(ctx)
+        r = lab.get(name)
+        for text in lab_warnings([r], lab.source):
+            warn(text)
+        return r
 
 
 def floats(text: str, n: int, flag_name: str) -> tuple[float, ...]:

@@ -38,5 +38,5 @@ class ObjectPose(TableApp):
 
 
 SPEC = AppSpec(name="object_pose", summary=__doc__.splitlines()[0],
-               create=lambda g, ctx, s: ObjectPose(g, ctx, "object_pose", s.table),
+               create=lambda g, ctx, s: ObjectPose(g, ctx, "object_pose", s.table, s.unseen_warning),
                settings_type=TableFlags, needs_arm=False, default_duration=2.0)

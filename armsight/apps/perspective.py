@@ -36,5 +36,5 @@ class Perspective(TableApp):
 
 
 SPEC = AppSpec(name="perspective", summary=__doc__.splitlines()[0],
-               create=lambda g, ctx, s: Perspective(g, ctx, "perspective", s.table),
+               create=lambda g, ctx, s: Perspective(g, ctx, "perspective", s.table, s.unseen_warning),
                settings_type=TableFlags, needs_arm=False, default_duration=2.0)

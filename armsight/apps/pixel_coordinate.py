@@ -32,5 +32,5 @@ class PixelCoordinate(TableApp):
 
 
 SPEC = AppSpec(name="pixel_coordinate", summary=__doc__.splitlines()[0],
-               create=lambda g, ctx, s: PixelCoordinate(g, ctx, "pixel_coordinate", s.table),
+               create=lambda g, ctx, s: PixelCoordinate(g, ctx, "pixel_coordinate", s.table, s.unseen_warning),
                settings_type=TableFlags, needs_arm=False, default_duration=2.0)

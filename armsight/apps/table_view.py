@@ -23,6 +23,7 @@ from armsight.geometry.table_mapping import TableMapping
 from armsight.graph.messages import ObjectInfo
 from armsight.robot.kinematics import camera_pose_pulses
 from armsight.robot.profile import RobotProfile
+from armsight.validate import warn
 from armsight.vision.table_objects import BlockDetector, ObjectDetector, TableObject
 
 MAPPINGS = ("transform", "kinematics")
@@ -58,6 +59,17 @@ def read_table_config(lab_path: Path | None, transform_path: Path | None, calibr
     lab = load_lab_config(lab_path)
     return TableConfig(lab, read_transform(transform_path), read_calibration(calibration_path), mapping,
                        catalogue_for(config_dir, lab))
+
+
+def table_config_warnings(cfg: TableConfig) -> list[str]:
+    """What is implausible in the files a table-top app runs on (:mod:`armsight.config.plausibility`): the
+    transform only when the mapping uses it, the ranges of the colours the catalogue looks for."""
+    from armsight.config.plausibility import calibration_warnings, lab_warnings, transform_warnings
+
+    out = transform_warnings(cfg.transform) if cfg.mapping == "transform" else []
+    out += calibration_warnings(cfg.calibration)
+    colours = [cfg.lab.get(entry) for entry in dict.fromkeys(cfg.cat.lab_entries.values()) if entry in cfg.lab]
+    return out + lab_warnings(colours, cfg.lab.source)
 
 
 # Builds the detector a view runs (the table configuration, the view's mapping, the labels to find).
@@ -120,10 +132,14 @@ class TableFlags(LabFlags):
         if self.mapping == "kinematics" and not ctx.has_arm:
             raise ConfigError("the kinematics mapping reads the arm's pulses; without an arm use --mapping "
                               "transform", key="--mapping", value=self.mapping)
-        return read_table_config(config_file(self.lab_config, "--lab-config", "lab_config.yaml", ctx.config_dir),
-                                 config_file(self.transform, "--transform", "transform.yaml", ctx.config_dir),
-                                 config_file(self.calibration, "--calibration", "calibration.yaml", ctx.config_dir),
-                                 self.mapping, ctx.config_dir)
+        table = read_table_config(config_file(self.lab_config, "--lab-config", "lab_config.yaml", ctx.config_dir),
+                                  config_file(self.transform, "--transform", "transform.yaml", ctx.config_dir),
+                                  config_file(self.calibration, "--calibration", "calibration.yaml",
+                                              ctx.config_dir),
+                                  self.mapping, ctx.config_dir)
+        for text in table_config_warnings(table):
+            warn(text)
+        return table
 
     def resolve(self, ctx: FlagContext) -> Self:
         return replace(self, table=self.read_table(ctx))

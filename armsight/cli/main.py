@@ -189,16 +189,32 @@ def _main(argv: list[str]) -> int:
     except BrokenPipeError:
         # Only a closed stdout (``armsight ... | head``) is the reader's doing; any other pipe (a serial
         # port, a child process) is a real error.
-        try:
-            sys.stdout.flush()
-        except BrokenPipeError:
-            # Point stdout at devnull so that the interpreter's final flush does not raise again.
-            import os
+        if not _stdout_reader_gone():
+            raise
+        # Point stdout at devnull so that the interpreter's final flush does not raise again.
+        import os
 
-            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-            return 0
-        raise
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
+
+def _stdout_reader_gone() -> bool:
+    """Whether stdout is a pipe whose reader has closed it. Flushing alone cannot tell: the write that failed
+    may have emptied the buffer, and then a flush succeeds although the reader is gone."""
+    import select
+
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:
+        return True
+    except (OSError, ValueError):
+        return False
+    try:
+        poller = select.poll()
+        poller.register(sys.stdout.fileno(), select.POLLOUT)
+        return any(events & select.POLLERR for _, events in poller.poll(0))
+    except (OSError, ValueError, AttributeError):
+        return False
 
 if __name__ == "__main__":
     sys.exit(main())

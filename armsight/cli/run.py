@@ -82,12 +82,18 @@ def world_options(args: argparse.Namespace, needs_arm: bool) -> WorldOptions:
             raise ConfigError("--sim uses the simulated wrist camera; drop --camera", key="--camera",
                               value=args.camera)
         robot = "sim"
+    robot_given = robot is not None
     if robot is None:
         robot = "none" if args.camera is not None else "sim"
     if args.realism != "nominal" and robot != "sim":
         raise ConfigError("--realism is the simulator's; a real arm is as real as it gets", key="--realism",
                           value=args.realism)
     if robot == "none" and needs_arm:
+        if not robot_given:
+            # Naming a value the user never typed ('none') sends them looking for it.
+            raise ConfigError(f"this app moves the arm, and --camera {args.camera} brings no arm: add "
+                              "--robot board:PORT for a real one, or drop --camera to use the simulator",
+                              key="--robot")
         raise ConfigError("this app moves the arm; give --robot board:PORT or --sim", key="--robot", value=robot)
     return WorldOptions(profile=args.profile, robot=robot, camera=args.camera, camera_info=args.camera_info,
                         seed=args.seed, realism=args.realism)

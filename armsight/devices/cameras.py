@@ -78,7 +78,14 @@ class CameraSourceBase:
 
 
 def _v4l2_capture(device: int | str) -> Any:
-    cap = cv2.VideoCapture(device, cv2.CAP_V4L2)
+    # OpenCV prints its own WARN lines for a missing device before armsight can say what to do about it;
+    # an open that fails is reported by the caller in one line instead.
+    level = cv2.utils.logging.getLogLevel()
+    cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_ERROR)
+    try:
+        cap = cv2.VideoCapture(device, cv2.CAP_V4L2)
+    finally:
+        cv2.utils.logging.setLogLevel(level)
     if cap.isOpened():
         cap.set(cv2.CAP_PROP_READ_TIMEOUT_MSEC, READ_TIMEOUT_MS)  # honoured where the backend supports it
     return cap

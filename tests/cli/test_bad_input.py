@@ -141,6 +141,19 @@ def test_run_alone_lists_the_apps(capsys):
     assert "required" not in err
 
 
+def test_an_arm_app_on_a_camera_alone_names_no_value_never_typed(tmp_path: Path, no_world, capsys):
+    rc, _, err = _run(["run", "kcf_tracking", "--camera", f"file:{tmp_path}"], capsys)
+    _one_line_error(rc, err, "--robot", "board:PORT", "--camera")
+    assert "got" not in err and "'none'" not in err
+
+
+def test_opencvs_own_warnings_do_not_precede_a_missing_camera(capfd):
+    # OpenCV writes its WARN lines from C straight to fd 2; capfd sees them, capsys would not.
+    rc = main(["run", "color_recognition", "--camera", "usb:97", "--duration", "1"])
+    _, err = capfd.readouterr()
+    _one_line_error(rc, err, "usb:97", "could not be opened")
+
+
 def test_positioning_clamp_blames_color(no_world, capsys):
     rc, _, err = _run(["run", "positioning_clamp", "--color", "purple"], capsys)
     _one_line_error(rc, err, "--color", "purple")
@@ -308,3 +321,37 @@ def test_the_min_over_max_lab_error_states_the_values_once(tmp_path: Path):
         load_lab_config(f)
     text = str(info.value)
     assert "min exceeds max" in text and text.count("200") == 1 and text.count("100") == 1, text
+
+
+# ---- item 10: implausible configs warn; a colour never seen is named ------------------------------------
+
+def test_a_transform_22_m_away_and_a_5_m_offset_warn_at_start(tmp_path: Path, capsys):
+    import numpy as np
+
+    from armsight.config.calibration_file import read_calibration, write_calibration
+    from armsight.config.transform_file import read_transform, write_transform
+
+    t = read_transform()
+    t.tag_t_cam = t.tag_t_cam / np.linalg.norm(t.tag_t_cam) * 22.7
+    write_transform(tmp_path / "transform.yaml", t)
+    c = read_calibration()
+    c.pixel.offset[:] = (5.0, 0.0, 0.0)
+    write_calibration(tmp_path / "calibration.yaml", c)
+    rc, out, err = _run(["run", "coordinate_transform", "--config-dir", str(tmp_path), "--duration", "2",
+                         "--out", str(tmp_path / "out")], capsys)
+    assert rc == 0, err
+    warnings = [line for line in err.splitlines() if line.startswith("armsight: warning:")]
+    assert any("22.7 m from the camera" in w for w in warnings), err
+    assert any("pixel.offset" in w for w in warnings), err
+
+
+def test_a_colour_range_that_never_matches_is_named_during_the_run(tmp_path: Path, capsys):
+    text = _lab_config_text().replace("min: [9, 146, 146]\n        max: [160, 187, 207]",
+                                      "min: [120, 126, 126]\n        max: [130, 130, 130]")  # grey, not red
+    assert "[120, 126, 126]" in text
+    lab = tmp_path / "lab_config.yaml"
+    lab.write_text(text)
+    rc, out, err = _run(["run", "color_recognition", "--lab-config", str(lab), "--unseen-warning", "1",
+                         "--duration", "3", "--out", str(tmp_path / "out")], capsys)
+    assert rc == 0, err
+    assert "red not seen in 1 s" in out + err

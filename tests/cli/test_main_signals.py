@@ -161,3 +161,21 @@ def test_the_cli_turns_signals_into_exceptions_and_restores_the_handlers():
                 os.kill(os.getpid(), signal.SIGINT)
                 time.sleep(5)
     assert (signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGINT)) == before
+
+
+def test_robot_doctor_into_a_closed_pipe_ends_quietly():
+    """``armsight robot doctor | head -1``: the reader goes away after one line; no BrokenPipeError traceback."""
+    with BoardEmulator(battery_period_s=0.2, profile=JETARM) as emu:
+        proc = subprocess.Popen([sys.executable, "-c", CLI, "robot", "doctor", "--robot", f"board:{emu.port}"],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        first = proc.stdout.readline()
+        proc.stdout.close()
+        try:
+            rc = proc.wait(timeout=120)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+        err = proc.stderr.read()
+    assert "controller board" in first
+    assert rc == 0, err
+    assert "Traceback" not in err and "BrokenPipe" not in err, err
