@@ -43,7 +43,7 @@ FORBIDDEN = [
     ("vision/blob.py", "import armsight.control.pid", "Layers"),
     ("apps/camera_view.py", "import armsight.sim.scenario", "Layers"),
     ("eval/localization.py", "from armsight.cli import main", "Layers"),
-    ("transport/zenoh/names.py", "import armsight.graph.core", "Layers"),
+    ("transport/zenoh/router.py", "import armsight.graph.core", "Layers"),
     ("calibration/intrinsics.py", "from armsight.sim.workcell import Workcell", "Only bringup opens worlds"),
     ("cli/robot_fk.py", "from armsight.devices import cameras", "Only bringup opens worlds"),
     ("devices/clock.py", "import armsight.graph.core", "know nothing of the graph"),

@@ -37,7 +37,8 @@ class CameraNode(Node):
     """Publishes the world's camera at ``fps`` of the world's clock, while anyone subscribes to the image
     (the course's apps unsubscribe while the arm moves; an unwatched simulated camera costs no rendering).
 
-    When the source ends (the last image of a file or a folder), ``on_end`` is called once.
+    When the source ends (the last image of a file or a folder), ``on_end`` is called once. A source that
+    returns the same frame object again (a ROS 2 topic with nothing new) publishes nothing that tick.
     """
 
     def __init__(self, graph: Graph, world: World, fps: float = CAMERA_FPS,
@@ -48,6 +49,7 @@ class CameraNode(Node):
         self.frames = 0
         self.ended = False
         self.last_image: Image | None = None
+        self._last_frame: Any = None
         self._image_pub = self.create_publisher(Image, N.IMAGE_RAW, qos_profile_latest_image)
         self._info_pub = self.create_publisher(CameraInfo, N.CAMERA_INFO, qos_profile_latest_image)
         self._frame_listeners: list[Callable[[Image], None]] = []
@@ -60,6 +62,7 @@ class CameraNode(Node):
         self.on_end = None
         self._frame_listeners.clear()
         self.last_image = None
+        self._last_frame = None
 
     def add_frame_listener(self, fn: Callable[[Image], None]) -> None:
         """Called with every published frame after the subscribers (bringup's recorder)."""
@@ -75,6 +78,9 @@ class CameraNode(Node):
             if self.on_end is not None:
                 self.on_end()
             return
+        if frame is self._last_frame:
+            return  # a network camera with nothing new since the last tick
+        self._last_frame = frame
         self.frames += 1
         header = Header(stamp=float(frame.stamp), frame_id=frame.info.frame_id)
         self._info_pub.publish(CameraInfo(header, frame.info))

@@ -1,11 +1,12 @@
 """The world an app runs in: a servo bus, a camera source and a clock, simulated or real.
 
 ``bringup`` plays the part of ROS launch files: from the flags (``--robot sim`` (default) or
-``--robot board:/dev/rrc``; ``--camera usb:0`` / ``--camera file:PATH``; ``--camera-info FILE``) it builds
-the world, then the graph and the app. Apps only ever see the interfaces below.
+``--robot board:/dev/rrc`` or ``--robot ros2``; ``--camera usb:0`` / ``file:PATH`` / ``ros2:TOPIC``;
+``--camera-info FILE``) it builds the world, then the graph and the app. Apps only ever see the interfaces below.
 
 The simulated world lives in :mod:`armsight.bringup.sim_world`, the real one in
-:mod:`armsight.bringup.real_world`; this module only defines the shape and dispatches.
+:mod:`armsight.bringup.real_world`, the vendor's ROS 2 drivers in :mod:`armsight.bringup.ros2_world`; this
+module only defines the shape and dispatches.
 """
 
 from __future__ import annotations
@@ -55,14 +56,17 @@ class World:
 @dataclass
 class WorldOptions:
     profile: RobotProfile  # the arm (``--profile``, armsight.robot.profile_registry)
-    robot: str = "sim"  # "sim" or "board:/dev/rrc"
-    camera: str | None = None  # None: the robot's own camera (sim wrist camera); "usb:0", "file:PATH"
+    robot: str = "sim"  # "sim", "board:/dev/rrc", "ros2" (the vendor's ROS 2 drivers) or "none"
+    camera: str | None = None  # None: the robot's own camera (sim wrist camera); "usb:0", "file:PATH", "ros2:TOPIC"
     camera_info: str | None = None  # camera_info YAML for a real camera
     seed: int = 0
     scenario: Any = None  # armsight.sim.scenario.ScenarioConfig under the simulator
     # servo_offsets.yaml (armsight calibrate servos): deviations the bus adds to every command
     servo_offsets: Path | None = None
     realism: str = "nominal"  # the simulator's realism level (armsight.sim.realism) for the default scenario
+    # --robot ros2 / --camera ros2:TOPIC: the Zenoh session's flags (transport.zenoh.config.SessionOptions;
+    # None: the defaults, a router on 127.0.0.1:7447)
+    session: Any = None
 
 
 def add_profile_argument(parser: Any) -> None:
@@ -79,11 +83,16 @@ def open_world(options: WorldOptions) -> World:
         from armsight.bringup.sim_world import open_sim_world
 
         return _with_deviations(open_sim_world(options), deviation)
+    if options.robot == "ros2" or (options.camera or "").startswith("ros2:"):
+        from armsight.bringup.ros2_world import open_ros2_world
+
+        return _with_deviations(open_ros2_world(options), deviation)
     if options.robot.startswith("board:") or options.robot == "none":
         from armsight.bringup.real_world import open_real_world
 
         return _with_deviations(open_real_world(options), deviation)
-    raise ConfigError("unknown robot; use 'sim', 'board:/dev/rrc' or 'none'", key="--robot", value=options.robot)
+    raise ConfigError("unknown robot; use 'sim', 'board:/dev/rrc', 'ros2' or 'none'", key="--robot",
+                      value=options.robot)
 
 
 def _with_deviations(world: World, deviation: dict[int, int] | None) -> World:

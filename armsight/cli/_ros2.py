@@ -27,6 +27,14 @@ def add_session_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"the ROS 2 distribution of the peers (humble: no type hash in keys; default {names.DEFAULT_DISTRO})")
 
 
+def session_options(args: argparse.Namespace):
+    """The session flags' :class:`SessionOptions` (``ROS_DOMAIN_ID`` read and checked now, before anything opens)."""
+    from armsight.transport.zenoh.config import SessionOptions
+
+    settings = SessionSettings.from_flags(connect=args.connect or (), listen=args.listen or ())
+    return SessionOptions(settings, names.domain_id_from_env(), args.ros_distro)
+
+
 def open_session(args: argparse.Namespace):
     """A :class:`ZenohSession` on the flags' endpoints and ``ROS_DOMAIN_ID``, once it has a link.
 

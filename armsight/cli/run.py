@@ -27,6 +27,7 @@ from armsight.bringup.ending import EXIT_OUT_OF_TIME
 from armsight.bringup.launch import RunOptions, default_run_dir, launch
 from armsight.bringup.moving_target import add_path_arguments, apply_sim_defaults, plan_from_args
 from armsight.bringup.world import WorldOptions, add_profile_argument
+from armsight.cli._ros2 import add_session_arguments, session_options
 from armsight.config.servo_offsets_file import FILE_NAME as SERVO_OFFSETS_FILE
 from armsight.errors import ConfigError
 from armsight.validate import OUT_DIR, OUT_FILE, bind_numbers, positive
@@ -36,14 +37,19 @@ from armsight.web.attach import add_dashboard_arguments, attach_dashboard, check
 def _common(parser: argparse.ArgumentParser) -> None:
     world = parser.add_argument_group("world")
     world.add_argument("--sim", action="store_true", help="the simulated workcell (the default)")
-    world.add_argument("--robot", default=None, help="'sim', 'board:/dev/rrc' or 'none' (camera only)")
-    world.add_argument("--camera", default=None, help="usb:0, file:PATH (image, video or folder)")
+    world.add_argument("--robot", default=None,
+                       help="'sim', 'board:/dev/rrc', 'ros2' (the vendor's ROS 2 drivers over rmw_zenoh) or 'none' "
+                            "(camera only)")
+    world.add_argument("--camera", default=None,
+                       help="usb:0, file:PATH (image, video or folder), ros2:TOPIC (a ROS 2 image topic and the "
+                            "camera_info beside it)")
     world.add_argument("--camera-info", default=None, help="camera_info YAML of a real camera")
     world.add_argument("--seed", type=int, default=0, help="simulated scene seed")
     from armsight.sim.realism import add_realism_argument
 
     add_realism_argument(world)
     add_profile_argument(world)
+    add_session_arguments(parser.add_argument_group("ROS 2 over Zenoh (--robot ros2, --camera ros2:TOPIC)"))
     run = parser.add_argument_group("run")
     run.add_argument("--duration", type=positive(), default=None, help="seconds to run (default: the app's)")
     run.add_argument("--json", action="store_true", help="progress and coordinates as JSON lines")
@@ -95,8 +101,9 @@ def world_options(args: argparse.Namespace, needs_arm: bool) -> WorldOptions:
                               "--robot board:PORT for a real one, or drop --camera to use the simulator",
                               key="--robot")
         raise ConfigError("this app moves the arm; give --robot board:PORT or --sim", key="--robot", value=robot)
+    ros2 = robot == "ros2" or (args.camera or "").startswith("ros2:")
     return WorldOptions(profile=args.profile, robot=robot, camera=args.camera, camera_info=args.camera_info,
-                        seed=args.seed, realism=args.realism)
+                        seed=args.seed, realism=args.realism, session=session_options(args) if ros2 else None)
 
 
 def app_parser(spec: AppSpec) -> argparse.ArgumentParser:

@@ -14,6 +14,7 @@ import re
 from dataclasses import dataclass
 
 from armsight.errors import ConfigError
+from armsight.transport.zenoh.names import DEFAULT_DISTRO
 
 DEFAULT_ROUTER_PORT = 7447
 DEFAULT_ROUTER_ENDPOINT = f"tcp/127.0.0.1:{DEFAULT_ROUTER_PORT}"
@@ -93,6 +94,16 @@ class SessionSettings:
             # transient-local publishers needs.
             "timestamping/enabled": "true",
         }
+
+
+@dataclass(frozen=True)
+class SessionOptions:
+    """What the session flags choose: how to join (``--connect``/``--listen``), the ROS domain
+    (``ROS_DOMAIN_ID``; None: read it when the session opens) and the ROS 2 distribution (``--ros-distro``)."""
+
+    settings: SessionSettings = SessionSettings()
+    domain_id: int | None = None
+    distro: str = DEFAULT_DISTRO
 
 
 def router_settings(listen=()) -> SessionSettings:
