@@ -37,9 +37,11 @@ Bringup (:mod:`armsight.bringup.launch`) builds the world, the graph and these n
 - ``camera`` publishes ``/depth_cam/rgb/image_raw`` (:class:`~armsight.graph.messages.Image`, BGR) and
   ``/depth_cam/rgb/camera_info`` (:class:`~armsight.graph.messages.CameraInfo`) at 30 frames per second
   of the world's clock, while someone subscribes to the image;
-- ``servo_controller`` takes :class:`~armsight.graph.messages.ServosPosition` on ``servo_controller`` and
-  answers ``/servo_controller/get_positions`` with pulses read back from the servos;
-- ``kinematics`` answers ``/kinematics/set_pose_target`` (:class:`~armsight.graph.messages.SetPoseTarget`).
+- ``controller_manager`` takes :class:`~armsight.graph.messages.ServosPosition` (in pulses) on
+  ``/servo_controller`` and publishes the servos' read-back on ``/controller_manager/servo_states`` and
+  ``/controller_manager/joint_states``;
+- ``kinematics`` answers ``/kinematics/set_pose_target`` (:class:`~armsight.graph.messages.SetPoseTarget`,
+  ``armsight_msgs/srv/SetPoseTarget``: the vendor's request with the wrist's roll).
 
 The app then gets ``start()``; it runs on timers, subscriptions and tasks (generators that ``yield``
 seconds or conditions, :meth:`armsight.graph.Node.create_task`). It fills ``self.windows[name]`` with the

@@ -25,10 +25,9 @@ from armsight.config.yaml_io import to_plain
 from armsight.graph import Future, Graph, Node, qos_profile_latched_state, qos_profile_latest_image
 from armsight.graph import names as N
 from armsight.graph.futures import GraphError
-from armsight.graph.messages import Header, Image, ServosPosition, ServoStateList, SetPoseTarget
+from armsight.graph.messages import Event, Image, ServosPosition, ServoStateList, SetPoseTarget, image_from_array
 from armsight.graph.wire_form import event_message
 from armsight.robot.profile import RobotProfile
-from armsight.wire.msgs.armsight_msgs import Event
 
 # Progress events an app keeps (the latest); counts of every one ever reported stay exact.
 EVENTS_KEEP = 1000
@@ -137,8 +136,8 @@ class App(Node):
             raise GraphError(f"{self.get_name()} shows a window it does not declare in WINDOWS: {window!r}")
         if pub.get_subscription_count() == 0:
             return
-        header = Header(self.get_clock().now() if stamp is None else float(stamp), frame_id)
-        pub.publish(Image(header, image, "mono8" if image.ndim == 2 else "bgr8"))
+        t = self.get_clock().now() if stamp is None else float(stamp)
+        pub.publish(image_from_array(image, "mono8" if image.ndim == 2 else "bgr8", t, frame_id))
 
     def start(self) -> None:
         """Called once every node of the run exists (bringup's launch)."""
@@ -163,7 +162,8 @@ class App(Node):
     # ---------------------------------------------------------------- the arm, through the graph
 
     def move_servos(self, duration: float, positions: Sequence[tuple[int, int]]) -> None:
-        self._servo_pub.publish(ServosPosition(float(duration), tuple(positions)))
+        # whole pulses, as the bus takes them (truncated, as the course's int() does)
+        self._servo_pub.publish(ServosPosition.of_pulses(duration, [(int(i), int(p)) for i, p in positions]))
 
     def move_arm(self, duration: float, pulses5: Sequence[int], gripper: int | None = None) -> None:
         ids = self.profile.arm_servo_ids
@@ -198,9 +198,9 @@ class App(Node):
         (``success``). In a task: ``resp = yield self.solve_async(...)``."""
         poses = self.profile.poses
         req = SetPoseTarget.Request(
-            position=tuple(float(v) for v in position),
+            position=np.array(position, dtype=float),
             pitch=float(poses.pick_pitch_deg if pitch is None else pitch),
-            pitch_range=tuple(pitch_range or poses.pitch_range_deg),
+            pitch_range=np.array(pitch_range or poses.pitch_range_deg, dtype=float),
             resolution=float(resolution), roll=float(roll))
         return self._ik.call_async(req)
 

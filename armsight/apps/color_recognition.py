@@ -33,8 +33,8 @@ class ColorRecognition(VisionApp):
     def on_image(self, bgr: np.ndarray, info: Any, stamp: float) -> None:
         result = detect_color(bgr, self.s.lab_range)
         out = bgr.copy()
-        header = Header(stamp, "depth_cam_color_frame")
-        objects: tuple[ObjectInfo, ...] = ()
+        header = Header.at(stamp, "depth_cam_color_frame")
+        objects: list[ObjectInfo] = []
         blob = result.blob
         self.sightings.note(self.get_clock().now(), [self.s.color] if blob is not None else [], self.get_logger())
         if blob is not None:
@@ -44,8 +44,9 @@ class ColorRecognition(VisionApp):
             cv2.drawContours(out, [np.intp(blob.corners)], -1, colour, 2)
             cv2.circle(out, blob.center_int, 4, colour, -1)
             x, y = blob.center
-            objects = (ObjectInfo(self.s.color, "color", (x, y), blob.size, blob.yaw_deg,
-                                  tuple(map(tuple, blob.corners.tolist()))),)
+            objects = [ObjectInfo(label=self.s.color, kind="color", center_x=float(x), center_y=float(y),
+                                  width=float(blob.size[0]), height=float(blob.size[1]), angle=float(blob.yaw_deg),
+                                  corners=np.asarray(blob.corners, dtype=np.float64).reshape(-1), score=1.0)]
             self.last = {"color": self.s.color, "x": round(x, 1), "y": round(y, 1), "area": round(blob.area, 1)}
             if self.found == 1 or self.found % 30 == 0:
                 self.report(f"{self.s.color}: centre ({x:.1f}, {y:.1f}) px, area {blob.area:.0f}", **self.last)

@@ -41,12 +41,21 @@ from armsight.apps.pick_place import (
 )
 from armsight.apps.sightings import Sightings
 from armsight.apps.table_app import colour_sightings
-from armsight.apps.table_view import DetectorFactory, TableFlags, TableView, block_detector, draw_objects
+from armsight.apps.table_view import DetectorFactory, TableFlags, TableView, block_detector, draw_objects, object_info
 from armsight.config.catalogue import Catalogue, catalogue_for
 from armsight.errors import ConfigError, UnreachableError
 from armsight.graph import Graph
 from armsight.graph import names as N
-from armsight.graph.messages import CameraInfo, Header, Image, ObjectsInfo, SetBool, SetStringList, Trigger
+from armsight.graph.messages import (
+    CameraInfo,
+    Image,
+    ObjectsInfo,
+    SetBool,
+    SetStringList,
+    Trigger,
+    camera_model,
+    image_array,
+)
 from armsight.robot.grasp import Grasp, GraspRules, choose_grasp, footprints
 from armsight.robot.profile import RobotProfile
 from armsight.vision.association import IndexKeeper
@@ -135,7 +144,7 @@ class Track:
     index: int
     label: str
     history: deque = field(default_factory=lambda: deque(maxlen=STABLE_FRAMES))
-    last: Any = None  # ObjectInfo
+    last: Any = None  # the block's TableObject in the latest frame
 
     def stable(self, frames: int, mm: float) -> bool:
         if len(self.history) < frames:
@@ -259,7 +268,7 @@ class ColorSorting(App):
     # ---- seeing --------------------------------------------------------------------------------------
 
     def _on_info(self, msg: CameraInfo) -> None:
-        self.camera_info = msg.info
+        self.camera_info = camera_model(msg)
 
     def _look(self, on: bool) -> None:
         self.looking = on
@@ -282,7 +291,8 @@ class ColorSorting(App):
                                   detector=self.detector)
             self.sightings = colour_sightings(self.s.table, self.targets, self.s.unseen_warning)
         self.frames += 1
-        objects = self.view.detect(msg.data)
+        bgr = image_array(msg)
+        objects = self.view.detect(bgr)
         self.sightings.note(self.get_clock().now(), [o.label for o in objects], self.get_logger())
         idx = self.keeper.update([o.label for o in objects], [o.center_px for o in objects])
         seen = set()
@@ -298,7 +308,7 @@ class ColorSorting(App):
                 del self.tracks[i]
         if self.looking and self.candidate is None:
             self.candidate = self._choose(objects)
-        self._draw(msg, objects)
+        self._draw(msg, bgr, objects)
 
     def _spot(self, o: Any) -> tuple[str, int, int]:
         """A block's identity between looks: its label and where it lies (to the centimetre)."""
@@ -322,13 +332,14 @@ class ColorSorting(App):
             self.get_logger().info(f"every block is hemmed in; trying {track.label} where it touches least")
         return track, choice.grasp
 
-    def _draw(self, msg: Image, objects: list[Any]) -> None:
-        header = Header(msg.header.stamp, msg.header.frame_id)
-        self._objects_pub.publish(ObjectsInfo(header, tuple(objects)))
-        self.show("BGR", msg.data, header.stamp, header.frame_id)
+    def _draw(self, msg: Image, bgr: np.ndarray, objects: list[Any]) -> None:
+        stamp, frame_id = msg.header.stamp_s, msg.header.frame_id
+        if self._objects_pub.get_subscription_count() > 0:
+            self._objects_pub.publish(ObjectsInfo(msg.header, [object_info(o) for o in objects]))
+        self.show("BGR", bgr, stamp, frame_id)
         if not self.watched("result_image"):
             return  # nobody looks: nothing to draw
-        out = msg.data.copy()
+        out = bgr.copy()
         if self.view is not None and self.view.roi is not None:
             x, y, w, h = self.view.roi.box
             cv2.rectangle(out, (x, y), (x + w, y + h), (0, 255, 255), 1)
@@ -336,7 +347,7 @@ class ColorSorting(App):
         out = draw_objects(out, objects, bold=chosen, catalogue=self.s.table.cat)
         cv2.putText(out, f"placed {self.placed}  skipped {self.skipped}", (10, 22), cv2.FONT_HERSHEY_SIMPLEX,
                     0.6, (255, 255, 255), 2, cv2.LINE_AA)
-        self.show("result_image", out, header.stamp, header.frame_id)
+        self.show("result_image", out, stamp, frame_id)
 
     # ---- acting --------------------------------------------------------------------------------------
 

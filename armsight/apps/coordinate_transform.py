@@ -10,21 +10,21 @@ from armsight.apps.base import AppSpec, Window
 from armsight.apps.table_app import TableApp
 from armsight.apps.table_view import TableFlags
 from armsight.geometry.transforms import invert_T, transform_points
-from armsight.graph.messages import ObjectInfo
+from armsight.vision.table_objects import TableObject
 
 
 class CoordinateTransform(TableApp):
     video_window = "result_image"
     WINDOWS = (Window("BGR"), Window("result_image"))
 
-    def _chain(self, o: ObjectInfo) -> dict[str, Any]:
+    def _chain(self, o: TableObject) -> dict[str, Any]:
         assert self.view is not None
         p_world = np.asarray(o.position, dtype=float) + [0.0, 0.0, 0.015]  # the top face's centre
         p_cam = transform_points(invert_T(self.view.T_world_cam), p_world)
         return {"label": o.label, "pixel": [round(v, 2) for v in o.center_px],
                 "camera": [round(float(v), 4) for v in p_cam], "world": [round(float(v), 4) for v in p_world]}
 
-    def on_table(self, bgr: np.ndarray, objects: list[ObjectInfo], stamp: float, print_now: bool) -> None:
+    def on_table(self, bgr: np.ndarray, objects: list[TableObject], stamp: float, print_now: bool) -> None:
         chains = [self._chain(o) for o in objects]
         text = {i: f"{c['label']} w({c['world'][0]:.3f}, {c['world'][1]:.3f})" for i, c in enumerate(chains)}
         self.show("BGR", bgr)

@@ -9,10 +9,10 @@ import numpy as np
 from armsight.apps.base import AppSpec, Window
 from armsight.apps.table_app import TableApp
 from armsight.apps.table_view import TableFlags
-from armsight.graph.messages import ObjectInfo
+from armsight.vision.table_objects import TableObject
 
 
-def _pose(o: ObjectInfo) -> dict[str, Any]:
+def _pose(o: TableObject) -> dict[str, Any]:
     x, y, z = o.position or (float("nan"),) * 3
     return {"label": o.label, "x": round(x, 4), "y": round(y, 4), "z": round(z, 4), "yaw": round(o.yaw_deg or 0.0, 1)}
 
@@ -21,7 +21,7 @@ class ObjectPose(TableApp):
     video_window = "result_image"
     WINDOWS = (Window("BGR"), Window("result_image"))
 
-    def on_table(self, bgr: np.ndarray, objects: list[ObjectInfo], stamp: float, print_now: bool) -> None:
+    def on_table(self, bgr: np.ndarray, objects: list[TableObject], stamp: float, print_now: bool) -> None:
         text = {}
         for i, o in enumerate(objects):
             p = _pose(o)

@@ -11,14 +11,14 @@ from armsight.apps.table_app import TableApp
 from armsight.apps.table_view import TableFlags
 from armsight.geometry.perspective import birds_eye_view
 from armsight.geometry.table_mapping import TableMapping
-from armsight.graph.messages import ObjectInfo
+from armsight.vision.table_objects import TableObject
 
 
 class Perspective(TableApp):
     video_window = "perspective"
     WINDOWS = (Window("BGR"), Window("perspective"))
 
-    def on_table(self, bgr: np.ndarray, objects: list[ObjectInfo], stamp: float, print_now: bool) -> None:
+    def on_table(self, bgr: np.ndarray, objects: list[TableObject], stamp: float, print_now: bool) -> None:
         assert self.view is not None
         mapping = TableMapping(self.view.camera, self.view.T_world_cam)
         top = birds_eye_view(bgr, mapping, height=0.0, px_per_m=2500.0)

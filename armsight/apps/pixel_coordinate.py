@@ -9,14 +9,14 @@ import numpy as np
 from armsight.apps.base import AppSpec, Window
 from armsight.apps.table_app import TableApp
 from armsight.apps.table_view import TableFlags
-from armsight.graph.messages import ObjectInfo
+from armsight.vision.table_objects import TableObject
 
 
 class PixelCoordinate(TableApp):
     video_window = "result_image"
     WINDOWS = (Window("BGR"), Window("result_image"))
 
-    def on_table(self, bgr: np.ndarray, objects: list[ObjectInfo], stamp: float, print_now: bool) -> None:
+    def on_table(self, bgr: np.ndarray, objects: list[TableObject], stamp: float, print_now: bool) -> None:
         text = {i: f"{o.label} ({o.center_px[0]:.0f}, {o.center_px[1]:.0f})" for i, o in enumerate(objects)}
         self.show("BGR", bgr)
         self.show("result_image", self.draw(bgr, objects, text))

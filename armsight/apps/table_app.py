@@ -12,7 +12,7 @@ from armsight.apps.sightings import Sightings
 from armsight.apps.table_view import TableConfig, TableView, draw_objects
 from armsight.apps.vision_app import VisionApp
 from armsight.graph import Graph
-from armsight.graph.messages import ObjectInfo
+from armsight.vision.table_objects import TableObject
 
 
 class TableApp(VisionApp):
@@ -25,7 +25,7 @@ class TableApp(VisionApp):
         self.unseen_warning = unseen_warning
         self.view: TableView | None = None
         self.sightings = Sightings({}, unseen_warning)
-        self.last_objects: list[ObjectInfo] = []
+        self.last_objects: list[TableObject] = []
 
     def on_image(self, bgr: np.ndarray, info: Any, stamp: float) -> None:
         if info is None:
@@ -38,10 +38,10 @@ class TableApp(VisionApp):
         self.last_objects = objects
         self.on_table(bgr, objects, stamp, self.frames == 1 or self.frames % self.report_every == 0)
 
-    def on_table(self, bgr: np.ndarray, objects: list[ObjectInfo], stamp: float, print_now: bool) -> None:
+    def on_table(self, bgr: np.ndarray, objects: list[TableObject], stamp: float, print_now: bool) -> None:
         raise NotImplementedError
 
-    def draw(self, bgr: np.ndarray, objects: list[ObjectInfo], text: dict[int, str] | None = None) -> np.ndarray:
+    def draw(self, bgr: np.ndarray, objects: list[TableObject], text: dict[int, str] | None = None) -> np.ndarray:
         return draw_objects(bgr, objects, text)
 
 

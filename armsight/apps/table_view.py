@@ -102,9 +102,9 @@ class TableView:
         """The detector's work-area region (None when it has none)."""
         return getattr(self._detector, "roi", None)
 
-    def detect(self, bgr: np.ndarray) -> list[ObjectInfo]:
-        """Every object the detector finds in the frame, as the graph's ObjectInfo."""
-        return [object_info(o) for o in self._detector.detect(bgr)]
+    def detect(self, bgr: np.ndarray) -> list[TableObject]:
+        """Every object the detector finds in the frame."""
+        return self._detector.detect(bgr)
 
 
 def block_detector(cfg: TableConfig, mapping: TableMapping, labels: tuple[str, ...]) -> ObjectDetector:
@@ -114,8 +114,11 @@ def block_detector(cfg: TableConfig, mapping: TableMapping, labels: tuple[str, .
 
 
 def object_info(o: TableObject) -> ObjectInfo:
-    return ObjectInfo(label=o.label, kind=o.kind, center_px=o.center_px, size_px=(0.0, 0.0), angle_deg=o.angle_deg,
-                      corners_px=o.corners_px, position=o.position, yaw_deg=o.yaw_deg)
+    """A located object as ``armsight_msgs/msg/ObjectInfo`` (for ``~/objects``)."""
+    return ObjectInfo(label=o.label, kind=o.kind, center_x=float(o.center_px[0]), center_y=float(o.center_px[1]),
+                      angle=float(o.angle_deg), corners=np.asarray(o.corners_px, dtype=np.float64).reshape(-1),
+                      position_valid=True, position=np.asarray(o.position, dtype=np.float64), yaw_valid=True,
+                      yaw=float(o.yaw_deg), score=1.0)
 
 
 @dataclass(frozen=True)
@@ -154,8 +157,8 @@ def label_bgr(label: str, catalogue: Catalogue | None = None) -> tuple[int, int,
     return cat[label].draw_bgr if label in cat else UNKNOWN_BGR
 
 
-def draw_objects(bgr: np.ndarray, objects: list[ObjectInfo], text: dict[int, str] | None = None,
-                 bold: ObjectInfo | None = None, catalogue: Catalogue | None = None) -> np.ndarray:
+def draw_objects(bgr: np.ndarray, objects: list[TableObject], text: dict[int, str] | None = None,
+                 bold: TableObject | None = None, catalogue: Catalogue | None = None) -> np.ndarray:
     """A copy of ``bgr`` with each object's top face outlined in its label's colour, its centre and a caption
     (``text[i]``, else the label); ``bold`` drawn thicker."""
     import cv2

@@ -12,7 +12,7 @@ from armsight.apps.base import App, AppContext
 from armsight.geometry.camera_model import CameraModel
 from armsight.graph import Graph
 from armsight.graph import names as N
-from armsight.graph.messages import CameraInfo, Image
+from armsight.graph.messages import CameraInfo, Image, camera_model, image_array
 
 
 class VisionApp(App):
@@ -47,11 +47,11 @@ class VisionApp(App):
             self._image_sub = None
 
     def _on_info(self, msg: CameraInfo) -> None:
-        self.camera_info = msg.info
+        self.camera_info = camera_model(msg)
 
     def _on_image(self, msg: Image) -> None:
         self.frames += 1
-        self.on_image(msg.data, self.camera_info, msg.header.stamp)
+        self.on_image(image_array(msg), self.camera_info, msg.header.stamp_s)
 
     def on_image(self, bgr: np.ndarray, info: Any, stamp: float) -> None:
         raise NotImplementedError

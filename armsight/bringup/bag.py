@@ -24,9 +24,9 @@ from armsight.graph import Graph, Node
 from armsight.graph import names as N
 from armsight.graph.qos import DurabilityPolicy, QoSProfile
 from armsight.graph.registry import type_name
-from armsight.graph.wire_form import has_wire_form, to_wire
 from armsight.vision.frame import Frame
-from armsight.wire import complete_definition, deserialize, serialize, type_hash
+from armsight.wire import Message, complete_definition, deserialize, serialize, type_hash
+from armsight.wire.camera_info import camera_model
 from armsight.wire.image import image_array
 from armsight.wire.msgs.rcl_interfaces import Log
 
@@ -84,7 +84,7 @@ class BagRecorder(Node):
         for name, entry in list(self.graph.registry.topics.items()):
             if name in self._subscribed or (self.wanted is not None and name not in self.wanted):
                 continue
-            if not entry.publishers or not has_wire_form(entry.msg_type):
+            if not entry.publishers or not issubclass(entry.msg_type, Message):
                 continue
             self._record(name, entry.msg_type)
 
@@ -103,9 +103,8 @@ class BagRecorder(Node):
     def write(self, topic: str, msg: Any) -> None:
         if self._closed:
             return
-        wire = to_wire(msg)
-        conn = self._connections.get(topic) or self._connect(topic, wire.TYPE_NAME)
-        payload = serialize(wire)
+        conn = self._connections.get(topic) or self._connect(topic, msg.TYPE_NAME)
+        payload = serialize(msg)
         self._writer.write(conn, int(round(self.get_clock().now() * NS_PER_S)), memoryview(payload))
         self.counts[topic] += 1
         self.bytes += len(payload)
@@ -190,12 +189,6 @@ def read_messages(path: Path, topics: Sequence[str] | None = None) -> Iterator[t
             yield conn.topic, t, deserialize(raw, conn.msgtype)
 
 
-def camera_model(info: Any) -> CameraModel:
-    """A recorded ``sensor_msgs/msg/CameraInfo`` as the core's camera model."""
-    return CameraModel(K=np.asarray(info.k, dtype=float).reshape(3, 3), D=np.asarray(info.d, dtype=float),
-                       width=int(info.width), height=int(info.height), frame_id=info.header.frame_id)
-
-
 class BagCamera:
     """A camera source that plays a bag's image and camera-info topics: every recorded frame in order, with
     its recorded stamp and the camera info recorded last before it."""
@@ -229,7 +222,7 @@ class BagCamera:
                 continue
             if self._model is None:
                 continue  # a frame before any camera info cannot be located; the live app skipped it too
-            stamp = msg.header.stamp.to_seconds()
+            stamp = msg.header.stamp_s
             self.seq += 1
             self.stamps.append(stamp)
             return Frame(np.array(image_array(msg)), self._model, stamp, self.seq)
@@ -241,7 +234,7 @@ class BagCamera:
 
 def frame_timing(path: Path, image_topic: str = N.IMAGE_RAW) -> tuple[float, float, int]:
     """(first stamp, frame period, frames) of a bag's camera stream, from the image headers."""
-    stamps = [msg.header.stamp.to_seconds() for _, _, msg in read_messages(path, [image_topic])]
+    stamps = [msg.header.stamp_s for _, _, msg in read_messages(path, [image_topic])]
     if not stamps:
         raise ConfigError(f"the bag has no frames on {image_topic}", key="bag", value=str(path))
     period = float(np.median(np.diff(stamps))) if len(stamps) > 1 else 1.0 / 30.0

@@ -135,7 +135,7 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
     recorder = None
     if video_path is not None:
         recorder = _recorder(video_path, options.video_fps, app, sink, camera, world)
-        camera.add_frame_listener(lambda msg: recorder.maybe_add(msg.header.stamp))
+        camera.add_frame_listener(lambda msg: recorder.maybe_add(msg.header.stamp_s))
 
     start = world.clock.now()
     duration = spec.default_duration if options.duration is None else float(options.duration)

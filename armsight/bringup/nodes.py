@@ -10,10 +10,13 @@ import math
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
+
 from armsight.bringup.world import World
 from armsight.graph import Graph, Node, qos_profile_latched_state, qos_profile_latest_image
 from armsight.graph import names as N
 from armsight.graph.messages import (
+    PULSE_UNIT,
     CameraInfo,
     Header,
     Image,
@@ -22,6 +25,8 @@ from armsight.graph.messages import (
     ServoState,
     ServoStateList,
     SetPoseTarget,
+    camera_info,
+    image_from_array,
 )
 from armsight.robot.pose_target import SetPoseTargetRequest, handle_set_pose_target
 
@@ -82,9 +87,9 @@ class CameraNode(Node):
             return  # a network camera with nothing new since the last tick
         self._last_frame = frame
         self.frames += 1
-        header = Header(stamp=float(frame.stamp), frame_id=frame.info.frame_id)
-        self._info_pub.publish(CameraInfo(header, frame.info))
-        msg = Image(header, frame.image)
+        header = Header.at(float(frame.stamp), frame.info.frame_id)
+        self._info_pub.publish(camera_info(frame.info, header))
+        msg = image_from_array(frame.image, "bgr8", header.stamp, header.frame_id)
         self.last_image = msg
         self._image_pub.publish(msg)
         for fn in self._frame_listeners:
@@ -124,27 +129,32 @@ class ServoControllerNode(Node):
         self.world = None  # type: ignore[assignment]
 
     def _on_move(self, msg: ServosPosition) -> None:
-        if msg.positions:
+        if msg.position_unit not in (PULSE_UNIT, ""):
+            self.get_logger().error(f"ignored a move in {msg.position_unit!r}: this controller takes "
+                                    f"{PULSE_UNIT!r}")
+            return
+        pulses = msg.pulses()
+        if pulses:
             self.moves += 1
-            self.world.bus.move(msg.duration, list(msg.positions))
-            self._goals.update(msg.positions)
+            self.world.bus.move(msg.duration, pulses)
+            self._goals.update(pulses)
 
     def publish_state(self) -> None:
         """Read every servo back and publish both states (the timer's callback; a test may call it to have
         a state from now)."""
         got = self.world.bus.read_positions(list(self._ids))
-        header = Header(stamp=float(self.get_clock().now()))
+        header = Header.at(float(self.get_clock().now()))
         states = []
         for sid in self._ids:
             pos = int(got[sid])
             goal = int(self._goals.get(sid, pos))
             states.append(ServoState(id=sid, goal=goal, position=pos, error=goal - pos))
-        self._state_pub.publish(ServoStateList(header, tuple(states)))
+        self._state_pub.publish(ServoStateList(header, states))
         angles = []
         for sid in self._ids:
             scale, centre, offset = self._angle_maps[sid]
             angles.append(math.radians(scale * (int(got[sid]) - centre) + offset))
-        self._joint_pub.publish(JointState(header, self._joint_names, tuple(angles)))
+        self._joint_pub.publish(JointState(header, list(self._joint_names), np.array(angles)))
         self.states += 1
 
 
@@ -170,8 +180,8 @@ class KinematicsNode(Node):
                                  resolution=req.resolution, duration=0.0, roll=req.roll),
             [int(got[i]) for i in ids], self.world.profile)
         resp.success = answer.success
-        resp.pulses = list(answer.pulse)
-        resp.current_pulses = list(answer.current_pulse)
+        resp.pulse = np.array(answer.pulse, dtype=np.uint16)
+        resp.current_pulse = np.array(answer.current_pulse, dtype=np.uint16)
         resp.pitch = float(answer.rpy[1]) if answer.success else 0.0
         resp.message = answer.reason
         return resp

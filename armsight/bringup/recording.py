@@ -12,7 +12,7 @@ import numpy as np
 from armsight.bringup.ending import write_atomic
 from armsight.errors import ArmsightError, signals_deferred
 from armsight.graph import Graph, Node, qos_profile_latest_image
-from armsight.graph.messages import Image as GraphImage
+from armsight.graph.messages import Image, image_array
 
 
 class WindowSink(Node):
@@ -24,11 +24,11 @@ class WindowSink(Node):
         self.latest: dict[str, np.ndarray] = {}
         self.updates: dict[str, int] = {}
         for window, topic in topics.items():
-            self.create_subscription(GraphImage, topic, self._keeper(window), qos_profile_latest_image)
+            self.create_subscription(Image, topic, self._keeper(window), qos_profile_latest_image)
 
-    def _keeper(self, window: str) -> Callable[[GraphImage], None]:
-        def keep(msg: GraphImage) -> None:
-            self.latest[window] = msg.data
+    def _keeper(self, window: str) -> Callable[[Image], None]:
+        def keep(msg: Image) -> None:
+            self.latest[window] = image_array(msg)
             self.updates[window] = self.updates.get(window, 0) + 1
 
         return keep

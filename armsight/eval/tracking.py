@@ -68,7 +68,7 @@ class Probe:
     duration: float = 20.0
     arrival: float | None = None
     truth: list[tuple[float, float, tuple[float, float], bool]] = field(default_factory=list)
-    seen: dict[float, bool] = field(default_factory=dict)  # frame stamp -> the app found its target
+    seen: dict[int, bool] = field(default_factory=dict)  # frame stamp (ns) -> the app found its target
     latencies_s: list[float] = field(default_factory=list)
 
     def tracking(self) -> bool:
@@ -157,6 +157,12 @@ def evaluate(app: str, path: str = "circle", speed: float = 0.05, radius: float 
                         realism=realism).metrics
 
 
+def stamp_ns(t: float) -> int:
+    """A stamp to the nanosecond: the app sees each frame's stamp through its Header (builtin_interfaces/Time),
+    the probe as the world's float; both are the same nanosecond."""
+    return round(float(t) * 1e9)
+
+
 def run_tracking(app: str, path: str = "circle", speed: float = 0.05, radius: float = 0.04,
                  duration: float = 20.0, settle: float = 2.0, seed: int = 0, app_args: list[str] | None = None,
                  video: str | None = None, wrap_path: Callable[[Any], Any] | None = None, *,
@@ -200,7 +206,8 @@ def run_tracking(app: str, path: str = "circle", speed: float = 0.05, radius: fl
         def create(graph: Any, ctx: Any, s: Any) -> Any:
             probe.app = spec.create(graph, ctx, s)
             # Scored as the frames come: the app keeps only its latest records.
-            probe.app.state.listeners.append(lambda rec: probe.seen.__setitem__(rec.stamp, rec.center is not None))
+            probe.app.state.listeners.append(lambda rec: probe.seen.__setitem__(stamp_ns(rec.stamp),
+                                                                               rec.center is not None))
             return probe.app
 
         options = RunOptions(duration=duration + 15.0, quiet=True, video=None if video is None else Path(video))
@@ -218,7 +225,7 @@ def run_tracking(app: str, path: str = "circle", speed: float = 0.05, radius: fl
         if t < settle or t > duration + 1e-9:
             continue
         errs.append(float(np.hypot(px[0] - w / 2, px[1] - h / 2)) if in_front else float("inf"))
-        if not seen.get(stamp, False):
+        if not seen.get(stamp_ns(stamp), False):
             lost += 1
     errs_a = np.array(errs)
     lat = np.array(probe.latencies_s) * 1e3

@@ -34,8 +34,8 @@ APP_FLAGS = ("state", "entered", "enabled", "init_done", "placed", "skipped", "t
 
 
 def plain(msg: Any, array_limit: int | None = ARRAY_LIMIT) -> Any:
-    """A message as plain data (JSON-ready): armsight.wire's conversion for its classes, field by field for
-    the graph's dataclasses."""
+    """A message as plain data (JSON-ready): armsight.wire's conversion for messages, field by field for other
+    dataclasses (an app's state)."""
     if hasattr(msg, "SPEC"):
         from armsight.wire.convert import to_dict
 

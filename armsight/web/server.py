@@ -18,7 +18,6 @@ handshake).
 from __future__ import annotations
 
 import asyncio
-import dataclasses
 import hmac
 import logging
 import secrets
@@ -28,7 +27,6 @@ from importlib import resources
 from typing import Any
 
 import cv2
-import numpy as np
 from fastapi import FastAPI, HTTPException, Request, WebSocket, WebSocketDisconnect
 from fastapi.responses import JSONResponse, Response
 
@@ -51,8 +49,10 @@ def _static(name: str) -> bytes:
 
 def jpeg(msg: Any, quality: int = JPEG_QUALITY) -> bytes:
     """An Image message as JPEG bytes (bgr8, rgb8 or mono8)."""
-    data = np.asarray(msg.data)
-    if getattr(msg, "encoding", "bgr8") == "rgb8":
+    from armsight.wire.image import image_array
+
+    data = image_array(msg)
+    if msg.encoding == "rgb8":
         data = cv2.cvtColor(data, cv2.COLOR_RGB2BGR)
     ok, buf = cv2.imencode(".jpg", data, [cv2.IMWRITE_JPEG_QUALITY, quality])
     if not ok:
@@ -64,25 +64,8 @@ def build_request(srv_type: type, body: Any) -> Any:
     """The service's request from JSON, checked against the service type: unknown fields, wrong types and
     out-of-range values raise ConfigError naming the field."""
     from armsight.wire.convert import from_dict
-    from armsight.wire.registry import service_class
 
-    type_name = getattr(srv_type, "TYPE_NAME", "")
-    if hasattr(srv_type, "SPEC"):  # already a wire type
-        return from_dict(srv_type.Request, body, f"{type_name} request")
-    checked = from_dict(service_class(type_name).Request, body, f"{type_name} request")
-    cls = srv_type.Request
-    values = {}
-    for f in dataclasses.fields(cls):
-        if f.name not in (body or {}):
-            continue
-        v = getattr(checked, f.name)
-        if isinstance(v, np.ndarray):
-            v = v.tolist()
-        default = cls().__dict__.get(f.name)
-        if isinstance(default, tuple) and isinstance(v, list):
-            v = tuple(v)
-        values[f.name] = v
-    return cls(**values)
+    return from_dict(srv_type.Request, body, f"{srv_type.TYPE_NAME} request")
 
 
 def create_app(bridge: GraphBridge, token: str | None = None) -> FastAPI:

@@ -1,7 +1,8 @@
 """numpy frames to and from ``sensor_msgs/msg/Image`` without touching the pixels one by one.
 
 :func:`image_from_array` keeps a reference to the frame (the serializer copies it once, into the payload);
-:func:`image_array` is a view of the message's bytes (for a deserialized message: of the payload itself).
+:func:`image_array` gives that frame back as it is (in one process, no copy), or a view of the message's bytes
+(for a deserialized message: of the payload itself).
 """
 
 from __future__ import annotations
@@ -48,8 +49,8 @@ def image_from_array(frame: np.ndarray, encoding: str = "bgr8", stamp: Time | fl
     if frame.ndim != want or (channels > 1 and frame.shape[2] != channels) or frame.dtype != dtype:
         raise ConfigError(f"a {encoding} image needs a {'HxW' if channels == 1 else f'HxWx{channels}'} {dtype} "
                           f"array", value=f"{frame.shape} {frame.dtype}")
-    if not frame.flags.c_contiguous:
-        frame = np.ascontiguousarray(frame)
+    # A strided frame (a crop, a flipped view) stays as it is: in one process nobody copies it, and the
+    # serializer makes it contiguous as it copies it into the payload.
     height, width = frame.shape[:2]
     if stamp is None:
         stamp = Time()
@@ -63,9 +64,12 @@ def image_from_array(frame: np.ndarray, encoding: str = "bgr8", stamp: Time | fl
 def image_array(msg: Image) -> np.ndarray:
     """The pixels of ``msg`` as an HxWxC array (HxW for one channel), a view of its ``data`` (rows padded to
     ``step`` bytes are skipped by the view's strides, not copied)."""
-    channels, kind = _layout(msg.encoding)
-    dtype = np.dtype(kind).newbyteorder(">" if msg.is_bigendian else "<")
     data: Any = msg.data
+    channels, kind = _layout(msg.encoding)
+    if type(data) is np.ndarray and kind == "u1" and data.dtype == np.uint8 and data.shape == (
+            (msg.height, msg.width) if channels == 1 else (msg.height, msg.width, channels)):
+        return data  # the frame itself, as image_from_array put it
+    dtype = np.dtype(kind).newbyteorder(">" if msg.is_bigendian else "<")
     flat = data.reshape(-1) if isinstance(data, np.ndarray) else np.frombuffer(data, np.uint8)
     if flat.dtype != np.uint8:
         flat = flat.view(np.uint8)

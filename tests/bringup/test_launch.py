@@ -31,7 +31,7 @@ def test_camera_runs_at_30_fps_of_the_clock():
 
     class Watcher(App):
         def start(self):
-            self.create_subscription(Image, N.IMAGE_RAW, lambda m: stamps.append(m.header.stamp))
+            self.create_subscription(Image, N.IMAGE_RAW, lambda m: stamps.append(m.header.stamp_s))
 
     spec = AppSpec("watch", "watch", lambda g, ctx, s: Watcher(g, ctx, "watch"))
     run_app(spec, None, world, RunOptions(duration=1.0, quiet=True))

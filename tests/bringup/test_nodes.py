@@ -21,10 +21,10 @@ def test_the_servo_controller_publishes_servo_and_joint_states_at_its_rate():
     states, joints = [], []
     watcher.create_subscription(ServoStateList, N.SERVO_STATES, states.append)
     watcher.create_subscription(JointState, N.JOINT_STATES, joints.append)
-    watcher.create_publisher(ServosPosition, N.SERVO_CONTROLLER).publish(ServosPosition(0.5, ((1, 600),)))
+    watcher.create_publisher(ServosPosition, N.SERVO_CONTROLLER).publish(ServosPosition.of_pulses(0.5, [(1, 600)]))
     g.run(until=1.0)
     assert len(states) == 20 and len(joints) == 20
-    assert [round(s.header.stamp, 6) for s in states[:3]] == [0.05, 0.1, 0.15]
+    assert [round(s.header.stamp_s, 6) for s in states[:3]] == [0.05, 0.1, 0.15]
     last = states[-1]
     by_id = {s.id: s for s in last.servo_state}
     assert sorted(by_id) == [1, 2, 3, 4, 5, 10]
@@ -33,7 +33,7 @@ def test_the_servo_controller_publishes_servo_and_joint_states_at_its_rate():
     mid = {s.id: s for s in states[4].servo_state}[1]
     assert mid.goal == 600 and 500 < mid.position < 600 and mid.error == 600 - mid.position
     j = joints[-1]
-    assert j.name[:5] == tuple(jt.name for jt in world.profile.joints) and j.name[5] == "gripper"
+    assert j.name[:5] == [jt.name for jt in world.profile.joints] and j.name[5] == "gripper"
     assert j.position[0] == pytest.approx(math.radians(world.profile.joint(1).angle_deg(600)))
 
 

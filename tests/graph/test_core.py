@@ -38,7 +38,7 @@ def test_topic_type_is_fixed_and_checked():
     with pytest.raises(GraphError):
         n.create_subscription(ServosPosition, "t", print)
     with pytest.raises(GraphError):
-        pub.publish(ServosPosition(1.0, [(1, 500)]))
+        pub.publish(ServosPosition.of_pulses(1.0, [(1, 500)]))
 
 
 def test_private_services_and_clients():
@@ -156,8 +156,8 @@ def test_logs_are_stamped_and_kept():
 
 
 def test_header_defaults():
-    assert Header().stamp == 0.0
-    assert ServosPosition(0.5, [(1, 500.4)]).positions == ((1, 500),)
+    assert Header().stamp_s == 0.0 and Header().frame_id == ""
+    assert ServosPosition.of_pulses(0.5, [(1, 500.4)]).pulses() == [(1, 500)]
 
 
 def test_the_log_is_bounded_and_its_counts_exact():

@@ -16,7 +16,7 @@ from fastapi.testclient import TestClient  # noqa: E402
 from starlette.websockets import WebSocketDisconnect  # noqa: E402
 
 from armsight.graph import Graph, ManualClock  # noqa: E402
-from armsight.graph.messages import Header, Image, SetBool, SetStringList, String, Trigger  # noqa: E402
+from armsight.graph.messages import Image, SetBool, SetStringList, String, Trigger, image_from_array  # noqa: E402
 from armsight.web.bridge import GraphBridge  # noqa: E402
 from armsight.web.server import create_app  # noqa: E402
 
@@ -52,7 +52,7 @@ class Spinner:
         self.frame += 1
         img = np.zeros((48, 64, 3), np.uint8)
         img[:, : self.frame % 64] = (0, 0, 255)
-        self.image_pub.publish(Image(Header(stamp=self.graph.clock.now()), img))
+        self.image_pub.publish(image_from_array(img, "bgr8", self.graph.clock.now()))
         self.text_pub.publish(String(data=f"frame {self.frame}"))
         if self.frame % 5 == 0:
             self.events.append({"t": self.graph.clock.now(), "app": "toy", "event": "tick", "n": self.frame})

@@ -14,7 +14,7 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from armsight.wire import message_class, message_names, message_spec
 from armsight.wire.cdr import DTYPES
 from armsight.wire.idl import EMPTY_MEMBER, SCALAR, FieldType, MessageSpec
-from armsight.wire.msgs.armsight_msgs import Event, ObjectInfo, ObjectsInfo, SetStringList
+from armsight.wire.msgs.armsight_msgs import Event, ObjectInfo, ObjectsInfo, SetPoseTarget, SetStringList
 from armsight.wire.msgs.builtin_interfaces import Time
 from armsight.wire.msgs.kinematics_msgs import SetRobotPose
 from armsight.wire.msgs.rcl_interfaces import Log
@@ -177,6 +177,16 @@ def samples() -> dict[str, list[Any]]:
         "armsight_msgs/msg/Event": [
             Event(),
             Event(Time(3, 4), "color_sorting", "placed", '{"label": "red", "x": 0.15}'),
+        ],
+        "armsight_msgs/srv/SetPoseTarget_Request": [
+            SetPoseTarget.Request(),
+            SetPoseTarget.Request(np.array([0.15, 0.0, 0.03]), 80.0, np.array([-90.0, 90.0]), 1.0, -30.0),
+        ],
+        "armsight_msgs/srv/SetPoseTarget_Response": [
+            SetPoseTarget.Response(),
+            SetPoseTarget.Response(True, np.array([500, 400, 300, 200, 100], np.uint16),
+                                   np.array([500, 500, 500, 500, 500], np.uint16), 75.0, ""),
+            SetPoseTarget.Response(False, current_pulse=np.array([500] * 5, np.uint16), message="out of reach"),
         ],
         "armsight_msgs/srv/SetStringList_Request": [SetStringList.Request(), SetStringList.Request(["red", "blue"])],
         "armsight_msgs/srv/SetStringList_Response": [SetStringList.Response(),

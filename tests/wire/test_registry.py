@@ -119,7 +119,8 @@ def test_vendor_definitions_are_the_vendors(name: str) -> None:
 def test_armsight_types_live_in_armsight_msgs_with_their_text() -> None:
     own = [n for n in interface_names() if n.startswith("armsight_msgs/")]
     assert own == ["armsight_msgs/msg/Event", "armsight_msgs/msg/ObjectInfo", "armsight_msgs/msg/ObjectsInfo",
-                   "armsight_msgs/srv/SetStringList"]
+                   "armsight_msgs/srv/SetPoseTarget", "armsight_msgs/srv/SetStringList"]
+    assert "float64 roll" in definition_text("armsight_msgs/srv/SetPoseTarget")
     assert "float64[3] position" in definition_text("armsight_msgs/msg/ObjectInfo")
 
 

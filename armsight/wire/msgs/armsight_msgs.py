@@ -1,4 +1,5 @@
-"""armsight_msgs: armsight's own types (detections, progress events, the sorting target service)."""
+"""armsight_msgs: armsight's own types (detections, progress events, the sorting target service, the kinematics
+service with the wrist's roll)."""
 
 from __future__ import annotations
 
@@ -77,3 +78,27 @@ class SetStringList(Service):
     class Response(Message):
         success: bool = False
         message: str = ""
+
+
+@service("armsight_msgs/srv/SetPoseTarget")
+class SetPoseTarget(Service):
+    @dataclass(eq=False)
+    class Request(Message):
+        position: np.ndarray = array("float64", 3)
+        pitch: float = 0.0
+        pitch_range: np.ndarray = array("float64", 2)
+        resolution: float = 0.0
+        roll: float = 0.0
+
+    @dataclass(eq=False)
+    class Response(Message):
+        success: bool = False
+        pulse: np.ndarray = array("uint16")
+        current_pulse: np.ndarray = array("uint16")
+        pitch: float = 0.0
+        message: str = ""
+
+        @property
+        def pulses(self) -> list[int]:
+            """``pulse`` as Python ints (uint16 arithmetic would wrap below zero)."""
+            return [int(p) for p in self.pulse]

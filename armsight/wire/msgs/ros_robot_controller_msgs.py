@@ -1,14 +1,13 @@
-"""ros_robot_controller_msgs: the vendor's board node (``/ros_robot_controller/bus_servo/set_position``).
-
-Its text is not in ../shared/jetarm.md; the definition shipped here is armsight's reading of it (see the
-``.msg`` files).
-"""
+"""ros_robot_controller_msgs: the vendor's board node (``/ros_robot_controller/bus_servo/set_position``), whose
+move is a :class:`~armsight.wire.msgs.servo_move.ServoMove` in pulses. The shipped text is armsight's reading of
+the package (see the ``.msg`` files)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 from armsight.wire.msgs import items
+from armsight.wire.msgs.servo_move import ServoMove
 from armsight.wire.registry import Message, message
 
 
@@ -16,11 +15,11 @@ from armsight.wire.registry import Message, message
 @dataclass(eq=False)
 class ServoPosition(Message):
     id: int = 0
-    position: int = 0
+    position: int = 0  # pulses
 
 
 @message("ros_robot_controller_msgs/msg/ServosPosition")
 @dataclass(eq=False)
-class ServosPosition(Message):
+class ServosPosition(ServoMove, Message):
     duration: float = 0.0
     position: list[ServoPosition] = items()

@@ -14,6 +14,16 @@ class Header(Message):
     stamp: Time = field(default_factory=Time)
     frame_id: str = ""
 
+    @classmethod
+    def at(cls, seconds: float, frame_id: str = "") -> Header:
+        """A header stamped ``seconds`` on the graph's clock (to the nanosecond)."""
+        return cls(Time.from_seconds(seconds), frame_id)
+
+    @property
+    def stamp_s(self) -> float:
+        """The stamp in seconds."""
+        return self.stamp.to_seconds()
+
 
 @message("std_msgs/msg/String")
 @dataclass(eq=False)
