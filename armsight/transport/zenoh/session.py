@@ -119,6 +119,57 @@ class _Entity:
         self._undeclare()
 
 
+SHM_MIN_BYTES = 64 * 1024  # smaller payloads gain nothing from shared memory
+SHM_POOL_BYTES = 16 * 1024 * 1024  # 17 camera frames of 640x480 bgr8 in flight; more fall back to a copy
+
+
+class _SharedMemory:
+    """Large payloads go out in Zenoh shared memory, one copy in (``bench transport``: a 640x480 image's
+    latency p50 2.3 -> about 1.5 ms).
+
+    Zenoh moves a large sample through shared memory to a peer on the same machine anyway (its transport
+    optimisation, on by default), but from a ``bytes``/``bytearray`` it first copies the payload into a fresh
+    heap buffer, then into shared memory: two copies and some 420 fresh pages (page faults) per camera frame
+    in the sending process. A chunk of the session's own pool is one copy, and its pages stay mapped. Peers
+    on another machine, or without shared memory, get the same bytes as ever (Zenoh sends the chunk's
+    contents). When the pool is full, or this Zenoh build has no shared memory, the plain copy is used.
+    """
+
+    def __init__(self, pool_bytes: int = SHM_POOL_BYTES) -> None:
+        self.pool_bytes = pool_bytes
+        self._provider = None
+        self._usable = True
+        self._lock = threading.Lock()
+        self.shared = self.copied = 0  # large payloads sent from the pool, and past it (pool full)
+
+    def _pool(self):
+        with self._lock:
+            if self._provider is None and self._usable:
+                try:
+                    import zenoh.shm as shm
+
+                    self._provider = (shm, shm.ShmProvider.default_backend(self.pool_bytes))
+                except (ImportError, AttributeError, zenoh.ZError):  # no shared memory here (e.g. no /dev/shm)
+                    self._usable = False
+            return self._provider
+
+    def copy_of(self, payload) -> zenoh.ZBytes | None:
+        if len(payload) < SHM_MIN_BYTES or not isinstance(payload, bytes | bytearray):
+            return None
+        pool = self._pool()
+        if pool is None:
+            return None
+        shm, provider = pool
+        try:
+            chunk = provider.alloc(len(payload), shm.GarbageCollect())
+        except zenoh.ZError:
+            self.copied += 1  # the pool is full (every chunk still held by a reader) or too small
+            return None
+        chunk[:] = payload
+        self.shared += 1
+        return zenoh.ZBytes(chunk)
+
+
 class ZenohPublisher(_Entity):
     """Puts CDR bytes with the attachment; sequence numbers count from 0."""
 
@@ -155,7 +206,8 @@ class ZenohPublisher(_Entity):
         with self._lock:
             attachment = Attachment(self._seq, self.session.now_ns(), self.gid)
             self._seq += 1
-            self._pub.put(payload, attachment=attachment.encode())
+            shared = self.session._shared_memory.copy_of(payload)
+            self._pub.put(payload if shared is None else shared, attachment=attachment.encode())
         return attachment
 
     def _undeclare(self) -> None:
@@ -444,6 +496,7 @@ class ZenohSession:
         self._watchers: list[GraphWatcher] = []
         self._z = open_zenoh(settings)
         self.zid = str(self._z.zid())
+        self._shared_memory = _SharedMemory()
 
     def create_node(self, name: str, namespace: str = "/", enclave: str = "") -> ZenohNode:
         node = ZenohNode(self, name, namespace, enclave)

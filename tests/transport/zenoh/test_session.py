@@ -14,7 +14,13 @@ from armsight.transport.zenoh.config import SessionSettings
 from armsight.transport.zenoh.liveliness import EndpointInfo, EntityKind, NodeInfo, parse_token
 from armsight.transport.zenoh.qos import IMAGE_QOS, RELIABLE_QOS, Durability, QoSProfile
 from armsight.transport.zenoh.router import ZenohRouter
-from armsight.transport.zenoh.session import ServiceError, ZenohSession
+from armsight.transport.zenoh.session import (
+    SHM_MIN_BYTES,
+    SHM_POOL_BYTES,
+    ServiceError,
+    ZenohSession,
+    _SharedMemory,
+)
 
 STRING_HASH = "RIHS01_" + "1f" * 32
 IMAGE_HASH = "RIHS01_d31d41a9a4c4bc8eae9be757b0beed306564f7526c88ea6a4588fb9582527d47"
@@ -248,3 +254,28 @@ def test_transient_local_late_joiner_gets_the_kept_samples(sessions):
     finally:
         controller.close()
         app.close()
+
+
+@pytest.mark.parametrize("pool_bytes", [SHM_POOL_BYTES, SHM_MIN_BYTES], ids=["shared-memory", "pool-too-small"])
+def test_large_payloads_arrive_whole_through_shared_memory_or_past_it(sessions, monkeypatch, pool_bytes):
+    a, b = sessions
+    monkeypatch.setattr(a, "_shared_memory", _SharedMemory(pool_bytes))
+    talker, listener = a.create_node("big_talker"), b.create_node("big_listener")
+    try:
+        sub = listener.create_subscription("/big", "sensor_msgs/msg/Image", IMAGE_HASH, QoSProfile(depth=100))
+        pub = talker.create_publisher("/big", "sensor_msgs/msg/Image", IMAGE_HASH, RELIABLE_QOS)
+        wait_for(pub.has_subscribers, what="the subscription to match")
+        payloads = [bytearray([i]) * 300_000 + bytes(range(256)) for i in range(30)]  # 30 x 300 kB > 17 chunks' worth
+        sent = [pub.publish(p) for p in payloads]
+        wait_for(lambda: sub.stats().received == len(payloads), what="every large sample")
+        got = [sub.take() for _ in payloads]
+        assert [m.payload for m in got] == [bytes(p) for p in payloads]
+        assert [m.attachment for m in got] == sent
+        memory = a._shared_memory
+        if pool_bytes == SHM_POOL_BYTES:
+            assert memory.shared == len(payloads) and memory.copied == 0
+        else:  # not one 300 kB chunk fits: every sample took the plain copy, none was lost
+            assert memory.shared == 0 and memory.copied == len(payloads)
+    finally:
+        talker.close()
+        listener.close()
