@@ -145,6 +145,11 @@ class App(Node):
     def summary(self) -> dict[str, Any]:
         return {"app": self.get_name(), "events": self.events_total}
 
+    def use_lab_config(self, lab: Any) -> bool:
+        """Go on with these LAB thresholds (a LabConfig: the dashboard's tuner saved them); False when the app
+        reads none. Called in the executor's thread, between frames."""
+        return False
+
     def finish(self, reason: str = "done") -> None:
         """End the run (the app has done its job, or was told to exit)."""
         self.graph.shutdown(reason)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import cv2
@@ -29,6 +30,10 @@ class ColorRecognition(VisionApp):
         self.last: dict[str, Any] | None = None
         self._objects_pub = self.create_publisher(ObjectsInfo, "~/objects")
         self.sightings = Sightings({s.color: s.lab_range}, s.unseen_warning)
+
+    def use_lab_config(self, lab: Any) -> bool:
+        self.s = replace(self.s, lab_range=lab.get(self.s.color))
+        return True
 
     def on_image(self, bgr: np.ndarray, info: Any, stamp: float) -> None:
         result = detect_color(bgr, self.s.lab_range)

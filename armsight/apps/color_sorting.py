@@ -473,6 +473,19 @@ class ColorSorting(App):
         self.report(text, event="done", placed=self.placed, skipped=self.skipped, left=sorted(left))
         self.finish("done")
 
+    def use_lab_config(self, lab: Any) -> bool:
+        assert self.s.table is not None
+        self.s = replace(self.s, table=replace(self.s.table, lab=lab))
+        self.view = None  # rebuilt with the new ranges at the next frame
+        return True
+
+    def scene_reset(self) -> None:
+        """The simulator laid the blocks out anew: the place positions are empty again."""
+        self.stacks = {label: 0 for label in self.stacks}
+        self.skipped_spots.clear()
+        self.retries = []
+        self._reset_tracks()
+
     def summary(self) -> dict[str, Any]:
         return {"app": "color_sorting", "targets": list(self.targets), "placed": self.placed,
                 "skipped": self.skipped, "blocks": self.block_no, "frames": self.frames,

@@ -33,6 +33,10 @@ class ColorThreshold(VisionApp):
         self.s = s
         self.mask_fraction = 0.0
 
+    def use_lab_config(self, lab: Any) -> bool:
+        self.s = replace(self.s, lab_range=lab.get(self.s.color))
+        return True
+
     def on_image(self, bgr: np.ndarray, info: Any, stamp: float) -> None:
         lab = blur_to_lab(bgr)
         mask = color_mask(lab, self.s.lab_range)

@@ -48,6 +48,10 @@ class ColorTracking(TrackingApp):
         self.lab_range = settings.lab_range or load_lab_config().get(settings.color)
         self.last = LastSighting(SEARCH_MARGIN)
 
+    def use_lab_config(self, lab: Any) -> bool:
+        self.lab_range = lab.get(self.settings.color)
+        return True
+
     def find(self, bgr: np.ndarray, stamp: float) -> Target | None:
         def detect(window: tuple[int, int, int, int] | None) -> Target | None:
             x, y, w, h = window or (0, 0, bgr.shape[1], bgr.shape[0])

@@ -3,6 +3,7 @@ the first frame's camera info (and the read-back pulses, for the kinematics mapp
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -37,6 +38,11 @@ class TableApp(VisionApp):
         self.sightings.note(self.get_clock().now(), [o.label for o in objects], self.get_logger())
         self.last_objects = objects
         self.on_table(bgr, objects, stamp, self.frames == 1 or self.frames % self.report_every == 0)
+
+    def use_lab_config(self, lab: Any) -> bool:
+        self.table = replace(self.table, lab=lab)
+        self.view = None  # rebuilt with the new ranges at the next frame
+        return True
 
     def on_table(self, bgr: np.ndarray, objects: list[TableObject], stamp: float, print_now: bool) -> None:
         raise NotImplementedError

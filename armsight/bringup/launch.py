@@ -55,9 +55,10 @@ class RunOptions:
     record: dict[str, Any] | None = None  # the command's options, recorded in summary.json
     bag: Path | None = None  # --record: a rosbag2 bag of the run's topics
     bag_topics: list[str] | None = None  # --topics: only these (None: every topic)
-    # A client of the graph from a layer above (the dashboard): called with the graph and the app once both
-    # exist, in the executor's thread; what it returns is called when the run has ended.
-    attach: Callable[[Graph, App], Callable[[], None] | None] | None = None
+    # A client of the graph from a layer above (the dashboard): called with the graph, the app and, under the
+    # simulator, the run's SimControl (pause, new scene, target path; else None) once they exist, in the
+    # executor's thread; what it returns is called when the run has ended.
+    attach: Callable[[Graph, App, Any], Callable[[], None] | None] | None = None
     real_time: bool = False  # under the simulator, keep the clock at the wall clock's pace (a person watches)
 
 
@@ -116,7 +117,12 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
         KinematicsNode(graph, world)
     ctx = AppContext(profile=world.profile, is_sim=world.is_sim, emit=emit, config_dir=options.config_dir)
     app = spec.create(graph, ctx, settings)
-    detach = options.attach(graph, app) if options.attach is not None else None
+    control = None
+    if options.attach is not None and world.sim is not None:
+        from armsight.bringup.sim_control import SimControl
+
+        control = SimControl(world, graph, world.carrier, app)
+    detach = options.attach(graph, app, control) if options.attach is not None else None
 
     bag = None
     if options.bag is not None:
@@ -148,7 +154,10 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
         if bag is not None:
             bag.start()
         app.start()
-        graph.run(until=start + duration, advance=_paced(world) if options.real_time and world.is_sim else None)
+        advance = _paced(world) if options.real_time and world.is_sim else None
+        if control is not None:
+            advance = control.advance(advance or world.clock.sleep)
+        graph.run(until=start + duration, advance=advance)
     except BaseException as exc:  # Ctrl-C, SIGTERM (errors.Terminated), errors: end the run cleanly first
         failure = exc
     if detach is not None:
@@ -306,7 +315,7 @@ def launch(spec: AppSpec, settings: Any, world_options: WorldOptions, options: R
         if target_path is not None and world.sim is not None and getattr(world.sim.scenario, "moving_target", None):
             from armsight.bringup.moving_target import drive_carrier
 
-            spec, _ = drive_carrier(world, spec, target_path)
+            spec, world.carrier = drive_carrier(world, spec, target_path)
         return run_app(spec, settings, world, options)
     finally:
         world.close()

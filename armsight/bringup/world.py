@@ -45,6 +45,8 @@ class World:
     is_sim: bool = True
     # Only under the simulator: the Workcell, for ground truth, overview video and scripted targets.
     sim: Any = None
+    # Only under the simulator, for a tracking app: what moves its target (sim.moving_target.CarrierDriver).
+    carrier: Any = None
     # Called once when the run ends (stops servos, releases the camera, frees the renderer).
     on_close: list[Callable[[], None]] = field(default_factory=list)
 

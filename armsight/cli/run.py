@@ -171,7 +171,8 @@ def main(args: argparse.Namespace) -> int:
     if ns.dashboard:
         check_port(ns.port)
         ns.token = dashboard_token(ns.host, ns.token)
-        attach = attach_dashboard(ns.host, ns.port, ns.token, labels=_labels(ns.config_dir))
+        attach = attach_dashboard(ns.host, ns.port, ns.token, labels=_labels(ns.config_dir),
+                                  lab_config=getattr(ns, "lab_config", None), config_dir=ns.config_dir)
     record = {"app": spec.name, **vars(ns)}
     record.pop("token", None)  # a secret stays out of summary.json
     options = RunOptions(duration=ns.duration, json=ns.json, out=ns.out, video=ns.video, run_dir=run_dir,

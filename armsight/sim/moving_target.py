@@ -179,6 +179,12 @@ class CarrierPath:
         """The offset from the centre at time t in the plane's two axes ((x, y) or (y, z))."""
         return self._walk.at(self.distance(t))
 
+    def lap(self, n: int = 120) -> np.ndarray:
+        """(n + 1, 2) offsets from the centre along one lap of a closed path (a random walk: its first metre),
+        by arc length: the path's shape whatever its speed."""
+        length = float(getattr(self._walk, "length", 1.0))
+        return np.array([self._walk.at(length * i / n) for i in range(n + 1)])  # type: ignore[attr-defined]
+
     def pose(self, t: float) -> CarrierPose:
         a, b = self.offset(t)
         c = np.array(self.spec.centre, dtype=float)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, TextIO
 
 from armsight.errors import ConfigError
@@ -42,16 +43,31 @@ def check_port(port: int) -> None:
         raise ConfigError("must be a port number (0-65535)", key="--port", value=port)
 
 
+def lab_config_files(lab_config: Path | None, config_dir: Path | None) -> tuple[Path | None, Path]:
+    """The lab_config.yaml a run reads (None: the shipped defaults) and where the dashboard's tuner saves."""
+    from armsight.web.lab_tuner import save_path
+
+    read = Path(lab_config) if lab_config is not None else None
+    if read is None and config_dir is not None and (Path(config_dir) / "lab_config.yaml").is_file():
+        read = Path(config_dir) / "lab_config.yaml"
+    return read, save_path(read, config_dir)
+
+
 def attach_dashboard(host: str, port: int, token: str | None, labels: tuple[str, ...] = (),
-                     out: TextIO | None = None) -> Callable[[Any, Any], Callable[[], None]]:
-    """The RunOptions.attach hook: a bridge on the run's graph, the server started, its address printed."""
+                     out: TextIO | None = None, lab_config: Path | None = None, config_dir: Path | None = None
+                     ) -> Callable[..., Callable[[], None]]:
+    """The RunOptions.attach hook: a bridge on the run's graph, the server started, its address printed.
+    ``lab_config``/``config_dir``: the run's flags, which say what the LAB tuner starts from and saves to."""
+    from armsight.config.lab_config import load_lab_config
     from armsight.web.bridge import GraphBridge
     from armsight.web.server import DashboardServer
 
     stream = out or sys.stderr
+    read, save_to = lab_config_files(lab_config, config_dir)
+    lab = load_lab_config(read)  # what the app read too (a bad file was refused before the run began)
 
-    def attach(graph: Any, app: Any) -> Callable[[], None]:
-        bridge = GraphBridge(graph, app, labels=labels)
+    def attach(graph: Any, app: Any, sim: Any = None) -> Callable[[], None]:
+        bridge = GraphBridge(graph, app, labels=labels, sim=sim, lab=lab, lab_path=save_to)
         server = DashboardServer(bridge, host=host, port=port, token=token).start()
         print(f"armsight: dashboard at {server.url}", file=stream, flush=True)
         if token is not None:

@@ -13,6 +13,7 @@ import asyncio
 import concurrent.futures
 import dataclasses
 import threading
+import time
 from collections import deque
 from collections.abc import Callable
 from typing import Any
@@ -21,16 +22,18 @@ import numpy as np
 
 from armsight.graph import Graph, LogRecord
 from armsight.graph.qos import qos_profile_latched_state
+from armsight.web.timeline import SortingTimeline, TrackingErrors
 
 IMAGE_TYPE = "sensor_msgs/msg/Image"
 SERVO_STATES = "/controller_manager/servo_states"
 JOINT_STATES = "/controller_manager/joint_states"
+CAMERA_INFO = "/depth_cam/rgb/camera_info"
 LOG_KEEP = 500
 ARRAY_LIMIT = 64  # longer arrays in /api/topics become a one-line summary, as `topic echo --no-arr`
 CALL_TIMEOUT_S = 10.0
 # the apps' plain state attributes the page shows (whichever an app has): what its services switch
 APP_FLAGS = ("state", "entered", "enabled", "init_done", "placed", "skipped", "tracking", "target_labels",
-             "target_color")
+             "target_color", "targets", "roi", "reselections")
 
 
 def plain(msg: Any, array_limit: int | None = ARRAY_LIMIT) -> Any:
@@ -63,6 +66,7 @@ class Slot:
     def __init__(self) -> None:
         self.msg: Any = None
         self.count = 0
+        self.wall = 0.0  # time.time() when the latest arrived (a frame's publication, in-process)
         self._waiters: set[tuple[asyncio.AbstractEventLoop, asyncio.Event]] = set()
         self._lock = threading.Lock()
 
@@ -70,6 +74,7 @@ class Slot:
         with self._lock:
             self.msg = msg
             self.count += 1
+            self.wall = time.time()
             waiters = list(self._waiters)
         for loop, event in waiters:
             try:
@@ -91,10 +96,16 @@ class GraphBridge:
     thread."""
 
     def __init__(self, graph: Graph, app: Any = None, node_name: str = "dashboard",
-                 labels: list[str] | tuple[str, ...] = ()) -> None:
+                 labels: list[str] | tuple[str, ...] = (), sim: Any = None, lab: Any = None,
+                 lab_path: Any = None) -> None:
         self.graph = graph
         self.app = app
         self.labels = tuple(labels)  # what set_target may name (the workcell catalogue's block labels)
+        self.sim = sim  # the run's SimControl under the simulator (armsight.bringup.sim_control), else None
+        self.lab = lab  # the LAB thresholds the run uses (LabConfig; None: the tuner is off)
+        self.lab_path = lab_path  # where the tuner saves them
+        self.timeline = SortingTimeline()
+        self.errors = TrackingErrors()
         self.node = graph.create_node(node_name)
         self.slots: dict[str, Slot] = {}
         self._subs: dict[str, Any] = {}
@@ -111,6 +122,12 @@ class GraphBridge:
         graph.log_sink = sink
         self._subscribe_now(SERVO_STATES)
         self._subscribe_now(JOINT_STATES)
+        self._subscribe_now(CAMERA_INFO)
+        self._events_read = 0
+        objects = graph.registry.topics.get(f"/{app.get_name()}/objects") if app is not None else None
+        if objects is not None:  # a sorting app's detections: when each block was first seen
+            self.node.create_subscription(objects.msg_type, objects.name,
+                                          lambda m: self.timeline.on_objects(graph.clock.now(), m.objects))
 
     # ---------------------------------------------------------------- in the executor's thread
 
@@ -134,12 +151,47 @@ class GraphBridge:
         self.slots[topic] = slot
         return slot
 
-    def _state_now(self, since_log: int, since_event: int) -> dict[str, Any]:
-        arm = {}
+    def _image_size(self) -> tuple[int, int] | None:
+        slot = self.slots.get(CAMERA_INFO)
+        if slot is None or slot.msg is None:
+            return None
+        return int(slot.msg.width), int(slot.msg.height)
+
+    def _tool_pose(self) -> dict[str, Any] | None:
+        """Forward kinematics of the read-back pulses (the app's robot profile)."""
+        from armsight.robot.kinematics import forward_kinematics_pulses
+
+        pulses = self.app.arm_pulses() if self.app is not None and hasattr(self.app, "arm_pulses") else None
+        if pulses is None:
+            return None
+        pose = forward_kinematics_pulses(pulses, self.app.profile)
+        return {"position": [round(float(v), 4) for v in pose.position], "pitch_deg": round(pose.pitch_deg, 1),
+                "roll_deg": round(pose.roll_deg, 1), "yaw_deg": round(pose.yaw_deg, 1)}
+
+    def _follow_app(self) -> None:
+        """The plots' data from what the app reported since the last look."""
+        app = self.app
+        if app is None:
+            return
+        total = int(getattr(app, "events_total", 0))
+        fresh = min(max(0, total - self._events_read), len(app.events))
+        self._events_read = total
+        for e in list(app.events)[len(app.events) - fresh:] if fresh else []:
+            self.timeline.on_event(e)
+        state = getattr(app, "state", None)
+        if state is not None and hasattr(state, "records"):
+            self.errors.update(state, self._image_size())
+
+    def _state_now(self, since_log: int, since_event: int, since_error: int = 0) -> dict[str, Any]:
+        self._follow_app()
+        arm: dict[str, Any] = {}
         for key, topic in (("servo_states", SERVO_STATES), ("joint_states", JOINT_STATES)):
             slot = self.slots.get(topic)
             if slot is not None and slot.msg is not None:
                 arm[key] = plain(slot.msg)
+        tool = self._tool_pose()
+        if tool is not None:
+            arm["tool_pose"] = tool
         events: list[dict[str, Any]] = []
         total = since_event
         app_state: dict[str, Any] = {}
@@ -147,14 +199,23 @@ class GraphBridge:
             total = int(getattr(self.app, "events_total", 0))
             fresh = min(max(0, total - since_event), len(self.app.events))
             events = [plain(e) for e in list(self.app.events)[len(self.app.events) - fresh:]] if fresh else []
+            # plain switches and labels only (a tracking app's ``state`` is its per-frame record)
+            flags = {k: getattr(self.app, k) for k in APP_FLAGS if hasattr(self.app, k)}
+            flags = {k: v for k, v in flags.items() if not dataclasses.is_dataclass(v)}
             app_state = {"name": self.app.get_name(), "events_total": total,
-                         "state": {k: plain(getattr(self.app, k)) for k in APP_FLAGS if hasattr(self.app, k)},
+                         "state": {k: plain(v) for k, v in flags.items()},
                          "event_counts": plain(dict(getattr(self.app, "event_counts", {})))}
         with self._lock:
             logs = [r for seq, r in self.logs if seq > since_log]
             log_seq = self._log_seq
-        return {"t": round(float(self.graph.clock.now()), 3), "arm": arm, "app": app_state, "events": events,
-                "event_seq": total, "logs": logs, "log_seq": log_seq}
+        snap = {"t": round(float(self.graph.clock.now()), 3), "arm": arm, "app": app_state, "events": events,
+                "event_seq": total, "logs": logs, "log_seq": log_seq,
+                "tracking_error": self.errors.since(since_error), "error_seq": self.errors.seq}
+        if self.timeline.blocks:
+            snap["timeline"] = self.timeline.rows()
+        if self.sim is not None:
+            snap["sim"] = self.sim.status()
+        return snap
 
     # ---------------------------------------------------------------- from any thread
 
@@ -173,8 +234,18 @@ class GraphBridge:
             return done
         return self.run_in_graph(lambda: self._subscribe_now(topic))
 
-    def state(self, since_log: int = 0, since_event: int = 0) -> concurrent.futures.Future:
-        return self.run_in_graph(lambda: self._state_now(since_log, since_event))
+    def state(self, since_log: int = 0, since_event: int = 0, since_error: int = 0) -> concurrent.futures.Future:
+        return self.run_in_graph(lambda: self._state_now(since_log, since_event, since_error))
+
+    def use_lab(self, cfg: Any) -> concurrent.futures.Future:
+        """The run goes on with these thresholds (the app's ``use_lab_config``); the future says whether the
+        app took them."""
+        def apply() -> bool:
+            self.lab = cfg
+            hook = getattr(self.app, "use_lab_config", None)
+            return bool(hook(cfg)) if callable(hook) else False
+
+        return self.run_in_graph(apply)
 
     def service_type(self, name: str) -> concurrent.futures.Future:
         def find() -> Any:

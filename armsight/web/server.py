@@ -8,6 +8,12 @@ their own while the run's executor keeps the main thread.
 - ``WS /ws/state``: JSON, every ``STATE_PERIOD_S``: arm state, the app's state, new events, new log records
 - ``POST /api/services/{name}``: the request as JSON, checked against the service type (400 with the reason,
   nothing sent, when it does not fit); the response as JSON
+- ``GET /api/lab_config``, ``PUT /api/lab_config``: the run's LAB thresholds; a PUT saves them (the vendor's
+  format, the old file kept as ``.bak``) and the app goes on with them at once; ``POST /api/lab_config/sample``
+  a proposed range from a box of the latest frame; ``WS /ws/mask?topic=NAME`` the mask of the latest frame
+  for the range the client last sent (JSON ``{"min": [L, a, b], "max": [L, a, b]}``)
+- under the simulator: ``GET /api/sim``, ``POST /api/sim/pause``, ``/api/sim/resume``, ``/api/sim/scene``
+  (``{"seed": N}``), ``/api/sim/path`` (``{"path": KIND, "speed": M_S, "radius": M}``)
 
 With a token, every HTTP request and WebSocket must carry it (``Authorization: Bearer T``, an
 ``X-Armsight-Token`` header, ``?token=T``, or the cookie set when the page was opened with it); a refusal is
@@ -31,7 +37,8 @@ from fastapi import FastAPI, HTTPException, Request, WebSocket, WebSocketDisconn
 from fastapi.responses import JSONResponse, Response
 
 from armsight.errors import ConfigError
-from armsight.web.bridge import CALL_TIMEOUT_S, IMAGE_TYPE, GraphBridge, plain
+from armsight.web import lab_tuner
+from armsight.web.bridge import CALL_TIMEOUT_S, IMAGE_TYPE, GraphBridge, Slot, plain
 
 STATE_PERIOD_S = 0.2
 COOKIE = "armsight_token"
@@ -58,6 +65,14 @@ def jpeg(msg: Any, quality: int = JPEG_QUALITY) -> bytes:
     if not ok:
         raise ValueError("JPEG encoding failed")
     return buf.tobytes()
+
+
+def stamp_seconds(msg: Any) -> float:
+    """A message's header stamp in seconds (a float, or builtin_interfaces/Time's sec and nanosec)."""
+    stamp = msg.header.stamp
+    if isinstance(stamp, int | float):
+        return float(stamp)
+    return float(stamp.sec) + float(stamp.nanosec) * 1e-9
 
 
 def build_request(srv_type: type, body: Any) -> Any:
@@ -108,6 +123,8 @@ def create_app(bridge: GraphBridge, token: str | None = None) -> FastAPI:
         except Exception as exc:  # noqa: BLE001 - the graph closed, a service raised: the client hears why
             if isinstance(exc, HTTPException):
                 raise
+            if isinstance(exc, ConfigError):  # a request the graph refused, changing nothing
+                raise HTTPException(400, str(exc)) from None
             raise HTTPException(503, f"{type(exc).__name__}: {exc}") from None
 
     @app.get("/")
@@ -151,13 +168,110 @@ def create_app(bridge: GraphBridge, token: str | None = None) -> FastAPI:
         return {"topic": name, "type": getattr(slot.msg, "TYPE_NAME", type(slot.msg).__name__),
                 "count": slot.count, "message": plain(slot.msg)}
 
+    async def body_of(request: Request) -> Any:
+        try:
+            return await request.json() if await request.body() else {}
+        except ValueError as exc:
+            raise HTTPException(400, f"the request is not JSON: {exc}") from None
+
+    async def latest_frame(topic: str) -> np.ndarray:
+        slot = await wait(bridge.subscribe(topic or "/depth_cam/rgb/image_raw"))
+        if slot is None:
+            raise HTTPException(404, f"no topic {topic}")
+        deadline = time.monotonic() + 3.0
+        while slot.msg is None and time.monotonic() < deadline:
+            await asyncio.sleep(0.05)
+        msg = slot.msg
+        if msg is None or getattr(msg, "TYPE_NAME", "") != IMAGE_TYPE or getattr(msg, "encoding", "bgr8") != "bgr8":
+            raise HTTPException(400, f"{topic} has no colour image to sample")
+        return np.asarray(msg.data)
+
+    def lab_or_404() -> Any:
+        if bridge.lab is None:
+            raise HTTPException(404, "this run has no LAB thresholds to tune")
+        return bridge.lab
+
+    @app.get("/api/lab_config")
+    async def get_lab() -> Any:
+        return lab_tuner.as_json(lab_or_404(), bridge.lab_path)
+
+    @app.put("/api/lab_config")
+    async def put_lab(request: Request) -> Any:
+        cfg = lab_or_404()
+        body = await body_of(request)
+        if bridge.lab_path is None:
+            raise HTTPException(400, "this run has nowhere to save lab_config.yaml")
+        try:
+            new = lab_tuner.updated(cfg, body, str(bridge.lab_path))
+        except ConfigError as exc:
+            raise HTTPException(400, str(exc)) from None
+        path = bridge.lab_path
+        had = path.exists()
+        try:
+            saved = await asyncio.to_thread(lab_tuner.save, new, path)
+        except ConfigError as exc:
+            raise HTTPException(400, str(exc)) from None
+        except OSError as exc:
+            raise HTTPException(400, f"cannot write {path}: {exc.strerror or exc}") from None
+        log.info("saved LAB thresholds to %s", path)
+        applied = await wait(bridge.use_lab(saved))
+        return {**lab_tuner.as_json(saved, path), "backup": str(path.with_name(path.name + ".bak")) if had else None,
+                "applied": applied}
+
+    @app.post("/api/lab_config/sample")
+    async def sample_lab(request: Request) -> Any:
+        body = await body_of(request)
+        if not isinstance(body, dict):
+            raise HTTPException(400, 'expected {"topic": NAME, "box": [x, y, w, h]}')
+        bgr = await latest_frame(str(body.get("topic") or ""))
+        try:
+            return lab_tuner.propose(bgr, body.get("box"))
+        except ConfigError as exc:
+            raise HTTPException(400, str(exc)) from None
+
+    def sim_or_404() -> Any:
+        if bridge.sim is None:
+            raise HTTPException(404, "this run is not under the simulator")
+        return bridge.sim
+
+    async def sim_call(fn: Any) -> Any:
+        return await wait(bridge.run_in_graph(fn))
+
+    @app.get("/api/sim")
+    async def sim_status() -> Any:
+        sim = sim_or_404()
+        return await sim_call(sim.status)
+
+    @app.post("/api/sim/pause")
+    async def sim_pause() -> Any:
+        sim = sim_or_404()
+        return await sim_call(lambda: sim.pause(True))
+
+    @app.post("/api/sim/resume")
+    async def sim_resume() -> Any:
+        sim = sim_or_404()
+        return await sim_call(lambda: sim.pause(False))
+
+    @app.post("/api/sim/scene")
+    async def sim_scene(request: Request) -> Any:
+        sim = sim_or_404()
+        body = await body_of(request)
+        if not isinstance(body, dict) or set(body) != {"seed"}:
+            raise HTTPException(400, 'expected {"seed": N}')
+        return await sim_call(lambda: sim.new_scene(body["seed"]))
+
+    @app.post("/api/sim/path")
+    async def sim_path(request: Request) -> Any:
+        sim = sim_or_404()
+        body = await body_of(request)
+        if not isinstance(body, dict) or not body or set(body) - {"path", "speed", "radius"}:
+            raise HTTPException(400, 'expected {"path": KIND, "speed": M_PER_S, "radius": M} (any of them)')
+        return await sim_call(lambda: sim.set_path(body.get("path"), body.get("speed"), body.get("radius")))
+
     @app.post("/api/services/{name:path}")
     async def service(name: str, request: Request) -> Any:
         name = "/" + name.lstrip("/")
-        try:
-            body = await request.json() if await request.body() else {}
-        except ValueError as exc:
-            raise HTTPException(400, f"the request is not JSON: {exc}") from None
+        body = await body_of(request)
         srv_type = await wait(bridge.service_type(name))
         if srv_type is None:
             raise HTTPException(404, f"no service {name}")
@@ -173,14 +287,10 @@ def create_app(bridge: GraphBridge, token: str | None = None) -> FastAPI:
         if not await ws_allowed(ws):
             return
         name = ws.query_params.get("topic", "")
+        stamps = ws.query_params.get("stamps") == "1"
         await ws.accept()
-        try:
-            slot = await wait(bridge.subscribe(name))
-        except HTTPException as exc:
-            await ws.close(code=1011, reason=str(exc.detail)[:120])
-            return
+        slot = await open_slot(ws, name)
         if slot is None:
-            await ws.close(code=1008, reason=f"no topic {name}"[:120])
             return
         loop = asyncio.get_running_loop()
         fresh = asyncio.Event()
@@ -192,11 +302,13 @@ def create_app(bridge: GraphBridge, token: str | None = None) -> FastAPI:
             while True:
                 await fresh.wait()
                 fresh.clear()
-                msg, count = slot.msg, slot.count
+                msg, count, wall = slot.msg, slot.count, slot.wall
                 if msg is None or count == sent:
                     continue
                 # Only the latest frame is encoded; those that arrived while the last was being sent are gone.
                 data = await asyncio.to_thread(jpeg, msg)
+                if stamps:  # the frame's camera stamp and when it was published (wall clock), then the frame
+                    await ws.send_json({"stamp": stamp_seconds(msg), "published": wall})
                 await ws.send_bytes(data)
                 sent = count
         except (WebSocketDisconnect, RuntimeError):
@@ -204,17 +316,69 @@ def create_app(bridge: GraphBridge, token: str | None = None) -> FastAPI:
         finally:
             slot.unwatch(loop, fresh)
 
+    async def open_slot(ws: WebSocket, name: str) -> Slot | None:
+        try:
+            slot = await wait(bridge.subscribe(name))
+        except HTTPException as exc:
+            await ws.close(code=1011, reason=str(exc.detail)[:120])
+            return None
+        if slot is None:
+            await ws.close(code=1008, reason=f"no topic {name}"[:120])
+        return slot
+
+    @app.websocket("/ws/mask")
+    async def mask(ws: WebSocket) -> None:
+        if not await ws_allowed(ws):
+            return
+        await ws.accept()
+        slot = await open_slot(ws, ws.query_params.get("topic", "") or "/depth_cam/rgb/image_raw")
+        if slot is None:
+            return
+        loop = asyncio.get_running_loop()
+        fresh = asyncio.Event()
+        wanted: dict[str, Any] = {}
+
+        async def read_ranges() -> None:
+            while True:
+                wanted.update(range=await ws.receive_json())
+                fresh.set()
+
+        reader = asyncio.create_task(read_ranges())
+        slot.watch(loop, fresh)
+        try:
+            while not reader.done():
+                waiter = asyncio.create_task(fresh.wait())
+                await asyncio.wait({waiter, reader}, return_when=asyncio.FIRST_COMPLETED)
+                waiter.cancel()
+                fresh.clear()
+                rng, msg = wanted.get("range"), slot.msg
+                if rng is None or msg is None or getattr(msg, "encoding", "bgr8") != "bgr8":
+                    continue
+                try:
+                    m = await asyncio.to_thread(lab_tuner.mask, np.asarray(msg.data), rng.get("min"), rng.get("max"))
+                except (ConfigError, AttributeError) as exc:
+                    await ws.send_json({"error": str(exc)})
+                    continue
+                ok, buf = await asyncio.to_thread(cv2.imencode, ".jpg", m, [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY])
+                if ok:
+                    await ws.send_bytes(buf.tobytes())
+        except (WebSocketDisconnect, RuntimeError):
+            pass
+        finally:
+            reader.cancel()
+            slot.unwatch(loop, fresh)
+
     @app.websocket("/ws/state")
     async def state(ws: WebSocket) -> None:
         if not await ws_allowed(ws):
             return
         await ws.accept()
-        since_log = since_event = 0
+        since_log = since_event = since_error = 0
         try:
             while True:
-                snap = await asyncio.wait_for(asyncio.wrap_future(bridge.state(since_log, since_event)),
+                snap = await asyncio.wait_for(asyncio.wrap_future(bridge.state(since_log, since_event, since_error)),
                                               CALL_TIMEOUT_S)
-                since_log, since_event = snap["log_seq"], snap["event_seq"]
+                since_log, since_event, since_error = snap["log_seq"], snap["event_seq"], snap["error_seq"]
                 await ws.send_json(snap)
                 await asyncio.sleep(STATE_PERIOD_S)
         except (WebSocketDisconnect, RuntimeError, TimeoutError):
