@@ -77,6 +77,7 @@ COMMANDS: dict[str, dict[str, tuple[str, str]]] = {
         "wire": ("armsight.bench.wire", "ROS 2 CDR speed: a camera frame and the other messages, both ways"),
         "transport": ("armsight.bench.transport",
                       "Zenoh between two processes: image rate and latency, service round trip, CPU"),
+        "dashboard": ("armsight.web.bench", "the dashboard in headless Chromium: fps, frame latency, server CPU"),
     },
     "eval": {
         "localization": ("armsight.eval.localization", "pixel-to-world error over simulated scenes"),

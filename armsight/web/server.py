@@ -67,6 +67,15 @@ def jpeg(msg: Any, quality: int = JPEG_QUALITY) -> bytes:
     return buf.tobytes()
 
 
+def frame_array(msg: Any) -> np.ndarray:
+    """An Image message's pixels as HxWxC (HxW for one channel)."""
+    if hasattr(msg, "step"):  # armsight.wire's sensor_msgs/Image: flat bytes and a layout
+        from armsight.wire.image import image_array
+
+        return image_array(msg)
+    return np.asarray(msg.data)
+
+
 def stamp_seconds(msg: Any) -> float:
     """A message's header stamp in seconds (a float, or builtin_interfaces/Time's sec and nanosec)."""
     stamp = msg.header.stamp
@@ -184,7 +193,7 @@ def create_app(bridge: GraphBridge, token: str | None = None) -> FastAPI:
         msg = slot.msg
         if msg is None or getattr(msg, "TYPE_NAME", "") != IMAGE_TYPE or getattr(msg, "encoding", "bgr8") != "bgr8":
             raise HTTPException(400, f"{topic} has no colour image to sample")
-        return np.asarray(msg.data)
+        return frame_array(msg)
 
     def lab_or_404() -> Any:
         if bridge.lab is None:
@@ -355,7 +364,7 @@ def create_app(bridge: GraphBridge, token: str | None = None) -> FastAPI:
                 if rng is None or msg is None or getattr(msg, "encoding", "bgr8") != "bgr8":
                     continue
                 try:
-                    m = await asyncio.to_thread(lab_tuner.mask, np.asarray(msg.data), rng.get("min"), rng.get("max"))
+                    m = await asyncio.to_thread(lab_tuner.mask, frame_array(msg), rng.get("min"), rng.get("max"))
                 except (ConfigError, AttributeError) as exc:
                     await ws.send_json({"error": str(exc)})
                     continue

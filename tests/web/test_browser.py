@@ -196,3 +196,129 @@ def test_a_wrong_token_is_refused(browser_context, served):
         assert good == "open"
     finally:
         page.close()
+
+
+@pytest.fixture(scope="module")
+def served_kcf(tmp_path_factory):
+    """A paced simulated KCF tracking run (its target a red cube on the carrier) reading a copy of the
+    vendor's lab_config.yaml, which the tuner saves back to; (base URL, that file)."""
+    from armsight.config.lab_config import default_lab_config_path
+
+    lab = tmp_path_factory.mktemp("lab") / "lab_config.yaml"
+    lab.write_bytes(default_lab_config_path().read_bytes())
+    proc = subprocess.Popen([sys.executable, "-m", "armsight", "run", "kcf_tracking", "--sim", "--duration", "900",
+                             "--dashboard", "--port", "0", "--lab-config", str(lab)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        url = None
+        deadline = time.monotonic() + 180
+        while url is None and time.monotonic() < deadline:
+            line = proc.stderr.readline()
+            if not line:
+                break
+            if m := re.search(r"dashboard at (http://[^?\s]+)", line):
+                url = m.group(1).rstrip("/")
+        assert url, "the run did not print the dashboard's address"
+        yield url, lab
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            proc.wait(60)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+def _open(browser_context, url):
+    page = browser_context.new_page()
+    errors: list[str] = []
+    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(url, wait_until="load", timeout=WAIT_MS)
+    page.wait_for_function("() => window.armsight && window.armsight.framesReceived() > 3", timeout=WAIT_MS)
+    return page, errors
+
+
+MASK_WHITE = """() => {
+    const img = document.querySelector('#mask');
+    if (!img.naturalWidth) return -1;
+    const c = document.createElement('canvas');
+    c.width = img.naturalWidth; c.height = img.naturalHeight;
+    const g = c.getContext('2d');
+    g.drawImage(img, 0, 0);
+    const d = g.getImageData(0, 0, c.width, c.height).data;
+    let white = 0;
+    for (let i = 0; i < d.length; i += 4) if (d[i] > 128) white++;
+    return white / (c.width * c.height);
+}"""
+
+
+def test_a_slider_changes_the_mask_and_save_writes_a_file_armsight_reads_back(browser_context, served_kcf):
+    from armsight.config.lab_config import load_lab_config
+
+    url, lab = served_kcf
+    page, errors = _open(browser_context, url)
+    try:
+        page.locator("#tuner summary").click()
+        page.select_option("#lab-color", "red")
+        page.wait_for_function(f"() => ({MASK_WHITE})() > 0.005", timeout=WAIT_MS)  # the red cube passes
+        before = page.evaluate(MASK_WHITE)
+        seen = page.evaluate("window.armsight.masksReceived()")
+        # L at most 10: nothing of the lit cube is that dark
+        page.evaluate("""() => { const s = document.querySelector('#lab-L-max'); s.value = 10;
+                                 s.dispatchEvent(new Event('input')); }""")
+        page.wait_for_function(f"() => window.armsight.masksReceived() > {seen} && ({MASK_WHITE})() < 0.001",
+                               timeout=WAIT_MS)
+        SHOTS.mkdir(parents=True, exist_ok=True)
+        page.screenshot(path=str(SHOTS / "tuner.png"), full_page=True)
+        page.locator("#lab-save").click()
+        page.wait_for_function("() => document.querySelector('#lab-reply').textContent.startsWith('saved')",
+                               timeout=WAIT_MS)
+        reply = page.locator("#lab-reply").inner_text()
+        assert str(lab) in reply and ".bak" in reply
+        saved = load_lab_config(lab)
+        assert saved["red"].upper == (10, 187, 207) and saved["red"].lower == (9, 146, 146)
+        assert saved["green"].lower == (72, 49, 128)  # the other colours as they were
+        assert load_lab_config(lab.with_name("lab_config.yaml.bak"))["red"].upper == (160, 187, 207)
+        print(f"mask white fraction {before:.4f} with the vendor's red, then under 0.001 with L <= 10")
+        assert errors == []
+    finally:
+        page.close()
+
+
+def test_a_dragged_box_starts_kcf_tracking_there(browser_context, served_kcf):
+    url, _ = served_kcf
+    page, errors = _open(browser_context, url)
+    try:
+        page.wait_for_function("() => (window.armsight.state()?.app?.state || {}).tracking === true",
+                               timeout=WAIT_MS)
+        assert page.locator("#drag-mode").input_value().startswith("roi:")
+        frame = page.locator("#frame").bounding_box()
+        natural = page.evaluate("[document.querySelector('#frame').naturalWidth, "
+                                "document.querySelector('#frame').naturalHeight]")
+        sx, sy = frame["width"] / natural[0], frame["height"] / natural[1]
+        # The tracker keeps the cube at the image centre: a 70 px box around the centre holds it.
+        x0, y0, side = 285, 205, 70
+        page.mouse.move(frame["x"] + x0 * sx, frame["y"] + y0 * sy)
+        page.mouse.down()
+        page.mouse.move(frame["x"] + (x0 + side / 2) * sx, frame["y"] + (y0 + side / 2) * sy, steps=4)
+        page.mouse.move(frame["x"] + (x0 + side) * sx, frame["y"] + (y0 + side) * sy, steps=4)
+        page.mouse.up()
+        page.wait_for_function("() => document.querySelector('#drag-reply').textContent.startsWith('ok')",
+                               timeout=WAIT_MS)
+        roi = page.evaluate("window.armsight.state().app.state.roi")
+        assert all(abs(a - b) <= 2 for a, b in zip(roi, (x0, y0, side, side), strict=True))
+        # KCF starts from the new box and keeps the cube: the tracking error goes on being measured, small.
+        t0 = page.evaluate("window.armsight.simTime()")
+        page.wait_for_function(f"() => window.armsight.simTime() > {t0 + 3}", timeout=WAIT_MS)
+        SHOTS.mkdir(parents=True, exist_ok=True)
+        page.screenshot(path=str(SHOTS / "kcf_dragged.png"), full_page=True)
+        state = page.evaluate("window.armsight.state().app")
+        assert state["state"]["tracking"] is True and state["event_counts"].get("lost", 0) == 0
+        after = [e for t, e in page.evaluate("window.armsight.trackingErrors()") if t > t0]
+        assert len(after) > 10 and None not in after
+        assert sorted(after)[len(after) // 2] < 60  # px from the centre: it holds the cube, not the table
+        assert "tracking error" in page.locator("#error-plot-box").inner_text()
+        assert errors == []
+    finally:
+        page.close()

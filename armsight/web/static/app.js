@@ -376,6 +376,7 @@ async function saveLab() {
 
 // ------------------------------------------------------------------ plots
 const errorPoints = []; // [t, px | null], the latest 30 s
+window.armsight.trackingErrors = () => errorPoints.slice();
 function addErrors(points) {
   for (const p of points) errorPoints.push(p);
   const last = errorPoints.length ? errorPoints[errorPoints.length - 1][0] : 0;
