@@ -202,6 +202,10 @@ class GraphBridge:
             # plain switches and labels only (a tracking app's ``state`` is its per-frame record)
             flags = {k: getattr(self.app, k) for k in APP_FLAGS if hasattr(self.app, k)}
             flags = {k: v for k, v in flags.items() if not dataclasses.is_dataclass(v)}
+            records = getattr(getattr(self.app, "state", None), "records", None)
+            if records:  # a tracking app: where its target is in the latest frame (None: lost)
+                center = records[-1].center
+                flags["target"] = None if center is None else [round(float(v), 1) for v in center]
             app_state = {"name": self.app.get_name(), "events_total": total,
                          "state": {k: plain(v) for k, v in flags.items()},
                          "event_counts": plain(dict(getattr(self.app, "event_counts", {})))}

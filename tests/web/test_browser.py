@@ -200,14 +200,15 @@ def test_a_wrong_token_is_refused(browser_context, served):
 
 @pytest.fixture(scope="module")
 def served_kcf(tmp_path_factory):
-    """A paced simulated KCF tracking run (its target a red cube on the carrier) reading a copy of the
-    vendor's lab_config.yaml, which the tuner saves back to; (base URL, that file)."""
+    """A paced simulated KCF tracking run (its target a red cube on the carrier) with a --config-dir holding a
+    copy of the vendor's lab_config.yaml, which the tuner saves back to; (base URL, that file)."""
     from armsight.config.lab_config import default_lab_config_path
 
-    lab = tmp_path_factory.mktemp("lab") / "lab_config.yaml"
+    folder = tmp_path_factory.mktemp("config")
+    lab = folder / "lab_config.yaml"
     lab.write_bytes(default_lab_config_path().read_bytes())
     proc = subprocess.Popen([sys.executable, "-m", "armsight", "run", "kcf_tracking", "--sim", "--duration", "900",
-                             "--dashboard", "--port", "0", "--lab-config", str(lab)],
+                             "--dashboard", "--port", "0", "--config-dir", str(folder)],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
         url = None
@@ -290,15 +291,21 @@ def test_a_dragged_box_starts_kcf_tracking_there(browser_context, served_kcf):
     url, _ = served_kcf
     page, errors = _open(browser_context, url)
     try:
-        page.wait_for_function("() => (window.armsight.state()?.app?.state || {}).tracking === true",
+        page.wait_for_function("() => ((window.armsight.state()?.app?.state || {}).target || []).length === 2",
                                timeout=WAIT_MS)
         assert page.locator("#drag-mode").input_value().startswith("roi:")
+        # Paused, the cube stays where the last frame shows it while the box is drawn around it.
+        page.locator("#sim-pause").click()
+        page.wait_for_function("() => window.armsight.state().sim.paused === true", timeout=WAIT_MS)
+        app = page.evaluate("window.armsight.state().app")
+        cx, cy = app["state"]["target"]
+        reselections = app["state"]["reselections"]
         frame = page.locator("#frame").bounding_box()
         natural = page.evaluate("[document.querySelector('#frame').naturalWidth, "
                                 "document.querySelector('#frame').naturalHeight]")
         sx, sy = frame["width"] / natural[0], frame["height"] / natural[1]
-        # The tracker keeps the cube at the image centre: a 70 px box around the centre holds it.
-        x0, y0, side = 285, 205, 70
+        side = 56
+        x0, y0 = round(cx - side / 2), round(cy - side / 2)
         page.mouse.move(frame["x"] + x0 * sx, frame["y"] + y0 * sy)
         page.mouse.down()
         page.mouse.move(frame["x"] + (x0 + side / 2) * sx, frame["y"] + (y0 + side / 2) * sy, steps=4)
@@ -306,19 +313,23 @@ def test_a_dragged_box_starts_kcf_tracking_there(browser_context, served_kcf):
         page.mouse.up()
         page.wait_for_function("() => document.querySelector('#drag-reply').textContent.startsWith('ok')",
                                timeout=WAIT_MS)
-        roi = page.evaluate("window.armsight.state().app.state.roi")
-        assert all(abs(a - b) <= 2 for a, b in zip(roi, (x0, y0, side, side), strict=True))
-        # KCF starts from the new box and keeps the cube: the tracking error goes on being measured, small.
+        # the app's region, as the state stream next reports it, is the dragged box (to the pixel's rounding)
+        page.wait_for_function(f"""() => {{
+            const roi = (window.armsight.state().app.state || {{}}).roi || [];
+            return roi.length === 4 && [{x0}, {y0}, {side}, {side}].every((v, i) => Math.abs(roi[i] - v) <= 2);
+        }}""", timeout=WAIT_MS)
         t0 = page.evaluate("window.armsight.simTime()")
-        page.wait_for_function(f"() => window.armsight.simTime() > {t0 + 3}", timeout=WAIT_MS)
+        page.locator("#sim-pause").click()  # resume
+        page.wait_for_function(f"() => window.armsight.simTime() > {t0 + 4}", timeout=WAIT_MS)
         SHOTS.mkdir(parents=True, exist_ok=True)
         page.screenshot(path=str(SHOTS / "kcf_dragged.png"), full_page=True)
-        state = page.evaluate("window.armsight.state().app")
-        assert state["state"]["tracking"] is True and state["event_counts"].get("lost", 0) == 0
+        # KCF started from the box and holds the cube: never lost, (almost) never re-selected, kept centred.
+        app = page.evaluate("window.armsight.state().app")
+        assert app["state"]["tracking"] is True and app["event_counts"].get("lost", 0) == 0
+        assert app["state"]["reselections"] - reselections <= 2
         after = [e for t, e in page.evaluate("window.armsight.trackingErrors()") if t > t0]
         assert len(after) > 10 and None not in after
-        assert sorted(after)[len(after) // 2] < 60  # px from the centre: it holds the cube, not the table
-        assert "tracking error" in page.locator("#error-plot-box").inner_text()
+        assert sorted(after)[len(after) // 2] < 60
         assert errors == []
     finally:
         page.close()
