@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from armsight.graph import Graph, LogRecord
+from armsight.graph.futures import GraphError
 from armsight.graph.qos import qos_profile_latched_state
 from armsight.web.timeline import SortingTimeline, TrackingErrors
 
@@ -97,13 +98,18 @@ class GraphBridge:
 
     def __init__(self, graph: Graph, app: Any = None, node_name: str = "dashboard",
                  labels: list[str] | tuple[str, ...] = (), sim: Any = None, lab: Any = None,
-                 lab_path: Any = None) -> None:
+                 lab_path: Any = None, remote: Any = None) -> None:
         self.graph = graph
         self.app = app
         self.labels = tuple(labels)  # what set_target may name (the workcell catalogue's block labels)
         self.sim = sim  # the run's SimControl under the simulator (armsight.bringup.sim_control), else None
         self.lab = lab  # the LAB thresholds the run uses (LabConfig; None: the tuner is off)
         self.lab_path = lab_path  # where the tuner saves them
+        # Graphs elsewhere (armsight.web.remote.ZenohView: their topics and services by name, with types); their
+        # apps' events and logs arrive as messages, kept in ``remote_app`` (an app's events, for the page).
+        self.remote = remote
+        self.remote_app = RemoteEvents() if remote is not None else None
+        self._clients: dict[str, Any] = {}
         self.timeline = SortingTimeline()
         self.errors = TrackingErrors()
         self.node = graph.create_node(node_name)
@@ -142,14 +148,50 @@ class GraphBridge:
         if slot is not None:
             return slot
         entry = self.graph.registry.topics.get(topic)
-        if entry is None:
-            return None
+        if entry is not None:
+            msg_type = entry.msg_type
+            # Latched topics keep their QoS, so that the latest state arrives at once.
+            qos = entry.publishers[0].qos if entry.publishers else qos_profile_latched_state
+        else:
+            type_name = self.remote.topics().get(topic) if self.remote is not None else None
+            if type_name is None:
+                return None
+            from armsight.graph.qos import qos_profile_latest_image
+            from armsight.wire import message_class
+
+            msg_type = message_class(type_name)
+            qos = qos_profile_latest_image if type_name == IMAGE_TYPE else 10
         slot = Slot()
-        # Latched topics keep their QoS, so that the latest state arrives at once.
-        qos = entry.publishers[0].qos if entry.publishers else qos_profile_latched_state
-        self._subs[topic] = self.node.create_subscription(entry.msg_type, topic, slot.put, qos)
+        self._subs[topic] = self.node.create_subscription(msg_type, topic, slot.put, qos)
         self.slots[topic] = slot
         return slot
+
+    def _follow_remote(self) -> None:
+        """Graphs elsewhere come and go: their arm's states, apps' events and logs once they appear."""
+        for topic in (SERVO_STATES, JOINT_STATES, CAMERA_INFO):
+            if topic not in self.slots:
+                self._subscribe_now(topic)
+        for topic, type_name in self.remote.topics().items():
+            if topic in self._subs:
+                continue
+            if type_name == "armsight_msgs/msg/Event":
+                self._subs[topic] = self.node.create_subscription(self._type(type_name), topic,
+                                                                  self.remote_app.on_event, 100)
+            elif topic == "/rosout" and type_name == "rcl_interfaces/msg/Log":
+                self._subs[topic] = self.node.create_subscription(self._type(type_name), topic, self._on_rosout, 100)
+
+    @staticmethod
+    def _type(type_name: str) -> type:
+        from armsight.wire import message_class
+
+        return message_class(type_name)
+
+    def _on_rosout(self, msg: Any) -> None:
+        level = LOG_LEVELS.get(int(msg.level), str(msg.level))
+        with self._lock:
+            self._log_seq += 1
+            self.logs.append((self._log_seq, {"stamp": round(_seconds(msg.stamp), 3), "node": msg.name,
+                                              "level": level, "message": msg.msg}))
 
     def _image_size(self) -> tuple[int, int] | None:
         slot = self.slots.get(CAMERA_INFO)
@@ -170,7 +212,9 @@ class GraphBridge:
 
     def _follow_app(self) -> None:
         """The plots' data from what the app reported since the last look."""
-        app = self.app
+        if self.remote is not None:
+            self._follow_remote()
+        app = self.app if self.app is not None else self.remote_app
         if app is None:
             return
         total = int(getattr(app, "events_total", 0))
@@ -195,10 +239,15 @@ class GraphBridge:
         events: list[dict[str, Any]] = []
         total = since_event
         app_state: dict[str, Any] = {}
+        app = self.app if self.app is not None else self.remote_app
+        if app is not None and app.events_total:
+            total = int(app.events_total)
+            fresh = min(max(0, total - since_event), len(app.events))
+            events = [plain(e) for e in list(app.events)[len(app.events) - fresh:]] if fresh else []
+        if app is self.remote_app and app is not None and app.events_total:
+            app_state = {"name": app.get_name(), "events_total": total, "state": {},
+                         "event_counts": dict(app.event_counts)}
         if self.app is not None:
-            total = int(getattr(self.app, "events_total", 0))
-            fresh = min(max(0, total - since_event), len(self.app.events))
-            events = [plain(e) for e in list(self.app.events)[len(self.app.events) - fresh:]] if fresh else []
             # plain switches and labels only (a tracking app's ``state`` is its per-frame record)
             flags = {k: getattr(self.app, k) for k in APP_FLAGS if hasattr(self.app, k)}
             flags = {k: v for k, v in flags.items() if not dataclasses.is_dataclass(v)}
@@ -226,8 +275,21 @@ class GraphBridge:
     def run_in_graph(self, fn: Callable[[], Any]) -> concurrent.futures.Future:
         return self.graph.call_soon_threadsafe(fn)
 
+    def _describe_now(self) -> dict[str, Any]:
+        d = self.graph.describe()
+        if self.remote is None:
+            return d
+        topics = {t["name"]: t for t in d["topics"]}
+        for name, type_name in self.remote.topics().items():
+            topics.setdefault(name, {"name": name, "type": type_name})
+        services = {s["name"]: s for s in d["services"]}
+        for name, (type_name, node) in self.remote.services().items():
+            services.setdefault(name, {"name": name, "type": type_name, "node": node})
+        return {**d, "nodes": sorted(set(d["nodes"]) | set(self.remote.nodes())),
+                "topics": [topics[k] for k in sorted(topics)], "services": [services[k] for k in sorted(services)]}
+
     def describe(self) -> concurrent.futures.Future:
-        return self.run_in_graph(self.graph.describe)
+        return self.run_in_graph(self._describe_now)
 
     def subscribe(self, topic: str) -> concurrent.futures.Future:
         """A future of the topic's Slot (None: no such topic)."""
@@ -254,9 +316,79 @@ class GraphBridge:
     def service_type(self, name: str) -> concurrent.futures.Future:
         def find() -> Any:
             entry = self.graph.registry.services.get(name)
-            return None if entry is None else entry.srv_type
+            if entry is not None:
+                return entry.srv_type
+            found = self.remote.services().get(name) if self.remote is not None else None
+            if found is None:
+                return None
+            from armsight.wire.registry import service_class
+
+            return service_class(found[0])
 
         return self.run_in_graph(find)
 
     def call_service(self, name: str, request: Any) -> concurrent.futures.Future:
-        return self.graph.call_service_threadsafe(name, request)
+        if self.remote is None:
+            return self.graph.call_service_threadsafe(name, request)
+        outer: concurrent.futures.Future = concurrent.futures.Future()
+
+        def send() -> None:
+            # A service of another graph: through a client of the dashboard's node (one per service).
+            if name in self.graph.registry.services:
+                inner = self.graph.call_service_async(name, request)
+            else:
+                client = self._clients.get(name)
+                if client is None:
+                    srv = type(request).__qualname__.rsplit(".", 1)[0]
+                    from armsight.wire.registry import service_class
+
+                    found = self.remote.services().get(name)
+                    srv_type = service_class(found[0]) if found is not None else None
+                    if srv_type is None:
+                        raise GraphError(f"no service {name} ({srv})")
+                    client = self._clients[name] = self.node.create_client(srv_type, name)
+                inner = client.call_async(request)
+
+            def done(f: Any) -> None:
+                if not outer.set_running_or_notify_cancel():
+                    return
+                if f.exception() is not None:
+                    outer.set_exception(f.exception())
+                else:
+                    outer.set_result(f.result())
+
+            inner.add_done_callback(done)
+
+        sent = self.run_in_graph(send)
+        sent.add_done_callback(lambda f: outer.set_exception(f.exception())
+                               if f.exception() is not None and not outer.done() else None)
+        return outer
+
+
+LOG_LEVELS = {10: "DEBUG", 20: "INFO", 30: "WARN", 40: "ERROR", 50: "FATAL"}
+
+
+def _seconds(stamp: Any) -> float:
+    return float(stamp) if isinstance(stamp, int | float) else float(stamp.sec) + float(stamp.nanosec) * 1e-9
+
+
+class RemoteEvents:
+    """The events of apps elsewhere (their ``~/events`` topics), kept as an app keeps its own."""
+
+    def __init__(self) -> None:
+        from collections import Counter
+
+        self.events: deque[dict[str, Any]] = deque(maxlen=1000)
+        self.events_total = 0
+        self.event_counts: Counter[str] = Counter()
+        self.apps: set[str] = set()
+
+    def get_name(self) -> str:
+        return ", ".join(sorted(self.apps)) or "remote"
+
+    def on_event(self, msg: Any) -> None:
+        record = {"t": round(_seconds(msg.stamp), 3), "app": msg.app, "event": msg.event, **msg.fields()}
+        self.apps.add(msg.app)
+        self.events.append(record)
+        self.events_total += 1
+        self.event_counts[msg.event] += 1
