@@ -369,7 +369,7 @@ LOG_LEVELS = {10: "DEBUG", 20: "INFO", 30: "WARN", 40: "ERROR", 50: "FATAL"}
 
 
 def _seconds(stamp: Any) -> float:
-    return float(stamp) if isinstance(stamp, int | float) else float(stamp.sec) + float(stamp.nanosec) * 1e-9
+    return float(stamp.sec) + float(stamp.nanosec) * 1e-9
 
 
 class RemoteEvents:

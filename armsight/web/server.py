@@ -33,12 +33,14 @@ from importlib import resources
 from typing import Any
 
 import cv2
+import numpy as np
 from fastapi import FastAPI, HTTPException, Request, WebSocket, WebSocketDisconnect
 from fastapi.responses import JSONResponse, Response
 
 from armsight.errors import ConfigError
 from armsight.web import lab_tuner
 from armsight.web.bridge import CALL_TIMEOUT_S, IMAGE_TYPE, GraphBridge, Slot, plain
+from armsight.wire.image import image_array
 
 STATE_PERIOD_S = 0.2
 COOKIE = "armsight_token"
@@ -56,8 +58,6 @@ def _static(name: str) -> bytes:
 
 def jpeg(msg: Any, quality: int = JPEG_QUALITY) -> bytes:
     """An Image message as JPEG bytes (bgr8, rgb8 or mono8)."""
-    from armsight.wire.image import image_array
-
     data = image_array(msg)
     if msg.encoding == "rgb8":
         data = cv2.cvtColor(data, cv2.COLOR_RGB2BGR)
@@ -67,20 +67,9 @@ def jpeg(msg: Any, quality: int = JPEG_QUALITY) -> bytes:
     return buf.tobytes()
 
 
-def frame_array(msg: Any) -> np.ndarray:
-    """An Image message's pixels as HxWxC (HxW for one channel)."""
-    if hasattr(msg, "step"):  # armsight.wire's sensor_msgs/Image: flat bytes and a layout
-        from armsight.wire.image import image_array
-
-        return image_array(msg)
-    return np.asarray(msg.data)
-
-
 def stamp_seconds(msg: Any) -> float:
-    """A message's header stamp in seconds (a float, or builtin_interfaces/Time's sec and nanosec)."""
+    """A message's header stamp (builtin_interfaces/Time) in seconds."""
     stamp = msg.header.stamp
-    if isinstance(stamp, int | float):
-        return float(stamp)
     return float(stamp.sec) + float(stamp.nanosec) * 1e-9
 
 
@@ -193,7 +182,7 @@ def create_app(bridge: GraphBridge, token: str | None = None) -> FastAPI:
         msg = slot.msg
         if msg is None or getattr(msg, "TYPE_NAME", "") != IMAGE_TYPE or getattr(msg, "encoding", "bgr8") != "bgr8":
             raise HTTPException(400, f"{topic} has no colour image to sample")
-        return frame_array(msg)
+        return image_array(msg)
 
     def lab_or_404() -> Any:
         if bridge.lab is None:
@@ -364,7 +353,7 @@ def create_app(bridge: GraphBridge, token: str | None = None) -> FastAPI:
                 if rng is None or msg is None or getattr(msg, "encoding", "bgr8") != "bgr8":
                     continue
                 try:
-                    m = await asyncio.to_thread(lab_tuner.mask, frame_array(msg), rng.get("min"), rng.get("max"))
+                    m = await asyncio.to_thread(lab_tuner.mask, image_array(msg), rng.get("min"), rng.get("max"))
                 except (ConfigError, AttributeError) as exc:
                     await ws.send_json({"error": str(exc)})
                     continue

@@ -20,9 +20,9 @@ ERRORS_KEEP = 900  # tracking-error points kept (30 s at 30 fps)
 
 
 def _xy(obj: Any) -> tuple[float, float] | None:
-    """A detection's table position (x, y) when it has one (the graph's ObjectInfo, old or wire form)."""
-    pos = getattr(obj, "position", None)
-    if pos is None or not getattr(obj, "position_valid", True):
+    """A detection's table position (x, y) when it has one (armsight_msgs/ObjectInfo)."""
+    pos = obj.position
+    if not obj.position_valid:
         return None
     return float(pos[0]), float(pos[1])
 

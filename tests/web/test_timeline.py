@@ -6,18 +6,24 @@ from __future__ import annotations
 from collections import deque
 from dataclasses import dataclass, field
 
+import numpy as np
 import pytest
 
 from armsight.graph.messages import ObjectInfo
 from armsight.web.timeline import SortingTimeline, TrackingErrors
 
 
+def located(label: str, xyz: tuple[float, float, float] | None) -> ObjectInfo:
+    if xyz is None:
+        return ObjectInfo(label=label, kind="color")
+    return ObjectInfo(label=label, kind="color", position_valid=True, position=np.array(xyz))
+
+
 def test_a_block_is_seen_then_picked_then_placed_with_durations():
     tl = SortingTimeline()
-    tl.on_objects(1.0, [ObjectInfo("red", "color", (0, 0), position=(0.10, 0.05, 0.015)),
-                        ObjectInfo("blue", "color", (0, 0), position=(0.15, 0.00, 0.015)),
-                        ObjectInfo("green", "color", (0, 0))])  # not located: no sighting
-    tl.on_objects(1.5, [ObjectInfo("red", "color", (0, 0), position=(0.101, 0.05, 0.015))])  # the same block
+    tl.on_objects(1.0, [located("red", (0.10, 0.05, 0.015)), located("blue", (0.15, 0.00, 0.015)),
+                        located("green", None)])  # not located: no sighting
+    tl.on_objects(1.5, [located("red", (0.101, 0.05, 0.015))])  # the same block
     tl.on_event({"t": 2.0, "event": "pick", "block": 1, "label": "red", "position": [0.1005, 0.05, 0.015],
                  "attempt": 1})
     tl.on_event({"t": 5.5, "event": "placed", "block": 1, "label": "red"})
