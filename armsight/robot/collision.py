@@ -19,7 +19,8 @@ not a part: between the fingers it is the grasp, not a collision.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -187,3 +188,179 @@ def collision_reason(angles_deg, profile: RobotProfile, table_z: float = 0.0,
     """Why the arm at ``angles_deg`` (5,) would collide (base, table, itself), or None when it is clear."""
     code = int(collision_codes(np.asarray(angles_deg, dtype=float)[None, :], profile, table_z, shapes)[0])
     return REASONS.get(code)
+
+
+# ---- a cheap sufficient test for the pose-target search -------------------------------------------------
+#
+# The search asks about one or two poses at a time, where collision_codes' numpy calls cost far more than the
+# geometry. surely_clear() answers in plain floats whether the checks above cannot fire: each part's capsule
+# projected onto the arm's vertical plane (projection never brings points closer, and a point's distance from
+# the base axis is at least its in-plane one), and each box's lowest corner exactly. It may say False for a
+# clear pose (the caller then runs collision_codes), never True for one collision_codes would flag.
+
+_MARGIN = 1e-9  # metres: rounding between the two computations is some 1e-16
+
+
+@dataclass(frozen=True)
+class _PartSpec:
+    name: str
+    frame: int  # 0 upper arm's link frame, 1 the forearm's, 2 the tool frame
+    anchor: int  # 0 shoulder, 1 elbow, 2 wrist, 3 tool point
+    offset: tuple[float, float, float]  # centre from the anchor along the frame's axes
+    half: tuple[float, float, float]
+    k: int  # the capsule's axis (the longest half extent, first on ties, as Part.capsule)
+    radius: float
+    plate: bool
+    column: bool
+
+
+@dataclass(frozen=True)
+class _BoundsModel:
+    parts: tuple[_PartSpec, ...]
+    pairs: tuple[tuple[int, int], ...]
+    # the same as plain tuples, for surely_clear's loop: part (frame, anchor, offset x3, half x3, k, half[k],
+    # radius + margin, plate, column); pair (i, j, gap, gap + both half lengths)
+    flat: tuple[tuple, ...]
+    flat_pairs: tuple[tuple[int, int, float, float], ...]
+    base_height: float
+    link1: float
+    link2: float
+    tool_length: float
+    plate_radius: float
+    plate_top: float
+    column_radius: float
+    column_top: float
+    check: Callable[[float, float, float, float, float], bool] | None = None  # see _compile_check
+
+
+_BOUNDS: dict[tuple[int, int], tuple[RobotProfile, ArmShapes, _BoundsModel]] = {}
+
+
+def _bounds_model(profile: RobotProfile, shapes: ArmShapes) -> _BoundsModel:
+    hit = _BOUNDS.get((id(profile), id(shapes)))
+    if hit is not None and hit[0] is profile and hit[1] is shapes:
+        return hit[2]
+    L, s = profile.links, shapes
+    mount = L.tool_length - L.tool
+    fingers_len = L.tool - 2 * s.palm_half[0]
+    cam = np.asarray(profile.T_tool_cam, dtype=float)[:3, 3] + np.asarray(s.housing_offset, dtype=float)
+    servo = (lambda rl: (rl[0], rl[1], rl[0]))  # noqa: E731 (as arm_parts' servo())
+    rows = [  # as arm_parts: name, frame, anchor, centre offset, half extents
+        ("upper arm", 0, 0, (0.5 * L.link1, 0.0, 0.0), (L.link1 / 2, *s.upper_half)),
+        ("elbow servo", 0, 1, (0.0, 0.0, 0.0), servo(s.elbow_servo)),
+        ("forearm", 1, 1, (0.5 * L.link2, 0.0, 0.0), (L.link2 / 2, *s.fore_half)),
+        ("wrist servo", 1, 2, (0.0, 0.0, 0.0), servo(s.wrist_servo)),
+        ("hand", 2, 2, (0.5 * mount, 0.0, 0.0), (mount / 2, *s.hand_half)),
+        ("palm", 2, 3, (-L.tool + s.palm_half[0], 0.0, 0.0), tuple(s.palm_half)),
+        ("gripper", 2, 3, (-fingers_len / 2, 0.0, 0.0), (fingers_len / 2, s.finger_span, s.finger_half_width)),
+        ("camera housing", 2, 3, tuple(float(v) for v in cam), tuple(s.housing_half)),
+    ]
+    specs = []
+    for name, frame, anchor, off, half in rows:
+        h = np.asarray(half, dtype=float)
+        k = int(np.argmax(h))
+        others = [i for i in range(3) if i != k]
+        specs.append(_PartSpec(name, frame, anchor, tuple(float(v) for v in off), tuple(float(v) for v in h), k,
+                               float(math.hypot(*h[others])), name in AGAINST_BASE_PLATE, name in AGAINST_COLUMN))
+    names = [p.name for p in specs]
+    pairs = tuple((names.index(a), names.index(b)) for a, b in SELF_PAIRS)
+    flat = tuple((p.frame, p.anchor, *p.offset, *p.half, p.k, p.half[p.k], p.radius + _MARGIN, p.plate, p.column)
+                 for p in specs)
+    flat_pairs = []
+    for i, j in pairs:
+        gap = specs[i].radius + specs[j].radius + _MARGIN
+        flat_pairs.append((i, j, gap, gap + specs[i].half[specs[i].k] + specs[j].half[specs[j].k]))
+    model = _BoundsModel(tuple(specs), pairs, tuple(flat), tuple(flat_pairs), L.base_height, L.link1, L.link2,
+                         L.tool_length, s.base_radius, s.base_plate_height,
+                         s.column_radius, L.base_height - s.shoulder_servo_half[2])
+    model = replace(model, check=_compile_check(model))
+    _BOUNDS[(id(profile), id(shapes))] = (profile, shapes, model)
+    return model
+
+
+def _segments_apart(a: tuple[float, float, float, float], b: tuple[float, float, float, float],
+                    gap: float) -> bool:
+    """Whether two plane segments (x0, z0, x1, z1) are at least ``gap`` apart."""
+    ax, az, bx, bz = a
+    cx, cz, dx, dz = b
+    ux, uz, vx, vz = bx - ax, bz - az, dx - cx, dz - cz
+    # crossing segments touch
+    d1 = ux * (cz - az) - uz * (cx - ax)
+    d2 = ux * (dz - az) - uz * (dx - ax)
+    d3 = vx * (az - cz) - vz * (ax - cx)
+    d4 = vx * (bz - cz) - vz * (bx - cx)
+    if ((d1 > 0) != (d2 > 0)) and ((d3 > 0) != (d4 > 0)):
+        return False
+    g2 = gap * gap
+    for px, pz, sx, sz, wx, wz in ((cx, cz, ax, az, ux, uz), (dx, dz, ax, az, ux, uz),
+                                   (ax, az, cx, cz, vx, vz), (bx, bz, cx, cz, vx, vz)):
+        ww = wx * wx + wz * wz
+        t = ((px - sx) * wx + (pz - sz) * wz) / ww if ww > 0.0 else 0.0
+        t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+        ex, ez = px - sx - t * wx, pz - sz - t * wz
+        if ex * ex + ez * ez < g2:
+            return False
+    return True
+
+
+def surely_clear(angles_deg, profile: RobotProfile, table_z: float = 0.0, shapes: ArmShapes = SHAPES) -> bool:
+    """True only when :func:`collision_codes` gives NONE for the pose (5,) in degrees; False when it might not."""
+    return _bounds_model(profile, shapes).check(float(angles_deg[1]), float(angles_deg[2]), float(angles_deg[3]),
+                                                float(angles_deg[4]), float(table_z))
+
+
+def _compile_check(m: _BoundsModel):
+    """surely_clear's test for one arm as straight-line code with the arm's numbers written in: the search calls
+    it once or twice per target, where a loop over the parts would cost several times the arithmetic."""
+    def num(v: float) -> str:
+        return repr(float(v))
+
+    src = ["def check(d1, d2, d3, d4, table_z):",
+           "    a2 = -radians(d1)",
+           "    a3 = -(radians(d1) + radians(d2))",
+           "    pitch = radians(90.0 + d1 + d2 + d3)",
+           "    t5 = radians(d4)",
+           "    ca2, sa2, ca3, sa3 = cos(a2), sin(a2), cos(a3), sin(a3)",
+           "    cp, sp, cr, sr = cos(pitch), sin(pitch), cos(t5), sin(t5)",
+           f"    ax1, az1 = {num(m.link1)} * ca2, {num(m.base_height)} + {num(m.link1)} * sa2",
+           f"    ax2, az2 = ax1 + {num(m.link2)} * ca3, az1 + {num(m.link2)} * sa3",
+           f"    ax3, az3 = ax2 + {num(m.tool_length)} * cp, az2 - {num(m.tool_length)} * sp",
+           # in-plane components (along the reach, up) of each frame's axes, and the absolute z components
+           "    f0 = (ca2, sa2, 0.0, 0.0, -sa2, ca2)",
+           "    f1 = (ca3, sa3, 0.0, 0.0, -sa3, ca3)",
+           "    f2 = (cp, -sp, sp * sr, cp * sr, sp * cr, cp * cr)",
+           "    q0 = (abs(sa2), 0.0, abs(ca2))",
+           "    q1 = (abs(sa3), 0.0, abs(ca3))",
+           "    q2 = (abs(sp), abs(cp * sr), abs(cp * cr))",
+           f"    floor = table_z + {num(_MARGIN)}",
+           f"    plate_z = table_z + {num(m.plate_top)}"]
+    anchors = [("0.0", num(m.base_height)), ("ax1", "az1"), ("ax2", "az2"), ("ax3", "az3")]
+    for n, (fr, an, o0, o1, o2, h0, h1, h2, k, hk, r, plate, column) in enumerate(m.flat):
+        ax, az = anchors[an]
+        f, q = f"f{fr}", f"q{fr}"
+        cx = " + ".join([ax] + [f"{num(o)} * {f}[{2 * i}]" for i, o in enumerate((o0, o1, o2)) if o != 0.0])
+        cz = " + ".join([az] + [f"{num(o)} * {f}[{2 * i + 1}]" for i, o in enumerate((o0, o1, o2)) if o != 0.0])
+        low = " - ".join([f"cz{n}"] + [f"{q}[{i}] * {num(h)}" for i, h in enumerate((h0, h1, h2)) if h != 0.0])
+        src += [f"    cx{n} = {cx}", f"    cz{n} = {cz}",
+                f"    if {low} < floor:",  # the box's lowest corner, exactly
+                "        return False",
+                f"    kx, kz = {f}[{2 * k}] * {num(hk)}, {f}[{2 * k + 1}] * {num(hk)}",
+                f"    s{n} = (cx{n} - kx, cz{n} - kz, cx{n} + kx, cz{n} + kz)",
+                f"    lo_x, hi_x = (s{n}[0], s{n}[2]) if s{n}[0] <= s{n}[2] else (s{n}[2], s{n}[0])",
+                f"    lo_z = s{n}[1] if s{n}[1] <= s{n}[3] else s{n}[3]"]
+        if plate:
+            rr = num(m.plate_radius + r)
+            src += [f"    if not (lo_x >= {rr} or hi_x <= -{rr} or lo_z >= plate_z + {num(r)}):",
+                    "        return False"]
+        if column:
+            rr = num(m.column_radius + r)
+            src += [f"    if not (lo_x >= {rr} or hi_x <= -{rr} or lo_z >= {num(m.column_top + r)}):",
+                    "        return False"]
+    for i, j, gap, reach in m.flat_pairs:
+        src += [f"    dx, dz = cx{i} - cx{j}, cz{i} - cz{j}",
+                f"    if dx * dx + dz * dz < {num(reach * reach)} and not apart(s{i}, s{j}, {num(gap)}):",
+                "        return False"]
+    src.append("    return True")
+    scope = {"radians": math.radians, "cos": math.cos, "sin": math.sin, "apart": _segments_apart}
+    exec("\n".join(src), scope)  # noqa: S102 (our own text, from the arm's numbers)
+    return scope["check"]

@@ -23,6 +23,7 @@ import numpy as np
 from armsight.errors import ConfigError
 from armsight.robot.collision import NONE, REASONS, collision_codes
 from armsight.robot.ik import N_BRANCHES, arm_constants, ik_batch
+from armsight.robot.pitch_search import first_clear_pitch, search_grid, search_pitches  # noqa: F401 (re-exported)
 from armsight.robot.profile import RobotProfile
 
 REASON_OUT_OF_REACH = "out of reach"
@@ -30,8 +31,6 @@ REASON_BELOW_TABLE = "below the table"
 REASON_JOINT_LIMIT = "joint limit"
 
 TABLE_Z = 0.0
-# A search longer than this is a mistake in the arguments (a resolution of 1e-9 degrees, say).
-MAX_SEARCH_PITCHES = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -56,42 +55,6 @@ class PoseTargetResult:
     variation: float | None = None
     pitches_tried: int = 0
     solutions: int = 0
-
-
-def search_pitches(pitch: float, pitch_range: tuple[float, float] | list[float], resolution: float) -> np.ndarray:
-    """The candidate pitches in search order: pitch, pitch + d, pitch - d, pitch + 2d, ... inside the
-    absolute bounds ``pitch_range`` (both ends included)."""
-    lo, hi = _check_range(pitch_range)
-    pitch = float(pitch)
-    res = float(resolution)
-    if not math.isfinite(pitch):
-        raise ConfigError("pitch must be a finite number of degrees", key="pitch", value=pitch)
-    if not (math.isfinite(res) and res > 0.0):
-        raise ConfigError("resolution must be a positive number of degrees", key="resolution", value=resolution)
-    reach = max(hi - pitch, pitch - lo, 0.0)
-    steps = int(math.floor(reach / res + 1e-9))
-    if 2 * steps + 1 > MAX_SEARCH_PITCHES:
-        raise ConfigError(f"the search would try more than {MAX_SEARCH_PITCHES} pitches", key="resolution",
-                          value=resolution)
-    k = np.arange(1, steps + 1, dtype=float) * res
-    order = np.empty(2 * steps + 1)
-    order[0] = pitch
-    order[1::2] = pitch + k
-    order[2::2] = pitch - k
-    eps = 1e-9 * max(1.0, abs(lo), abs(hi))
-    return order[(order >= lo - eps) & (order <= hi + eps)]
-
-
-def _check_range(pitch_range: tuple[float, float] | list[float]) -> tuple[float, float]:
-    try:
-        lo, hi = (float(v) for v in pitch_range)
-    except (TypeError, ValueError):
-        raise ConfigError("pitch_range must be two numbers [min, max] in degrees", key="pitch_range",
-                          value=pitch_range) from None
-    if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
-        raise ConfigError("pitch_range must be finite with min <= max (absolute bounds, degrees)",
-                          key="pitch_range", value=[lo, hi])
-    return lo, hi
 
 
 def _check_position(position) -> tuple[float, float, float]:
@@ -144,27 +107,33 @@ def integer_pulses_nearest_fk(pulses_exact, target, profile: RobotProfile) -> tu
     L = profile.links
     e = [float(v) for v in pulses_exact]
     x, y, z = (float(v) for v in target)
+    lo, hi, centre, scale, offset = c.int_lo_t, c.int_hi_t, c.centre_t, c.scale_t, c.offset_t
+    radians, cos, sin, floor = math.radians, math.cos, math.sin, math.floor
 
-    def clip(i: int, v: int) -> int:
-        return min(max(v, c.int_lo_t[i]), c.int_hi_t[i])
-
-    def angle(i: int, p: int) -> float:
-        return math.radians((p - c.centre_t[i]) / c.scale_t[i] + c.offset_t[i])
-
-    p1, p5 = clip(0, round(e[0])), clip(4, round(e[4]))
-    t1 = angle(0, p1)
-    r_t = x * math.cos(t1) + y * math.sin(t1)  # the target in the plane the rounded base yaw turns to
+    p1, p5 = min(max(round(e[0]), lo[0]), hi[0]), min(max(round(e[4]), lo[4]), hi[4])
+    t1 = radians((p1 - centre[0]) / scale[0] + offset[0])
+    r_t = x * cos(t1) + y * sin(t1)  # the target in the plane the rounded base yaw turns to
     z_t = z - L.base_height
     L1, L2, Lt = L.link1, L.link2, L.tool_length
-    best, best_d = (p1, clip(1, round(e[1])), clip(2, round(e[2])), clip(3, round(e[3])), p5), math.inf
-    for p2 in {clip(1, math.floor(e[1])), clip(1, math.floor(e[1]) + 1)}:
-        a2 = -angle(1, p2)
-        for p3 in {clip(2, math.floor(e[2])), clip(2, math.floor(e[2]) + 1)}:
-            a3 = a2 - angle(2, p3)
-            for p4 in {clip(3, math.floor(e[3])), clip(3, math.floor(e[3]) + 1)}:
-                ee = a3 - angle(3, p4) - 0.5 * math.pi
-                dr = L1 * math.cos(a2) + L2 * math.cos(a3) + Lt * math.cos(ee) - r_t
-                dz = L1 * math.sin(a2) + L2 * math.sin(a3) + Lt * math.sin(ee) - z_t
+    half_pi = 0.5 * math.pi
+    best = (p1, min(max(round(e[1]), lo[1]), hi[1]), min(max(round(e[2]), lo[2]), hi[2]),
+            min(max(round(e[3]), lo[3]), hi[3]), p5)
+    best_d = math.inf
+    f2, f3, f4 = floor(e[1]), floor(e[2]), floor(e[3])
+    c3 = {min(max(f3, lo[2]), hi[2]), min(max(f3 + 1, lo[2]), hi[2])}
+    c4 = {min(max(f4, lo[3]), hi[3]), min(max(f4 + 1, lo[3]), hi[3])}
+    t3s = [(p3, radians((p3 - centre[2]) / scale[2] + offset[2])) for p3 in c3]
+    t4s = [(p4, radians((p4 - centre[3]) / scale[3] + offset[3])) for p4 in c4]
+    for p2 in {min(max(f2, lo[1]), hi[1]), min(max(f2 + 1, lo[1]), hi[1])}:
+        a2 = -radians((p2 - centre[1]) / scale[1] + offset[1])
+        r2, z2 = L1 * cos(a2), L1 * sin(a2)
+        for p3, t3 in t3s:
+            a3 = a2 - t3
+            r3, z3 = L2 * cos(a3), L2 * sin(a3)
+            for p4, t4 in t4s:
+                ee = a3 - t4 - half_pi
+                dr = r2 + r3 + Lt * cos(ee) - r_t
+                dz = z2 + z3 + Lt * sin(ee) - z_t
                 d = dr * dr + dz * dz
                 if d < best_d:
                     best, best_d = (p1, p2, p3, p4, p5), d
@@ -185,7 +154,8 @@ def set_pose_target(position, pitch: float, pitch_range: tuple[float, float] | l
     """
     p = _check_position(position)
     current = _check_pulses(current_pulses, profile)
-    pitches = search_pitches(pitch, pitch_range, resolution)
+    grid = search_grid(pitch, pitch_range, resolution)
+    pitches = grid.pitches
     roll = float(roll)
     if not math.isfinite(roll):
         raise ConfigError("roll must be a finite number of degrees", key="roll", value=roll)
@@ -195,34 +165,14 @@ def set_pose_target(position, pitch: float, pitch_range: tuple[float, float] | l
     if p[2] < table_z:
         return PoseTargetResult(False, None, None, REASON_BELOW_TABLE, roll_deg=roll)
 
-    batch = ik_batch(np.array(p), pitches, roll, profile=profile)
-    has = batch.any_valid
     consts = arm_constants(profile)
-    valid_at = np.flatnonzero(has)
-    solutions: list[tuple[float, ...]] = []
-    collided: int = NONE
-    if valid_at.size:
-        # The first pitch with a solution alone, as it nearly always wins; the rest in one batch if it does not.
-        i = int(valid_at[0])
-        first = batch.solutions_at(i)
-        codes = collision_codes(np.array(first), profile, table_z)
-        solutions = [sol for sol, c in zip(first, codes, strict=True) if c == NONE]
-        collided = int(codes[0]) if not solutions else NONE
-        if not solutions and valid_at.size > 1:
-            rest = valid_at[1:]
-            codes = collision_codes(batch.angles_deg[rest], profile, table_z)  # (m, 2)
-            clear = batch.valid[rest] & (codes == NONE)
-            ok = np.flatnonzero(clear.any(axis=1))
-            if ok.size:
-                i = int(rest[ok[0]])
-                solutions = [tuple(float(v) for v in batch.angles_deg[i, br]) for br in range(N_BRANCHES)
-                             if clear[ok[0], br]]
-    if not solutions:
-        if collided != NONE:
-            reason = REASONS[collided]
-        else:
-            reason = REASON_JOINT_LIMIT if batch.reachable.any() else REASON_OUT_OF_REACH
-        return PoseTargetResult(False, None, None, reason, roll_deg=roll, pitches_tried=int(pitches.size))
+    fast = first_clear_pitch(p, roll, grid, profile, table_z)
+    if fast is not None:
+        i, solutions = fast
+    else:
+        i, solutions, reason = _search_batch(p, pitches, roll, profile, table_z)
+        if not solutions:
+            return PoseTargetResult(False, None, None, reason, roll_deg=roll, pitches_tried=int(pitches.size))
 
     best, best_exact, best_cost = solutions[0], consts.pulses_of(solutions[0]), math.inf
     for sol in solutions:
@@ -244,6 +194,39 @@ def set_pose_target(position, pitch: float, pitch_range: tuple[float, float] | l
         pitches_tried=i + 1,
         solutions=len(solutions),
     )
+
+
+def _search_batch(p: tuple[float, float, float], pitches: np.ndarray, roll: float, profile: RobotProfile,
+                  table_z: float) -> tuple[int, list[tuple[float, ...]], str | None]:
+    """The search over every pitch in one :func:`ik_batch` call, collisions by :func:`collision_codes`: the
+    index of the winning pitch and its clear solutions, or no solutions and the reason."""
+    batch = ik_batch(np.array(p), pitches, roll, profile=profile)
+    has = batch.any_valid
+    valid_at = np.flatnonzero(has)
+    solutions: list[tuple[float, ...]] = []
+    collided: int = NONE
+    i = 0
+    if valid_at.size:
+        # The first pitch with a solution alone, as it nearly always wins; the rest in one batch if it does not.
+        i = int(valid_at[0])
+        first = batch.solutions_at(i)
+        codes = collision_codes(np.array(first), profile, table_z)
+        solutions = [sol for sol, c in zip(first, codes, strict=True) if c == NONE]
+        collided = int(codes[0]) if not solutions else NONE
+        if not solutions and valid_at.size > 1:
+            rest = valid_at[1:]
+            codes = collision_codes(batch.angles_deg[rest], profile, table_z)  # (m, 2)
+            clear = batch.valid[rest] & (codes == NONE)
+            ok = np.flatnonzero(clear.any(axis=1))
+            if ok.size:
+                i = int(rest[ok[0]])
+                solutions = [tuple(float(v) for v in batch.angles_deg[i, br]) for br in range(N_BRANCHES)
+                             if clear[ok[0], br]]
+    if solutions:
+        return i, solutions, None
+    if collided != NONE:
+        return i, [], REASONS[collided]
+    return i, [], REASON_JOINT_LIMIT if batch.reachable.any() else REASON_OUT_OF_REACH
 
 
 # --- the vendor's service, as plain data ------------------------------------------------------------------

@@ -1,0 +1,64 @@
+import numpy as np
+import pytest
+
+from armsight.bench.ik import PITCH_RANGE, REQUESTED_PITCH, RESOLUTION, random_targets
+from armsight.robot import pose_target
+from armsight.robot.collision import NONE, collision_codes, surely_clear
+from armsight.robot.pitch_search import first_clear_pitch, search_grid, search_pitches
+from armsight.robot.profile_registry import get_profile
+
+
+@pytest.fixture(scope="module", params=["jetarm", "jetarm_rail"])
+def profile(request):
+    return get_profile(request.param)
+
+
+def _answers(profile, targets, pitch_range):
+    cur = list(profile.poses.home)
+    return [pose_target.set_pose_target(t.tolist(), REQUESTED_PITCH, pitch_range, RESOLUTION, cur, profile=profile)
+            for t in targets]
+
+
+@pytest.mark.parametrize("pitch_range", [PITCH_RANGE, (-180.0, 180.0)])
+def test_the_closed_form_gives_the_batch_searchs_answers_on_the_bench_targets(profile, pitch_range, monkeypatch):
+    targets = np.concatenate([random_targets(1000, 0, profile=profile)[0],
+                              random_targets(300, 1, profile=profile, pitch_range=None)[0]])
+    fast = _answers(profile, targets, pitch_range)
+    monkeypatch.setattr(pose_target, "first_clear_pitch", lambda *a, **k: None)  # the batch search alone
+    batch = _answers(profile, targets, pitch_range)
+    assert sum(r.reachable for r in batch) > 1000
+    for f, b in zip(fast, batch, strict=True):
+        assert f == b  # every field, the unrounded angles included, bit for bit
+
+
+def test_the_closed_form_answers_most_bench_targets_itself(profile):
+    targets, _ = random_targets(1000, 0, profile=profile)
+    grid = search_grid(REQUESTED_PITCH, PITCH_RANGE, RESOLUTION)
+    hits = sum(first_clear_pitch(tuple(t.tolist()), 0.0, grid, profile, 0.0) is not None for t in targets)
+    assert hits >= 850
+
+
+@pytest.mark.parametrize("pitch, rng, res", [(80, (-90, 90), 1), (100, (-90, 90), 1), (-95, (-90, 90), 2.5),
+                                             (80, (70, 85), 1), (0, (-180, 180), 0.7)])
+def test_the_grid_steps_name_the_search_pitches(pitch, rng, res):
+    grid = search_grid(pitch, rng, res)
+    assert np.array_equal(grid.pitches, search_pitches(pitch, rng, res))
+    for m, i in grid.index.items():
+        assert grid.pitches[i] == pytest.approx(pitch + m * res, abs=1e-9)
+    assert sorted(grid.index) == list(range(grid.m_min, grid.m_max + 1))
+
+
+def test_surely_clear_never_clears_a_colliding_pose(profile):
+    rng = np.random.default_rng(7)
+    lo = np.array([j.lower_deg for j in profile.joints]) - 0.2
+    hi = np.array([j.upper_deg for j in profile.joints]) + 0.2
+    poses = rng.uniform(lo, hi, size=(30000, 5))
+    codes = collision_codes(poses, profile)
+    clear = np.array([surely_clear(p, profile) for p in poses])
+    assert not (clear & (codes != NONE)).any()
+    assert clear.sum() > 0.9 * (codes == NONE).sum()  # and it is not just "no" (most clear poses pass)
+    # near the table: the same poses with the table raised under them
+    for table_z in (0.01, 0.03):
+        codes = collision_codes(poses[:5000], profile, table_z)
+        clear = np.array([surely_clear(p, profile, table_z) for p in poses[:5000]])
+        assert not (clear & (codes != NONE)).any()
