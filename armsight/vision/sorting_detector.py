@@ -119,6 +119,7 @@ class SortingDetector:
         lab = blur_to_lab(crop)
         out: list[Detection] = []
         lo, hi = cfg.area_range
+        outlines: list[tuple[str, np.ndarray, float]] = []
         for name, r in self.ranges:
             mask = color_mask(lab, r)
             if self.view is None:
@@ -130,24 +131,71 @@ class SortingDetector:
             for contour in contours:
                 area = cv2.contourArea(contour)
                 if area >= cfg.min_contour_area:
-                    out.extend(self._fitted_detections(name, contour, area, (ox, oy), lo, hi))
+                    outlines.append((name, contour, area))
+        if outlines:
+            out.extend(self._fitted_detections_many(outlines, (ox, oy), lo, hi))
         if self.tags is not None:
-            for t in self.tags.detect(lab[:, :, 0]):
-                corners = t.corners + (ox, oy)
-                c = _diag(corners)
-                d = corners[1] - corners[0]
-                yaw = float(normalize_yaw_deg(np.degrees(np.arctan2(d[1], d[0]))))
-                pw = wy = None
-                if self.view is not None:
-                    xy = self.view.to_plane(np.vstack([c, corners]))
-                    pw = np.array([xy[0, 0], xy[0, 1], self.view.height])
-                    e = xy[2] - xy[1]
-                    # ArUco's top edge runs along the tag's +x; report the block's yaw folded like a cube's.
-                    wy = float(normalize_yaw_deg(np.degrees(np.arctan2(e[1], e[0])), 360.0))
-                area = float(cv2.contourArea(corners.astype(np.float32)))
-                out.append(Detection(self._tag_labels.get(t.id, f"tag{t.id}"), c, yaw, corners, area, pw, wy,
-                                     tag_id=t.id))
+            out.extend(self._tag_detections(self.tags.detect(lab[:, :, 0]), (ox, oy)))
         return out
+
+    def _tag_detections(self, tags: list, offset: tuple[int, int]) -> list[Detection]:
+        """Tag detections in frame pixels; with a camera model their centres and yaws on the top plane, all
+        tags of the frame mapped in one call."""
+        if not tags:
+            return []
+        corners = [t.corners + offset for t in tags]
+        centres = [_diag(c) for c in corners]
+        edges = np.array([c[1] - c[0] for c in corners])
+        yaws = normalize_yaw_deg(np.degrees(np.arctan2(edges[:, 1], edges[:, 0])))
+        pws: list[np.ndarray | None] = [None] * len(tags)
+        wys: list[float | None] = [None] * len(tags)
+        if self.view is not None:
+            xy = self.view.to_plane(np.concatenate([np.vstack([c, q]) for c, q in zip(centres, corners,
+                                                                                      strict=True)]))
+            xy = xy.reshape(len(tags), 5, 2)
+            e = xy[:, 2] - xy[:, 1]
+            # ArUco's top edge runs along the tag's +x; report the block's yaw folded like a cube's.
+            wy = normalize_yaw_deg(np.degrees(np.arctan2(e[:, 1], e[:, 0])), 360.0)
+            height = self.view.height
+            pws = [np.array([xy[n, 0, 0], xy[n, 0, 1], height]) for n in range(len(tags))]
+            wys = [float(v) for v in wy]
+        out = []
+        for n, t in enumerate(tags):
+            area = float(cv2.contourArea(corners[n].astype(np.float32)))
+            out.append(Detection(self._tag_labels.get(t.id, f"tag{t.id}"), centres[n], float(yaws[n]), corners[n],
+                                 area, pws[n], wys[n], tag_id=t.id))
+        return out
+
+    def _fitted_detections_many(self, outlines: list[tuple[str, np.ndarray, float]], offset: tuple[int, int],
+                                lo: float, hi: float) -> list[Detection]:
+        """:meth:`_fitted_detections` for every outline of a frame, the fits and the mapping back to the image
+        done for all of them at once."""
+        assert self.view is not None
+        fits = self.fitter.fit_many([c.reshape(-1, 2) + offset for _, c, _ in outlines], self.view,
+                                    max_count=2 if self.config.split_touching else 1)
+        kept = []
+        for (name, _, area), fit in zip(outlines, fits, strict=True):
+            per_area = area / fit.count
+            if lo <= per_area <= hi:
+                kept.extend((name, per_area, fit, c, yaw) for c, yaw in zip(fit.centers, fit.yaws, strict=True))
+        if not kept:
+            return []
+        centres = np.array([k[3] for k in kept])
+        yaws = np.array([k[4] for k in kept])
+        h = self.config.block_size / 2.0
+        cs, sn = np.cos(yaws), np.sin(yaws)
+        loc = np.array([[h, h], [-h, h], [-h, -h], [h, -h]])
+        # square_corners for each: loc @ R(yaw)^T + centre
+        sq = np.stack([loc[:, 0][None] * cs[:, None] - loc[:, 1][None] * sn[:, None],
+                       loc[:, 0][None] * sn[:, None] + loc[:, 1][None] * cs[:, None]], axis=-1) + centres[:, None]
+        px = self.view.to_image(np.concatenate([centres[:, None], sq], axis=1).reshape(-1, 2)).reshape(-1, 5, 2)
+        d = px[:, 2] - px[:, 1]  # the square's local +x edge, in the image
+        yaw_img = normalize_yaw_deg(np.degrees(np.arctan2(d[:, 1], d[:, 0])))
+        world_yaw = np.degrees(yaws)
+        height = self.view.height
+        return [Detection(name, (float(px[n, 0, 0]), float(px[n, 0, 1])), float(yaw_img[n]), px[n, 1:], per_area,
+                          np.array([c[0], c[1], height]), float(world_yaw[n]), split=fit.count > 1)
+                for n, (name, per_area, fit, c, _) in enumerate(kept)]
 
     def _fitted_detections(self, name: str, contour: np.ndarray, area: float, offset: tuple[int, int], lo: float,
                            hi: float) -> list[Detection]:

@@ -228,6 +228,58 @@ class TopFaceFitter:
         alt = min(cands, key=lambda f: f.rms)
         return alt if alt.rms < 0.5 * r1 else best
 
+    def fit_many(self, outlines_px: list[np.ndarray], view: PlaneView, max_count: int = 2) -> list[SquareFit]:
+        """:meth:`fit` for every outline of a frame: the plane mapping, the support functions and the single
+        square's fit for all of them at once (one numpy call each instead of one per outline); an outline whose
+        single square does not explain it goes through :meth:`fit` for its pair and two-square tries."""
+        if not outlines_px:
+            return []
+        hulls = [cv2.convexHull(np.asarray(o, dtype=np.float32).reshape(-1, 1, 2)).reshape(-1, 2)
+                 for o in outlines_px]
+        sizes = np.array([len(h) for h in hulls])
+        starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+        xy = view.to_plane(np.concatenate(hulls))
+        T = np.asarray(view.mapping.T_world_cam, dtype=float)
+        first = xy[starts]
+        # metres_per_px_fast at each hull's first point, for all of them
+        mpp = ((first[:, 0] - T[0, 3]) * T[0, 2] + (first[:, 1] - T[1, 3]) * T[1, 2]
+               + (view.height - T[2, 3]) * T[2, 2]) / view.mapping.camera.fx
+        hS = np.maximum.reduceat(xy @ _U.T, starts, axis=0) + (self.edge_bias_px * mpp)[:, None]
+        s0 = (view.cam_height - view.height) / view.cam_height
+        hG = _U @ view.ground
+        hi, lo = hS, np.where(hS >= hG, hS, (hS - (1.0 - s0) * hG) / s0)
+        if self.sides == "in_mask":
+            hi = lo
+        elif self.sides == "out_of_mask":
+            lo = hi
+        c1, th1 = self._interval_fit_many(self.single, lo, hi)
+        d = _PHI[None, :] - th1[:, None]
+        sup = self.single.A * np.abs(np.cos(d)) + self.single.B * np.abs(np.sin(d)) + c1 @ _U.T
+        r1 = np.sqrt(np.mean((sup - np.clip(sup, lo, hi)) ** 2, axis=1))
+        out = []
+        for k, o in enumerate(outlines_px):
+            if max_count >= 2 and not r1[k] <= 1.0 * mpp[k]:
+                out.append(self.fit(o, view, max_count))  # perhaps two blocks: the full set of tries
+            else:
+                out.append(SquareFit(c1[k][None, :], np.array([_fold(float(th1[k]), np.pi / 2)]), float(r1[k]), 1))
+        return out
+
+    def _interval_fit_many(self, model: _RectModel, lo: np.ndarray, hi: np.ndarray, iterations: int = 3
+                           ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_interval_fit` for rows of support intervals (K, N): centres (K, 2) and angles (K,)."""
+        c, th, i = _fit_rows(model, lo)
+        same = np.all(lo == hi, axis=1)
+        if same.all():
+            return c, th
+        Mi = model.M[i]
+        cc = c.copy()
+        for _ in range(iterations):
+            target = np.clip(Mi + cc @ _U.T, lo, hi)
+            cc = (target - Mi) @ model.P.T
+        target = np.clip(Mi + cc @ _U.T, lo, hi)
+        c2, th2, _ = _fit_rows(model, target, around=i, half_window=2)
+        return np.where(same[:, None], c, c2), np.where(same, th, th2)
+
     def _two_squares(self, xy: np.ndarray, view: PlaneView, mpp: float, centres: np.ndarray, lo: np.ndarray,
                      hi: np.ndarray, rounds: int = 2) -> SquareFit | None:
         out_c, out_th = centres.copy(), np.zeros(2)
@@ -281,6 +333,40 @@ class TopFaceFitter:
         target = np.clip(Mi + _U @ c, lo, hi)
         c, th, r, _ = model.fit(target, around=i, half_window=2)
         return c, th, r
+
+
+def _fit_rows(model: _RectModel, H: np.ndarray, around: np.ndarray | None = None, half_window: int = 3
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:meth:`_RectModel.fit` for rows of support values H (K, N): centres (K, 2), angles (K,) and grid indices
+    (K,). A row whose best angle sits on its window's edge is finished by the one-row fit, as it would be."""
+    G = len(model.thetas)
+    ch = H @ model.P.T  # (K, 2): the centre if the model were zero
+    if around is None:
+        coarse = np.arange(0, G, 4)
+        c = ch[:, None, :] - model.MP[coarse][None]
+        res = H[:, None, :] - model.M[coarse][None] - c @ _U.T
+        around, half_window = coarse[np.argmin(np.einsum("kgn,kgn->kg", res, res), axis=1)], 4
+    rows = (around[:, None] + np.arange(-half_window, half_window + 1)[None, :]) % G  # (K, W)
+    c = ch[:, None, :] - model.MP[rows]  # (K, W, 2): the best centre per angle
+    res = H[:, None, :] - model.M[rows] - c @ _U.T
+    sse = np.einsum("kgn,kgn->kg", res, res)
+    K, n = sse.shape
+    k = np.argmin(sse, axis=1)
+    ar = np.arange(K)
+    y0, y1, y2 = sse[ar, (k - 1) % n], sse[ar, k], sse[ar, (k + 1) % n]
+    den = y0 - 2 * y1 + y2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(den > 0, 0.5 * (y0 - y2) / den, 0.0)
+    t = np.clip(t, -0.5, 0.5)
+    j = np.where(t > 0, (k + 1) % n, (k - 1) % n)
+    cc = c[ar, k] + np.abs(t)[:, None] * (c[ar, j] - c[ar, k])
+    i = rows[ar, k]
+    th = model.thetas[i] + t * model.step
+    if half_window < 12:
+        for e in np.flatnonzero((k == 0) | (k == n - 1)):  # move the window there, as the one-row fit does
+            ce, te, _, ie = model.fit(H[e], around=int(rows[e, k[e]]), half_window=half_window + 2)
+            cc[e], th[e], i[e] = ce, te, ie
+    return cc, th, i
 
 
 def _rect_support(model: _RectModel, c: np.ndarray, th: float) -> np.ndarray:
