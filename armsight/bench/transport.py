@@ -14,6 +14,10 @@ format: CDR payloads, the attachment, liveliness tokens, camera QoS (best effort
   other one, sequentially (goal p50 <= 1 ms).
 - ``cpu_ms_per_image``: CPU time (user + system) of both processes during the throughput run, router
   included (it is in this process), per frame received.
+
+Between processes on one machine a frame travels in Zenoh shared memory (the sending session's pool, see
+:mod:`armsight.transport.zenoh.session`; ``image_sent_shared_memory`` counts them, warm-up included): the
+copies left are serializing the frame, putting it into the pool and taking it out on the other side.
 """
 
 from __future__ import annotations
@@ -104,7 +108,7 @@ def _camera_peer(endpoint: str, conn) -> None:
                 if period:
                     next_at += period
                     time.sleep(max(0.0, next_at - time.monotonic()))
-            conn.send(("sent", count, time.process_time() - cpu0))
+            conn.send(("sent", count, time.process_time() - cpu0, session._shared_memory.shared))
         stop.set()
 
 
@@ -116,11 +120,13 @@ class _Receiver:
         from armsight.wire import type_hash
 
         self._wake = threading.Event()
+        self.shared = 0
         self.sub = node.create_subscription(IMAGE_TOPIC, "sensor_msgs/msg/Image", type_hash("sensor_msgs/msg/Image"),
                                             IMAGE_QOS, self._wake.set)
 
     def run(self, conn, count: int, rate: float) -> tuple[list[float], list[float], float]:
-        """Asks for ``count`` frames; returns arrival times (s), latencies (ms), the sender's CPU (s)."""
+        """Asks for ``count`` frames; returns arrival times (s), latencies (ms), the sender's CPU (s). The
+        sender's count of frames sent from shared memory so far is left in ``shared``."""
         from armsight.wire import deserialize
         from armsight.wire.image import image_array
 
@@ -143,7 +149,7 @@ class _Receiver:
             if got:
                 quiet_since = time.monotonic()
             if sender_cpu is None and conn.poll():
-                sender_cpu = conn.recv()[2]
+                _, _, sender_cpu, self.shared = conn.recv()
             # Done when the sender has finished and nothing more came for a moment (drops never arrive).
             if sender_cpu is not None and (len(arrivals) >= count or time.monotonic() - quiet_since > 0.5):
                 return arrivals, latencies, sender_cpu
@@ -210,6 +216,8 @@ def run(images: int = 600, latency_samples: int = 300, rate: float = 100.0, call
         "image_dropped": images - len(arrivals),
         "latency_frames_received": len(latencies),
         "service_calls": len(roundtrips),
+        # How many of every frame sent went through the sender's shared-memory pool (the rest: a plain copy).
+        "image_sent_shared_memory": receiver.shared,
     }
     return {k: round(v, 4) if isinstance(v, float) else v for k, v in figures.items()}
 

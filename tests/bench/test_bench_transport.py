@@ -20,6 +20,9 @@ def test_bench_transport_prints_its_figures():
     assert figures["image_dropped"] == 20 - figures["image_received"]
     assert 1 <= figures["latency_frames_received"] <= 10
     assert figures["service_calls"] == 10
+    # one machine, two processes: frames go through the shared-memory pool (those sent back to back while
+    # the reader still holds every chunk take the plain copy), at most every frame sent, warm-up included
+    assert 1 <= figures["image_sent_shared_memory"] <= 30 + 20 + 10
 
 
 def test_bad_counts_are_one_line_and_exit_2():
