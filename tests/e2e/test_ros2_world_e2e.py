@@ -72,7 +72,8 @@ class Process:
 
 class Drivers(Process):
     def __init__(self, endpoint: str, labels: str) -> None:
-        super().__init__([sys.executable, str(DRIVERS), endpoint, "--labels", labels], stdin=True)
+        # 15 frames a second: enough for the app, and half the rendering on a loaded machine
+        super().__init__([sys.executable, str(DRIVERS), endpoint, "--labels", labels, "--fps", "15"], stdin=True)
         assert self.wait_line("ready") == "ready"
 
     def send(self, command: str) -> None:
