@@ -276,7 +276,8 @@ class Ros2Camera:
         stamp += time.monotonic() - time.time()
         self._seq += 1
         self.frames += 1
-        self._last = Frame(image=np.ascontiguousarray(pixels), info=info, stamp=stamp, seq=self._seq)
+        # A writable frame of its own, as every other camera source gives (the payload's view is read-only).
+        self._last = Frame(image=np.array(pixels, order="C"), info=info, stamp=stamp, seq=self._seq)
         return self._last
 
     def read(self) -> Frame | None:
