@@ -152,3 +152,65 @@ def test_own_tokens_are_not_the_drivers(link):
                        own.type_hash, own.qos)
     session.on_change(own, True)
     assert not link.present(R.SERVO_TOPIC, EntityKind.SUBSCRIPTION)
+
+
+class FakeSubscription:
+    def __init__(self) -> None:
+        self.items: list = []
+
+    def take(self):
+        return self.items.pop(0) if self.items else None
+
+    def close(self) -> None:
+        pass
+
+
+class FakeNode:
+    def __init__(self) -> None:
+        self.subs: dict[str, FakeSubscription] = {}
+
+    def create_subscription(self, topic, *_args):
+        self.subs[topic] = FakeSubscription()
+        return self.subs[topic]
+
+
+def arrived(msg, received_ns: int):
+    from armsight.transport.zenoh.session import ReceivedMessage
+
+    return ReceivedMessage(bytes(serialize(msg)), None, "", received_ns)
+
+
+def test_the_camera_gives_new_frames_once_in_bgr_and_never_stale_ones(link):
+    import time
+
+    from armsight.wire.image import image_from_array
+    from armsight.wire.msgs.builtin_interfaces import Time
+
+    link, *_ = link
+    node = FakeNode()
+    camera = R.Ros2Camera(node, link, R.IMAGE_TOPIC)
+    info = CameraInfo(Header(frame_id="depth_cam_rgb_frame"), 480, 640, "plumb_bob", np.zeros(5),
+                      np.array([450.0, 0, 320, 0, 450, 240, 0, 0, 1]), np.eye(3).reshape(-1), np.zeros(12))
+    node.subs[camera.info_topic].items.append(arrived(info, time.time_ns()))
+    rgb = np.zeros((480, 640, 3), np.uint8)
+    rgb[..., 0] = 200  # red, in RGB order
+    now_ns = time.time_ns()
+    sent = Time.from_nanoseconds(now_ns - 5_000_000)  # 5 ms before it arrived
+    node.subs[R.IMAGE_TOPIC].items.append(arrived(image_from_array(rgb, "rgb8", sent), now_ns))
+    frame = camera.read()
+    assert frame is not None and frame.image.flags.writeable
+    assert frame.image[0, 0].tolist() == [0, 0, 200]  # BGR
+    assert frame.info.K[0, 0] == 450.0 and frame.info.width == 640
+    # the driver's stamp, moved onto the monotonic clock
+    assert abs((time.monotonic() - frame.stamp) - (time.time() - sent.to_seconds())) < 0.05
+    assert camera.read() is frame  # nothing new: the same frame again, nothing for the camera node to publish
+    # a frame that waited longer than MAX_FRAME_AGE_S shows the past: never handed over
+    old_ns = time.time_ns() - int(2 * R.MAX_FRAME_AGE_S * 1e9)
+    node.subs[R.IMAGE_TOPIC].items.append(arrived(image_from_array(rgb, "rgb8", Time.from_nanoseconds(old_ns)),
+                                                  old_ns))
+    assert camera.read() is frame
+    # a sender whose clock is not this machine's: the arrival time stands in for its stamp
+    skewed = Time.from_nanoseconds(time.time_ns() - 3600 * 10**9)
+    node.subs[R.IMAGE_TOPIC].items.append(arrived(image_from_array(rgb, "rgb8", skewed), time.time_ns()))
+    newer = camera.read()
+    assert newer is not frame and abs(time.monotonic() - newer.stamp) < 0.05
