@@ -420,12 +420,12 @@ class ColorSorting(App):
                     + (f" (attempt {attempt})" if attempt > 1 else ""),
                     event="pick", block=block, of=total, label=label,
                     position=[round(v, 4) for v in o.position], attempt=attempt)
-        outcome = yield from self.arm.pick(pick)
+        outcome = yield from self.arm.pick(pick, carry_to=place.transit)
         if outcome == "held":
             placed = yield from self.arm.place(place)
             outcome = "held" if placed else "slipped"
         if outcome != "held":
-            yield from self.arm.gripper(self.profile.gripper.open_pulse, 0.25, 0.05)
+            yield from self.arm.gripper(self.profile.gripper.open_pulse)
             what = {"slipped": "slipped from the gripper", "blocked": "could not be reached: a finger met "
                     "something on the way down"}[outcome]
             if attempt >= self.s.max_attempts:
@@ -439,14 +439,16 @@ class ColorSorting(App):
         self.results.append({"block": block, "label": label, "result": "placed",
                              "from": [round(v, 4) for v in o.position],
                              "to": [round(v, 4) for v in place_at.tolist()], "attempts": attempt,
-                             "t": round(self.get_clock().now(), 3)})
+                             "t": round(self.get_clock().now(), 3),
+                             "servo_limit_s": round(self.arm.servo_limit_s, 3)})
         self.report(f"block {block} of {total}: {label} placed", event="placed", block=block, of=total,
                     label=label, attempts=attempt)
 
     def _skip(self, spot: tuple[str, int, int], block: int, total: int, label: str, where: str, why: str) -> None:
         self.skipped_spots[spot] = why
         self.results.append({"block": block, "label": label, "result": "skipped", "reason": why,
-                             "t": round(self.get_clock().now(), 3)})
+                             "t": round(self.get_clock().now(), 3),
+                             "servo_limit_s": round(self.arm.servo_limit_s, 3)})
         self.get_logger().warning(f"skipping {label} at {where}: {why}")
         self.report(f"block {block} of {total}: {label} skipped ({why})", event="skipped", block=block,
                     of=total, label=label, reason=why)

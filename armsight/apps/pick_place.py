@@ -6,6 +6,11 @@ plan is solved by ``/kinematics/set_pose_target`` before the arm moves, so an un
 position is refused without moving. The plans only sequence the kinematics service's answers: planning is a
 task step that awaits them (``plan = yield from manipulator.plan_pick(...)``). The checks after a move
 (``holding``, ``reached``) read the servo controller's latest state, which never waits.
+
+Timing: each ramp lasts what its largest joint change needs at a fraction of the servos' top speed (all of it
+in free space), the gripper turns on the way (open to its opening while approaching, the rest of the way
+while leaving a place), near the blocks the tool moves along vertical lines in short ramps, the carry starts
+while the lift is still rising, and the waits after a ramp are what the servos need to settle.
 """
 
 from __future__ import annotations
@@ -26,11 +31,17 @@ from armsight.robot.profile import RobotProfile
 BLOCK_SIZE = default_catalogue().block_size  # the cubes' edge
 APPROACH_ABOVE_TOP = 0.01  # the tool arrives this far above the block's top
 GRASP_DEPTH = 0.02  # ... then lowers this far below the top (1 cm + 2 cm in all)
+# After the grasp the tool rises straight until the held block's bottom is this far above its neighbours' tops.
+CLEAR_ABOVE_TOPS = 0.01
 LIFT_HEIGHT = 0.12  # tool height while carrying: even a block held low clears a stack of three
 PLACE_ABOVE = 0.03
+STRAIGHT_RAMPS = 3  # ramps along each vertical stretch near the blocks (the straight descent and rise)
 PLACE_CLEARANCE = 0.003  # the held block's bottom this far above where it will rest, when let go
 # Our choice, for a block with close neighbours: about 4, 3.6 and 3.4 cm between the fingers.
 NARROW_OPEN_PULSES = (367, 400, 417)
+# Letting go of a placed block: the narrowest opening frees it (about 2 mm each side); the gripper opens the
+# rest of the way on the move back.
+RELEASE_OPEN_PULSE = NARROW_OPEN_PULSES[-1]
 # A gripper read back this close to its closed command holds nothing (on a cube the fingers stop at the
 # cube's faces, far more open than the command).
 EMPTY_MARGIN = 30
@@ -39,8 +50,35 @@ EMPTY_MARGIN = 30
 GRASP_PITCH = 90.0
 GRASP_PITCH_RANGE = (45.0, 90.0)
 REACH_TOLERANCE = 0.005  # metres between the commanded and the read-back tool point at the grasp
-FAST_DEG_PER_S = 160.0
-SLOW_DEG_PER_S = 90.0
+
+# Speeds, as fractions of the servos' top speed (the profile's max_speed_deg_per_s). Moves through free space
+# run at the top speed; near the blocks (the descent, the rise, setting down) and while carrying slower, so
+# that a finger meeting something stops short instead of shoving it, and the held block stays put.
+FREE_SPEED = 1.0
+CARRY_SPEED = 0.6
+NEAR_SPEED = 0.35
+MIN_RAMP_S = 0.02  # the bus's shortest move (the vendor clamps a move's duration to 0.02..30 s)
+# Waits after a ramp, each what the next step needs of the servos (they trail their ramp by about 25 ms and
+# settle within a tenth of a millimetre some 80 ms after a full-speed ramp ends):
+SETTLE_ABOVE_S = 0.06  # above the block, before the straight descent
+SETTLE_GRASP_S = 0.03  # at the grasp, before the read-back says whether the fingers got there
+GRIP_S = 0.08  # the fingers close on the cube and build their squeeze
+SETTLE_RELEASE_S = 0.03  # the held block at rest height before letting go
+RELEASE_S = 0.06  # the fingers part from the placed block
+# Carrying: the base starts turning toward the place position once the lift has the tool this high and every
+# point of the rest of the way stays this high (a held block then clears a stack of three).
+CARRY_CLEAR_Z = 0.105
+TRAIL_S = 0.03  # how far behind its ramp a servo runs: the blend waits this much longer
+
+
+def servo_seconds(start: dict[int, float], targets: Sequence[tuple[int, int]], profile: RobotProfile) -> float:
+    """Seconds a move from ``start`` (pulses by servo id) to ``targets`` needs with every servo at top speed."""
+    worst = 0.0
+    for sid, pulse in targets:
+        if sid in start:
+            spec = profile.gripper if sid == profile.gripper.servo_id else profile.joint(sid)
+            worst = max(worst, abs(pulse - start[sid]) * spec.deg_per_pulse)
+    return worst / profile.max_speed_deg_per_s
 
 
 def roll_for_finger_yaw(finger_yaw_deg: float, base_yaw_deg: float, pitch_deg: float) -> float:
@@ -71,6 +109,14 @@ class PickPlan:
     lift: Pose
     finger_yaw: float
     open_pulse: int | None = None  # the gripper's opening on the way down (None: wide open)
+    # Poses on the vertical line through the block: down from above to the grasp (ending at the grasp),
+    # and up from the grasp until the held block clears its neighbours. The servos ramp linearly in joint
+    # space; one ramp from above to the grasp bows the fingertips about a millimetre outward half way down
+    # (enough to clip a neighbour the grasp selection cleared by less), and one ramp from the grasp to
+    # carrying height swings the held block 5 to 8 mm outward while still beside its neighbours. Short
+    # ramps between points on the line keep the bow to a tenth of a millimetre.
+    descent: tuple[Pose, ...] = ()
+    rise: tuple[Pose, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -96,12 +142,41 @@ def reachable_from(pulses: Sequence[int], p: Sequence[float], profile: RobotProf
     return None if res.reachable else res.reason
 
 
+def _line(z0: float, z1: float, ramps: int) -> list[float]:
+    """Heights of the ends of ``ramps`` equal stretches from ``z0`` to ``z1`` (z0 itself left out)."""
+    return [z0 + (z1 - z0) * k / ramps for k in range(1, ramps + 1)]
+
+
+def _tool_z(pulses: np.ndarray, profile: RobotProfile) -> float:
+    return float(forward_kinematics_pulses(pulses, profile).position[2])
+
+
+def blend_fraction(start: Sequence[int], lift: Sequence[int], transit: Sequence[int], profile: RobotProfile,
+                   clear_z: float = CARRY_CLEAR_Z, steps: int = 10, samples: int = 12) -> float:
+    """How far along the ramp from ``start`` up to ``lift`` (0..1) the move to ``transit`` may begin: the
+    first fraction where the tool is at ``clear_z`` or higher and stays so on the straight joint-space ramp
+    from there to ``transit`` (1.0: only once the lift is done, as without blending)."""
+    a, b, c = (np.asarray(v, dtype=float) for v in (start, lift, transit))
+    for k in range(steps):
+        f = k / steps
+        p = a + f * (b - a)
+        if _tool_z(p, profile) < clear_z:
+            continue
+        if all(_tool_z(p + t * (c - p), profile) >= clear_z for t in np.linspace(0.0, 1.0, samples)):
+            return f
+    return 1.0
+
+
 class Manipulator:
-    """Plans and runs picks and places for an :class:`App` through its kinematics client and servo topic."""
+    """Plans and runs picks and places for an :class:`App` through its kinematics client and servo topic.
+
+    ``servo_limit_s`` adds up, move by move, the time each would take with every servo at its top speed
+    (a lower bound of the time the moves take)."""
 
     def __init__(self, app: App) -> None:
         self.app = app
         self.profile = app.profile
+        self.servo_limit_s = 0.0
 
     # ---- planning (no motion) ----------------------------------------------------------------------
 
@@ -127,14 +202,21 @@ class Manipulator:
         ``finger_yaw_deg`` (world); a reason string when any pose is unreachable."""
         x, y, zc = (float(v) for v in block_centre)
         top = zc + BLOCK_SIZE / 2
+        z_above, z_grasp = top + APPROACH_ABOVE_TOP, top - GRASP_DEPTH
+        # Held GRASP_DEPTH below its top, the block's bottom is this far below the tool point.
+        z_clear = top + CLEAR_ABOVE_TOPS + (BLOCK_SIZE - GRASP_DEPTH)
+        down = _line(z_above, z_grasp, STRAIGHT_RAMPS)
+        up = _line(z_grasp, z_clear, STRAIGHT_RAMPS)
         poses = []
-        for z in (top + APPROACH_ABOVE_TOP, top - GRASP_DEPTH, max(LIFT_HEIGHT, top + APPROACH_ABOVE_TOP)):
+        for z in (z_above, max(LIFT_HEIGHT, z_clear), *down, *up):
             poses.append((yield from self._solve((x, y, z), finger_yaw_deg)))
         for p in poses:
             if isinstance(p, str):
                 return p
-        above, grasp, lift = poses
-        return PickPlan(above, grasp, lift, finger_yaw_deg or 0.0, open_pulse)  # type: ignore[arg-type]
+        above, lift, *line = poses
+        descent, rise = tuple(line[:len(down)]), tuple(line[len(down):])
+        return PickPlan(above, descent[-1], lift, finger_yaw_deg or 0.0, open_pulse,  # type: ignore
+                        descent, rise)  # type: ignore[arg-type]
 
     def plan_place(self, place_centre: Sequence[float], finger_yaw_deg: float | None = 0.0
                    ) -> Generator[Any, Any, PlacePlan | str]:
@@ -150,15 +232,42 @@ class Manipulator:
 
     # ---- motion (task steps) -----------------------------------------------------------------------
 
-    def _move(self, pose: Pose | Sequence[int], deg_per_s: float, minimum: float,
-              gripper: int | None = None, settle: float = 0.05) -> Generator[float, None, None]:
-        pulses = pose.pulses if isinstance(pose, Pose) else tuple(pose)
-        d = self.app.move_duration(pulses, minimum=minimum, deg_per_s=deg_per_s)
-        yield from self.app.go_to(pulses, d, gripper=gripper, settle=settle)
+    def _send(self, pulses: Sequence[int], speed: float, gripper: int | None = None) -> float:
+        """Start a ramp to ``pulses`` at ``speed`` x the servos' top speed (the gripper, if given, at its top
+        speed); returns its duration."""
+        now = {int(k): float(v) for k, v in self.app.read_pulses().items()}
+        arm = list(zip(self.profile.arm_servo_ids, (int(p) for p in pulses), strict=True))
+        grip = [] if gripper is None else [(self.profile.gripper.servo_id, int(gripper))]
+        if now:
+            arm_s, grip_s = servo_seconds(now, arm, self.profile), servo_seconds(now, grip, self.profile)
+        else:  # nothing read back yet: a gentle first move
+            arm_s, grip_s = speed, 0.0
+        self.servo_limit_s += max(arm_s, grip_s)
+        duration = max(MIN_RAMP_S, round(max(arm_s / speed, grip_s), 3))
+        self.app.move_arm(duration, pulses, gripper)
+        return duration
 
-    def gripper(self, pulse: int, duration: float = 0.3, settle: float = 0.1) -> Generator[float, None, None]:
-        self.app.move_gripper(duration, pulse)
-        yield duration + settle
+    def _move(self, pose: Pose | Sequence[int], speed: float, gripper: int | None = None,
+              settle: float = 0.0) -> Generator[float, None, None]:
+        pulses = pose.pulses if isinstance(pose, Pose) else tuple(pose)
+        yield self._send(pulses, speed, gripper) + settle
+
+    def _through(self, poses: Sequence[Pose], speed: float, settle: float = 0.0,
+                 gripper: int | None = None) -> Generator[float, None, None]:
+        """Ramp through ``poses`` one after the other, each sent as the previous one ends (no stop between)."""
+        for i, pose in enumerate(poses):
+            yield from self._move(pose, speed, gripper=gripper, settle=settle if i == len(poses) - 1 else 0.0)
+
+    def gripper(self, pulse: int, duration: float | None = None, settle: float = 0.0
+                ) -> Generator[float, None, None]:
+        """Turn the gripper to ``pulse`` (at the servo's top speed unless ``duration`` is given)."""
+        g = self.profile.gripper
+        now = self.app.read_pulses().get(g.servo_id)
+        need = abs(pulse - now) * g.deg_per_pulse / self.profile.max_speed_deg_per_s if now is not None else 0.3
+        self.servo_limit_s += need
+        d = max(MIN_RAMP_S, round(need, 3)) if duration is None else duration
+        self.app.move_gripper(d, pulse)
+        yield d + settle
 
     def holding(self) -> bool:
         """The gripper reading says a cube is between the fingers: they stopped well short of their closed
@@ -176,37 +285,46 @@ class Manipulator:
             forward_kinematics_pulses(list(pose.pulses), self.profile).position
         return bool(np.linalg.norm(err) <= tolerance)
 
-    def pick(self, plan: PickPlan) -> Generator[float, None, str]:
-        """Approach, lower, close, lift. Returns "held" (the gripper reads a cube after the lift), "slipped"
-        (it closed on nothing), or "blocked" (a finger came down on something before the grasp height: the
-        arm goes back up without closing)."""
+    def pick(self, plan: PickPlan, carry_to: Pose | None = None) -> Generator[float, None, str]:
+        """Approach (the gripper opening on the way), lower straight down, close, rise straight until the
+        block clears its neighbours, lift. Returns "held" (the gripper reads a cube after the lift),
+        "slipped" (it closed on nothing), or "blocked" (a finger came down on something before the grasp
+        height: the arm goes back up without closing). With ``carry_to`` (the place's transit pose) the lift
+        hands over to the carry as soon as the tool is high enough (:func:`blend_fraction`): ``place``
+        turns the base from there."""
         g = self.profile.gripper
         opening = g.open_pulse if plan.open_pulse is None else plan.open_pulse
-        yield from self._move(plan.above, FAST_DEG_PER_S, 0.4, gripper=opening, settle=0.1)
-        yield from self._move(plan.grasp, SLOW_DEG_PER_S, 0.35, settle=0.05)
+        yield from self._move(plan.above, FREE_SPEED, gripper=opening, settle=SETTLE_ABOVE_S)
+        yield from self._through(plan.descent or (plan.grasp,), NEAR_SPEED, settle=SETTLE_GRASP_S)
         if not self.reached(plan.grasp):
-            yield from self._move(plan.above, SLOW_DEG_PER_S, 0.3, settle=0.0)
+            yield from self._through((*reversed(plan.descent[:-1]), plan.above), NEAR_SPEED)
             return "blocked"
-        yield from self.gripper(self.profile.gripper.cube_closed_pulse, 0.3, 0.15)
-        yield from self._move(plan.lift, SLOW_DEG_PER_S, 0.35, settle=0.05)
+        yield from self.gripper(g.cube_closed_pulse, settle=GRIP_S)
+        yield from self._through(plan.rise, NEAR_SPEED)
+        duration = self._send(plan.lift.pulses, CARRY_SPEED)
+        f = 1.0 if carry_to is None else blend_fraction(plan.rise[-1].pulses if plan.rise else plan.grasp.pulses,
+                                                         plan.lift.pulses, carry_to.pulses, self.profile)
+        yield duration if f >= 1.0 else f * duration + TRAIL_S
         return "held" if self.holding() else "slipped"
 
     def place(self, plan: PlacePlan) -> Generator[float, None, bool]:
-        """Carry above the place position at carrying height, check the block is still held, lower, open,
-        rise, gripper back to open, and back up to carrying height (the open fingers then pass over every
-        placed block). Returns False, without lowering, when the block was lost on the way."""
+        """Carry above the place position at carrying height, check the block is still held, lower, let go,
+        rise, and back up to carrying height with the gripper opening the rest of the way (the open fingers
+        then pass over every placed block). Returns False, without lowering, when the block was lost on the
+        way."""
         g = self.profile.gripper
-        yield from self._move(plan.transit, FAST_DEG_PER_S, 0.5, settle=0.05)
+        yield from self._move(plan.transit, CARRY_SPEED)
         if not self.holding():
-            yield from self.gripper(g.open_pulse, 0.25, 0.0)
+            yield from self.gripper(g.open_pulse)
             return False
-        yield from self._move(plan.above, SLOW_DEG_PER_S, 0.2, settle=0.05)
-        yield from self._move(plan.release, SLOW_DEG_PER_S, 0.3, settle=0.05)
-        yield from self.gripper(g.open_pulse, 0.25, 0.1)
-        yield from self._move(plan.transit, SLOW_DEG_PER_S, 0.3, settle=0.0)
+        yield from self._through((plan.above, plan.release), NEAR_SPEED, settle=SETTLE_RELEASE_S)
+        yield from self.gripper(RELEASE_OPEN_PULSE, settle=RELEASE_S)
+        yield from self._move(plan.above, NEAR_SPEED, gripper=g.open_pulse)
+        yield from self._move(plan.transit, FREE_SPEED)
         return True
 
-    def observe(self, settle: float = 0.25) -> Generator[float, None, None]:
-        poses = self.profile.poses
-        yield from self._move(poses.observation, FAST_DEG_PER_S, 0.5, gripper=self.profile.gripper.open_pulse,
+    def observe(self, settle: float = 0.0) -> Generator[float, None, None]:
+        """To the observation pose, gripper open, at top speed. The looking that follows waits for the image
+        to hold still (a block stable over several frames), so no settling is needed unless asked."""
+        yield from self._move(self.profile.poses.observation, FREE_SPEED, gripper=self.profile.gripper.open_pulse,
                               settle=settle)

@@ -10,6 +10,9 @@ catalogue.yaml) at seeded random positions and yaws, some pairs touching. ``colo
 - knocked_out counts blocks that are neither placed correctly nor still inside the work area;
 - sim_seconds_per_block is the simulated time from one block's placement to the next (from the start for
   the first); the median is over every placed block of every scene;
+- servo_limit_s_per_block is, over the same stretches, the time the arm's moves would need with every servo
+  at its top speed (the profile's max_speed_deg_per_s; each move from where the servos were when it was
+  sent): a lower bound of the seconds per block, the rest being waits (looking, settling, gripping);
 - deterministic: seed 0 run twice gives identical results (every final block pose and every app event);
 - rss_mb_first_scene, rss_mb_last_scene: the process's resident memory after the first and after the last
   scene. Each scene is released before the next: the world is closed, the graph destroys its nodes, the
@@ -29,7 +32,7 @@ import os
 import resource
 import statistics
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -63,6 +66,7 @@ class SceneResult:
     sim_seconds: float
     final: list[tuple[str, tuple[float, ...], float]]
     events: list[dict[str, Any]]
+    servo_limit_seconds: list[float] = field(default_factory=list)  # per placed block, as per_block_seconds
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -118,13 +122,14 @@ def run_scene(seed: int, touching_pairs: int, duration: float, spec: Any = None,
         elif not in_work_area(p[:2]):
             knocked += 1
     events = res.summary.get("results", [])
-    per_block = []
-    last = 0.0
+    per_block, servo_limit = [], []
+    last = last_servo = 0.0
     for e in events:
         if e["result"] == "placed":
             per_block.append(round(e["t"] - last, 3))
-        last = e["t"]
-    return SceneResult(seed, len(after), correct, knocked, per_block, res.sim_seconds, final, events)
+            servo_limit.append(round(e["servo_limit_s"] - last_servo, 3))
+        last, last_servo = e["t"], e["servo_limit_s"]
+    return SceneResult(seed, len(after), correct, knocked, per_block, res.sim_seconds, final, events, servo_limit)
 
 
 def release_memory() -> None:
@@ -167,12 +172,14 @@ def evaluate(seeds: int, first_seed: int = 0, touching_pairs: int = 2, duration:
     blocks = sum(s.blocks for s in scenes)
     placed = sum(s.placed_correctly for s in scenes)
     per_block = [t for s in scenes for t in s.per_block_seconds]
+    servo_limit = [t for s in scenes for t in s.servo_limit_seconds]
     out = {
         "scenes": len(scenes),
         "blocks": blocks,
         "placed_correctly": placed,
         "success_rate": round(placed / blocks, 4) if blocks else 0.0,
         "sim_seconds_per_block_median": round(statistics.median(per_block), 3) if per_block else None,
+        "servo_limit_s_per_block": round(statistics.median(servo_limit), 3) if servo_limit else None,
         "knocked_out": sum(s.knocked_out for s in scenes),
         "deterministic": again.final == scenes[0].final and again.events == scenes[0].events,
         "rss_mb_first_scene": round(rss[0], 1) if rss else None,

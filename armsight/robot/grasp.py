@@ -28,6 +28,13 @@ FINGER_WIDTH_M = 0.024
 # narrower openings, 4, 3.6 and 3.4 cm between the fingers for a 3 cm cube.
 WIDE_FOOTPRINT_M = 0.09
 NARROW_FOOTPRINTS_M = (0.062, 0.054, 0.05)
+# Between the fingers: wide open (pulse 200), and the narrower openings above.
+WIDE_OPENING_M = 0.059
+NARROW_OPENINGS_M = (0.040, 0.036, 0.034)
+FINGER_THICK_M = 0.006
+# A grasp turned off the block's faces needs the fingers to clear the block's own corners, which then reach
+# farther along the closing axis (15 mm x (cos + sin) of the turn for a 3 cm cube): by at least this much.
+OWN_CLEARANCE_M = 0.001
 # (turn in degrees, slide in units of GRASP_SHIFT_M across the closing axis), in order of preference.
 GRASP_VARIANTS: tuple[tuple[float, int], ...] = ((0.0, 0), (0.0, 1), (0.0, -1), (8.0, 0), (-8.0, 0))
 GRASP_SHIFT_M = 0.004
@@ -62,6 +69,7 @@ class Footprint:
     along_m: float  # along the fingers' travel (their closing direction)
     across_m: float
     open_pulse: int | None  # the gripper's opening on the way down (None: wide open)
+    opening_m: float = WIDE_OPENING_M  # between the fingers' pads at that opening
 
 
 def footprints(narrow_open_pulses: Sequence[int]) -> tuple[Footprint, ...]:
@@ -69,9 +77,9 @@ def footprints(narrow_open_pulses: Sequence[int]) -> tuple[Footprint, ...]:
     NARROW_FOOTPRINTS_M)."""
     if len(narrow_open_pulses) != len(NARROW_FOOTPRINTS_M):
         raise ValueError(f"expected {len(NARROW_FOOTPRINTS_M)} narrow openings, got {len(narrow_open_pulses)}")
-    return (Footprint(WIDE_FOOTPRINT_M, FINGER_WIDTH_M, None),
-            *(Footprint(m, FINGER_WIDTH_M, int(p)) for m, p in zip(NARROW_FOOTPRINTS_M, narrow_open_pulses,
-                                                                     strict=True)))
+    return (Footprint(WIDE_FOOTPRINT_M, FINGER_WIDTH_M, None, WIDE_OPENING_M),
+            *(Footprint(m, FINGER_WIDTH_M, int(p), w) for m, p, w in zip(NARROW_FOOTPRINTS_M, narrow_open_pulses,
+                                                                           NARROW_OPENINGS_M, strict=True)))
 
 
 @dataclass(frozen=True)
@@ -125,10 +133,27 @@ def _rect(center: Sequence[float], length: float, width: float, angle: float) ->
     return cv2.boxPoints(((center[0], center[1]), (length, width), angle)).astype(np.float32)
 
 
+def fingers_clear_own_block(block: SeenBlock, centre: np.ndarray, angle: float, fp: Footprint,
+                             table: PixelTable, top: np.ndarray) -> bool:
+    """The pads, coming down at ``centre`` closing along the image angle ``angle``, stay OWN_CLEARANCE_M
+    off the block's own top face (a turned grasp with a narrow opening would land on its corners)."""
+    if not block.corners_px:
+        return True
+    own = np.asarray(block.corners_px, dtype=np.float32)
+    inner = table.pixel_length(fp.opening_m / 2 - OWN_CLEARANCE_M, top)
+    thick = table.pixel_length(FINGER_THICK_M + OWN_CLEARANCE_M, top)
+    width = table.pixel_length(fp.across_m, top)
+    a = math.radians(angle)
+    axis = np.array([math.cos(a), math.sin(a)])
+    return all(_overlap(_rect(centre + side * (inner + thick / 2) * axis, thick, width, angle), own) <= 0.0
+               for side in (-1.0, 1.0))
+
+
 def free_grasp(block: SeenBlock, objects: Sequence[SeenBlock], table: PixelTable, rules: GraspRules
                ) -> Grasp | None:
     """The first footprint, variant and orientation (the block's angle, then +90) whose rectangle touches
-    no neighbour in ``objects`` (``block`` itself may be among them); None when nothing is free."""
+    no neighbour in ``objects`` (``block`` itself may be among them) and whose fingers clear the block's
+    own corners; None when nothing is free."""
     top = _top(block, rules.block_size)
     centre = np.asarray(block.center_px, dtype=float)
     shift_px = table.pixel_length(rules.shift_m, top)
@@ -144,6 +169,8 @@ def free_grasp(block: SeenBlock, objects: Sequence[SeenBlock], table: PixelTable
                 c = centre + slide * shift_px * np.array([-math.sin(a), math.cos(a)])
                 rect = _rect(c, length, width, angle)
                 if any(_overlap(rect, n) > 0.0 for n in neighbours):
+                    continue
+                if turn and not fingers_clear_own_block(block, c, angle, fp, table, top):
                     continue
                 # The footprint's long axis is the fingers' travel: their closing direction on the table.
                 offset = (0.0, 0.0)
@@ -176,13 +203,75 @@ def least_touching_grasp(block: SeenBlock, objects: Sequence[SeenBlock], table: 
     return best
 
 
+# The hemmed-in fallback's search: the grasp centre slid along the closing axis (to share a tight gap between
+# the fingers' two sides), in these steps, and the clearance measured to this resolution.
+CENTRE_SHIFTS_M = tuple(k * 0.0005 for k in range(-8, 9))
+CLEARANCE_STEP_M = 0.00025
+CLEARANCE_MAX_M = 0.004
+
+
+def _pads_clearance(block: SeenBlock, others: Sequence[np.ndarray], centre: np.ndarray, angle: float,
+                    fp: Footprint, table: PixelTable, top: np.ndarray) -> float:
+    """The largest margin (m, up to CLEARANCE_MAX_M, -1 when none) by which both pads, coming down at
+    ``centre`` closing along the image angle ``angle``, stay off the neighbours ``others`` and the block's own
+    top face."""
+    own = np.asarray(block.corners_px, dtype=np.float32) if block.corners_px else None
+    a = math.radians(angle)
+    axis = np.array([math.cos(a), math.sin(a)])
+    best = -1.0
+    for k in range(int(round(CLEARANCE_MAX_M / CLEARANCE_STEP_M)) + 1):
+        m = k * CLEARANCE_STEP_M
+        inner = table.pixel_length(fp.opening_m / 2 - m, top)
+        thick = table.pixel_length(FINGER_THICK_M + 2 * m, top)
+        width = table.pixel_length(fp.across_m + 2 * m, top)
+        slabs = [_rect(centre + side * (inner + thick / 2) * axis, thick, width, angle) for side in (-1.0, 1.0)]
+        if any(_overlap(r, n) > 0.0 for r in slabs for n in others):
+            break
+        if own is not None and any(_overlap(r, own) > 0.0 for r in slabs):
+            break
+        best = m
+    return best
+
+
+def roomiest_grasp(block: SeenBlock, objects: Sequence[SeenBlock], table: PixelTable, rules: GraspRules
+                   ) -> tuple[float, Grasp]:
+    """For a hemmed-in block: (clearance in m, grasp) of the opening, orientation (the block's angle, +90)
+    and grasp centre slid along the closing axis whose pads keep farthest off everything; the clearance is
+    -1 when every one touches. Sliding lets the fingers share a tight gap on one side with room on the other:
+    closing, they push the block away from the tight side."""
+    top = _top(block, rules.block_size)
+    centre = np.asarray(block.center_px, dtype=float)
+    others = [np.asarray(n.corners_px, dtype=np.float32) for n in objects if n is not block and n.corners_px]
+    best: tuple[float, float, Grasp] | None = None
+    for fp in rules.footprints:
+        for extra in (0.0, 90.0):
+            angle = block.angle_deg + extra
+            a = math.radians(angle)
+            axis = np.array([math.cos(a), math.sin(a)])
+            for shift in CENTRE_SHIFTS_M:
+                c = centre + table.pixel_length(shift, top) * axis if shift else centre
+                m = _pads_clearance(block, others, c, angle, fp, table, top)
+                if best is not None and (m, -abs(shift)) <= (best[0], best[1]):
+                    continue
+                offset = (0.0, 0.0)
+                if shift:
+                    pw = table.pixel_to_world(np.stack([centre, c]), top[2])
+                    offset = (float(pw[1, 0] - pw[0, 0]), float(pw[1, 1] - pw[0, 1]))
+                grasp = Grasp(world_yaw_of_image_direction(table, tuple(c), angle, top[2]), fp.open_pulse,
+                              (fp.along_m, fp.across_m), offset)
+                best = (m, -abs(shift), grasp)
+    assert best is not None
+    return best[0], best[2]
+
+
 def choose_grasp(candidates: Sequence[tuple[int, SeenBlock]], objects: Sequence[SeenBlock], table: PixelTable,
                  rules: GraspRules, force_when_hemmed: bool = False) -> GraspChoice:
     """Which of ``candidates`` ((key, block): the blocks ready to pick; ``key`` breaks ties) to pick, and how.
 
     Nearest the arm first (picking it never reaches over another block), the first with a free grasp. When
     none has one and ``force_when_hemmed`` (the caller knows no other block is still settling), the block
-    whose least-touching grasp overlaps its neighbours least.
+    whose roomiest grasp (:func:`roomiest_grasp`) keeps its fingers farthest off everything; when every
+    one would touch, the block whose least-touching grasp overlaps its neighbours least.
     """
     ranked = sorted(candidates, key=lambda kb: (math.hypot(kb[1].position[0], kb[1].position[1]), kb[0]))
     blocked = []
@@ -192,6 +281,10 @@ def choose_grasp(candidates: Sequence[tuple[int, SeenBlock]], objects: Sequence[
             return GraspChoice(key, grasp, tuple(blocked))
         blocked.append(key)
     if ranked and force_when_hemmed:
+        roomy = [(roomiest_grasp(b, objects, table, rules), k) for k, b in ranked]
+        (room, grasp), key = max(roomy, key=lambda t: (t[0][0], -t[1]))
+        if room >= 0.0:
+            return GraspChoice(key, grasp, tuple(blocked), forced=True)
         touching = [(least_touching_grasp(b, objects, table, rules), k) for k, b in ranked]
         (_, grasp), key = min(touching, key=lambda t: (t[0][0], t[1]))
         return GraspChoice(key, grasp, tuple(blocked), forced=True)

@@ -1,8 +1,12 @@
 import numpy as np
 import pytest
 
-from armsight.apps.pick_place import roll_for_finger_yaw
-from armsight.robot.kinematics import tool_rotation
+from armsight.apps.pick_place import CARRY_CLEAR_Z, blend_fraction, roll_for_finger_yaw, servo_seconds
+from armsight.robot.kinematics import forward_kinematics_pulses, tool_rotation
+from armsight.robot.pose_target import set_pose_target
+from armsight.robot.profile_registry import get_profile
+
+JETARM = get_profile("jetarm")
 
 
 @pytest.mark.parametrize("finger_yaw, base_yaw, pitch", [(0, 0, 90), (30, 10, 80), (-20, -35, 80), (80, 25, 70),
@@ -15,3 +19,29 @@ def test_roll_lays_the_tool_y_axis_along_the_wanted_yaw(finger_yaw, base_yaw, pi
     got = np.degrees(np.arctan2(y[1], y[0]))
     # The fingers are symmetric: a closing axis is a direction modulo 180 degrees.
     assert ((got - finger_yaw + 90) % 180) - 90 == pytest.approx(0, abs=1e-6)
+
+
+def test_servo_seconds_is_the_slowest_servo_at_top_speed():
+    # 300 deg/s, 0.24 deg per pulse: 125 pulses take 0.1 s; servos not read back are left out.
+    start = {1: 500.0, 2: 500.0, 10: 200.0}
+    assert servo_seconds(start, [(1, 625), (2, 450)], JETARM) == pytest.approx(0.1)
+    assert servo_seconds(start, [(10, 450)], JETARM) == pytest.approx(0.2)
+    assert servo_seconds(start, [(3, 900)], JETARM) == 0.0
+
+
+def _pulses(p):
+    res = set_pose_target(list(p), 90.0, (45.0, 90.0), 1.0, current_pulses=list(JETARM.poses.observation),
+                          profile=JETARM)
+    assert res.reachable
+    return np.array(res.pulses_exact)
+
+
+def test_the_carry_starts_once_the_lift_is_high_enough_and_stays_so():
+    start, lift, transit = _pulses((0.16, 0.0, 0.06)), _pulses((0.16, 0.0, 0.12)), _pulses((0.0, 0.23, 0.12))
+    f = blend_fraction(start, lift, transit, JETARM)
+    assert 0.0 < f < 1.0
+    at = start + f * (lift - start)
+    for t in np.linspace(0.0, 1.0, 25):
+        assert forward_kinematics_pulses(at + t * (transit - at), JETARM).position[2] >= CARRY_CLEAR_Z - 1e-9
+    # Never higher than the lift goes: no blending at all.
+    assert blend_fraction(start, lift, transit, JETARM, clear_z=0.2) == 1.0

@@ -202,7 +202,9 @@ def test_the_sorting_loop_runs_over_whatever_detector_it_is_given():
         return made[-1]
 
     spec = AppSpec("color_sorting", "tags only", lambda g, ctx, s: ColorSorting(g, ctx, s, detector=factory))
-    world = sim(["red", "tag2"], seed=4)
+    # The red block is invisible to this detector, so no grasp can keep clear of it: a scene where it lies
+    # well away from the tag (11 cm) rather than where a wide-open finger might come down on its corner.
+    world = sim(["red", "tag2"], seed=10)
     try:
         res = run_app(spec, sorting_settings(), world, RunOptions(duration=30.0, quiet=True))
         blocks = {b.label: b.position for b in world.sim.ground_truth().blocks}

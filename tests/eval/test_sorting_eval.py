@@ -9,14 +9,18 @@ pytestmark = pytest.mark.e2e
 
 
 def test_eval_reports_every_figure_and_is_deterministic():
-    # A short budget: the point is the shape of the answer and the repeatability, not the score.
-    out = evaluate(seeds=1, duration=9.0, profile=JETARM)
+    # A short budget: the point is the shape of the answer and the repeatability, not the score. It ends
+    # while the arm looks for the third block (ended mid-carry, the arm would hold a block off the work area).
+    out = evaluate(seeds=1, duration=8.0, profile=JETARM)
     assert set(out) == {"scenes", "blocks", "placed_correctly", "success_rate", "sim_seconds_per_block_median",
-                        "knocked_out", "deterministic", "rss_mb_first_scene", "rss_mb_last_scene"}
+                        "servo_limit_s_per_block", "knocked_out", "deterministic", "rss_mb_first_scene",
+                        "rss_mb_last_scene"}
     assert out["scenes"] == 1 and out["blocks"] == 9
-    assert 1 <= out["placed_correctly"] <= 2 and out["knocked_out"] == 0
+    assert 1 <= out["placed_correctly"] <= 4 and out["knocked_out"] == 0
     assert out["deterministic"] is True
-    assert 0 < out["sim_seconds_per_block_median"] < 9.0
+    assert 0 < out["sim_seconds_per_block_median"] < 8.0
+    # A lower bound of the measured time, and not nothing: the arm moved.
+    assert 0 < out["servo_limit_s_per_block"] < out["sim_seconds_per_block_median"]
     assert out["rss_mb_first_scene"] > 0 and out["rss_mb_last_scene"] > 0
 
 

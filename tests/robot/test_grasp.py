@@ -11,9 +11,11 @@ from armsight.robot.grasp import (
     FINGER_WIDTH_M,
     GraspRules,
     choose_grasp,
+    fingers_clear_own_block,
     footprints,
     free_grasp,
     least_touching_grasp,
+    roomiest_grasp,
     world_yaw_of_image_direction,
 )
 
@@ -186,3 +188,31 @@ def block_at(mapping, x, y, yaw):
     world = [c + 0.015 * (sx * u + sy * v) for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
     px = mapping.world_to_pixel(np.stack([c, *world]))
     return Block((float(px[0, 0]), float(px[0, 1])), 0.0, tuple(map(tuple, px[1:].tolist())), (x, y, 0.015))
+
+
+def test_a_turned_grasp_needs_an_opening_that_clears_the_blocks_own_corners():
+    # Turned 8 degrees off its faces a 30 px cube reaches 15 (cos 8 + sin 8) = 16.9 px along the closing axis:
+    # the 3.4 cm opening (17 px to each pad) lands on its corners, the 4 cm one clears them.
+    b = block(0, 0)
+    t = DownTable()
+    narrowest, four_cm = footprints(NARROW)[-1], footprints(NARROW)[1]
+    centre = np.array(b.center_px)
+    top = np.array([*b.position[:2], 0.03])
+    assert fingers_clear_own_block(b, centre, 0.0, narrowest, t, top)
+    assert not fingers_clear_own_block(b, centre, 8.0, narrowest, t, top)
+    assert fingers_clear_own_block(b, centre, 8.0, four_cm, t, top)
+
+
+def test_a_hemmed_block_with_one_tight_side_is_gripped_off_centre():
+    # A 9 px gap on the +u side, 3 px gaps along v: no free grasp. Closing along u, the fingers slide
+    # towards -u (world +y) so that the tight side's pad gets 1.5 mm each side, which a centred one lacks.
+    b = block(0, 0)
+    objects = [b, block(39, 0), block(0, 33), block(0, -33)]
+    t = DownTable()
+    assert free_grasp(b, objects, t, RULES) is None
+    room, g = roomiest_grasp(b, objects, t, RULES)
+    assert room == pytest.approx(0.0015, abs=1e-9)
+    assert same_yaw(g.finger_yaw, expected_yaw(0.0)) or same_yaw(g.finger_yaw, expected_yaw(180.0))
+    assert g.offset[1] > 0.0 and g.offset[0] == pytest.approx(0.0, abs=1e-9)
+    forced = choose_grasp([(3, b)], objects, t, RULES, force_when_hemmed=True)
+    assert forced.forced and forced.grasp == g
