@@ -69,6 +69,10 @@ RELEASE_S = 0.06  # the fingers part from the placed block
 # point of the rest of the way stays this high (a held block then clears a stack of three).
 CARRY_CLEAR_Z = 0.105
 TRAIL_S = 0.03  # how far behind its ramp a servo runs: the blend waits this much longer
+# Before a check reads the servos back: this many fresh states (the first may have been read before the wait
+# began; over a network the states come at 20 Hz and late), waiting no longer than this.
+FRESH_STATES = 2
+FRESH_STATE_WAIT_S = 0.25
 
 
 def servo_seconds(start: dict[int, float], targets: Sequence[tuple[int, int]], profile: RobotProfile) -> float:
@@ -269,6 +273,20 @@ class Manipulator:
         self.app.move_gripper(d, pulse)
         yield d + settle
 
+    def fresh_state(self, messages: int = FRESH_STATES) -> Generator[Any, None, None]:
+        """Wait until ``messages`` new servo states have come in (at most FRESH_STATE_WAIT_S): a check then
+        reads the servos as they are, not as they were while still moving."""
+        last, count = [self.app.servo_state], [0]
+        deadline = self.app.get_clock().now() + FRESH_STATE_WAIT_S
+
+        def ready() -> bool:
+            if self.app.servo_state is not last[0]:
+                last[0] = self.app.servo_state
+                count[0] += 1
+            return count[0] >= messages or self.app.get_clock().now() >= deadline
+
+        yield ready
+
     def holding(self) -> bool:
         """The gripper reading says a cube is between the fingers: they stopped well short of their closed
         command, and well past open."""
@@ -285,7 +303,7 @@ class Manipulator:
             forward_kinematics_pulses(list(pose.pulses), self.profile).position
         return bool(np.linalg.norm(err) <= tolerance)
 
-    def pick(self, plan: PickPlan, carry_to: Pose | None = None) -> Generator[float, None, str]:
+    def pick(self, plan: PickPlan, carry_to: Pose | None = None) -> Generator[Any, None, str]:
         """Approach (the gripper opening on the way), lower straight down, close, rise straight until the
         block clears its neighbours, lift. Returns "held" (the gripper reads a cube after the lift),
         "slipped" (it closed on nothing), or "blocked" (a finger came down on something before the grasp
@@ -296,6 +314,7 @@ class Manipulator:
         opening = g.open_pulse if plan.open_pulse is None else plan.open_pulse
         yield from self._move(plan.above, FREE_SPEED, gripper=opening, settle=SETTLE_ABOVE_S)
         yield from self._through(plan.descent or (plan.grasp,), NEAR_SPEED, settle=SETTLE_GRASP_S)
+        yield from self.fresh_state()
         if not self.reached(plan.grasp):
             yield from self._through((*reversed(plan.descent[:-1]), plan.above), NEAR_SPEED)
             return "blocked"
@@ -307,7 +326,7 @@ class Manipulator:
         yield duration if f >= 1.0 else f * duration + TRAIL_S
         return "held" if self.holding() else "slipped"
 
-    def place(self, plan: PlacePlan) -> Generator[float, None, bool]:
+    def place(self, plan: PlacePlan) -> Generator[Any, None, bool]:
         """Carry above the place position at carrying height, check the block is still held, lower, let go,
         rise, and back up to carrying height with the gripper opening the rest of the way (the open fingers
         then pass over every placed block). Returns False, without lowering, when the block was lost on the
