@@ -101,7 +101,7 @@ def _wait_init_finish(node, name: str, timeout: float, say: Callable[[str], None
     try:
         _wait(name, ready, timeout, say, lambda: DeviceError(
             f"{name} did not answer success within {timeout:g} s: is the vendor's driver running, on the same "
-            "ROS_DOMAIN_ID, with rmw_zenoh and this router?"))
+            "ROS_DOMAIN_ID, with rmw_zenoh and this router (and --ros-distro humble for a Humble image)?"))
     finally:
         client.close()
 

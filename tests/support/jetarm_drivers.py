@@ -61,7 +61,7 @@ class Drivers:
         self.cell = open_workcell(ScenarioConfig(seed=args.seed, labels=args.labels.split(",")),
                                   get_profile("jetarm"))
         settings = SessionSettings.from_flags(connect=[args.endpoint], listen=["tcp/127.0.0.1:0"])
-        self.session = ZenohSession(settings)
+        self.session = ZenohSession(settings, distro=args.ros_distro)
         self.wake = threading.Event()
         cam = self.session.create_node("depth_cam")
         self.image_pub = cam.create_publisher(*IMAGE, type_hash(IMAGE[1]), IMAGE_QOS)
@@ -152,6 +152,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--fps", type=float, default=30.0)
     parser.add_argument("--state-hz", type=float, default=50.0)
+    parser.add_argument("--ros-distro", default="jazzy", help="humble: the JetArm image's (no type hashes in keys)")
     args = parser.parse_args()
     stop = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
