@@ -182,6 +182,7 @@ class Workcell:
         self._wrist_opt = mujoco.MjvOption()
         self._wrist_opt.geomgroup[2] = 0  # the gripper would only clip the bottom edge of the wrist view
         self._last_render: tuple[int, np.ndarray] | None = None
+        self._wrist_rgb: np.ndarray | None = None
         self.camera_info = wrist_camera_model(scenario.lens_distortion)
         self.clock = SimClock(self)
         self.bus = SimServoBus(self)
@@ -362,7 +363,16 @@ class Workcell:
         r = self._renderers.get(name)
         if r is None:
             check_renderable()
-            r = mujoco.Renderer(self.model, height=height, width=width)
+            # The context's offscreen buffer is the model's offwidth x offheight (room for the largest render);
+            # every frame clears all of it, so each renderer gets a buffer of exactly its own size (the same
+            # pixels: the viewport is that size either way; a quarter of a wrist frame's time less).
+            vis = self.model.vis.global_
+            room = (vis.offwidth, vis.offheight)
+            vis.offwidth, vis.offheight = width, height
+            try:
+                r = mujoco.Renderer(self.model, height=height, width=width)
+            finally:
+                vis.offwidth, vis.offheight = room
             # The wrist camera never sees the sky, and drawing it costs a third of a frame.
             r.scene.flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = int(skybox)
             _unsplittable(r)
@@ -376,7 +386,10 @@ class Workcell:
         self._sync()
         r = self._renderer("wrist", WIDTH, HEIGHT)
         r.update_scene(self.data, camera=self._wrist_cam_id, scene_option=self._wrist_opt)
-        bgr = cv2.cvtColor(r.render(), cv2.COLOR_RGB2BGR)
+        if self._wrist_rgb is None:
+            self._wrist_rgb = np.empty((HEIGHT, WIDTH, 3), np.uint8)
+        # read into one buffer kept for the purpose; the frame handed out is the conversion's own array
+        bgr = cv2.cvtColor(r.render(out=self._wrist_rgb), cv2.COLOR_RGB2BGR)
         self._last_render = (self._steps, bgr)
         return bgr
 

@@ -292,3 +292,27 @@ def test_the_forearm_sweeping_through_a_block_knocks_it_away():
         assert moved > 0.02 or tipped > 20.0
     finally:
         w.close()
+
+
+def test_a_renderer_with_a_buffer_of_its_own_size_draws_the_same_pixels():
+    # Each renderer's offscreen buffer is its render's size (less to clear every frame); the pixels are those of
+    # a renderer with the model's full-size buffer, frame after frame while the arm moves.
+    import mujoco
+
+    w = Workcell(ScenarioConfig(seed=5, blocks=6, calibration_tag=True, light_variation=True), JETARM)
+    try:
+        full = mujoco.Renderer(w.model, height=480, width=640)
+        full.scene.flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = 0
+        try:
+            assert (w.model.vis.global_.offwidth, w.model.vis.global_.offheight) > (640, 480)
+            w.bus.move(0.5, list(zip(JETARM.arm_servo_ids, JETARM.poses.home, strict=True)))
+            for _ in range(4):
+                w.advance(0.15)
+                ours = w.render_pinhole_wrist()
+                full.update_scene(w.data, camera=w._wrist_cam_id, scene_option=w._wrist_opt)
+                assert np.array_equal(ours, cv2.cvtColor(full.render(), cv2.COLOR_RGB2BGR))
+            assert w._renderers["wrist"]._mjr_context.offWidth == 640
+        finally:
+            full.close()
+    finally:
+        w.close()
