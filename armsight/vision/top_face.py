@@ -143,6 +143,9 @@ class _RectModel:
         # Unweighted least squares for the centre: directions are evenly spread, so U^T U = N/2 I.
         self.P = _U.T * (2.0 / N_DIRECTIONS)  # (2, N)
         self.MP = self.M @ self.P.T  # (G, 2)
+        # M with its U-span removed (what a best-fitting centre cannot absorb), and its squared norms
+        self.Mperp = self.M - self.MP @ _U.T
+        self.Mperp_sq = (self.Mperp * self.Mperp).sum(axis=1)
 
     def fit(self, h: np.ndarray, around: int | None = None, half_window: int = 3
             ) -> tuple[np.ndarray, float, float, int]:
@@ -157,7 +160,7 @@ class _RectModel:
             ch = self.P @ h
             c = ch[None, :] - self.MP[coarse]
             res = h[None, :] - self.M[coarse] - c @ _U.T
-            k = int(np.argmin(np.einsum("gn,gn->g", res, res)))
+            k = int(np.argmin((res * res).sum(axis=-1)))
             return self.fit(h, around=int(coarse[k]), half_window=4)
         rows = (around + np.arange(-half_window, half_window + 1)) % G
         M = self.M[rows]
@@ -165,7 +168,7 @@ class _RectModel:
         ch = self.P @ h  # centre if the model were zero
         c = ch[None, :] - MP  # best centre per angle
         res = h[None, :] - M - c @ _U.T
-        sse = np.einsum("gn,gn->g", res, res)
+        sse = (res * res).sum(axis=-1)
         k = int(np.argmin(sse))
         n = len(sse)
         if (k == 0 or k == n - 1) and half_window < 12:
@@ -338,36 +341,38 @@ class TopFaceFitter:
 def _fit_rows(model: _RectModel, H: np.ndarray, around: np.ndarray | None = None, half_window: int = 3
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:meth:`_RectModel.fit` for rows of support values H (K, N): centres (K, 2), angles (K,) and grid indices
-    (K,). A row whose best angle sits on its window's edge is finished by the one-row fit, as it would be."""
+    (K,). A row whose best angle sits on its window's edge is finished by the one-row fit, as it would be.
+
+    The misfit at every grid angle comes from one product: the best centre removes the U-span of h - M_g, so
+    the residual is h_perp - M_perp_g and its square is |h_perp|^2 - 2 h_perp . M_perp_g + |M_perp_g|^2."""
     G = len(model.thetas)
     ch = H @ model.P.T  # (K, 2): the centre if the model were zero
+    hp = H - ch @ _U.T
+    sse_all = (hp * hp).sum(axis=1)[:, None] - 2.0 * (hp @ model.Mperp.T) + model.Mperp_sq[None, :]  # (K, G)
+    K = len(H)
+    ar = np.arange(K)
     if around is None:
         coarse = np.arange(0, G, 4)
-        c = ch[:, None, :] - model.MP[coarse][None]
-        res = H[:, None, :] - model.M[coarse][None] - c @ _U.T
-        around, half_window = coarse[np.argmin(np.einsum("kgn,kgn->kg", res, res), axis=1)], 4
+        around, half_window = coarse[np.argmin(sse_all[:, coarse], axis=1)], 4
     rows = (around[:, None] + np.arange(-half_window, half_window + 1)[None, :]) % G  # (K, W)
-    c = ch[:, None, :] - model.MP[rows]  # (K, W, 2): the best centre per angle
-    res = H[:, None, :] - model.M[rows] - c @ _U.T
-    sse = np.einsum("kgn,kgn->kg", res, res)
-    K, n = sse.shape
+    sse = sse_all[ar[:, None], rows]
+    n = sse.shape[1]
     k = np.argmin(sse, axis=1)
-    ar = np.arange(K)
     y0, y1, y2 = sse[ar, (k - 1) % n], sse[ar, k], sse[ar, (k + 1) % n]
     den = y0 - 2 * y1 + y2
     with np.errstate(divide="ignore", invalid="ignore"):
         t = np.where(den > 0, 0.5 * (y0 - y2) / den, 0.0)
     t = np.clip(t, -0.5, 0.5)
     j = np.where(t > 0, (k + 1) % n, (k - 1) % n)
-    cc = c[ar, k] + np.abs(t)[:, None] * (c[ar, j] - c[ar, k])
     i = rows[ar, k]
+    ck = ch - model.MP[i]  # the best centre per angle, at the best one and its neighbour
+    cc = ck + np.abs(t)[:, None] * ((ch - model.MP[rows[ar, j]]) - ck)
     th = model.thetas[i] + t * model.step
     if half_window < 12:
         for e in np.flatnonzero((k == 0) | (k == n - 1)):  # move the window there, as the one-row fit does
             ce, te, _, ie = model.fit(H[e], around=int(rows[e, k[e]]), half_window=half_window + 2)
             cc[e], th[e], i[e] = ce, te, ie
     return cc, th, i
-
 
 def _rect_support(model: _RectModel, c: np.ndarray, th: float) -> np.ndarray:
     d = _PHI - th
