@@ -7,10 +7,11 @@ closest to the current pulses (smallest sum of absolute pulse changes) is return
 servos 1..5. The roll is its own argument (the vendor passes the resolution in its place). No solution
 means unreachable, with the reason; the answer is never a clamped pose.
 
-The whole search is one :func:`armsight.robot.ik.ik_batch` call over every candidate pitch. A solution whose
-arm would hit the table, the base or itself (:mod:`armsight.robot.collision`) is skipped like an unreachable
-one; when every pitch is skipped so, the reason says which collision stopped the requested pitch (or the
-nearest one to it that had a solution).
+Nearly always the first reachable pitch wins, and :mod:`armsight.robot.pitch_search` finds it in closed form and
+answers from one evaluation there; otherwise the search is one :func:`armsight.robot.ik.ik_batch` call over every
+candidate pitch (the same answer either way). A solution whose arm would hit the table, the base or itself
+(:mod:`armsight.robot.collision`) is skipped like an unreachable one; when every pitch is skipped so, the reason
+says which collision stopped the requested pitch (or the nearest one to it that had a solution).
 """
 
 from __future__ import annotations
