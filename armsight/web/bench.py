@@ -11,7 +11,8 @@ off from the network as the browser tests are) and, after a warm-up, counts over
 - ``server_cpu_ms_per_frame``: CPU time of the dashboard's threads in the run's process (the server's event
   loop and its JPEG encoders, read from ``/proc``) per frame sent;
 - ``sim_realtime_factor``: sim seconds per wall second over the same window (below 1: the simulator itself
-  could not keep up, and so neither could the frames).
+  could not keep up) and ``camera_fps``, the frames the camera published per wall second: the most the
+  browser could have got.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from armsight.bringup.nodes import CAMERA_FPS
 from armsight.errors import ConfigError
 from armsight.figures import print_figures
 from armsight.validate import positive
@@ -34,7 +36,7 @@ from armsight.validate import positive
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--proxy-server=http://127.0.0.1:9",
                  "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE localhost, EXCLUDE 127.0.0.1"]
-SERVER_THREADS = ("armsight-dashb", "asyncio_")  # the server's thread and asyncio.to_thread's workers
+SERVER_THREADS = ("armsight-web",)  # the server's event loop and its encoders (armsight.web.server.THREAD_NAME)
 START_TIMEOUT_S = 180.0
 
 
@@ -152,6 +154,8 @@ def measure(seconds: float, warmup: float = 3.0, app: str = "camera_view") -> di
             "frame_latency_ms_p50": _percentile(lat, 0.5), "frame_latency_ms_p95": _percentile(lat, 0.95),
             "server_cpu_ms_per_frame": round((cpu1 - cpu0) * 1000 / frames, 2) if frames else None,
             "sim_realtime_factor": round((t1 - t0) / wall, 3) if t0 is not None and t1 is not None else None,
+            # what the camera published per wall second: the most the browser could get
+            "camera_fps": round((t1 - t0) / wall * CAMERA_FPS, 1) if t0 is not None and t1 is not None else None,
             "cpus": os.cpu_count()}
 
 

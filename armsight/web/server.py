@@ -24,6 +24,7 @@ handshake).
 from __future__ import annotations
 
 import asyncio
+import concurrent.futures
 import hmac
 import logging
 import secrets
@@ -46,6 +47,21 @@ STATE_PERIOD_S = 0.2
 COOKIE = "armsight_token"
 JPEG_QUALITY = 80
 log = logging.getLogger("armsight.web")
+
+
+THREAD_NAME = "armsight-web"  # the server's threads, as `top -H` and armsight bench dashboard see them
+
+
+def name_os_thread(name: str = THREAD_NAME) -> None:
+    """Give the calling thread its name in the OS too (Linux; Python's own names stay inside Python)."""
+    import ctypes
+    import sys
+
+    if sys.platform.startswith("linux"):
+        try:
+            ctypes.CDLL(None).prctl(15, name.encode()[:15], 0, 0, 0)  # PR_SET_NAME
+        except (OSError, AttributeError):
+            pass
 
 
 def new_token() -> str:
@@ -83,6 +99,12 @@ def build_request(srv_type: type, body: Any) -> Any:
 
 def create_app(bridge: GraphBridge, token: str | None = None) -> FastAPI:
     app = FastAPI(title="armsight dashboard", docs_url=None, redoc_url=None, openapi_url=None)
+    # JPEG encoding and file writes leave the event loop for these threads (named, so their CPU can be told).
+    workers = concurrent.futures.ThreadPoolExecutor(max_workers=4, thread_name_prefix=THREAD_NAME,
+                                                    initializer=name_os_thread)
+
+    async def off_loop(fn: Any, *args: Any) -> Any:
+        return await asyncio.get_running_loop().run_in_executor(workers, fn, *args)
 
     def token_ok(headers: Any, query: Any, cookies: Any) -> bool:
         if token is None:
@@ -206,7 +228,7 @@ def create_app(bridge: GraphBridge, token: str | None = None) -> FastAPI:
         path = bridge.lab_path
         had = path.exists()
         try:
-            saved = await asyncio.to_thread(lab_tuner.save, new, path)
+            saved = await off_loop(lab_tuner.save, new, path)
         except ConfigError as exc:
             raise HTTPException(400, str(exc)) from None
         except OSError as exc:
@@ -304,7 +326,7 @@ def create_app(bridge: GraphBridge, token: str | None = None) -> FastAPI:
                 if msg is None or count == sent:
                     continue
                 # Only the latest frame is encoded; those that arrived while the last was being sent are gone.
-                data = await asyncio.to_thread(jpeg, msg)
+                data = await off_loop(jpeg, msg)
                 if stamps:  # the frame's camera stamp and when it was published (wall clock), then the frame
                     await ws.send_json({"stamp": stamp_seconds(msg), "published": wall})
                 await ws.send_bytes(data)
@@ -353,11 +375,11 @@ def create_app(bridge: GraphBridge, token: str | None = None) -> FastAPI:
                 if rng is None or msg is None or getattr(msg, "encoding", "bgr8") != "bgr8":
                     continue
                 try:
-                    m = await asyncio.to_thread(lab_tuner.mask, image_array(msg), rng.get("min"), rng.get("max"))
+                    m = await off_loop(lab_tuner.mask, image_array(msg), rng.get("min"), rng.get("max"))
                 except (ConfigError, AttributeError) as exc:
                     await ws.send_json({"error": str(exc)})
                     continue
-                ok, buf = await asyncio.to_thread(cv2.imencode, ".jpg", m, [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY])
+                ok, buf = await off_loop(cv2.imencode, ".jpg", m, [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY])
                 if ok:
                     await ws.send_bytes(buf.tobytes())
         except (WebSocketDisconnect, RuntimeError):
@@ -399,7 +421,11 @@ class DashboardServer:
                                 access_log=False, lifespan="off", ws_max_size=1 << 20)
         self._server = uvicorn.Server(config)
         self._server.install_signal_handlers = lambda: None  # type: ignore[method-assign]  # main thread's
-        self._thread = threading.Thread(target=self._server.run, name="armsight-dashboard", daemon=True)
+        self._thread = threading.Thread(target=self._serve, name=THREAD_NAME, daemon=True)
+
+    def _serve(self) -> None:
+        name_os_thread()
+        self._server.run()
 
     @property
     def port(self) -> int:
