@@ -73,6 +73,10 @@ class SimControl:
             block = next(b for b in free if b.label == p.label)
             free.remove(block)
             cell.place_block(block.name, p.position, p.yaw_deg)
+        if self.driver is not None and self.driver.path.spec.kind == "random_walk":
+            from armsight.sim.moving_target import CarrierPath
+
+            self.driver.path = CarrierPath(replace(self.driver.path.spec, seed=seed))  # the walk is the seed's too
         self.seed = seed
         self.scenes += 1
         reset = getattr(self.app, "scene_reset", None)
