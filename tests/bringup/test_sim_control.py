@@ -89,5 +89,9 @@ def test_the_moving_target_path_changes_mid_run(world):
         with pytest.raises(ConfigError):
             control.set_path(**bad)
     assert control.status()["path"]["kind"] == "still"  # a refused change changes nothing
+    control.set_path("random_walk", 0.05)
+    walk = control.status()["path"]["points"]
+    control.new_scene(3)  # a new scene's seed draws a new walk too
+    assert driver.path.spec.seed == 3 and control.status()["path"]["points"] != walk
     with pytest.raises(ConfigError):
         SimControl(world, Graph(world.clock)).set_path("circle")  # no moving target in that run
