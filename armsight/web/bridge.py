@@ -177,6 +177,11 @@ class GraphBridge:
             if type_name == "armsight_msgs/msg/Event":
                 self._subs[topic] = self.node.create_subscription(self._type(type_name), topic,
                                                                   self.remote_app.on_event, 100)
+            elif type_name == "armsight_msgs/msg/ObjectsInfo" and topic.endswith("/objects"):
+                def seen(m: Any) -> None:
+                    self.timeline.on_objects(_seconds(m.header.stamp), m.objects)
+
+                self._subs[topic] = self.node.create_subscription(self._type(type_name), topic, seen)
             elif topic == "/rosout" and type_name == "rcl_interfaces/msg/Log":
                 self._subs[topic] = self.node.create_subscription(self._type(type_name), topic, self._on_rosout, 100)
 
@@ -192,6 +197,15 @@ class GraphBridge:
             self._log_seq += 1
             self.logs.append((self._log_seq, {"stamp": round(_seconds(msg.stamp), 3), "node": msg.name,
                                               "level": level, "message": msg.msg}))
+
+    def _now(self) -> float:
+        """The run's time: this graph's clock, or for graphs elsewhere their arm's latest joint-state stamp."""
+        if self.remote is not None:
+            slot = self.slots.get(JOINT_STATES)
+            if slot is not None and slot.msg is not None:
+                return _seconds(slot.msg.header.stamp)
+            return 0.0
+        return float(self.graph.clock.now())
 
     def _image_size(self) -> tuple[int, int] | None:
         slot = self.slots.get(CAMERA_INFO)
@@ -261,7 +275,7 @@ class GraphBridge:
         with self._lock:
             logs = [r for seq, r in self.logs if seq > since_log]
             log_seq = self._log_seq
-        snap = {"t": round(float(self.graph.clock.now()), 3), "arm": arm, "app": app_state, "events": events,
+        snap = {"t": round(self._now(), 3), "arm": arm, "app": app_state, "events": events,
                 "event_seq": total, "logs": logs, "log_seq": log_seq,
                 "tracking_error": self.errors.since(since_error), "error_seq": self.errors.seq}
         if self.timeline.blocks:
@@ -339,13 +353,12 @@ class GraphBridge:
             else:
                 client = self._clients.get(name)
                 if client is None:
-                    srv = type(request).__qualname__.rsplit(".", 1)[0]
                     from armsight.wire.registry import service_class
 
                     found = self.remote.services().get(name)
-                    srv_type = service_class(found[0]) if found is not None else None
-                    if srv_type is None:
-                        raise GraphError(f"no service {name} ({srv})")
+                    if found is None:
+                        raise GraphError(f"no service {name}")
+                    srv_type = service_class(found[0])
                     client = self._clients[name] = self.node.create_client(srv_type, name)
                 inner = client.call_async(request)
 

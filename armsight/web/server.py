@@ -170,7 +170,9 @@ def create_app(bridge: GraphBridge, token: str | None = None) -> FastAPI:
     async def graph() -> Any:
         d = await wait(bridge.describe())
         return {"nodes": d["nodes"], "topics": [{"name": t["name"], "type": t["type"]} for t in d["topics"]],
-                "services": d["services"], "labels": list(bridge.labels)}
+                "services": d["services"], "labels": list(bridge.labels),
+                # what this run offers beyond the graph (the page asks for nothing that is not there)
+                "features": {"lab_config": bridge.lab is not None, "sim": bridge.sim is not None}}
 
     @app.get("/api/topics/{name:path}")
     async def topic(name: str) -> Any:

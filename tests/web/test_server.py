@@ -118,6 +118,7 @@ def test_graph_lists_nodes_topics_services_and_labels(toy):
     assert {"name": "/cam/image", "type": "sensor_msgs/msg/Image"} in g["topics"]
     assert {s["name"]: s["type"] for s in g["services"]}["/toy/enable"] == "std_srvs/srv/SetBool"
     assert g["labels"] == ["red", "green"]
+    assert g["features"] == {"lab_config": False, "sim": False}  # the page asks for neither
 
 
 def test_topic_latest_message_as_json_but_not_images(toy):

@@ -108,6 +108,11 @@ function serviceControl(srv, labels) {
     const b = el("button", { type: "button" }, "set");
     b.onclick = () => callService(srv.name, { data: [input.value.trim()] }, reply);
     row.append(input, b);
+  } else if (srv.type === "armsight_msgs/srv/SetStringList" && !labels.length) {
+    const input = el("input", { type: "text", placeholder: "a,b,c", size: 22 });
+    const b = el("button", { type: "button" }, "set");
+    b.onclick = () => callService(srv.name, { data: input.value.split(",").map((v) => v.trim()).filter(Boolean) }, reply);
+    row.append(input, b);
   } else if (srv.type === "armsight_msgs/srv/SetStringList") {
     const picks = labels.map((label) => {
       const box = el("input", { type: "checkbox", checked: true, value: label });
@@ -215,7 +220,7 @@ async function start() {
   const roi = g.services.find((srv) => srv.name.endsWith("/set_roi"));
   const modes = $("drag-mode");
   if (roi) modes.append(el("option", { value: `roi:${roi.name}` }, "select the KCF target"));
-  if (await startTuner()) modes.append(el("option", { value: "sample" }, "sample a colour"));
+  if ((g.features || {}).lab_config && await startTuner()) modes.append(el("option", { value: "sample" }, "sample a colour"));
   $("drag-mode-label").hidden = modes.options.length === 0;
   setupDrag();
   setupSim();
