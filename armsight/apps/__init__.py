@@ -44,10 +44,11 @@ Bringup (:mod:`armsight.bringup.launch`) builds the world, the graph and these n
   ``armsight_msgs/srv/SetPoseTarget``: the vendor's request with the wrist's roll).
 
 The app then gets ``start()``; it runs on timers, subscriptions and tasks (generators that ``yield``
-seconds or conditions, :meth:`armsight.graph.Node.create_task`). It fills ``self.windows[name]`` with the
-images the course shows (written as ``name.png`` by ``--out``), calls ``self.report(text, **fields)`` for
-each line the course prints (JSON lines with ``--json``), returns its result from ``summary()`` and ends
-the run early with ``finish(reason)``. Apps never import :mod:`armsight.sim` or :mod:`armsight.devices`.
+seconds or conditions, :meth:`armsight.graph.Node.create_task`). It shows the course's windows with
+``self.show(name, image)`` (each an Image topic; ``--out`` writes them as ``name.png``), calls
+``self.report(text, **fields)`` for each line the course prints (JSON lines with ``--json``), returns its
+result from ``summary()`` and ends the run early with ``finish(reason)``. Apps never import
+:mod:`armsight.sim` or :mod:`armsight.devices`.
 """
 
 from __future__ import annotations

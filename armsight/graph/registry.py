@@ -1,9 +1,9 @@
 """The registry: what exists on the graph (nodes, topics with their types and endpoints' QoS, services,
 parameters), the part a dashboard lists and a network transport announces.
 
-A topic's type is its ROS 2 name (``sensor_msgs/msg/Image``), read from the class's ``TYPE_NAME`` (as
-:mod:`armsight.wire`'s classes carry it), so two classes of one ROS type (the graph's
-message and a CDR-capable one) are the same type on a topic. A class without a ROS name is known by its
+A topic's type is its ROS 2 name (``sensor_msgs/msg/Image``), read from the class's ``TYPE_NAME`` (the
+graph's messages are :mod:`armsight.wire`'s classes, which carry it), so whoever declares a topic by name
+alone (a network transport, a dashboard) agrees with the classes. A class without a ROS name is known by its
 Python module and name.
 
 Names resolve as in ROS 2: ``/abs/name`` stays, ``name`` becomes ``/name``, ``~/name`` becomes

@@ -1,16 +1,25 @@
 import math
 
+import numpy as np
 import pytest
 
 from armsight.apps.base import App, AppContext, AppSpec
 from armsight.bringup.launch import RunOptions, run_app
-from armsight.bringup.nodes import ServoControllerNode
+from armsight.bringup.nodes import CameraNode, ServoControllerNode
 from armsight.graph import Graph
 from armsight.graph import names as N
-from armsight.graph.messages import JointState, ServosPosition, ServoStateList
+from armsight.graph.messages import (
+    CameraInfo,
+    Image,
+    JointState,
+    ServosPosition,
+    ServoStateList,
+    camera_model,
+    image_array,
+)
 from armsight.robot.profile_registry import get_profile
 
-from .fake_world import fake_world
+from .fake_world import INFO, fake_world
 
 
 def test_the_servo_controller_publishes_servo_and_joint_states_at_its_rate():
@@ -81,3 +90,33 @@ def test_app_events_are_bounded_with_exact_counts():
     assert len(app.events) == base.EVENTS_KEEP and app.events[-1]["event"] == ("tick" if (n - 1) % 2 else "tock")
     assert app.summary()["events"] == n
     assert app.event_counts["tick"] + app.event_counts["tock"] == n
+
+
+def test_the_camera_hands_subscribers_its_frame_itself():
+    world = fake_world()
+    g = Graph(world.clock)
+    CameraNode(g, world)
+    watcher = g.create_node("watcher")
+    images, infos = [], []
+    watcher.create_subscription(Image, N.IMAGE_RAW, images.append)
+    watcher.create_subscription(CameraInfo, N.CAMERA_INFO, infos.append)
+    g.run(until=0.1)
+    assert len(images) == len(infos) == 3
+    assert all(image_array(m) is world.camera.image for m in images)  # no copy in one process
+    assert [m.header.stamp.to_nanoseconds() for m in images] == [33_333_333, 66_666_667, 100_000_000]
+    assert infos[0].k is infos[2].k  # one model: its arrays built once
+    model = camera_model(infos[2])
+    assert np.array_equal(model.K, INFO.K) and (model.width, model.height) == (640, 480)
+
+
+def test_a_move_in_another_unit_is_refused():
+    world = fake_world()
+    g = Graph(world.clock)
+    ServoControllerNode(g, world, state_hz=20.0)
+    pub = g.create_node("app").create_publisher(ServosPosition, N.SERVO_CONTROLLER)
+    move = ServosPosition.of_pulses(0.5, [(1, 600)])
+    move.position_unit = "deg"
+    pub.publish(move)
+    g.run(until=0.1)
+    assert world.bus.log == []
+    assert any("ignored a move in 'deg'" in r.message for r in g.log)
