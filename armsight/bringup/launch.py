@@ -26,7 +26,7 @@ from armsight.bringup.ending import (
     unique_run_dir,
     write_json_atomic,
 )
-from armsight.bringup.nodes import CAMERA_FPS, CameraNode, KinematicsNode, ServoControllerNode
+from armsight.bringup.nodes import CAMERA_FPS, CameraNode, ClockNode, KinematicsNode, ServoControllerNode
 from armsight.bringup.recording import VideoRecorder, WindowSink, write_windows
 from armsight.bringup.world import World, WorldOptions, open_world
 from armsight.config.yaml_io import to_plain
@@ -106,15 +106,18 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
     watch = MoveWatch(bus, world.clock) if bus is not None else None
     if watch is not None:
         world.bus = watch
-    graph = Graph(world.clock, log_sink=log_sink)
+    graph = Graph(world.clock, log_sink=log_sink, transport=world.transport)
     # A video file plays at its own rate and, unless --duration says otherwise, to its end.
     file_fps = float(getattr(world.camera, "fps", 0.0) or 0.0)
     file_frames = int(getattr(world.camera, "frame_count", 0) or 0)
     camera_fps = file_fps if file_fps > 0 and options.camera_fps == CAMERA_FPS else options.camera_fps
-    camera = CameraNode(graph, world, fps=camera_fps, on_end=lambda: graph.shutdown("camera ended"))
+    # --robot remote: the camera and the arm's nodes are another process's (armsight bringup).
+    camera = (CameraNode(graph, world, fps=camera_fps, on_end=lambda: graph.shutdown("camera ended"))
+              if world.camera is not None else None)
     if options.has_arm and world.bus is not None:
         ServoControllerNode(graph, world)
         KinematicsNode(graph, world)
+    clock_node = ClockNode(graph) if world.is_sim and world.sim is not None and world.transport is not None else None
     ctx = AppContext(profile=world.profile, is_sim=world.is_sim, emit=emit, config_dir=options.config_dir)
     app = spec.create(graph, ctx, settings)
     control = None
@@ -141,7 +144,8 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
     recorder = None
     if video_path is not None:
         recorder = _recorder(video_path, options.video_fps, app, sink, camera, world)
-        camera.add_frame_listener(lambda msg: recorder.maybe_add(msg.header.stamp_s))
+        if camera is not None:
+            camera.add_frame_listener(lambda msg: recorder.maybe_add(msg.header.stamp_s))
 
     start = world.clock.now()
     duration = spec.default_duration if options.duration is None else float(options.duration)
@@ -154,9 +158,11 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
         if bag is not None:
             bag.start()
         app.start()
-        advance = _paced(world) if options.real_time and world.is_sim else None
+        advance = _paced(world) if options.real_time and world.is_sim and world.sim is not None else None
         if control is not None:
             advance = control.advance(advance or world.clock.sleep)
+        if clock_node is not None:
+            advance = clock_node.advancing(advance or world.clock.sleep)  # type: ignore[attr-defined]
         graph.run(until=start + duration, advance=advance)
     except BaseException as exc:  # Ctrl-C, SIGTERM (errors.Terminated), errors: end the run cleanly first
         failure = exc
@@ -197,7 +203,7 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
     if recorder is not None:
         summary["video_frames"] = recorder.frames
     if bag is not None:
-        summary["bag"] = {**bag.summary(), "camera_frames": camera.frames}
+        summary["bag"] = {**bag.summary(), "camera_frames": camera.frames if camera is not None else 0}
     if options.seed is not None:
         summary["seed"] = options.seed
     if options.record is not None:
@@ -277,7 +283,7 @@ def _say_out_of_time(app: App, tasks: list[str], move: LastMove | None, duration
     return info
 
 
-def _recorder(path: Path, fps: float, app: App, sink: WindowSink | None, camera: CameraNode,
+def _recorder(path: Path, fps: float, app: App, sink: WindowSink | None, camera: CameraNode | None,
               world: World) -> VideoRecorder:
     seen = {"updates": -1}
 
@@ -287,7 +293,7 @@ def _recorder(path: Path, fps: float, app: App, sink: WindowSink | None, camera:
         if sink is not None and window in sink.latest and sink.updates[window] != seen["updates"]:
             seen["updates"] = sink.updates[window]
             return sink.latest[window]
-        return camera.last_image.data if camera.last_image is not None else None
+        return camera.last_image.data if camera is not None and camera.last_image is not None else None
 
     right: Callable[[], np.ndarray | None] | None = None
     if world.sim is not None and hasattr(world.sim, "render_overview"):

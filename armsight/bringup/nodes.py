@@ -25,6 +25,7 @@ from armsight.graph.messages import (
     ServoState,
     ServoStateList,
     SetPoseTarget,
+    Trigger,
     camera_info,
     image_from_array,
 )
@@ -36,6 +37,18 @@ CAMERA_FPS = 30.0
 # over serial, which 20 Hz leaves room for.
 SIM_STATE_HZ = 100.0
 REAL_STATE_HZ = 20.0
+# With apps in other processes (armsight bringup): a move still under way when its commander has said
+# nothing for this long is stopped (a trajectory streams a segment every 20 ms).
+COMMAND_SILENCE_S = 2.0
+GUARD_CHECK_S = 0.05
+
+
+def init_finish(req: Trigger.Request, resp: Trigger.Response) -> Trigger.Response:
+    """``~/init_finish`` (std_srvs/srv/Trigger): the node is up; a remote app waits for this, as the
+    course's apps wait for the vendor's nodes."""
+    resp.success = True
+    resp.message = "ready"
+    return resp
 
 
 class CameraNode(Node):
@@ -100,13 +113,20 @@ class ServoControllerNode(Node):
     """``servo_controller`` (ServosPosition) -> the servo bus; the servos read back on
     ``/controller_manager/servo_states`` (ServoStateList) and ``/controller_manager/joint_states``
     (JointState), at ``state_hz`` of the world's clock and once at start. Both are latched (transient
-    local): an app created after this node has the arm's state before its first move."""
+    local): an app created after this node has the arm's state before its first move.
 
-    def __init__(self, graph: Graph, world: World, state_hz: float | None = None) -> None:
+    With ``guard`` (apps in other processes) the arm is stopped where it is when a remote commander's
+    ``/servo_controller`` publisher goes away (its liveliness token: the process died or left), or when a move
+    is still under way and nothing was commanded for ``COMMAND_SILENCE_S`` (the network dropped)."""
+
+    def __init__(self, graph: Graph, world: World, state_hz: float | None = None, guard: bool = False) -> None:
         super().__init__(graph, "controller_manager")
         self.world = world
         self.moves = 0
         self.states = 0
+        self.guard_stops: list[str] = []  # why the guard stopped the arm, each time
+        self._last_command_at: float | None = None
+        self._busy_until: float | None = None  # when the last commanded move ends (world clock)
         profile = world.profile
         self._ids = tuple(profile.all_servo_ids)
         self._joint_names = (*(j.name for j in profile.joints), "gripper")
@@ -123,6 +143,10 @@ class ServoControllerNode(Node):
         hz = state_hz if state_hz is not None else (SIM_STATE_HZ if world.is_sim else REAL_STATE_HZ)
         self.publish_state()
         self.timer = self.create_timer(1.0 / hz, self.publish_state)
+        self.create_service(Trigger, N.INIT_FINISH, init_finish)
+        if guard:
+            graph.transport.watch_remote_publishers(self.resolve(N.SERVO_CONTROLLER), self._on_commander)
+            self.create_timer(GUARD_CHECK_S, self._check_silence)
 
     def destroy_node(self) -> None:
         super().destroy_node()
@@ -138,6 +162,30 @@ class ServoControllerNode(Node):
             self.moves += 1
             self.world.bus.move(msg.duration, pulses)
             self._goals.update(pulses)
+            now = self.get_clock().now()
+            self._last_command_at = now
+            self._busy_until = max(self._busy_until or now, now + float(msg.duration))
+
+    def _on_commander(self, who: str, alive: bool) -> None:
+        if alive:
+            self.get_logger().info(f"a commander appeared: {who}")
+        else:
+            self.stop_arm(f"the app commanding the arm went away ({who})")
+
+    def _check_silence(self) -> None:
+        now = self.get_clock().now()
+        if self._busy_until is None or self._last_command_at is None or now >= self._busy_until:
+            return
+        if now - self._last_command_at >= COMMAND_SILENCE_S:
+            self.stop_arm(f"nothing commanded for {now - self._last_command_at:.1f} s in the middle of a move")
+
+    def stop_arm(self, why: str) -> None:
+        """Stop the servos where they are (the move under way is abandoned) and say why."""
+        self.world.bus.stop()
+        self._busy_until = None
+        self._goals.clear()
+        self.guard_stops.append(why)
+        self.get_logger().warning(f"arm stopped at t={self.get_clock().now():.3f}: {why}")
 
     def publish_state(self) -> None:
         """Read every servo back and publish both states (the timer's callback; a test may call it to have
@@ -167,6 +215,7 @@ class KinematicsNode(Node):
         super().__init__(graph, "kinematics")
         self.world = world
         self.create_service(SetPoseTarget, N.SET_POSE_TARGET, self._on_request)
+        self.create_service(Trigger, N.INIT_FINISH, init_finish)
 
     def destroy_node(self) -> None:
         super().destroy_node()
@@ -185,3 +234,34 @@ class KinematicsNode(Node):
         resp.pitch = float(answer.rpy[1]) if answer.success else 0.0
         resp.message = answer.reason
         return resp
+
+
+class ClockNode(Node):
+    """``/clock`` (rosgraph_msgs/msg/Clock) under the simulator when the graph leaves the process: the
+    simulated time after every step, so that a remote app (and ROS 2 nodes with use_sim_time) follow it."""
+
+    def __init__(self, graph: Graph) -> None:
+        super().__init__(graph, "simulator")
+        from armsight.graph.qos import QoSProfile, ReliabilityPolicy
+        from armsight.wire.msgs.rosgraph_msgs import Clock
+
+        self._clock_type = Clock
+        # As rclcpp's ClockQoS: best effort, the latest only.
+        self._pub = self.create_publisher(Clock, "/clock",
+                                          QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+        self.ticks = 0
+
+    def tick(self) -> None:
+        from armsight.wire.msgs.builtin_interfaces import Time
+
+        self._pub.publish(self._clock_type(Time.from_seconds(float(self.get_clock().now()))))
+        self.ticks += 1
+
+    def advancing(self, advance: Callable[[float], None]) -> Callable[[float], None]:
+        """``advance`` (the simulator's step), then ``/clock``."""
+
+        def step(seconds: float) -> None:
+            advance(seconds)
+            self.tick()
+
+        return step

@@ -16,6 +16,7 @@ from armsight.apps.base import AppSpec
 from armsight.bringup.bag import BagCamera, frame_timing
 from armsight.bringup.launch import RunOptions, RunResult, run_app
 from armsight.bringup.real_world import NoRobotBus
+from armsight.bringup.transport_options import TransportOptions, open_transport
 from armsight.bringup.world import World
 from armsight.errors import ConfigError
 from armsight.graph.executor import ManualClock
@@ -35,13 +36,18 @@ def open_replay_world(path: Path, profile: RobotProfile) -> tuple[World, float, 
     return world, period, frames
 
 
-def replay(spec: AppSpec, settings: Any, path: Path, profile: RobotProfile, options: RunOptions) -> RunResult:
-    """Run ``spec`` on the bag at ``path`` until its last frame (or ``options.duration``)."""
+def replay(spec: AppSpec, settings: Any, path: Path, profile: RobotProfile, options: RunOptions,
+           transport: TransportOptions | None = None) -> RunResult:
+    """Run ``spec`` on the bag at ``path`` until its last frame (or ``options.duration``); with a Zenoh
+    ``transport`` its graph is seen from other processes (at the replay's own pace)."""
     if spec.needs_arm:
         raise ConfigError(f"{spec.name} moves the arm; replay runs vision apps (no arm)", key="--app",
                           value=spec.name)
     world, period, frames = open_replay_world(path, profile)
     try:
+        world.transport = open_transport(transport)
+        if world.transport is not None:
+            world.on_close.append(world.transport.close)
         duration = options.duration if options.duration is not None else (frames + 1) * period
         return run_app(spec, settings, world,
                        replace(options, duration=duration, camera_fps=1.0 / period, has_arm=False))

@@ -49,6 +49,8 @@ class World:
     carrier: Any = None
     # Called once when the run ends (stops servos, releases the camera, frees the renderer).
     on_close: list[Callable[[], None]] = field(default_factory=list)
+    # The graph's transport when it is not the in-process default (--transport zenoh); the graph closes it.
+    transport: Any = None
 
     def close(self) -> None:
         while self.on_close:
@@ -69,6 +71,8 @@ class WorldOptions:
     # --robot ros2 / --camera ros2:TOPIC: the Zenoh session's flags (transport.zenoh.config.SessionOptions;
     # None: the defaults, a router on 127.0.0.1:7447)
     session: Any = None
+    # --transport (armsight.bringup.transport_options.TransportOptions); None: in process
+    transport: Any = None
 
 
 def add_profile_argument(parser: Any) -> None:
@@ -81,20 +85,38 @@ def add_profile_argument(parser: Any) -> None:
 def open_world(options: WorldOptions) -> World:
     # Read before the world opens, so that a bad file fails with nothing to close.
     deviation = read_servo_offsets(options.servo_offsets) if options.servo_offsets is not None else None
+    if options.robot == "remote":
+        from armsight.bringup.remote_world import open_remote_world
+
+        return open_remote_world(options)
     if options.robot == "sim":
         from armsight.bringup.sim_world import open_sim_world
 
-        return _with_deviations(open_sim_world(options), deviation)
+        return _with_transport(_with_deviations(open_sim_world(options), deviation), options)
     if options.robot == "ros2" or (options.camera or "").startswith("ros2:"):
         from armsight.bringup.ros2_world import open_ros2_world
 
-        return _with_deviations(open_ros2_world(options), deviation)
+        return _with_transport(_with_deviations(open_ros2_world(options), deviation), options)
     if options.robot.startswith("board:") or options.robot == "none":
         from armsight.bringup.real_world import open_real_world
 
-        return _with_deviations(open_real_world(options), deviation)
-    raise ConfigError("unknown robot; use 'sim', 'board:/dev/rrc', 'ros2' or 'none'", key="--robot",
+        return _with_transport(_with_deviations(open_real_world(options), deviation), options)
+    raise ConfigError("unknown robot; use 'sim', 'board:/dev/rrc', 'ros2', 'remote' or 'none'", key="--robot",
                       value=options.robot)
+
+
+def _with_transport(world: World, options: WorldOptions) -> World:
+    """The graph's Zenoh transport, when asked for, opened with the world and closed with it at the latest."""
+    if options.transport is not None and options.transport.zenoh and world.transport is None:
+        from armsight.bringup.transport_options import open_transport
+
+        try:
+            world.transport = open_transport(options.transport)
+        except BaseException:
+            world.close()
+            raise
+        world.on_close.append(world.transport.close)
+    return world
 
 
 def _with_deviations(world: World, deviation: dict[int, int] | None) -> World:

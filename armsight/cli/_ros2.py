@@ -8,53 +8,23 @@ import time
 from dataclasses import dataclass
 
 from armsight.errors import ConfigError
-from armsight.transport.zenoh import names
-from armsight.transport.zenoh.config import DEFAULT_ROUTER_ENDPOINT, SessionSettings
+from armsight.transport.zenoh import flags, names
+from armsight.transport.zenoh.flags import CONNECT_WAIT_S
 
-# How long a command waits for its first link before saying the router is unreachable.
-CONNECT_WAIT_S = 5.0
-
-
-def add_session_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--connect", action="append", default=None, metavar="ENDPOINT",
-        help=f"the Zenoh router or peer to join, PROTOCOL/HOST:PORT (repeatable; default {DEFAULT_ROUTER_ENDPOINT})")
-    parser.add_argument(
-        "--listen", action="append", default=None, metavar="ENDPOINT",
-        help="where this peer listens (repeatable; default tcp/127.0.0.1:0, loopback only)")
-    parser.add_argument(
-        "--ros-distro", default=names.DEFAULT_DISTRO, choices=names.DISTROS,
-        help=f"the ROS 2 distribution of the peers (humble: no type hash in keys; default {names.DEFAULT_DISTRO})")
+# The session flags and the session they open are shared with every command that opens a graph over Zenoh.
+add_session_arguments = flags.add_session_arguments
 
 
 def session_options(args: argparse.Namespace):
     """The session flags' :class:`SessionOptions` (``ROS_DOMAIN_ID`` read and checked now, before anything opens)."""
     from armsight.transport.zenoh.config import SessionOptions
 
-    settings = SessionSettings.from_flags(connect=args.connect or (), listen=args.listen or ())
-    return SessionOptions(settings, names.domain_id_from_env(), args.ros_distro)
+    return SessionOptions(flags.settings_from_args(args), names.domain_id_from_env(), args.ros_distro)
 
 
 def open_session(args: argparse.Namespace):
-    """A :class:`ZenohSession` on the flags' endpoints and ``ROS_DOMAIN_ID``, once it has a link.
-
-    A peer opens even when nothing answers at ``--connect`` (Zenoh retries in the background), so this waits
-    for a router or peer to appear and otherwise says, in one line, that none is reachable.
-    """
-    settings = SessionSettings.from_flags(connect=args.connect or (), listen=args.listen or ())
-    domain_id = names.domain_id_from_env()  # a bad ROS_DOMAIN_ID fails before anything opens
-    from armsight.transport.zenoh.session import ZenohSession
-
-    session = ZenohSession(settings, domain_id=domain_id, distro=args.ros_distro)
-    deadline = time.monotonic() + CONNECT_WAIT_S
-    while not (session.routers() or session.peers()):
-        if time.monotonic() > deadline:
-            session.close()
-            raise ConfigError(f"no Zenoh router or peer answers within {CONNECT_WAIT_S:g} s (is `armsight router` "
-                              "or zenohd running there?)", key="--connect",
-                              value=" ".join(str(e) for e in settings.connect))
-        time.sleep(0.02)
-    return session
+    """A :class:`ZenohSession` on the flags' endpoints and ``ROS_DOMAIN_ID``, once it has a link."""
+    return flags.open_session_from_args(args, wait_link=CONNECT_WAIT_S)
 
 
 @dataclass(frozen=True)

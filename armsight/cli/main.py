@@ -29,6 +29,8 @@ COMMANDS: dict[str, dict[str, tuple[str, str]]] = {
     "run": {"": ("armsight.cli.run", "run an app of the course (colour sorting, tracking, ...)")},
     "replay": {"": ("armsight.cli.replay", "run a vision app on a recorded bag's camera stream (no arm)")},
     "bag": {"info": ("armsight.cli.bag_info", "summarise a rosbag2 bag: topics, types, counts, duration, size")},
+    "bringup": {"": ("armsight.cli.bringup", "run the world's nodes (camera, servo controller, kinematics) for "
+                                             "apps elsewhere, over Zenoh")},
     "router": {"": ("armsight.cli.router", "run a Zenoh router for --transport zenoh (loopback unless --listen)")},
     "topic": {
         "list": ("armsight.cli.topic_list", "the topics of every rmw_zenoh peer (armsight or ROS 2)"),

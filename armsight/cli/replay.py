@@ -14,6 +14,7 @@ from pathlib import Path
 from armsight.apps import flags, load_app
 from armsight.bringup.bag import parse_topics
 from armsight.bringup.launch import RunOptions
+from armsight.bringup.transport_options import add_transport_arguments, transport_options
 from armsight.bringup.world import add_profile_argument
 from armsight.errors import ConfigError
 
@@ -36,6 +37,7 @@ def app_parser(spec) -> argparse.ArgumentParser:
     full.add_argument("--config-dir", type=Path, default=None,
                       help="folder with transform.yaml, lab_config.yaml, calibration.yaml")
     full.add_argument("--verbose", action="store_true", help="print INFO logs too")
+    add_transport_arguments(full)
     if spec.settings_type is not None:
         flags.add_flags(full.add_argument_group(spec.name), spec.settings_type)
     return full
@@ -56,10 +58,11 @@ def main(args: argparse.Namespace) -> int:
     if ns.record is not None and ns.record.exists():
         raise ConfigError("the bag folder exists already; rosbag2 writes a new one", key="--record",
                           value=str(ns.record))
+    transport = transport_options(ns)
     settings = flags.from_args(spec.settings_type, ns) if spec.settings_type is not None else None
     options = RunOptions(duration=ns.duration, json=ns.json, out=ns.out, verbose=ns.verbose,
                          config_dir=ns.config_dir, bag=ns.record, bag_topics=parse_topics(ns.topics))
-    result = replay(spec, settings, args.bag, ns.profile, options)
+    result = replay(spec, settings, args.bag, ns.profile, options, transport)
     if ns.json:
         print(json.dumps({"summary": result.summary}, default=str), flush=True)
     else:

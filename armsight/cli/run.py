@@ -26,6 +26,7 @@ from armsight.bringup.bag import parse_topics
 from armsight.bringup.ending import EXIT_OUT_OF_TIME
 from armsight.bringup.launch import RunOptions, default_run_dir, launch
 from armsight.bringup.moving_target import add_path_arguments, apply_sim_defaults, plan_from_args
+from armsight.bringup.transport_options import add_transport_arguments, transport_options
 from armsight.bringup.world import WorldOptions, add_profile_argument
 from armsight.cli._ros2 import add_session_arguments, session_options
 from armsight.config.servo_offsets_file import FILE_NAME as SERVO_OFFSETS_FILE
@@ -38,7 +39,8 @@ def _common(parser: argparse.ArgumentParser) -> None:
     world = parser.add_argument_group("world")
     world.add_argument("--sim", action="store_true", help="the simulated workcell (the default)")
     world.add_argument("--robot", default=None,
-                       help="'sim', 'board:/dev/rrc', 'ros2' (the vendor's ROS 2 drivers over rmw_zenoh) or 'none' "
+                       help="'sim', 'board:/dev/rrc', 'ros2' (the vendor's ROS 2 drivers over rmw_zenoh), 'remote' "
+                            "(the arm's nodes run in armsight bringup elsewhere; with --transport zenoh) or 'none' "
                             "(camera only)")
     world.add_argument("--camera", default=None,
                        help="usb:0, file:PATH (image, video or folder), ros2:TOPIC (a ROS 2 image topic and the "
@@ -49,7 +51,8 @@ def _common(parser: argparse.ArgumentParser) -> None:
 
     add_realism_argument(world)
     add_profile_argument(world)
-    add_session_arguments(parser.add_argument_group("ROS 2 over Zenoh (--robot ros2, --camera ros2:TOPIC)"))
+    add_session_arguments(parser.add_argument_group(
+        "Zenoh (--transport zenoh, --robot remote, --robot ros2, --camera ros2:TOPIC)"))
     run = parser.add_argument_group("run")
     run.add_argument("--duration", type=positive(), default=None, help="seconds to run (default: the app's)")
     run.add_argument("--json", action="store_true", help="progress and coordinates as JSON lines")
@@ -63,6 +66,7 @@ def _common(parser: argparse.ArgumentParser) -> None:
                      help="folder with transform.yaml, lab_config.yaml, calibration.yaml, servo_offsets.yaml")
     run.add_argument("--verbose", action="store_true", help="print INFO logs too")
     add_dashboard_arguments(parser)
+    add_transport_arguments(parser, session_flags=False)  # the session flags are above
 
 
 EXIT_STATUS = ("exit status: 0 done (or the duration ended an app that runs until then); 3 the duration ran out "
@@ -102,8 +106,16 @@ def world_options(args: argparse.Namespace, needs_arm: bool) -> WorldOptions:
                               key="--robot")
         raise ConfigError("this app moves the arm; give --robot board:PORT or --sim", key="--robot", value=robot)
     ros2 = robot == "ros2" or (args.camera or "").startswith("ros2:")
+    transport = transport_options(args)
+    if robot == "remote" and not transport.zenoh:
+        raise ConfigError("--robot remote reaches the arm's nodes over the network: add --transport zenoh",
+                          key="--transport", value=transport.kind)
+    if robot == "remote" and args.camera is not None:
+        raise ConfigError("--robot remote uses the camera of the remote world; drop --camera", key="--camera",
+                          value=args.camera)
     return WorldOptions(profile=args.profile, robot=robot, camera=args.camera, camera_info=args.camera_info,
-                        seed=args.seed, realism=args.realism, session=session_options(args) if ros2 else None)
+                        seed=args.seed, realism=args.realism, session=session_options(args) if ros2 else None,
+                        transport=transport)
 
 
 def app_parser(spec: AppSpec) -> argparse.ArgumentParser:
@@ -178,7 +190,8 @@ def main(args: argparse.Namespace) -> int:
     options = RunOptions(duration=ns.duration, json=ns.json, out=ns.out, video=ns.video, run_dir=run_dir,
                          verbose=ns.verbose, config_dir=ns.config_dir, seed=ns.seed,
                          record=record, bag=ns.record, bag_topics=bag_topics, attach=attach,
-                         real_time=ns.dashboard and not ns.fast)
+                         # Others watch and steer the run (a browser, another process): at their pace.
+                         real_time=(ns.dashboard or wopts.transport.zenoh) and not ns.fast)
     result = launch(spec, settings, wopts, options, args=ns, target_path=None if plan is None else plan.path)
     if ns.json:
         print(json.dumps({"summary": result.summary}, default=str), flush=True)

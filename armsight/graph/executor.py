@@ -339,7 +339,9 @@ class Executor:
             target = until if due is None else min(max(due, now), until)
             if target > now + TIME_EPS:
                 step(target - now)
-                if self.clock.now() < target - TIME_EPS and self.clock.now() <= now:
+                # A clock that follows another process's (/clock) returns early when work arrives: that
+                # work is handled now, and nothing due at the target runs before its time.
+                if self.clock.now() < target - TIME_EPS and self.clock.now() <= now and not self.has_pending_work():
                     # A clock that moves in fixed steps refused a sliver shorter than its step: what
                     # was due in that sliver runs now rather than never.
                     self.spin_once(now=target)

@@ -69,7 +69,7 @@ class Publisher:
         self.type_name = type_name(msg_type)
         self.qos_profile = qos
         self._endpoint = Endpoint(node, qos)
-        self._handle = PublisherHandle(topic, self.type_name, qos)
+        self._handle = PublisherHandle(topic, self.type_name, qos, node)
         graph.registry.add_endpoint(topic, msg_type, "publisher", self._endpoint)
         graph.transport.declare_publisher(self._handle)
 
@@ -97,7 +97,7 @@ class Subscription:
         self.qos_profile = qos
         self._endpoint = Endpoint(node.get_name(), qos)
         graph.registry.add_endpoint(topic, msg_type, "subscription", self._endpoint)
-        self._handle = SubscriberHandle(topic, type_name(msg_type), qos, callback)
+        self._handle = SubscriberHandle(topic, type_name(msg_type), qos, callback, node=node.get_name())
         graph.transport.declare_subscriber(self._handle)
 
     def _destroy(self, graph: Graph) -> None:
@@ -113,7 +113,7 @@ class Service:
         self.callback = callback
         self.node = node
         graph.registry.add_service(name, srv_type, node.get_name())
-        self._handle = ServiceHandle(name, type_name(srv_type), self._handle_request)
+        self._handle = ServiceHandle(name, type_name(srv_type), self._handle_request, node.get_name())
         try:
             graph.transport.declare_service(self._handle)
         except GraphError:
@@ -131,12 +131,12 @@ class Service:
 
 
 class Client:
-    def __init__(self, graph: Graph, name: str, srv_type: type) -> None:
+    def __init__(self, graph: Graph, name: str, srv_type: type, node: str = "") -> None:
         self._graph = graph
         self.srv_name = name
         self.srv_type = srv_type
         self.type_name = type_name(srv_type)
-        graph.transport.declare_client(name, self.type_name)
+        graph.transport.declare_client(name, self.type_name, node)
 
     def service_is_ready(self) -> bool:
         return self._graph.transport.service_is_ready(self.srv_name)
@@ -231,7 +231,7 @@ class Node:
             self._services.remove(srv)
 
     def create_client(self, srv_type: type, srv_name: str) -> Client:
-        return Client(self.graph, self.resolve(srv_name), srv_type)
+        return Client(self.graph, self.resolve(srv_name), srv_type, self._name)
 
     # ---- parameters
 

@@ -32,6 +32,7 @@ class SubscriberHandle:
     qos: QoSProfile
     deliver: Callable[[Any], None]
     active: bool = True
+    node: str = ""  # the node it belongs to ("" for the graph itself): a network transport announces it
 
 
 @dataclass(eq=False)
@@ -39,6 +40,7 @@ class PublisherHandle:
     topic: str
     type_name: str
     qos: QoSProfile
+    node: str = ""
 
 
 @dataclass(eq=False)
@@ -46,6 +48,7 @@ class ServiceHandle:
     name: str
     type_name: str
     handle: Callable[[Any], Any]  # request -> response (raises to fail the call)
+    node: str = ""
 
 
 class Transport(ABC):
@@ -83,7 +86,7 @@ class Transport(ABC):
     def undeclare_service(self, srv: ServiceHandle) -> None: ...
 
     @abstractmethod
-    def declare_client(self, name: str, type_name: str) -> None:
+    def declare_client(self, name: str, type_name: str, node: str = "") -> None:
         """A client of ``name`` exists (a network transport announces it)."""
 
     @abstractmethod
@@ -101,6 +104,11 @@ class Transport(ABC):
     @abstractmethod
     def close(self) -> None:
         """Release what the transport holds (sessions, sockets)."""
+
+    def watch_remote_publishers(self, topic: str, on_change: Callable[[str, bool], None]) -> None:
+        """``on_change(who, alive)`` runs in the executor's thread when a publisher of ``topic`` in another
+        process appears or goes (``who`` says which node, where). In one process nothing is remote: never."""
+        return None
 
 
 class InProcessTransport(Transport):
@@ -196,7 +204,7 @@ class InProcessTransport(Transport):
         if self._services.get(srv.name) is srv:
             del self._services[srv.name]
 
-    def declare_client(self, name: str, type_name: str) -> None:
+    def declare_client(self, name: str, type_name: str, node: str = "") -> None:
         pass  # nothing to announce in one process
 
     def service_is_ready(self, name: str) -> bool:

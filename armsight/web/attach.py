@@ -24,7 +24,8 @@ def add_dashboard_arguments(parser: argparse.ArgumentParser | Any) -> None:
                        help="the token every request must carry (generated and printed when another --host "
                             "is given without one)")
     group.add_argument("--fast", action="store_true",
-                       help="with --dashboard under the simulator: run as fast as it goes, not at real-time pace")
+                       help="with --dashboard or --transport zenoh under the simulator: run as fast as it goes, "
+                            "not at real-time pace")
 
 
 def dashboard_token(host: str, token: str | None) -> str | None:

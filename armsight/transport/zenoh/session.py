@@ -69,6 +69,10 @@ def _queue_len(qos: QoSProfile) -> int | None:
     return qos.depth or RMW_ZENOH_DEFAULT.depth  # depth 0 means rmw_zenoh's default
 
 
+def _locality(remote_only: bool) -> zenoh.Locality:
+    return zenoh.Locality.REMOTE if remote_only else zenoh.Locality.ANY
+
+
 def _attachment_of(obj) -> Attachment | None:
     raw = obj.attachment
     if raw is None:
@@ -173,11 +177,12 @@ class _SharedMemory:
 class ZenohPublisher(_Entity):
     """Puts CDR bytes with the attachment; sequence numbers count from 0."""
 
-    def __init__(self, node: ZenohNode, topic: str, ros_type: str, type_hash: str, qos: QoSProfile) -> None:
+    def __init__(self, node: ZenohNode, topic: str, ros_type: str, type_hash: str, qos: QoSProfile,
+                 remote_only: bool = False) -> None:
         super().__init__(node, EntityKind.PUBLISHER, topic, ros_type, type_hash, qos)
         # Best effort drops under congestion (the latest frame matters); reliable blocks rather than lose.
         options = dict(
-            encoding=CDR,
+            encoding=CDR, allowed_destination=_locality(remote_only),
             reliability=zenoh.Reliability.BEST_EFFORT if qos.best_effort else zenoh.Reliability.RELIABLE,
             congestion_control=zenoh.CongestionControl.DROP if qos.best_effort else zenoh.CongestionControl.BLOCK)
         self.transient_local = qos.durability == Durability.TRANSIENT_LOCAL
@@ -260,16 +265,17 @@ class ZenohSubscription(_Entity):
     """Samples on a topic, queued at the QoS depth; samples without the attachment are dropped."""
 
     def __init__(self, node: ZenohNode, topic: str, ros_type: str, type_hash: str, qos: QoSProfile,
-                 listener: Listener | None) -> None:
+                 listener: Listener | None, remote_only: bool = False) -> None:
         super().__init__(node, EntityKind.SUBSCRIPTION, topic, ros_type, type_hash, qos)
         self._queue = _Queue(_queue_len(qos), listener)
+        origin = _locality(remote_only)
         if qos.durability == Durability.TRANSIENT_LOCAL:
             # Asks each transient-local publisher, also those that appear later, for what it kept.
             self._sub = zenoh_ext.declare_advanced_subscriber(
-                self.session._z, self.key_expr, self._on_sample,
+                self.session._z, self.key_expr, self._on_sample, allowed_origin=origin,
                 history=zenoh_ext.HistoryConfig(detect_late_publishers=True, max_samples=_queue_len(qos) or 1))
         else:
-            self._sub = self.session._z.declare_subscriber(self.key_expr, self._on_sample)
+            self._sub = self.session._z.declare_subscriber(self.key_expr, self._on_sample, allowed_origin=origin)
         self._announce()
 
     def _on_sample(self, sample: zenoh.Sample) -> None:
@@ -315,14 +321,26 @@ class ServiceRequest:
             self._query.drop()  # the query is finished: the client stops waiting for more replies from us
         return attachment
 
+    def fail(self, reason: str) -> None:
+        """Answer with an error reply (the service raised); the client's call fails with ``reason``."""
+        if self._done:
+            return
+        self._done = True
+        try:
+            self._query.reply_err(reason)
+        finally:
+            self._query.drop()
+
 
 class ZenohService(_Entity):
     """A service server: a complete queryable on the service key; requests are queued until taken."""
 
-    def __init__(self, node: ZenohNode, name: str, ros_type: str, type_hash: str, listener: Listener | None) -> None:
+    def __init__(self, node: ZenohNode, name: str, ros_type: str, type_hash: str, listener: Listener | None,
+                 remote_only: bool = False) -> None:
         super().__init__(node, EntityKind.SERVICE, name, ros_type, type_hash, SERVICE_QOS)
         self._queue = _Queue(None, listener)
-        self._queryable = self.session._z.declare_queryable(self.key_expr, self._on_query, complete=True)
+        self._queryable = self.session._z.declare_queryable(self.key_expr, self._on_query, complete=True,
+                                                            allowed_origin=_locality(remote_only))
         self._announce()
 
     def _on_query(self, query: zenoh.Query) -> None:
@@ -357,14 +375,15 @@ class ServiceResponse:
 class ZenohClient(_Entity):
     """A service client: queries target every complete queryable, no consolidation; numbers from 1."""
 
-    def __init__(self, node: ZenohNode, name: str, ros_type: str, type_hash: str, timeout: float) -> None:
+    def __init__(self, node: ZenohNode, name: str, ros_type: str, type_hash: str, timeout: float,
+                 remote_only: bool = False) -> None:
         super().__init__(node, EntityKind.CLIENT, name, ros_type, type_hash, SERVICE_QOS)
         self.timeout = timeout
         # A querier is what ``session.get`` does each time, declared once: it also knows whether a server
         # matches (rmw's service_server_is_available).
         self._querier = self.session._z.declare_querier(
             self.key_expr, target=zenoh.QueryTarget.ALL_COMPLETE, consolidation=zenoh.ConsolidationMode.NONE,
-            timeout=timeout)
+            timeout=timeout, allowed_destination=_locality(remote_only))
         self._seq = 1
         self._lock = threading.Lock()
         self._announce()
@@ -427,21 +446,24 @@ class ZenohNode:
         self._entities: list[_Entity] = []
         self._closed = False
 
+    # ``remote_only``: the entity leaves this session's own traffic alone (the graph's Zenoh transport
+    # delivers between its own endpoints in process, so Zenoh must not hand them a second copy).
+
     def create_publisher(self, topic: str, ros_type: str, type_hash: str,
-                         qos: QoSProfile = RELIABLE_QOS) -> ZenohPublisher:
-        return ZenohPublisher(self, topic, ros_type, type_hash, qos)
+                         qos: QoSProfile = RELIABLE_QOS, remote_only: bool = False) -> ZenohPublisher:
+        return ZenohPublisher(self, topic, ros_type, type_hash, qos, remote_only)
 
     def create_subscription(self, topic: str, ros_type: str, type_hash: str, qos: QoSProfile = RELIABLE_QOS,
-                            listener: Listener | None = None) -> ZenohSubscription:
-        return ZenohSubscription(self, topic, ros_type, type_hash, qos, listener)
+                            listener: Listener | None = None, remote_only: bool = False) -> ZenohSubscription:
+        return ZenohSubscription(self, topic, ros_type, type_hash, qos, listener, remote_only)
 
     def create_service(self, name: str, ros_type: str, type_hash: str,
-                       listener: Listener | None = None) -> ZenohService:
-        return ZenohService(self, name, ros_type, type_hash, listener)
+                       listener: Listener | None = None, remote_only: bool = False) -> ZenohService:
+        return ZenohService(self, name, ros_type, type_hash, listener, remote_only)
 
     def create_client(self, name: str, ros_type: str, type_hash: str,
-                      timeout: float = DEFAULT_SERVICE_TIMEOUT_S) -> ZenohClient:
-        return ZenohClient(self, name, ros_type, type_hash, timeout)
+                      timeout: float = DEFAULT_SERVICE_TIMEOUT_S, remote_only: bool = False) -> ZenohClient:
+        return ZenohClient(self, name, ros_type, type_hash, timeout, remote_only)
 
     def close(self) -> None:
         if self._closed:

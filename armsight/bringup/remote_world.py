@@ -1,0 +1,192 @@
+"""``--robot remote``: the arm's nodes run elsewhere (``armsight bringup`` on the Jetson); the app runs here.
+
+The world here has no bus and no camera: the app reaches the camera, the servo controller and the
+kinematics service as topics and services over Zenoh, exactly as it does in one process. Before the app
+starts, the world's nodes must answer their ``init_finish`` services (``/controller_manager/init_finish``,
+``/kinematics/init_finish``; std_srvs/srv/Trigger), as the course's apps wait for them.
+
+Time: when bringup runs the simulator it publishes ``/clock`` and this side follows it
+(:class:`RemoteClock`): the app lives on simulated time as in one process. Without ``/clock`` (a real arm)
+the clock is the wall's. Either way the clock's wait returns early when the graph has work (a frame, a
+service's answer), so the app reacts at once. When ``/clock`` stops (the network dropped, bringup was
+killed) the clock says so, waits, and ends the run once the world has been gone for ``lost_after`` seconds.
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+import time
+from collections.abc import Callable
+from typing import TextIO
+
+from armsight.bringup.transport_options import TransportOptions, open_session
+from armsight.bringup.world import World, WorldOptions
+from armsight.errors import ArmsightError, ConfigError
+
+INIT_FINISH = ("/controller_manager/init_finish", "/kinematics/init_finish")
+TRIGGER = "std_srvs/srv/Trigger"
+CLOCK_TOPIC = "/clock"
+CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
+INIT_WAIT_S = 60.0  # how long a remote app waits for bringup's nodes to answer
+CLOCK_WAIT_S = 2.0  # after init_finish: a /clock by then means simulated time
+STALL_S = 2.0  # no /clock for this long (wall time): say so
+LOST_AFTER_S = 30.0  # no /clock for this long: the world is gone, the run ends
+
+
+class WorldLost(ArmsightError):
+    """The remote world's nodes have been silent too long: the run cannot go on."""
+
+
+class RemoteClock:
+    """Time as another process publishes it on ``/clock`` (simulated), or the wall's (``simulated=False``).
+
+    ``sleep(s)`` waits until the clock has moved ``s`` on, or until :meth:`wake` is called (the graph's
+    transport calls it when work arrives), whichever comes first.
+    """
+
+    def __init__(self, simulated: bool, err: TextIO | None = None, lost_after: float = LOST_AFTER_S,
+                 stall_after: float = STALL_S) -> None:
+        self.simulated = simulated
+        self._cond = threading.Condition()
+        self._t = 0.0
+        self._woken = False
+        self._last_tick = time.monotonic()
+        self._start_wall = time.monotonic()
+        self._err = err
+        self.lost_after = lost_after
+        self.stall_after = stall_after
+        self.stalls = 0  # how many times /clock stopped for longer than stall_after
+        self._stalled_since: float | None = None
+
+    def set_time(self, t: float) -> None:
+        """A ``/clock`` sample (on a Zenoh thread); time never goes back."""
+        with self._cond:
+            self._last_tick = time.monotonic()
+            if t > self._t:
+                self._t = t
+            self._cond.notify_all()
+
+    def wake(self) -> None:
+        with self._cond:
+            self._woken = True
+            self._cond.notify_all()
+
+    def now(self) -> float:
+        if not self.simulated:
+            return time.monotonic() - self._start_wall
+        with self._cond:
+            return self._t
+
+    def _say(self, text: str) -> None:
+        print(f"armsight: {text}", file=self._err or sys.stderr, flush=True)
+
+    def sleep(self, seconds: float) -> None:
+        target = self.now() + max(0.0, float(seconds))
+        with self._cond:
+            while True:
+                if self._woken:
+                    self._woken = False
+                    return
+                if not self.simulated:
+                    left = target - self.now()
+                    if left <= 0:
+                        return
+                    self._cond.wait(min(left, 0.1))
+                    continue
+                if self._t >= target - 1e-9:
+                    self._end_stall()
+                    return
+                silent = time.monotonic() - self._last_tick
+                if silent > self.stall_after and self._stalled_since is None:
+                    self._stalled_since = self._last_tick
+                    self.stalls += 1
+                    self._say(f"warning: no /clock from the world's nodes for {silent:.1f} s (the network or "
+                              "armsight bringup is gone?); the arm stops itself; waiting")
+                if silent > self.lost_after:
+                    raise WorldLost(f"the world's nodes have sent no /clock for {silent:.0f} s: the run ends")
+                self._cond.wait(0.1)
+                if self._stalled_since is not None and time.monotonic() - self._last_tick < self.stall_after:
+                    self._end_stall()
+
+    def _end_stall(self) -> None:
+        if self._stalled_since is not None:
+            self._say(f"the world's clock is back after {self._last_tick - self._stalled_since:.1f} s; "
+                      "the run goes on")
+            self._stalled_since = None
+
+
+def wait_init_finish(session, timeout: float = INIT_WAIT_S, say: Callable[[str], None] | None = None) -> None:
+    """Call each ``init_finish`` until it answers success (bringup may still be starting)."""
+    from armsight.transport.zenoh.session import ServiceError
+    from armsight.wire import deserialize, serialize, service_class, type_hash
+
+    srv = service_class(TRIGGER)
+    node = session.create_node("armsight_remote_init")
+    deadline = time.monotonic() + timeout
+    told = False
+    for name in INIT_FINISH:
+        client = node.create_client(name, TRIGGER, type_hash(TRIGGER), timeout=5.0)
+        while True:
+            if client.service_is_ready():
+                try:
+                    reply = client.call(serialize(srv.Request()))
+                    if deserialize(reply.payload, srv.Response.TYPE_NAME).success:
+                        break
+                except ServiceError:
+                    pass
+            if time.monotonic() > deadline:
+                raise ConfigError(f"{name} did not answer within {timeout:g} s: is `armsight bringup --transport "
+                                  "zenoh` running and reachable?", key="--robot", value="remote")
+            if not told and say is not None:
+                say(f"waiting for {name} (armsight bringup)")
+                told = True
+            time.sleep(0.05)
+    node.close()
+
+
+def open_remote_world(options: WorldOptions, err: TextIO | None = None) -> World:
+    """Join the network, wait for the world's nodes, follow their clock. The world's transport is the graph's."""
+    transport_options: TransportOptions | None = options.transport
+    if transport_options is None or not transport_options.zenoh:
+        raise ConfigError("--robot remote reaches the arm over the network: add --transport zenoh",
+                          key="--transport", value="inprocess")
+    if options.camera is not None:
+        raise ConfigError("--robot remote uses the remote world's camera; drop --camera", key="--camera",
+                          value=options.camera)
+    out = err or sys.stderr
+    session = open_session(transport_options, wait_link=10.0)
+    try:
+        from armsight.transport.zenoh.qos import IMAGE_QOS
+        from armsight.wire import deserialize, type_hash
+
+        wait_init_finish(session, say=lambda text: print(f"armsight: {text}", file=out, flush=True))
+        clock = RemoteClock(simulated=True, err=out)
+        seen = threading.Event()
+
+        def on_clock() -> None:
+            while (got := sub.take()) is not None:
+                try:
+                    stamp = deserialize(got.payload, CLOCK_TYPE).clock
+                except Exception:  # noqa: BLE001 - a bad sample is dropped
+                    continue
+                clock.set_time(stamp.sec + stamp.nanosec * 1e-9)
+                seen.set()
+
+        node = session.create_node("armsight_remote_clock")
+        sub = node.create_subscription(CLOCK_TOPIC, CLOCK_TYPE, type_hash(CLOCK_TYPE), IMAGE_QOS, on_clock)
+        if not seen.wait(CLOCK_WAIT_S):
+            clock.simulated = False  # no /clock: a real arm, wall time
+        from armsight.bringup.transport_options import open_transport
+
+        transport = open_transport(transport_options, session)
+        transport.add_arrival_listener(clock.wake)
+    except BaseException:
+        session.close()
+        raise
+    world = World(bus=None, camera=None, clock=clock, camera_info=None, profile=options.profile,  # type: ignore[arg-type]
+                  is_sim=clock.simulated, transport=transport)
+    world.on_close.append(session.close)
+    print(f"armsight: the world's nodes answered; {'simulated time from /clock' if clock.simulated else 'wall time'}",
+          file=out, flush=True)
+    return world
