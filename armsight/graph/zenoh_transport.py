@@ -112,6 +112,9 @@ class ZenohTransport(Transport):
         self._watchers: list[tuple[str, Callable[[str, bool], None]]] = []
         self._graph_watch = None
         self._closed = False
+        # A transient-local subscription's history query reaches this session's own publishers' caches too
+        # (Locality does not filter it): samples from our own GIDs were delivered in process already.
+        self._own_gids: set[bytes] = set()
 
     # ---- set-up
 
@@ -141,13 +144,15 @@ class ZenohTransport(Transport):
         self._local.declare_publisher(pub)
         if not _wire_type_known(pub.type_name, service=False):
             return  # a class with no ROS 2 form stays in this process
-        self._zpubs[pub] = self._node(pub.node).create_publisher(
+        zpub = self._zpubs[pub] = self._node(pub.node).create_publisher(
             pub.topic, pub.type_name, _type_hash(pub.type_name), zenoh_qos(pub.qos), remote_only=True)
+        self._own_gids.add(zpub.gid)
 
     def undeclare_publisher(self, pub: PublisherHandle) -> None:
         self._local.undeclare_publisher(pub)
         zpub = self._zpubs.pop(pub, None)
         if zpub is not None:
+            self._own_gids.discard(zpub.gid)
             zpub.close()
 
     def declare_subscriber(self, sub: SubscriberHandle) -> None:
@@ -305,6 +310,8 @@ class ZenohTransport(Transport):
             replies, self._replies = list(self._replies), deque()
         for handle, zsub in subs:
             while handle.active and (got := zsub.take()) is not None:
+                if got.attachment.gid in self._own_gids:
+                    continue
                 try:
                     msg = deserialize(got.payload, handle.type_name)
                 except Exception:  # noqa: BLE001 - a peer's bad bytes are dropped, as rmw_zenoh does

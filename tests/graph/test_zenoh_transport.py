@@ -150,3 +150,22 @@ def test_a_remote_publisher_going_away_is_reported_in_the_executor(locator):
     finally:
         a.close()
         b.close()
+
+
+def test_a_latched_state_comes_once_to_a_subscriber_in_the_same_graph(graphs):
+    a, b = graphs
+    state = a.create_node("own_state")
+    pub = state.create_publisher(std_msgs.String, "/own_latched", qos_profile_latched_state)
+    pub.publish(std_msgs.String("first"))
+    got = []
+    a.create_node("own_reader").create_subscription(std_msgs.String, "/own_latched", got.append,
+                                                    qos_profile_latched_state)
+    remote = []
+    b.create_node("remote_reader").create_subscription(std_msgs.String, "/own_latched", remote.append,
+                                                       qos_profile_latched_state)
+    spin_until(graphs, lambda: remote, "the remote reader's copy")  # by then our own history query came back too
+    for _ in range(20):
+        for g in graphs:
+            g.spin_once()
+        time.sleep(0.01)
+    assert [m.data for m in got] == ["first"] and got[0] is not remote[0]
