@@ -4,8 +4,12 @@ session that has really reached a router or peer, and ROS 2 types by name throug
 from __future__ import annotations
 
 import argparse
+import os
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
+from typing import Any
 
 from armsight.errors import ConfigError
 from armsight.transport.zenoh import flags, names
@@ -142,3 +146,36 @@ def message_repr(msg, array_limit: int = 16) -> str:
 
     fields = ", ".join(f"{k}={v!r}" for k, v in to_dict(msg, array_limit).items())
     return f"{msg.TYPE_NAME.replace('/', '.')}({fields})"
+
+
+def read_graph(args: argparse.Namespace):
+    """The domain's graph as a listing command shows it (a session opened for it, then closed)."""
+    session = open_session(args)
+    try:
+        return graph_now(session)
+    finally:
+        session.close()
+
+
+def print_names_and_types(names_and_types: dict[str, list[str]], show_types: bool) -> None:
+    for name, types in names_and_types.items():
+        print(f"{name} [{', '.join(types)}]" if show_types else name)
+
+
+@contextmanager
+def command_node(args: argparse.Namespace, command: str) -> Iterator[tuple[Any, Any]]:
+    """A linked session and a node named after the command and this process (``armsight_topic_pub_123``),
+    both closed afterwards."""
+    session = open_session(args)
+    try:
+        yield session, session.create_node(f"armsight_{command}_{os.getpid()}")
+    finally:
+        session.close()
+
+
+def typed_values(name: str, what: str, type_name: str, values: str) -> tuple[str, RosType, Any]:
+    """A topic's or service's name, its type and the message (a service's request) from the YAML typed."""
+    full = check_name(name, what)
+    ros_type = resolve_type(type_name, want_service=what == "service")
+    cls = ros_type.service_class.Request if ros_type.is_service else ros_type.message_class
+    return full, ros_type, parse_values(values, cls, "values")

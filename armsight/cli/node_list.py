@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from armsight.cli._ros2 import add_session_arguments, graph_now, open_session
+from armsight.cli._ros2 import add_session_arguments, read_graph
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -12,11 +12,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    session = open_session(args)
-    try:
-        nodes = graph_now(session).node_names()
-    finally:
-        session.close()
-    for name in nodes:
+    for name in read_graph(args).node_names():
         print(name)
     return 0

@@ -3,17 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import os
 import time
 
-from armsight.cli._ros2 import (
-    add_session_arguments,
-    check_name,
-    message_repr,
-    open_session,
-    parse_values,
-    resolve_type,
-)
+from armsight.cli._ros2 import add_session_arguments, command_node, message_repr, typed_values
 from armsight.errors import ConfigError
 
 DEFAULT_TIMEOUT_S = 10.0
@@ -33,15 +25,11 @@ def main(args: argparse.Namespace) -> int:
     from armsight.transport.zenoh.session import ServiceError
     from armsight.wire import deserialize, serialize
 
-    name = check_name(args.service, "service")
-    ros_type = resolve_type(args.type, want_service=True)
+    name, ros_type, request = typed_values(args.service, "service", args.type, args.values)
     srv = ros_type.service_class
-    request = parse_values(args.values, srv.Request, "values")
     if not args.timeout > 0:
         raise ConfigError("--timeout must be positive", key="--timeout", value=args.timeout)
-    session = open_session(args)
-    try:
-        node = session.create_node(f"armsight_service_call_{os.getpid()}")
+    with command_node(args, "service_call") as (_, node):
         client = node.create_client(name, ros_type.name, ros_type.type_hash, timeout=args.timeout)
         deadline = time.monotonic() + args.timeout
         if not client.service_is_ready():
@@ -59,6 +47,4 @@ def main(args: argparse.Namespace) -> int:
         response = deserialize(reply.payload, srv.Response.TYPE_NAME)
         print("response:")
         print(echo_text(response), end="", flush=True)
-    finally:
-        session.close()
     return 0

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from armsight.cli._ros2 import add_session_arguments, check_name, graph_now, open_session
+from armsight.cli._ros2 import add_session_arguments, check_name, read_graph
 from armsight.errors import ConfigError
 from armsight.transport.zenoh.liveliness import EntityKind
 
@@ -17,11 +17,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(args: argparse.Namespace) -> int:
     topic = check_name(args.topic, "topic")
-    session = open_session(args)
-    try:
-        view = graph_now(session)
-    finally:
-        session.close()
+    view = read_graph(args)
     pubs = view.endpoints_of(topic, EntityKind.PUBLISHER)
     subs = view.endpoints_of(topic, EntityKind.SUBSCRIPTION)
     if not pubs and not subs:

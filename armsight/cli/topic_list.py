@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from armsight.cli._ros2 import add_session_arguments, graph_now, open_session
+from armsight.cli._ros2 import add_session_arguments, print_names_and_types, read_graph
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -13,11 +13,5 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    session = open_session(args)
-    try:
-        topics = graph_now(session).topic_names_and_types()
-    finally:
-        session.close()
-    for name, types in topics.items():
-        print(f"{name} [{', '.join(types)}]" if args.show_types else name)
+    print_names_and_types(read_graph(args).topic_names_and_types(), args.show_types)
     return 0

@@ -8,17 +8,9 @@ published to nobody, as ros2 does.
 from __future__ import annotations
 
 import argparse
-import os
 import time
 
-from armsight.cli._ros2 import (
-    add_session_arguments,
-    check_name,
-    message_repr,
-    open_session,
-    parse_values,
-    resolve_type,
-)
+from armsight.cli._ros2 import add_session_arguments, command_node, message_repr, typed_values
 from armsight.errors import ConfigError
 
 # A put is queued for Zenoh's I/O threads: this long is left to them before the session closes.
@@ -41,9 +33,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    topic = check_name(args.topic, "topic")
-    ros_type = resolve_type(args.type, want_service=False)
-    msg = parse_values(args.values, ros_type.message_class, "values")
+    topic, ros_type, msg = typed_values(args.topic, "topic", args.type, args.values)
     times = 1 if args.once else args.times
     if times is not None and times < 1:
         raise ConfigError("--times must be at least 1", key="--times", value=times)
@@ -56,9 +46,7 @@ def main(args: argparse.Namespace) -> int:
     from armsight.wire import serialize
 
     payload = serialize(msg)
-    session = open_session(args)
-    try:
-        node = session.create_node(f"armsight_topic_pub_{os.getpid()}")
+    with command_node(args, "topic_pub") as (session, node):
         pub = node.create_publisher(topic, ros_type.name, ros_type.type_hash)
         if wait_for > 0:
             deadline = None if args.max_wait_time_secs is None else time.monotonic() + args.max_wait_time_secs
@@ -81,6 +69,4 @@ def main(args: argparse.Namespace) -> int:
             next_at += period
             time.sleep(max(0.0, next_at - time.monotonic()))
         time.sleep(FLUSH_S)
-    finally:
-        session.close()
     return 0
