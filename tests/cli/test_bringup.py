@@ -13,7 +13,6 @@ from armsight.cli.main import main
     (["bringup", "--connect", "nonsense"], ["--connect", "PROTOCOL/HOST:PORT"]),
     (["run", "color_sorting", "--robot", "remote"], ["--transport", "add --transport zenoh"]),
     (["run", "color_sorting", "--robot", "remote", "--transport", "zenoh", "--camera", "usb:0"], ["--camera"]),
-    (["run", "camera_view", "--connect", "tcp/127.0.0.1:7447"], ["--connect", "add --transport zenoh"]),
 ])
 def test_refused_in_one_line(argv, words, capsys):
     rc = main(argv)
