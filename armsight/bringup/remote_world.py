@@ -28,6 +28,7 @@ INIT_FINISH = ("/controller_manager/init_finish", "/kinematics/init_finish")
 TRIGGER = "std_srvs/srv/Trigger"
 CLOCK_TOPIC = "/clock"
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
+SERVO_STATES = "/controller_manager/servo_states"
 INIT_WAIT_S = 60.0  # how long a remote app waits for bringup's nodes to answer
 CLOCK_WAIT_S = 2.0  # after init_finish: a /clock by then means simulated time
 STALL_S = 2.0  # no /clock for this long (wall time): say so
@@ -145,6 +146,13 @@ def wait_init_finish(session, timeout: float = INIT_WAIT_S, say: Callable[[str],
     node.close()
 
 
+def _world_gone(who: str, alive: bool) -> None:
+    # The servo controller's state publisher is bringup's heartbeat: when its token goes, the process is gone
+    # (killed, or ended); the scene it held is gone with it, so the run cannot resume.
+    if not alive:
+        raise WorldLost(f"the world's nodes went away ({who}); the run ends")
+
+
 def open_remote_world(options: WorldOptions, err: TextIO | None = None) -> World:
     """Join the network, wait for the world's nodes, follow their clock. The world's transport is the graph's."""
     transport_options: TransportOptions | None = options.transport
@@ -181,6 +189,12 @@ def open_remote_world(options: WorldOptions, err: TextIO | None = None) -> World
 
         transport = open_transport(transport_options, session)
         transport.add_arrival_listener(clock.wake)
+        # The app asks the graph whether an arm is there (a servo_states publisher): by the time it is made,
+        # the transport's view of the other processes must have caught up.
+        deadline = time.monotonic() + CLOCK_WAIT_S
+        while transport.publisher_count(SERVO_STATES) == 0 and time.monotonic() < deadline:
+            time.sleep(0.02)
+        transport.watch_remote_publishers(SERVO_STATES, _world_gone)
     except BaseException:
         session.close()
         raise

@@ -58,6 +58,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"messages the rate is computed over (default {DEFAULT_WINDOW})")
     parser.add_argument("--count", type=int, default=None, metavar="N", help="exit after N reports")
     parser.add_argument("--json", action="store_true", help="each report as one JSON object")
+    parser.add_argument("--use-sim-time", action="store_true",
+                        help="rates on the /clock the publishers run on (a simulator's), as a ROS 2 node with "
+                             "use_sim_time measures them; default: the wall clock")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -69,12 +72,15 @@ def main(args: argparse.Namespace) -> int:
     try:
         # A deep queue: each arrival's time is stamped on receipt, and none may be pushed out unread.
         reader = TopicReader(session, args, f"armsight_topic_hz_{os.getpid()}", depth=1000)
+        sim = SimTime(session) if args.use_sim_time else None
         arrivals: collections.deque[int] = collections.deque(maxlen=args.window + 1)
         reports = 0
         next_report = time.monotonic() + REPORT_PERIOD_S
         for received in reader.messages(idle=True):
             if received is not None:
-                arrivals.append(received.received_ns)
+                stamp = received.received_ns if sim is None else sim.at(received.received_ns)
+                if stamp is not None:
+                    arrivals.append(stamp)
             if time.monotonic() < next_report:
                 continue
             next_report = time.monotonic() + REPORT_PERIOD_S
@@ -89,3 +95,36 @@ def main(args: argparse.Namespace) -> int:
         session.close()
     return 0
 
+
+
+class SimTime:
+    """``/clock`` as it arrives: the simulated time (ns) that was current at a given wall-clock receipt."""
+
+    def __init__(self, session) -> None:
+        import bisect
+        import threading
+
+        from armsight.transport.zenoh.qos import IMAGE_QOS
+        from armsight.wire import deserialize, type_hash
+
+        self._bisect = bisect
+        self._lock = threading.Lock()
+        self._wall: collections.deque[int] = collections.deque(maxlen=4000)
+        self._sim: collections.deque[int] = collections.deque(maxlen=4000)
+        self._deserialize = deserialize
+        node = session.create_node(f"armsight_topic_hz_clock_{os.getpid()}")
+        name = "rosgraph_msgs/msg/Clock"
+        self._sub = node.create_subscription("/clock", name, type_hash(name), IMAGE_QOS, self._on_clock)
+
+    def _on_clock(self) -> None:
+        while (got := self._sub.take()) is not None:
+            t = self._deserialize(got.payload, "rosgraph_msgs/msg/Clock").clock
+            with self._lock:
+                self._wall.append(got.received_ns)
+                self._sim.append(t.sec * 1_000_000_000 + t.nanosec)
+
+    def at(self, wall_ns: int) -> int | None:
+        """The latest /clock received by ``wall_ns``; None before the first."""
+        with self._lock:
+            i = self._bisect.bisect_right(self._wall, wall_ns)  # deques index in O(n) at worst: small here
+            return self._sim[i - 1] if i > 0 else None
