@@ -63,17 +63,13 @@ def zenoh_qos(qos: QoSProfile) -> zq.QoSProfile:
 
 
 def wire_form(msg: Any, type_name: str) -> Any:
-    """``msg`` as its :mod:`armsight.wire` class: a wire message as it is, a graph message through
-    :func:`armsight.graph.wire_form.to_wire`, anything else (a service's request or response) field by
-    field into the wire class of ``type_name``."""
+    """``msg`` as its :mod:`armsight.wire` class: a wire message as it is (every graph message is one),
+    anything else (a service's handler answering with a plain object) field by field into the wire class
+    of ``type_name``."""
     from armsight.wire import Message, message_class
 
     if isinstance(msg, Message):
         return msg
-    from armsight.graph.wire_form import CONVERTERS, to_wire
-
-    if type(msg) in CONVERTERS:
-        return to_wire(msg)
     cls = message_class(type_name)
     values = {f.name: getattr(msg, f.name) for f in dataclasses.fields(cls) if hasattr(msg, f.name)}
     return cls(**values)

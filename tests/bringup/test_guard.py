@@ -30,7 +30,7 @@ def setup(transport=None):
 
 def test_a_long_move_left_without_word_is_stopped_where_the_arm_is():
     world, g, controller, pub = setup()
-    pub.publish(ServosPosition(5.0, ((1, 1000),)))
+    pub.publish(ServosPosition.of_pulses(5.0, ((1, 1000),)))
     g.run(until=COMMAND_SILENCE_S - 0.1)
     assert controller.guard_stops == []
     g.run(until=COMMAND_SILENCE_S + 0.2)
@@ -45,7 +45,7 @@ def test_a_streamed_trajectory_and_an_idle_arm_are_left_alone():
     world, g, controller, pub = setup()
     t = 0.0
     while t < 3.0:  # a 50 Hz trajectory for 3 s: never silent
-        pub.publish(ServosPosition(0.02, ((1, 500 + int(100 * t)),)))
+        pub.publish(ServosPosition.of_pulses(0.02, ((1, 500 + int(100 * t)),)))
         t += 0.02
         g.run(until=t)
     g.run(until=t + 3 * COMMAND_SILENCE_S)  # the move is over: silence is just an idle arm
@@ -58,13 +58,13 @@ def test_the_commander_going_away_stops_the_arm_and_the_next_one_moves_it_again(
     world, g, controller, pub = setup(transport)
     ((topic, on_change),) = transport.watchers
     assert topic == "/servo_controller"
-    pub.publish(ServosPosition(2.0, ((1, 900),)))
+    pub.publish(ServosPosition.of_pulses(2.0, ((1, 900),)))
     g.run(until=0.5)
     on_change("/color_sorting (Zenoh session ab12)", False)
     assert controller.guard_stops == ["the app commanding the arm went away (/color_sorting (Zenoh session ab12))"]
     held = world.bus.read_positions([1])[1]
     g.run(until=2.5)
     assert world.bus.read_positions([1])[1] == held < 900
-    pub.publish(ServosPosition(0.5, ((1, 700),)))  # the next app
+    pub.publish(ServosPosition.of_pulses(0.5, ((1, 700),)))  # the next app
     g.run(until=3.5)
     assert world.bus.read_positions([1])[1] == 700
