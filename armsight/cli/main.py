@@ -27,6 +27,7 @@ from armsight.validate import bind_numbers
 # group -> command -> (module, one-line help). ``run`` takes the app's name as its first argument.
 COMMANDS: dict[str, dict[str, tuple[str, str]]] = {
     "run": {"": ("armsight.cli.run", "run an app of the course (colour sorting, tracking, ...)")},
+    "dashboard": {"": ("armsight.web.remote", "a dashboard attached to running graphs over Zenoh (--transport zenoh)")},
     "replay": {"": ("armsight.cli.replay", "run a vision app on a recorded bag's camera stream (no arm)")},
     "bag": {"info": ("armsight.cli.bag_info", "summarise a rosbag2 bag: topics, types, counts, duration, size")},
     "bringup": {"": ("armsight.cli.bringup", "run the world's nodes (camera, servo controller, kinematics) for "
