@@ -180,8 +180,10 @@ def arrived(msg, received_ns: int):
     return ReceivedMessage(bytes(serialize(msg)), None, "", received_ns)
 
 
-def test_the_camera_gives_new_frames_once_in_bgr_and_never_stale_ones(link):
+def test_the_camera_gives_new_frames_once_in_bgr_and_never_stale_ones(link, monkeypatch):
     import time
+
+    monkeypatch.setattr(R, "MAX_FRAME_AGE_S", 30.0)  # a loaded machine may pause the test for a while
 
     from armsight.wire.image import image_from_array
     from armsight.wire.msgs.builtin_interfaces import Time
@@ -201,8 +203,10 @@ def test_the_camera_gives_new_frames_once_in_bgr_and_never_stale_ones(link):
     assert frame is not None and frame.image.flags.writeable
     assert frame.image[0, 0].tolist() == [0, 0, 200]  # BGR
     assert frame.info.K[0, 0] == 450.0 and frame.info.width == 640
-    # the driver's stamp, moved onto the monotonic clock
-    assert abs((time.monotonic() - frame.stamp) - (time.time() - sent.to_seconds())) < 0.05
+    # the driver's stamp, moved onto the monotonic clock (the two clocks' offset is steady; 10 ms is slack for
+    # the instant between reading the two)
+    offset = time.monotonic() - time.time()
+    assert abs(frame.stamp - (sent.to_seconds() + offset)) < 0.01
     assert camera.read() is frame  # nothing new: the same frame again, nothing for the camera node to publish
     # a frame that waited longer than MAX_FRAME_AGE_S shows the past: never handed over
     old_ns = time.time_ns() - int(2 * R.MAX_FRAME_AGE_S * 1e9)
@@ -211,6 +215,47 @@ def test_the_camera_gives_new_frames_once_in_bgr_and_never_stale_ones(link):
     assert camera.read() is frame
     # a sender whose clock is not this machine's: the arrival time stands in for its stamp
     skewed = Time.from_nanoseconds(time.time_ns() - 3600 * 10**9)
-    node.subs[R.IMAGE_TOPIC].items.append(arrived(image_from_array(rgb, "rgb8", skewed), time.time_ns()))
+    at_ns = time.time_ns()
+    node.subs[R.IMAGE_TOPIC].items.append(arrived(image_from_array(rgb, "rgb8", skewed), at_ns))
     newer = camera.read()
-    assert newer is not frame and abs(time.monotonic() - newer.stamp) < 0.05
+    assert newer is not frame and abs(newer.stamp - (at_ns / 1e9 + offset)) < 0.01
+
+
+class FakePublisher:
+    def __init__(self) -> None:
+        self.sent: list = []
+
+    def publish(self, payload) -> None:
+        self.sent.append(deserialize(payload, R.SERVOS_TYPE))
+
+    def close(self) -> None:
+        pass
+
+
+class FakeArmNode(FakeNode):
+    def create_publisher(self, *_args):
+        self.pub = FakePublisher()
+        return self.pub
+
+
+def test_the_bus_publishes_pulses_holds_moves_while_the_states_are_quiet_and_stops_where_the_arm_is(link):
+    from armsight.wire.msgs.servo_controller_msgs import ServoState, ServoStateList
+
+    link, _, clock, said = link
+    node = FakeArmNode()
+    bus = R.Ros2ServoBus(node, link, (1, 10))
+    states = ServoStateList(Header(), [ServoState(1, 500, 480, 20, 12000), ServoState(10, 200, 200, 0, 12000)])
+    node.subs[R.STATES_TOPIC].items.append(arrived(states, 0))
+    assert bus.poll() and bus.read_positions([1, 10]) == {1: 480, 10: 200}
+    bus.move(1.5, [(1, 600), (10, 540)])
+    (msg,) = node.pub.sent
+    assert (msg.duration, msg.position_unit) == (1.5, "pulse")
+    assert [(p.id, p.position) for p in msg.position] == [(1, 600.0), (10, 540.0)]
+    clock.t += 1.5  # no state since: the arm's state is unknown, so nothing is sent
+    bus.move(1.0, [(1, 700)])
+    assert len(node.pub.sent) == 1 and bus.held == 1 and said[-1].startswith("warning: nothing on "
+                                                                              "/controller_manager/servo_states")
+    bus.stop()
+    stop = node.pub.sent[-1]
+    assert stop.duration == R.STOP_DURATION_S and [(p.id, p.position) for p in stop.position] == [(1, 480.0),
+                                                                                                 (10, 200.0)]

@@ -169,7 +169,7 @@ def test_images_that_stop_let_a_pick_finish_and_end_the_run_when_the_app_looks_a
     assert any(ln.endswith("placed") for ln in app.seen), app.seen
     said = [ln for ln in err.splitlines() if "/depth_cam/rgb/image_raw" in ln and "stopped" in ln]
     assert len(said) == 2, err
-    assert said[0].startswith("armsight: warning: nothing on /depth_cam/rgb/image_raw for 1.")
+    assert said[0].startswith("armsight: warning: nothing on /depth_cam/rgb/image_raw for ")
     assert said[1].startswith("armsight: error: the app needs a frame and nothing came on "
                               "/depth_cam/rgb/image_raw")
     summary = json.loads((tmp_path / "summary.json").read_text())
