@@ -13,19 +13,45 @@ from __future__ import annotations
 import math
 from collections import deque
 from collections.abc import Callable, Generator, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, TypeVar
 
 import cv2
 import numpy as np
 
 from armsight.apps.base import AppContext, Window
+from armsight.apps.flags import flag
 from armsight.apps.vision_app import VisionApp
-from armsight.control.tracking import ArmTracker, TrackerSettings
+from armsight.config.catalogue import catalogue_for
+from armsight.control.tracking import CONTROLLERS, SERVO_LAG_S, ArmTracker, TrackerSettings
 from armsight.graph import Graph
 from armsight.robot.pose_target import set_pose_target
 
 T = TypeVar("T")
+
+
+def _seconds(value: Any) -> str | None:
+    return None if value is None or (math.isfinite(value) and 0 <= value <= 1.0) else "must be 0..1 s"
+
+
+@dataclass(frozen=True)
+class TrackingFlags:
+    """The flags every tracking app shares: which controller, and the pipeline's delays it compensates."""
+
+    controller: str = flag("predictive", "predictive: the target's velocity fed forward, the pipeline's delay "
+                           "compensated, gains tuned per app (default); course: the course's P loops and gains",
+                           choices=CONTROLLERS)
+    servo_lag: float | None = flag(None, "seconds from a servo command to the camera having moved as told "
+                                   f"(default {SERVO_LAG_S:g}, the simulated arm's; eval tracking measures it)",
+                                   check=_seconds)
+    camera_latency: float = flag(0.0, "seconds a frame is old when it arrives (0 under the simulator; a real "
+                                 "camera's exposure and transfer)", check=_seconds)
+
+    def tracker_settings(self, tuned: TrackerSettings) -> TrackerSettings:
+        """``tuned`` (the app's settings for both controllers) with these flags applied."""
+        lag = tuned.servo_lag_s if self.servo_lag is None else float(self.servo_lag)
+        return replace(tuned, controller=self.controller, servo_lag_s=lag,
+                       camera_latency_s=float(self.camera_latency))
 
 
 @dataclass(frozen=True)
@@ -43,6 +69,9 @@ class TrackRecord:
     stamp: float
     center: tuple[float, float] | None  # None: lost on this frame
 
+
+# A read-back is carried on to a frame's time by at most this much (the real bus reads at 20 Hz).
+MAX_EXTRAPOLATION_S = 0.1
 
 # Per-frame records kept (the last 30 s at 30 frames per second); the totals below count every frame.
 RECORDS_KEEP = 900
@@ -125,6 +154,7 @@ class TrackingApp(VisionApp):
     move_time = 1.0
     settle_time = 0.3
     start_pulses: tuple[int, ...] | None = None  # the tracking start pose; None: the home pose
+    on_table = True  # the target rides on the table (its top face at a block's height), or stands upright
 
     def __init__(self, graph: Graph, ctx: AppContext, name: str, tracker_settings: TrackerSettings) -> None:
         super().__init__(graph, ctx, name)
@@ -133,6 +163,8 @@ class TrackingApp(VisionApp):
         self.tracking = False  # the arm is at the start pose and follows the target
         self.seen = False  # the target is in view (as of the last frame)
         self.state = TrackingState()
+        # The arm's read-backs (time received, pulses 1..5), the last two: where it was when a frame was taken.
+        self._arm_reads: deque[tuple[float, list[int]]] = deque(maxlen=2)
 
     # ---------------------------------------------------------------- start-up
 
@@ -152,12 +184,36 @@ class TrackingApp(VisionApp):
         if self.has_arm():
             yield from self.go_to(home, self.move_duration(home, minimum=self.move_time),
                                   gripper=self.profile.gripper.open_pulse, settle=self.settle_time)
-        self.tracker = ArmTracker(home, self._solve, self.tracker_settings, profile=self.profile)
+        settings = self.tracker_settings
+        if self.on_table and settings.target_height_m is None:
+            # the tracked face is a block's top (the image Jacobian is worked out for a point there)
+            settings = replace(settings, target_height_m=catalogue_for(self.ctx.config_dir).block_size)
+        self.tracker = ArmTracker(home, self._solve, settings, profile=self.profile, camera=self.camera_info)
         self.tracking = self.has_arm()
         self.report(f"{self.get_name()}: tracking from {list(home)}", event="start")
         self.watch(True)
 
     # ---------------------------------------------------------------- per frame
+
+    def _on_servo_state(self, msg: Any) -> None:
+        super()._on_servo_state(msg)
+        pulses = self.arm_pulses()
+        if pulses is not None:
+            self._arm_reads.append((float(self.get_clock().now()), pulses))
+
+    def arm_pulses_at(self, t: float) -> list[float] | None:
+        """Where servos 1..5 were at time ``t``: the last read-back, carried on to ``t`` at the pace of the
+        last two (a read up to a state period old would put a moving camera behind itself)."""
+        if not self._arm_reads:
+            return None
+        t1, p1 = self._arm_reads[-1]
+        if len(self._arm_reads) < 2:
+            return [float(v) for v in p1]
+        t0, p0 = self._arm_reads[0]
+        ahead = min(max(t - t1, 0.0), MAX_EXTRAPOLATION_S)
+        if t1 <= t0 or ahead == 0.0:
+            return [float(v) for v in p1]
+        return [b + (b - a) * ahead / (t1 - t0) for a, b in zip(p0, p1, strict=True)]
 
     def find(self, bgr: np.ndarray, stamp: float) -> Target | None:
         raise NotImplementedError
@@ -183,7 +239,10 @@ class TrackingApp(VisionApp):
                             f"at ({cx:.0f}, {cy:.0f}) t={stamp:.2f}s", event="acquired", center=[cx, cy])
             self.seen = True
             if self.tracking and self.tracker is not None:
-                cmd = self.tracker.step(target.center, (w, h), stamp)
+                if self.tracker.camera is None:
+                    self.tracker.camera = info
+                cmd = self.tracker.step(target.center, (w, h), stamp, command_time=self.get_clock().now(),
+                                        arm_pulses=self.arm_pulses_at(stamp - self.tracker.settings.camera_latency_s))
                 self.move_servos(cmd.duration_s, cmd.servo_targets())
         st.add(TrackRecord(stamp, None if target is None else target.center), (w, h))
         if self.watched("result_image"):

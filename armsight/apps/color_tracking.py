@@ -14,7 +14,7 @@ from typing import Any, Self
 import numpy as np
 
 from armsight.apps import flags
-from armsight.apps._tracking import LastSighting, Target, TrackingApp
+from armsight.apps._tracking import LastSighting, Target, TrackingApp, TrackingFlags
 from armsight.apps.base import AppContext, AppSpec, MovingTarget
 from armsight.config.catalogue import catalogue_for
 from armsight.config.lab_config import LabRange, load_lab_config
@@ -30,7 +30,7 @@ SEARCH_MARGIN = 3.0
 
 
 @dataclass(frozen=True)
-class ColorTrackingSettings(flags.LabFlags):
+class ColorTrackingSettings(flags.LabFlags, TrackingFlags):
     color: str = flags.flag("red", "colour of lab_config.yaml (default red)")
     lab_range: LabRange | None = flags.derived()  # the colour's range (resolve); None: the vendor's
     min_area: float = flags.flag(MIN_AREA, "smallest blob area, px^2", check=flags.at_least(0, "must be >= 0"))
@@ -43,7 +43,7 @@ class ColorTrackingSettings(flags.LabFlags):
 
 class ColorTracking(TrackingApp):
     def __init__(self, graph: Graph, ctx: AppContext, settings: ColorTrackingSettings) -> None:
-        super().__init__(graph, ctx, "color_tracking", settings.tracker)
+        super().__init__(graph, ctx, "color_tracking", settings.tracker_settings(settings.tracker))
         self.settings = settings
         self.lab_range = settings.lab_range or load_lab_config().get(settings.color)
         self.last = LastSighting(SEARCH_MARGIN)

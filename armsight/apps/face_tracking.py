@@ -15,7 +15,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from armsight.apps._tracking import LastSighting, Target, TrackingApp
+from armsight.apps._tracking import LastSighting, Target, TrackingApp, TrackingFlags
 from armsight.apps.base import AppContext, AppSpec, MovingTarget
 from armsight.apps.flags import at_least, derived, flag
 from armsight.control.pid import TAG_TRACKING_GAINS
@@ -27,6 +27,10 @@ CASCADE = "haarcascade_frontalface_default.xml"
 SCALE = 0.5
 # Around the last face, look first in a window this many times its size (LastSighting).
 SEARCH_MARGIN = 2.0
+# The cascade's steps: between scales, and the overlapping detections a face needs; the retry's (a face
+# seen on the last frame and missed on this one) are finer and fewer.
+SCALE_FACTOR, MIN_NEIGHBORS = 1.15, 4
+RETRY_SCALE_FACTOR, RETRY_MIN_NEIGHBORS = 1.05, 3
 # The face stands upright in front of the arm, so (as in the course) the camera looks forward: the tool at
 # about (0.13, 0, 0.25) m, tilted 22 degrees down, looking at a point 0.3 m ahead at 0.22 m height. The y
 # loop moves the tool's height, inside the course's 0.23..0.30 m.
@@ -42,18 +46,22 @@ def load_cascade(name: str = CASCADE) -> cv2.CascadeClassifier:
 
 
 @dataclass(frozen=True)
-class FaceTrackingSettings:
+class FaceTrackingSettings(TrackingFlags):
     scale: float = derived(SCALE)
     min_face_px: int = flag(40, "smallest face side, pixels (at full resolution)", name="--min-face",
                             check=at_least(8, "must be >= 8"))
-    tracker: TrackerSettings = derived(TrackerSettings(gains=TAG_TRACKING_GAINS, y_axis="height"))
+    # The face moves by more than the course's height range: the y loop tilts the tool (the course's moves
+    # the height, with --controller course).
+    tracker: TrackerSettings = derived(TrackerSettings(gains=TAG_TRACKING_GAINS, y_axis="pitch",
+                                                       course_y_axis="height"))
 
 
 class FaceTracking(TrackingApp):
     start_pulses = FACE_START_PULSES
+    on_table = False
 
     def __init__(self, graph: Graph, ctx: AppContext, settings: FaceTrackingSettings) -> None:
-        super().__init__(graph, ctx, "face_tracking", settings.tracker)
+        super().__init__(graph, ctx, "face_tracking", settings.tracker_settings(settings.tracker))
         self.settings = settings
         self.cascade = load_cascade()
         self.last = LastSighting(SEARCH_MARGIN)  # at the detection scale
@@ -69,14 +77,22 @@ class FaceTracking(TrackingApp):
             if window is not None and self.last.points is not None:
                 # a face seen a frame ago has about the same size: skip the scales far below it
                 m = max(m, int(0.7 * float(np.ptp(self.last.points, axis=0).min())))
-            faces = self.cascade.detectMultiScale(gray[y:y + h, x:x + w], scaleFactor=1.15, minNeighbors=4,
-                                                  minSize=(m, m))
+            faces = self.cascade.detectMultiScale(gray[y:y + h, x:x + w], scaleFactor=SCALE_FACTOR,
+                                                  minNeighbors=MIN_NEIGHBORS, minSize=(m, m))
             if len(faces) == 0:
                 return None
             fx, fy, fw, fh = max(faces, key=lambda f: f[2] * f[3])
             return float(fx + x), float(fy + y), float(fw), float(fh)
 
         face = self.last.search(gray.shape, detect)
+        if face is None and self.seen:
+            # A face seen a frame ago is still there far more often than not: before calling it lost, look
+            # once more with finer scale steps and fewer neighbours (the cascade misses a scale now and then).
+            faces = self.cascade.detectMultiScale(gray, scaleFactor=RETRY_SCALE_FACTOR,
+                                                  minNeighbors=RETRY_MIN_NEIGHBORS, minSize=(min_side, min_side))
+            if len(faces):
+                fx, fy, fw, fh = max(faces, key=lambda f: f[2] * f[3])
+                face = float(fx), float(fy), float(fw), float(fh)
         if face is None:
             return None
         fx, fy, fw, fh = face

@@ -20,7 +20,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from armsight.apps._tracking import Target, TrackingApp
+from armsight.apps._tracking import Target, TrackingApp, TrackingFlags
 from armsight.apps.base import AppContext, AppSpec, MovingTarget
 from armsight.apps.flags import derived, flag
 from armsight.control.pid import KCF_TRACKING_GAINS
@@ -58,7 +58,7 @@ def parse_roi(text: str) -> tuple[int, int, int, int]:
 
 
 @dataclass(frozen=True)
-class KcfTrackingSettings:
+class KcfTrackingSettings(TrackingFlags):
     roi: tuple[int, int, int, int] = flag((280, 200, 80, 80), "X,Y,W,H of the target in the first frame, pixels",
                                           parse=parse_roi)
     # Only the simulated scene reads it (the app follows whatever is in --roi).
@@ -70,7 +70,7 @@ class KcfTrackingSettings:
 
 class KcfTracking(TrackingApp):
     def __init__(self, graph: Graph, ctx: AppContext, settings: KcfTrackingSettings) -> None:
-        super().__init__(graph, ctx, "kcf_tracking", settings.tracker)
+        super().__init__(graph, ctx, "kcf_tracking", settings.tracker_settings(settings.tracker))
         self.settings = settings
         self.kcf: Any = None
         self.template: np.ndarray | None = None  # the chosen region's look, at the tracker's scale

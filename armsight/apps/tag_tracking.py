@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from armsight.apps._tracking import LastSighting, Target, TrackingApp
+from armsight.apps._tracking import LastSighting, Target, TrackingApp, TrackingFlags
 from armsight.apps.base import AppContext, AppSpec, MovingTarget
 from armsight.apps.flags import derived, flag
 from armsight.control.pid import TAG_TRACKING_GAINS
@@ -26,7 +26,7 @@ SEARCH_MARGIN = 3.0
 
 
 @dataclass(frozen=True)
-class TagTrackingSettings:
+class TagTrackingSettings(TrackingFlags):
     tag_id: int = flag(1, "the tag36h11 id to follow",
                        check=lambda v: None if 0 <= v <= 586 else "tag36h11 ids are 0..586")
     tracker: TrackerSettings = derived(TrackerSettings(gains=TAG_TRACKING_GAINS))
@@ -34,7 +34,7 @@ class TagTrackingSettings:
 
 class TagTracking(TrackingApp):
     def __init__(self, graph: Graph, ctx: AppContext, settings: TagTrackingSettings) -> None:
-        super().__init__(graph, ctx, "tag_tracking", settings.tracker)
+        super().__init__(graph, ctx, "tag_tracking", settings.tracker_settings(settings.tracker))
         self.settings = settings
         self.detector = TagDetector(ids={settings.tag_id})
         self.last = LastSighting(SEARCH_MARGIN)

@@ -38,14 +38,33 @@ def test_flags_are_validated():
             parse_roi(bad)
 
 
-def test_course_gains_and_limits_are_the_defaults():
-    tag = _settings("tag_tracking", []).tracker
-    kcf = _settings("kcf_tracking", []).tracker
+def _tracker(name, argv):
+    s = _settings(name, argv)
+    return s.tracker_settings(s.tracker)
+
+
+def test_the_course_controller_is_a_flag_with_the_courses_gains_and_limits():
+    for name in TRACKERS:
+        assert _tracker(name, []).controller == "predictive"
+    tag = _tracker("tag_tracking", ["--controller", "course"])
+    kcf = _tracker("kcf_tracking", ["--controller", "course"])
+    assert tag.controller == kcf.controller == "course"
     assert (tag.gains.base.P, tag.gains.height.P) == (0.092, 0.00008)
     assert (kcf.gains.base.P, kcf.gains.height.P) == (0.05, 0.00006)
     assert tag.base_pulse_range == (200, 800)
-    face = _settings("face_tracking", []).tracker
-    assert face.y_axis == "height" and face.height_range_m == (0.23, 0.30)
+    face = _tracker("face_tracking", ["--controller", "course"])
+    assert face.active_y_axis == "height" and face.height_range_m == (0.23, 0.30)
+    assert _tracker("face_tracking", []).active_y_axis == "pitch"
+    with pytest.raises(SystemExit):
+        _settings("tag_tracking", ["--controller", "fuzzy"])
+
+
+def test_latency_flags():
+    t = _tracker("color_tracking", ["--servo-lag", "0.09", "--camera-latency", "0.05"])
+    assert (t.servo_lag_s, t.camera_latency_s) == (0.09, 0.05)
+    assert _tracker("color_tracking", []).servo_lag_s == 0.075
+    with pytest.raises(ConfigError):
+        _settings("tag_tracking", ["--servo-lag", "2"])
 
 
 def test_face_start_pose_looks_at_the_simulated_face():
