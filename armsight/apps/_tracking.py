@@ -23,11 +23,18 @@ from armsight.apps.base import AppContext, Window
 from armsight.apps.flags import flag
 from armsight.apps.vision_app import VisionApp
 from armsight.config.catalogue import catalogue_for
+from armsight.control.pid import PIDGains, TrackingGains
 from armsight.control.tracking import CONTROLLERS, SERVO_LAG_S, ArmTracker, TrackerSettings
 from armsight.graph import Graph
 from armsight.robot.pose_target import set_pose_target
 
 T = TypeVar("T")
+
+
+# The predictive tracker's feedback for the table trackers, tuned on eval tracking (circle, 5 cm/s): 0.8 of
+# the predicted remaining error per frame (0.6 and 1.0 differ by a tenth of a pixel there; the fit window,
+# set per app, matters more).
+TUNED_GAINS = TrackingGains(base=PIDGains(0.8), height=PIDGains(0.8))
 
 
 def _seconds(value: Any) -> str | None:

@@ -2,7 +2,9 @@
 
 As the course does: each frame the colour's LAB mask (``lab_config.yaml``), its largest blob above an area
 threshold, and the blob's centre against the image centre; the x error turns the base (servo 1) and the y
-error moves the arm through ``/kinematics/set_pose_target`` (:mod:`armsight.control.tracking`).
+error moves the arm through ``/kinematics/set_pose_target`` (:mod:`armsight.control.tracking`), by the
+predictive tracker unless ``--controller course``. The blob's centre is that of the whole visible block,
+top and sides, a few pixels from its top face's centre in a tilted view.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from typing import Any, Self
 import numpy as np
 
 from armsight.apps import flags
-from armsight.apps._tracking import LastSighting, Target, TrackingApp, TrackingFlags
+from armsight.apps._tracking import TUNED_GAINS, LastSighting, Target, TrackingApp, TrackingFlags
 from armsight.apps.base import AppContext, AppSpec, MovingTarget
 from armsight.config.catalogue import catalogue_for
 from armsight.config.lab_config import LabRange, load_lab_config
@@ -34,8 +36,10 @@ class ColorTrackingSettings(flags.LabFlags, TrackingFlags):
     color: str = flags.flag("red", "colour of lab_config.yaml (default red)")
     lab_range: LabRange | None = flags.derived()  # the colour's range (resolve); None: the vendor's
     min_area: float = flags.flag(MIN_AREA, "smallest blob area, px^2", check=flags.at_least(0, "must be >= 0"))
-    # The course gives no gains for colour tracking of its own; the tag tracker's carry over (same loops).
-    tracker: TrackerSettings = flags.derived(TrackerSettings(gains=TAG_TRACKING_GAINS))
+    # The course gives no gains for colour tracking of its own; the tag tracker's carry over (same loops), and
+    # so do the tag tracker's tuned ones (the blob's centre is as steady as a tag's, to a pixel).
+    tracker: TrackerSettings = flags.derived(TrackerSettings(gains=TAG_TRACKING_GAINS, feedback=TUNED_GAINS,
+                                                             fit_window_s=0.4))
 
     def resolve(self, ctx: flags.FlagContext) -> Self:
         return replace(self, lab_range=self.colour_range(ctx, self.color))

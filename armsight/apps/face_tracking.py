@@ -1,8 +1,11 @@
 """face_tracking: keep a face at the image centre, found with OpenCV's shipped Haar cascade.
 
 ``haarcascade_frontalface_default.xml`` from ``cv2.data.haarcascades`` (shipped inside opencv-python, never
-downloaded), run on a half-size grey frame for speed; the largest face is followed with the tag tracker's
-gains. Under the simulator the carrier holds scikit-image's astronaut photo.
+downloaded), run on a half-size grey frame for speed; the largest face is followed by the predictive tracker
+(:mod:`armsight.control.tracking`), its y loop tilting the tool, or with ``--controller course`` by the
+course's loops with the tag tracker's gains, the y loop moving the tool's height inside 0.23..0.30 m (a face
+moving by more than that is out of their reach). Under the simulator the carrier holds scikit-image's
+astronaut photo; the face box's centre sits about 10 px from the photo's centre.
 """
 
 from __future__ import annotations
@@ -35,6 +38,8 @@ RETRY_SCALE_FACTOR, RETRY_MIN_NEIGHBORS = 1.05, 3
 # about (0.13, 0, 0.25) m, tilted 22 degrees down, looking at a point 0.3 m ahead at 0.22 m height. The y
 # loop moves the tool's height, inside the course's 0.23..0.30 m.
 FACE_START_PULSES = (500, 676, 204, 154, 500)
+# How far ahead of the camera the face is expected (the image Jacobian's point; a tilt barely depends on it).
+FACE_DISTANCE_M = 0.3
 
 
 def load_cascade(name: str = CASCADE) -> cv2.CascadeClassifier:
@@ -52,8 +57,11 @@ class FaceTrackingSettings(TrackingFlags):
                             check=at_least(8, "must be >= 8"))
     # The face moves by more than the course's height range: the y loop tilts the tool (the course's moves
     # the height, with --controller course).
+    # The predictive tracker's feedback and fit window, tuned on eval tracking (circle, 5 cm/s; the cascade's
+    # box jitters by about a pixel): a 0.6 s window.
     tracker: TrackerSettings = derived(TrackerSettings(gains=TAG_TRACKING_GAINS, y_axis="pitch",
-                                                       course_y_axis="height"))
+                                                       course_y_axis="height", fit_window_s=0.6,
+                                                       target_depth_m=FACE_DISTANCE_M))
 
 
 class FaceTracking(TrackingApp):

@@ -2,7 +2,8 @@
 
 As the course does: OpenCV's KCF tracker (``cv2.TrackerKCF_create``) runs on the frame scaled to a quarter
 of its resolution (half of each side), initialised from the chosen region, and the box's centre is kept at
-the image centre with the course's KCF gains (base P = 0.05, reach P = 0.00006). Loss is noticed when KCF
+the image centre by the predictive tracker (:mod:`armsight.control.tracking`), or with ``--controller course``
+with the course's KCF gains (base P = 0.05, reach P = 0.00006). Loss is noticed when KCF
 says so or when its box leaves the image or changes size implausibly; the target is then re-selected by
 searching the frame for the region's first appearance (normalised cross-correlation) and KCF starts again
 there, or, for a target with a colour of its own, for the largest region of the region's hue and saturation
@@ -20,7 +21,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from armsight.apps._tracking import Target, TrackingApp, TrackingFlags
+from armsight.apps._tracking import TUNED_GAINS, Target, TrackingApp, TrackingFlags
 from armsight.apps.base import AppContext, AppSpec, MovingTarget
 from armsight.apps.flags import derived, flag
 from armsight.control.pid import KCF_TRACKING_GAINS
@@ -65,7 +66,10 @@ class KcfTrackingSettings(TrackingFlags):
     target: str = flag("red", "under the simulator: what rides the carrier")
     scale: float = derived(SCALE)
     reselect_score: float = derived(RESELECT_SCORE)
-    tracker: TrackerSettings = derived(TrackerSettings(gains=KCF_TRACKING_GAINS))
+    # KCF's box wanders by a few pixels from frame to frame: the predictive tracker fits the target's track
+    # over a longer window than for a tag (tuned on eval tracking, circle, 5 cm/s: 0.6 s, 9.5 px rms vs 10.5).
+    tracker: TrackerSettings = derived(TrackerSettings(gains=KCF_TRACKING_GAINS, feedback=TUNED_GAINS,
+                                                       fit_window_s=0.6))
 
 
 class KcfTracking(TrackingApp):

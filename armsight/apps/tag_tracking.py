@@ -1,7 +1,8 @@
-"""tag_tracking: keep an AprilTag (tag36h11) at the image centre with the course's gains and limits.
+"""tag_tracking: keep an AprilTag (tag36h11) at the image centre.
 
-The course's loops: base P = 0.092 pulses per pixel of x error, reach P = 0.00008 m per pixel of y error,
-each frame; the base pulse stays inside 200..800 (:mod:`armsight.control.pid`). The tag's centre is the
+The predictive tracker by default (:mod:`armsight.control.tracking`); ``--controller course`` runs the
+course's loops: base P = 0.092 pulses per pixel of x error, reach P = 0.00008 m per pixel of y error, each
+frame. Either way the base pulse stays inside 200..800 (:mod:`armsight.control.pid`). The tag's centre is the
 intersection of its quad's diagonals (the exact projection of its centre).
 """
 
@@ -13,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from armsight.apps._tracking import LastSighting, Target, TrackingApp, TrackingFlags
+from armsight.apps._tracking import TUNED_GAINS, LastSighting, Target, TrackingApp, TrackingFlags
 from armsight.apps.base import AppContext, AppSpec, MovingTarget
 from armsight.apps.flags import derived, flag
 from armsight.control.pid import TAG_TRACKING_GAINS
@@ -29,7 +30,9 @@ SEARCH_MARGIN = 3.0
 class TagTrackingSettings(TrackingFlags):
     tag_id: int = flag(1, "the tag36h11 id to follow",
                        check=lambda v: None if 0 <= v <= 586 else "tag36h11 ids are 0..586")
-    tracker: TrackerSettings = derived(TrackerSettings(gains=TAG_TRACKING_GAINS))
+    # The tag's centre is exact to a fraction of a pixel: a short fit window follows the curve closely.
+    tracker: TrackerSettings = derived(TrackerSettings(gains=TAG_TRACKING_GAINS, feedback=TUNED_GAINS,
+                                                       fit_window_s=0.4))
 
 
 class TagTracking(TrackingApp):

@@ -56,3 +56,20 @@ def test_target_leaving_the_view_is_reported_lost_and_reacquired(app):
     # back on target: the still target is centred again by the end
     final = run.probe.truth[-1][2]
     assert np.hypot(final[0] - 320, final[1] - 240) < 30
+
+
+def test_predictive_tracker_keeps_a_target_at_5cm_s_far_closer_than_the_courses_loops():
+    # the setting (circle, 5 cm/s), shortened: the course's P loops trail the target by ~20 px
+    kw = dict(path="circle", speed=0.05, radius=0.04, duration=6.0, settle=2.0, profile=JETARM)
+    pred = run_tracking("tag_tracking", **kw).metrics
+    course = run_tracking("tag_tracking", app_args=["--controller", "course"], **kw).metrics
+    assert course["rms_err_px"] > 15 and course["slow_rms_px"] > 15  # lag, not noise
+    assert pred["rms_err_px"] < course["rms_err_px"] / 5
+    assert pred["p95_err_px"] < 6 and pred["lost_frames"] == course["lost_frames"] == 0
+    # the pipeline's delay on the sim clock: the command at the frame's time, the servos ~75 ms behind it
+    assert pred["frame_to_command_ms_median"] == 0.0
+    assert 50 <= pred["servo_lag_ms"]["1"] <= 100
+    # the same seed, the same run (bar the wall-clock latency)
+    again = run_tracking("tag_tracking", **kw).metrics
+    assert {k: v for k, v in again.items() if k != "latency_ms_median"} == \
+        {k: v for k, v in pred.items() if k != "latency_ms_median"}
