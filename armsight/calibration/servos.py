@@ -17,7 +17,7 @@ vendor's servo deviation (same unit, pulses of 0.24 degrees), is ``-o`` rounded 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import cv2
 import numpy as np
@@ -39,7 +39,10 @@ from armsight.robot.kinematics import fk_T_world_tool
 from armsight.robot.profile import RobotProfile
 from armsight.vision.apriltags import tag_object_points
 
-FITTED_SERVOS = (1, 2, 3, 4)  # servo 5's offset is the mount's roll (module docstring)
+FITTED_SERVOS = (1, 2, 3, 4)
+# Link lengths fitted with them (a link a millimetre off otherwise leaks into the offsets); link3 and tool run
+# along the tool's x axis like the mount's translation, so only the mount takes that.
+FITTED_LINKS = ("base_height", "link1", "link2")  # servo 5's offset is the mount's roll (module docstring)
 # The poses: the observation pose and offsets from it drawn (seeded, so always the same list) within these spans
 # (pulses of servos 1..5), keeping the first POSES that are inside the limits, clear of the table, the base and
 # the arm, and see the whole tag well inside the image. Wide spans matter: shoulder, elbow and wrist offsets
@@ -47,6 +50,7 @@ FITTED_SERVOS = (1, 2, 3, 4)  # servo 5's offset is the mount's roll (module doc
 # about 2 pulses of confusion between them; these, a tenth of a pulse).
 POSE_SPANS = (150, 150, 150, 150, 200)
 POSES = 30
+READS = 10  # position reads averaged per pose
 _CANDIDATES = 3000
 
 
@@ -67,6 +71,7 @@ class ServoOffsetFit:
     per_view_px: list[float]
     views: int
     unobservable: list[int] = field(default_factory=lambda: [5])
+    link_deltas_m: dict[str, float] = field(default_factory=dict)  # fitted link lengths minus the profile's
 
     @property
     def deviations(self) -> dict[int, int]:
@@ -92,7 +97,8 @@ def project_views(offsets: np.ndarray, T_tool_cam: np.ndarray, pulses: np.ndarra
 
 
 def solve_servo_offsets(views: list[TagView], camera: CameraModel, profile: RobotProfile, T_world_tag: np.ndarray,
-                        tag_size: float = DEFAULT_TAG_SIZE, iterations: int = 50) -> ServoOffsetFit:
+                        tag_size: float = DEFAULT_TAG_SIZE, iterations: int = 50,
+                        fit_links: bool = True) -> ServoOffsetFit:
     """The zero offsets of servos 1..4 and the mount that best explain the tag's corners at every view."""
     n_fit = len(FITTED_SERVOS)
     if len(views) < 6:
@@ -103,18 +109,25 @@ def solve_servo_offsets(views: list[TagView], camera: CameraModel, profile: Robo
     X0 = np.asarray(profile.T_tool_cam, dtype=float)
     idx = [profile.arm_servo_ids.index(s) for s in FITTED_SERVOS]
 
-    def unpack(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    L = profile.links
+    n_links = len(FITTED_LINKS) if fit_links else 0
+
+    def unpack(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, RobotProfile]:
         o = np.zeros(len(profile.arm_servo_ids))
         o[idx] = x[:n_fit]
-        return o, X0 @ _exp(x[n_fit:])
+        prof = profile
+        if n_links:
+            prof = replace(profile, links=replace(L, **{k: getattr(L, k) + float(d) for k, d in
+                                                        zip(FITTED_LINKS, x[n_fit + 6:], strict=True)}))
+        return o, X0 @ _exp(x[n_fit:n_fit + 6]), prof
 
     def residual(x: np.ndarray) -> np.ndarray:
-        o, X = unpack(x)
-        return project_views(o, X, pulses, corners_world, camera, profile).reshape(-1) - observed
+        o, X, prof = unpack(x)
+        return project_views(o, X, pulses, corners_world, camera, prof).reshape(-1) - observed
 
-    x = np.zeros(n_fit + 6)
-    # Steps: a pulse for the offsets, 1e-6 rad / m for the mount.
-    h = np.array([1e-3] * n_fit + [1e-6] * 6)
+    x = np.zeros(n_fit + 6 + n_links)
+    # Steps: a thousandth of a pulse for the offsets, 1e-6 rad / m for the mount and the links.
+    h = np.array([1e-3] * n_fit + [1e-6] * (6 + n_links))
     r = residual(x)
     before = r.copy()
     lam = 1e-3
@@ -137,14 +150,15 @@ def solve_servo_offsets(views: list[TagView], camera: CameraModel, profile: Robo
                 break
         if lam > 1e8 or np.abs(step).max() < 1e-9:
             break
-    o, X = unpack(x)
+    o, X, prof = unpack(x)
 
     def rms(e: np.ndarray) -> float:
         return float(np.sqrt(np.mean(np.sum(e.reshape(-1, 2) ** 2, axis=1))))
 
     per_view = [rms(e) for e in r.reshape(len(views), -1)]
     return ServoOffsetFit(offsets={sid: float(o[i]) for i, sid in enumerate(profile.arm_servo_ids)}, T_tool_cam=X,
-                          residual_px=rms(r), residual_before_px=rms(before), per_view_px=per_view, views=len(views))
+                          residual_px=rms(r), residual_before_px=rms(before), per_view_px=per_view, views=len(views),
+                          link_deltas_m={k: float(getattr(prof.links, k) - getattr(L, k)) for k in FITTED_LINKS})
 
 
 def servo_poses(profile: RobotProfile, camera: CameraModel, tag_size: float = DEFAULT_TAG_SIZE,
@@ -175,8 +189,14 @@ def run_servo_calibration(world, T_world_tag: np.ndarray, camera: CameraModel | 
             obs = observe_tag(grab_frames(world, frames), tag_id, min_frames=min(2, frames))
         except TagNotFound:
             continue
+        # A read is whole pulses with noise on top; the mean of several is finer than one pulse.
+        reads = []
+        for _ in range(READS):
+            r = world.bus.read_positions(list(profile.arm_servo_ids))
+            reads.append([r[sid] for sid in profile.arm_servo_ids])
+            world.clock.sleep(0.02)
         # world_to_pixel projects through the camera's lens model: the corners are compared as seen.
-        views.append(TagView(pulses=np.asarray(back, dtype=float), corners=np.asarray(obs.corners, dtype=float)))
+        views.append(TagView(pulses=np.mean(reads, axis=0), corners=np.asarray(obs.corners, dtype=float)))
         used.append(list(back))
     move_and_settle(world, profile.poses.observation, gripper=profile.gripper.open_pulse)
     return solve_servo_offsets(views, camera, profile, T_world_tag, tag_size), used
