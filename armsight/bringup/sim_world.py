@@ -32,6 +32,8 @@ def open_sim_world(options: WorldOptions) -> World:
     """A :class:`World` on a fresh workcell: the arm at the observation pose, the gripper open.
 
     The scenario is ``options.scenario`` when given, else the default layout seeded with ``options.seed``.
+    With ``options.camera_info`` (a camera_info YAML, e.g. from ``calibrate intrinsics``) the world and its frames
+    carry that camera, as a real camera's do; the renders stay the simulator's true camera.
     """
     from armsight.sim.scenario import ScenarioConfig
 
@@ -42,7 +44,19 @@ def open_sim_world(options: WorldOptions) -> World:
                                                                                    realism=options.realism)
     if not isinstance(scenario, ScenarioConfig):
         raise ConfigError("scenario must be a ScenarioConfig", key="scenario", value=type(scenario).__name__)
+    info = None
+    if options.camera_info is not None:
+        from armsight.config.camera_info_file import load_camera_info
+
+        info = load_camera_info(options.camera_info)  # before the workcell: a bad file leaves nothing open
     cell = open_workcell(scenario, options.profile)
+    if info is not None:
+        if (info.width, info.height) != (cell.camera_info.width, cell.camera_info.height):
+            cell.close()
+            raise ConfigError(f"the simulated camera is {cell.camera_info.width}x{cell.camera_info.height}",
+                              file=str(options.camera_info), key="image_width/image_height",
+                              value=(info.width, info.height))
+        cell.camera_info = info
     world = World(bus=cell.bus, camera=cell.wrist_camera, clock=cell.clock, camera_info=cell.camera_info,
                   profile=cell.profile, is_sim=True, sim=cell)
     world.on_close.append(cell.close)

@@ -124,13 +124,19 @@ def render_workcell_views(cell, board: Board, n: int, seed: int = 0) -> list[tup
     return views
 
 
-def render_sim_views(board: Board, n: int, seed: int = 0, lens_distortion: bool = False, *, profile: RobotProfile
-                     ) -> tuple[list[tuple[str, np.ndarray, np.ndarray]], CameraModel]:
-    """Open a workcell holding ``board`` (no blocks), render ``n`` views, close it; also the sim's true camera."""
+def render_sim_views(board: Board, n: int, seed: int = 0, lens_distortion: bool = False, *, profile: RobotProfile,
+                     realism: str = "nominal") -> tuple[list[tuple[str, np.ndarray, np.ndarray]], CameraModel]:
+    """Open a workcell holding ``board`` (no blocks), render ``n`` views, close it; also the sim's true camera
+    (at ``realism``, the camera of ``seed``'s arm: its own intrinsics and lens)."""
     from armsight.bringup.sim_world import open_workcell
     from armsight.sim.scenario import ScenarioConfig
 
     scenario = ScenarioConfig(seed=seed, blocks=0, overview_camera=False, lens_distortion=lens_distortion,
-                              chessboard=True, chessboard_pattern=board.pattern_size, chessboard_square=board.square)
+                              chessboard=True, chessboard_pattern=board.pattern_size, chessboard_square=board.square,
+                              realism=realism)
     with open_workcell(scenario, profile) as cell:
-        return render_workcell_views(cell, board, n, seed), cell.camera_info
+        views = render_workcell_views(cell, board, n, seed)
+        gt, info = cell.ground_truth(), cell.camera_info
+        D = gt.D if gt.D is not None else info.D
+        return views, CameraModel(K=np.asarray(gt.K, float), D=np.asarray(D, float), width=info.width,
+                                  height=info.height)

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from armsight.config.transform_file import R_WORLD_TAG_VENDOR, TransformConfig
-from armsight.errors import ArmsightError
+from armsight.errors import ArmsightError, ConfigError
 from armsight.geometry.camera_model import CameraModel
 from armsight.geometry.transforms import invert_T, make_T, rpy_from_R
 from armsight.geometry.work_area import WORK_AREA_CENTRE
@@ -111,6 +111,29 @@ def extrinsics_from_observation(obs: TagObservation, camera: CameraModel, pulses
                             T_world_tool=T_world_tool, hand_camera=hand_camera, observation=obs)
 
 
+def extrinsics_from_kinematics(obs: TagObservation, camera: CameraModel, pulses, tag_size: float,
+                               profile: RobotProfile, T_tool_cam: np.ndarray, T_world_tag: np.ndarray
+                               ) -> ExtrinsicsResult:
+    """The camera at the observation pose from the arm's kinematics, T_world_tool(pulses) T_tool_cam (servo
+    offsets and mount calibrated, e.g. by ``calibrate servos``), with the tag at its known place: the file then
+    says where that camera is. A single tag's solvePnP rotation is good to a degree or two (its tilt trades
+    against its position), which at 0.23 m is 4-8 mm on the table; a mount fitted over 30 poses is good to a few
+    tenths of a degree. The observed corners check it (``reprojection_px``)."""
+    from armsight.geometry.table_mapping import world_to_pixel
+    from armsight.vision.apriltags import tag_object_points
+
+    T_world_tool = forward_kinematics_pulses(pulses, profile).T_world_tool
+    T_tc = np.asarray(T_tool_cam, dtype=float)
+    T_wt = np.asarray(T_world_tag, dtype=float)
+    T_cam_tag = invert_T(T_world_tool @ T_tc) @ T_wt
+    px = world_to_pixel(tag_object_points(tag_size) @ T_wt[:3, :3].T + T_wt[:3, 3], camera, T_world_tool @ T_tc)
+    err = float(np.sqrt(np.mean(np.sum((px - obs.corners) ** 2, axis=1))))
+    transform = TransformConfig.from_tag_pose(T_cam_tag, T_wt[:3, 3], hand2cam_tf_matrix=T_tc)
+    return ExtrinsicsResult(transform=transform, T_cam_tag=T_cam_tag, reprojection_px=err,
+                            pulses=[int(round(float(p))) for p in pulses], T_world_tool=T_world_tool, hand_camera=T_tc,
+                            observation=obs)
+
+
 def move_and_settle(world, pulses: list[int] | tuple[int, ...], gripper: int | None = None, duration_s: float = 1.5,
                     settle_s: float = 0.5) -> list[int]:
     """Move the arm (through the world's servo bus), wait on the world's clock, read the pulses back."""
@@ -135,22 +158,37 @@ def grab_frames(world, n: int, interval_s: float = 1 / 30) -> list[np.ndarray]:
     return frames
 
 
+CAMERA_POSES = ("tag", "kinematics")
+
+
 def run_extrinsics(world, tag_id: int = DEFAULT_TAG_ID, tag_size: float = DEFAULT_TAG_SIZE, frames: int = 10,
-                   T_tool_cam: np.ndarray | None = None, T_world_tag: np.ndarray | None = None) -> ExtrinsicsResult:
-    """Go to the observation pose, watch the tag for ``frames`` frames, solve."""
+                   T_tool_cam: np.ndarray | None = None, T_world_tag: np.ndarray | None = None,
+                   camera_pose: str = "tag") -> ExtrinsicsResult:
+    """Go to the observation pose, watch the tag for ``frames`` frames, solve: ``camera_pose`` "tag" (the
+    vendor's: solvePnP on the tag) or "kinematics" (:func:`extrinsics_from_kinematics`)."""
+    from armsight.calibration.tag_views import read_pulses
+
+    if camera_pose not in CAMERA_POSES:
+        raise ConfigError(f"use one of {', '.join(CAMERA_POSES)}", key="--camera-pose", value=camera_pose)
     profile = world.profile
     pulses = move_and_settle(world, profile.poses.observation, gripper=profile.gripper.open_pulse)
     obs = observe_tag(grab_frames(world, frames), tag_id, min_frames=min(3, frames))
     camera = world.camera_info
+    if camera_pose == "kinematics":
+        T_tc = profile.T_tool_cam if T_tool_cam is None else T_tool_cam
+        T_wt = nominal_T_world_tag() if T_world_tag is None else T_world_tag
+        return extrinsics_from_kinematics(obs, camera, read_pulses(world), tag_size, profile, T_tc, T_wt)
     return extrinsics_from_observation(obs, camera, pulses, tag_size, profile, T_tool_cam, T_world_tag)
 
 
-def tag_scene(seed: int = 0):
-    """The simulated scene a tag calibration (extrinsics, hand-eye) runs in: the calibration tag down on the
-    work area, no blocks, no overview camera (a :class:`armsight.sim.scenario.ScenarioConfig`)."""
+def tag_scene(seed: int = 0, realism: str = "nominal", arm_seed: int | None = None):
+    """The simulated scene a tag calibration (extrinsics, hand-eye, servos) runs in: the calibration tag down on
+    the work area, no blocks, no overview camera (a :class:`armsight.sim.scenario.ScenarioConfig`); at
+    ``realism`` the arm is ``arm_seed``'s (default ``seed``'s)."""
     from armsight.sim.scenario import ScenarioConfig
 
-    return ScenarioConfig(seed=seed, blocks=0, calibration_tag=True, overview_camera=False)
+    return ScenarioConfig(seed=seed, blocks=0, calibration_tag=True, overview_camera=False, realism=realism,
+                          arm_seed=arm_seed)
 
 
 def sim_tag_height(world) -> float:

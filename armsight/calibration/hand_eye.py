@@ -16,15 +16,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from armsight.calibration.extrinsics import (
-    DEFAULT_TAG_ID,
-    DEFAULT_TAG_SIZE,
-    TagNotFound,
-    grab_frames,
-    move_and_settle,
-    nominal_T_world_tag,
-    observe_tag,
-)
+from armsight.calibration.extrinsics import DEFAULT_TAG_ID, DEFAULT_TAG_SIZE, nominal_T_world_tag
+from armsight.calibration.tag_views import levenberg_marquardt, observe_tag_views, rms_px, se3_exp
 from armsight.config.camera_info_file import load_camera_info
 from armsight.errors import ArmsightError
 from armsight.geometry.camera_model import CameraModel
@@ -95,11 +88,6 @@ def _mean_rotation(Rs: np.ndarray) -> np.ndarray:
     return R
 
 
-def _exp(v: np.ndarray) -> np.ndarray:
-    R, _ = cv2.Rodrigues(np.asarray(v[:3], dtype=float).reshape(3, 1))
-    return make_T(R, v[3:])
-
-
 def refine_hand_eye(X0: np.ndarray, T_world_tag0: np.ndarray, T_world_tool: list[np.ndarray], camera: CameraModel,
                     corners_px: list[np.ndarray], tag_size: float, iterations: int = 30
                     ) -> tuple[np.ndarray, np.ndarray, float]:
@@ -108,35 +96,14 @@ def refine_hand_eye(X0: np.ndarray, T_world_tag0: np.ndarray, T_world_tool: list
     observed = np.concatenate([np.asarray(c, dtype=float).reshape(-1) for c in corners_px])
 
     def residual(params: np.ndarray) -> np.ndarray:
-        X = X0 @ _exp(params[:6])
-        Tt = T_world_tag0 @ _exp(params[6:])
+        X = X0 @ se3_exp(params[:6])
+        Tt = T_world_tag0 @ se3_exp(params[6:])
         pw = transform_points(Tt, obj)
         px = [world_to_pixel(pw, camera, Tw @ X).reshape(-1) for Tw in T_world_tool]
         return np.concatenate(px) - observed
 
-    x = np.zeros(12)
-    r = residual(x)
-    lam = 1e-3
-    for _ in range(iterations):
-        J = np.empty((len(r), 12))
-        for k in range(12):
-            dx = np.zeros(12)
-            dx[k] = 1e-6
-            J[:, k] = (residual(x + dx) - r) / 1e-6
-        A, g = J.T @ J, J.T @ r
-        while True:
-            step = -np.linalg.solve(A + lam * np.diag(np.diag(A) + 1e-12), g)
-            r_new = residual(x + step)
-            if r_new @ r_new < r @ r:
-                x, r, lam = x + step, r_new, lam * 0.3
-                break
-            lam *= 10.0
-            if lam > 1e8:
-                break
-        if lam > 1e8 or np.abs(step).max() < 1e-10:
-            break
-    rms = float(np.sqrt(np.mean(r.reshape(-1, 2) ** 2) * 2))
-    return X0 @ _exp(x[:6]), T_world_tag0 @ _exp(x[6:]), rms
+    x, r, _ = levenberg_marquardt(residual, np.zeros(12), np.full(12, 1e-6), iterations, tol=1e-10)
+    return X0 @ se3_exp(x[:6]), T_world_tag0 @ se3_exp(x[6:]), rms_px(r)
 
 
 def solve_hand_eye(T_world_tool: list[np.ndarray], T_cam_tag: list[np.ndarray], camera: CameraModel,
@@ -178,17 +145,7 @@ def run_hand_eye(world, tag_id: int = DEFAULT_TAG_ID, tag_size: float = DEFAULT_
     profile = world.profile
     camera = world.camera_info
     poses = poses or hand_eye_poses(profile, tag_size=tag_size, camera=camera)
-    T_wt, T_ct, corners, used = [], [], [], []
-    for p in poses:
-        back = move_and_settle(world, p, gripper=profile.gripper.open_pulse)
-        try:
-            obs = observe_tag(grab_frames(world, frames), tag_id, min_frames=min(2, frames))
-        except TagNotFound:
-            continue
-        T, _ = tag_pose(obs.corners, tag_size, camera.K, camera.D)
-        T_wt.append(forward_kinematics_pulses(back, profile).T_world_tool)
-        T_ct.append(T)
-        corners.append(obs.corners)
-        used.append(back)
-    move_and_settle(world, profile.poses.observation, gripper=profile.gripper.open_pulse)
-    return solve_hand_eye(T_wt, T_ct, camera, corners, tag_size), used
+    views, used = observe_tag_views(world, poses, tag_id, frames)
+    T_wt = [forward_kinematics_pulses(v.pulses, profile).T_world_tool for v in views]
+    T_ct = [tag_pose(v.corners, tag_size, camera.K, camera.D)[0] for v in views]
+    return solve_hand_eye(T_wt, T_ct, camera, [v.corners for v in views], tag_size), used

@@ -19,21 +19,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
-import cv2
 import numpy as np
 
-from armsight.calibration.extrinsics import (
-    DEFAULT_TAG_ID,
-    DEFAULT_TAG_SIZE,
-    TagNotFound,
-    grab_frames,
-    move_and_settle,
-    observe_tag,
-)
+from armsight.calibration.extrinsics import DEFAULT_TAG_ID, DEFAULT_TAG_SIZE
+from armsight.calibration.tag_views import TagView, levenberg_marquardt, observe_tag_views, rms_px, se3_exp
 from armsight.errors import ArmsightError
 from armsight.geometry.camera_model import CameraModel
 from armsight.geometry.table_mapping import world_to_pixel
-from armsight.geometry.transforms import make_T, transform_points
+from armsight.geometry.transforms import transform_points
 from armsight.robot.collision import NONE, collision_codes
 from armsight.robot.kinematics import fk_T_world_tool
 from armsight.robot.profile import RobotProfile
@@ -50,16 +43,7 @@ FITTED_LINKS = ("base_height", "link1", "link2")  # servo 5's offset is the moun
 # about 2 pulses of confusion between them; these, a tenth of a pulse).
 POSE_SPANS = (150, 150, 150, 150, 200)
 POSES = 30
-READS = 10  # position reads averaged per pose
 _CANDIDATES = 3000
-
-
-@dataclass
-class TagView:
-    """One pose's observation: the arm's pulses as read back (servos 1..5) and the tag's corner pixels (4, 2)."""
-
-    pulses: np.ndarray
-    corners: np.ndarray
 
 
 @dataclass
@@ -77,11 +61,6 @@ class ServoOffsetFit:
     def deviations(self) -> dict[int, int]:
         """What the board adds to every commanded pulse (the vendor's deviation): -offset in whole pulses."""
         return {sid: -int(round(v)) for sid, v in self.offsets.items()}
-
-
-def _exp(v: np.ndarray) -> np.ndarray:
-    R, _ = cv2.Rodrigues(np.asarray(v[:3], dtype=float).reshape(3, 1))
-    return make_T(R, v[3:6])
 
 
 def tag_corners_world(T_world_tag: np.ndarray, tag_size: float) -> np.ndarray:
@@ -119,45 +98,20 @@ def solve_servo_offsets(views: list[TagView], camera: CameraModel, profile: Robo
         if n_links:
             prof = replace(profile, links=replace(L, **{k: getattr(L, k) + float(d) for k, d in
                                                         zip(FITTED_LINKS, x[n_fit + 6:], strict=True)}))
-        return o, X0 @ _exp(x[n_fit:n_fit + 6]), prof
+        return o, X0 @ se3_exp(x[n_fit:n_fit + 6]), prof
 
     def residual(x: np.ndarray) -> np.ndarray:
         o, X, prof = unpack(x)
         return project_views(o, X, pulses, corners_world, camera, prof).reshape(-1) - observed
 
-    x = np.zeros(n_fit + 6 + n_links)
     # Steps: a thousandth of a pulse for the offsets, 1e-6 rad / m for the mount and the links.
     h = np.array([1e-3] * n_fit + [1e-6] * (6 + n_links))
-    r = residual(x)
-    before = r.copy()
-    lam = 1e-3
-    for _ in range(iterations):
-        J = np.empty((len(r), len(x)))
-        for k in range(len(x)):
-            dx = np.zeros(len(x))
-            dx[k] = h[k]
-            J[:, k] = (residual(x + dx) - r) / h[k]
-        A, g = J.T @ J, J.T @ r
-        step = np.zeros(len(x))
-        while True:
-            step = -np.linalg.solve(A + lam * np.diag(np.diag(A) + 1e-12), g)
-            r_new = residual(x + step)
-            if r_new @ r_new < r @ r:
-                x, r, lam = x + step, r_new, lam * 0.3
-                break
-            lam *= 10.0
-            if lam > 1e8:
-                break
-        if lam > 1e8 or np.abs(step).max() < 1e-9:
-            break
+    x, r, before = levenberg_marquardt(residual, np.zeros(n_fit + 6 + n_links), h, iterations)
     o, X, prof = unpack(x)
-
-    def rms(e: np.ndarray) -> float:
-        return float(np.sqrt(np.mean(np.sum(e.reshape(-1, 2) ** 2, axis=1))))
-
-    per_view = [rms(e) for e in r.reshape(len(views), -1)]
+    per_view = [rms_px(e) for e in r.reshape(len(views), -1)]
     return ServoOffsetFit(offsets={sid: float(o[i]) for i, sid in enumerate(profile.arm_servo_ids)}, T_tool_cam=X,
-                          residual_px=rms(r), residual_before_px=rms(before), per_view_px=per_view, views=len(views),
+                          residual_px=rms_px(r), residual_before_px=rms_px(before), per_view_px=per_view,
+                          views=len(views),
                           link_deltas_m={k: float(getattr(prof.links, k) - getattr(L, k)) for k in FITTED_LINKS})
 
 
@@ -179,24 +133,8 @@ def run_servo_calibration(world, T_world_tag: np.ndarray, camera: CameraModel | 
                           tag_id: int = DEFAULT_TAG_ID, tag_size: float = DEFAULT_TAG_SIZE, frames: int = 3,
                           poses: list[tuple[int, ...]] | None = None) -> tuple[ServoOffsetFit, list[list[int]]]:
     """Visit the poses, find the tag's corners at each (poses where it is not seen are skipped), solve."""
-    profile = world.profile
     camera = camera or world.camera_info
-    poses = poses or servo_poses(profile, camera, tag_size)
-    views, used = [], []
-    for p in poses:
-        back = move_and_settle(world, p, gripper=profile.gripper.open_pulse)
-        try:
-            obs = observe_tag(grab_frames(world, frames), tag_id, min_frames=min(2, frames))
-        except TagNotFound:
-            continue
-        # A read is whole pulses with noise on top; the mean of several is finer than one pulse.
-        reads = []
-        for _ in range(READS):
-            r = world.bus.read_positions(list(profile.arm_servo_ids))
-            reads.append([r[sid] for sid in profile.arm_servo_ids])
-            world.clock.sleep(0.02)
-        # world_to_pixel projects through the camera's lens model: the corners are compared as seen.
-        views.append(TagView(pulses=np.mean(reads, axis=0), corners=np.asarray(obs.corners, dtype=float)))
-        used.append(list(back))
-    move_and_settle(world, profile.poses.observation, gripper=profile.gripper.open_pulse)
-    return solve_servo_offsets(views, camera, profile, T_world_tag, tag_size), used
+    poses = poses or servo_poses(world.profile, camera, tag_size)
+    # world_to_pixel projects through the camera's lens model: the corners are compared as seen.
+    views, used = observe_tag_views(world, poses, tag_id, frames)
+    return solve_servo_offsets(views, camera, world.profile, T_world_tag, tag_size), used

@@ -15,6 +15,7 @@ import argparse
 import json
 
 from armsight.calibration.extrinsics import (
+    CAMERA_POSES,
     DEFAULT_TAG_ID,
     DEFAULT_TAG_SIZE,
     nominal_T_world_tag,
@@ -37,6 +38,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--frames", type=Number(int, lo=1), default=10, help="frames to average (default 10)")
     parser.add_argument("--hand-eye", default=None, metavar="FILE",
                         help="hand2cam_tf_matrix for white_area_pose_world (default: the robot profile's mount)")
+    parser.add_argument("--camera-pose", choices=CAMERA_POSES, default="tag",
+                        help="the camera at the observation pose from solvePnP on the tag (the vendor's, default) or "
+                             "from the arm's kinematics and --hand-eye's mount with the tag at its known place "
+                             "(after calibrate servos)")
     parser.add_argument("--out", type=OUT_FILE, default="transform.yaml", help="transform.yaml to write")
     parser.add_argument("--json", action="store_true", help="print JSON")
 
@@ -49,7 +54,7 @@ def main(args: argparse.Namespace) -> int:
     try:
         height = args.tag_height if args.tag_height is not None else (sim_tag_height(world) if world.is_sim else 0.0)
         res = run_extrinsics(world, args.tag_id, args.tag_size, args.frames, T_tool_cam=T_tool_cam,
-                             T_world_tag=nominal_T_world_tag(height))
+                             T_world_tag=nominal_T_world_tag(height), camera_pose=args.camera_pose)
     finally:
         world.close()
     cfg = res.transform

@@ -17,9 +17,10 @@ import cv2
 
 from armsight.bringup.world import add_profile_argument
 from armsight.calibration.chessboard import Board, render_sim_views
-from armsight.calibration.intrinsics import calibrate_intrinsics, calibrate_intrinsics_folder
+from armsight.calibration.intrinsics import calibrate_intrinsics, calibrate_intrinsics_folder, intrinsics_error
 from armsight.config.camera_info_file import write_camera_info_file
 from armsight.errors import ConfigError
+from armsight.sim.realism import add_realism_argument
 from armsight.validate import OUT_FILE, non_negative, positive
 
 
@@ -34,29 +35,38 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="calibrate on N views of the simulator's chessboard, rendered by its wrist camera")
     parser.add_argument("--lens-distortion", action="store_true",
                         help="with --render-views: render through the simulated USB lens")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the rendered views' board poses")
+    parser.add_argument("--fix-k3", action="store_true",
+                        help="hold the third radial coefficient at 0 (a webcam lens; steadier at the image corners)")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of the rendered views' board poses (and of the arm's camera, with --realism)")
     parser.add_argument("--json", action="store_true", help="print JSON")
     add_profile_argument(parser)
+    add_realism_argument(parser)
 
 
 def main(args: argparse.Namespace) -> int:
     board = Board.parse(args.board, args.square)
     truth = None
+    if args.realism != "nominal" and args.render_views == 0:
+        raise ConfigError("--realism is the simulator's; with photos give no --realism (or --render-views N)",
+                          key="--realism", value=args.realism)
     if args.render_views > 0:
         if args.render_views < 3:
             raise ConfigError("need at least 3 views", key="--render-views", value=args.render_views)
         views, truth = render_sim_views(board, args.render_views, args.seed, lens_distortion=args.lens_distortion,
-                                       profile=args.profile)
+                                       profile=args.profile, realism=args.realism)
         if args.images is not None:
             args.images.mkdir(parents=True, exist_ok=True)
             for name, img, _ in views:
                 cv2.imwrite(str(args.images / f"{name}.png"), img)
-        source = (f"rendered by the simulator's wrist camera (MuJoCo, "
-                  f"{'USB lens distortion' if args.lens_distortion else 'pinhole'}, seed {args.seed})")
-        res = calibrate_intrinsics([(name, img) for name, img, _ in views], board)
+        lens = "USB lens distortion" if args.lens_distortion else "pinhole"
+        if args.realism != "nominal":
+            lens = f"{args.realism} camera"
+        source = f"rendered by the simulator's wrist camera (MuJoCo, {lens}, seed {args.seed})"
+        res = calibrate_intrinsics([(name, img) for name, img, _ in views], board, fix_k3=args.fix_k3)
     elif args.images is not None:
         source = f"photos in {args.images}"
-        res = calibrate_intrinsics_folder(args.images, board)
+        res = calibrate_intrinsics_folder(args.images, board, fix_k3=args.fix_k3)
     else:
         raise ConfigError("give --images DIR (photos) or --render-views N (the simulator)", key="--images",
                           value=None)
@@ -66,17 +76,20 @@ def main(args: argparse.Namespace) -> int:
     K = res.camera.K
     summary = {"source": "sim" if truth is not None else "images", "rms_px": round(res.rms_px, 5),
                "views_used": len(res.used), "views_skipped": res.skipped,
+               "views_rejected": res.rejected,
                "fx": round(K[0, 0], 4), "fy": round(K[1, 1], 4), "cx": round(K[0, 2], 4), "cy": round(K[1, 2], 4),
                "D": [round(float(d), 6) for d in res.camera.D], "out": str(args.out)}
     if truth is not None:
-        summary["sim_K"] = {"fx": truth.fx, "fy": truth.fy, "cx": truth.cx, "cy": truth.cy}
+        summary["sim_K"] = {"fx": round(truth.fx, 4), "fy": round(truth.fy, 4), "cx": round(truth.cx, 4),
+                            "cy": round(truth.cy, 4)}
         summary["sim_D"] = [round(float(d), 6) for d in truth.D]
+        summary["sim_truth"] = intrinsics_error(res.camera, truth)
     if args.json:
         print(json.dumps(summary))
     else:
         print(f"views: {source}")
         print(f"RMS reprojection error: {res.rms_px:.4f} px over {len(res.used)} views "
-              f"({len(res.skipped)} without the board)")
+              f"({len(res.skipped)} without the board, {len(res.rejected)} left out as outliers)")
         print(f"fx={summary['fx']} fy={summary['fy']} cx={summary['cx']} cy={summary['cy']} D={summary['D']}")
         if truth is not None:
             print(f"simulator's camera: fx={truth.fx:g} fy={truth.fy:g} cx={truth.cx:g} cy={truth.cy:g} "

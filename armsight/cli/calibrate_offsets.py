@@ -70,8 +70,10 @@ def main(args: argparse.Namespace) -> int:
             raise ConfigError("under the simulator the known points are its ground truth; drop --known",
                               key="--known", value=args.known)
         for k in range(args.scenes):
+            # Each layout its own, the arm the same (--seed's) at every --realism level.
             world = open_calibration_world(args, ScenarioConfig(seed=args.seed + k, blocks=args.blocks,
-                                                                overview_camera=False))
+                                                                overview_camera=False, realism=args.realism,
+                                                                arm_seed=args.seed))
             observe(world, np.array([[*b.position[:2], BLOCK_TOP] for b in world.sim.ground_truth().blocks]))
     else:
         if args.known is None:

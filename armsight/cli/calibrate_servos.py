@@ -5,6 +5,9 @@ whole tag in view), finds the tag's corners at each, and fits the zero offsets o
 mount by least squares over the kinematic chain (servo 5's offset cannot be told from the mount's roll; it is
 left at 0). Writes ``servo_offsets.yaml`` (``--out``): the deviation per servo, in pulses, that the bus adds to
 every command (the vendor's deviation unit); ``armsight run --config-dir DIR`` applies ``DIR/servo_offsets.yaml``.
+The camera mount fitted with them is in the file too (``hand2cam_tf_matrix``, for ``calibrate extrinsics
+--hand-eye FILE``): fitted with the tag at its known place over 30 poses it is steadier than ``calibrate
+hand-eye``'s, which must also find the tag.
 Prints the residual (RMS of the tag corners, pixels) before and after; under the simulator, the error against
 the drawn offsets too.
 """
@@ -32,7 +35,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--tag-height", type=float, default=None,
                         help="height of the tag's face above the table, m (default: the simulator's, else 0)")
     parser.add_argument("--intrinsics", type=Path, default=None,
-                        help="camera_info YAML to solve with (from calibrate intrinsics; default the world's)")
+                        help="camera_info YAML to solve with (default --camera-info's, else the world's)")
     parser.add_argument("--frames", type=int, default=3, help="frames per pose (default 3)")
     parser.add_argument("--out", type=Path, default=Path(FILE_NAME), help="YAML to write")
     parser.add_argument("--json", action="store_true", help="print JSON")
@@ -60,10 +63,13 @@ def main(args: argparse.Namespace) -> int:
         "residual_px": round(fit.residual_px, 4),
         "residual_before_px": round(fit.residual_before_px, 4),
         "views": fit.views,
+        "link_deltas_mm": {k: round(v * 1000, 4) for k, v in fit.link_deltas_m.items()},
         "out": str(args.out),
     }
     write_servo_offsets(args.out, fit.deviations, extra={
         "estimate": {int(k): round(v, 3) for k, v in fit.offsets.items()}, "unobservable": fit.unobservable,
+        # The mount fitted with the offsets (servo 5's roll in it): `calibrate extrinsics --hand-eye FILE` reads it.
+        "hand2cam_tf_matrix": fit.T_tool_cam,
         "residuals": {"residual_px": summary["residual_px"], "residual_before_px": summary["residual_before_px"],
                       "views": fit.views}, "poses": used})
     if drawn is not None:

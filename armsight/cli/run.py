@@ -147,6 +147,8 @@ def main(args: argparse.Namespace) -> int:
     wopts = world_options(ns, spec.needs_arm)
     if ns.config_dir is not None and (ns.config_dir / SERVO_OFFSETS_FILE).is_file():  # from calibrate servos
         wopts = replace(wopts, servo_offsets=ns.config_dir / SERVO_OFFSETS_FILE)
+    if ns.config_dir is not None and ns.camera_info is None and (ns.config_dir / "camera_info.yaml").is_file():
+        wopts = replace(wopts, camera_info=str(ns.config_dir / "camera_info.yaml"))  # from calibrate intrinsics
     plan = None
     if tracker:
         plan, warning = plan_from_args(spec, ns, is_sim=wopts.robot == "sim")

@@ -232,10 +232,14 @@ class ErrorModel:
     """Draws a level's errors from a seed (the same seed, the same errors)."""
 
     @staticmethod
-    def draw(level: str, seed: int) -> Errors:
+    def draw(level: str, seed: int, arm_seed: int | None = None) -> Errors:
+        """The errors of ``seed``'s scene; with ``arm_seed``, its arm and camera are ``arm_seed``'s instead."""
         check_level(level)
         if level == "nominal":
             return Errors(level=level, seed=seed)
+        if arm_seed is not None and int(arm_seed) != int(seed):
+            arm = ErrorModel.draw(level, arm_seed)
+            return replace(ErrorModel.draw(level, seed), robot=arm.robot, camera=arm.camera)
         r = LEVEL_RANGES[level]
         rng = np.random.default_rng([int(seed), 14])
 

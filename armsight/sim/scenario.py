@@ -58,6 +58,9 @@ class ScenarioConfig:
     # How far the simulated arm, camera and scene stray from the model (armsight.sim.realism): nominal,
     # realistic or harsh, the errors drawn from ``seed``.
     realism: str = "nominal"
+    # The seed of the arm's and the camera's errors when it is not ``seed`` (the room's look stays ``seed``'s):
+    # one arm seen in several scenes, as the calibration scenes and the scene they calibrate for share it.
+    arm_seed: int | None = None
 
     @property
     def cat(self) -> Catalogue:

@@ -136,7 +136,8 @@ class Workcell:
         self._noise_rng = np.random.default_rng([scenario.seed, 2])
         # The errors of the realism level (none at nominal): the apps get ``profile`` and the nominal
         # camera_info, the model is built with the true arm and camera.
-        self.errors = errors if errors is not None else ErrorModel.draw(scenario.realism, scenario.seed)
+        self.errors = (errors if errors is not None
+                       else ErrorModel.draw(scenario.realism, scenario.seed, scenario.arm_seed))
         self._servo_rng = np.random.default_rng([scenario.seed, 3])
         cam = self.errors.camera
         self._K_true = cam.K_true(camera_matrix())
