@@ -14,6 +14,10 @@ catalogue.yaml) at seeded random positions and yaws, some pairs touching. ``colo
   at its top speed (the profile's max_speed_deg_per_s; each move from where the servos were when it was
   sent): a lower bound of the seconds per block, the rest being waits (looking, settling, gripping);
 - deterministic: seed 0 run twice gives identical results (every final block pose and every app event);
+- ``--realism LEVEL`` (each seed its own arm) adds ``failures``: blocks missed, grasps failed, unreachable,
+  placements off and the app's pick-position error in mm; ``--calibrate`` runs the real arm's calibration
+  workflow on each seed's arm first and sorts with its files, reporting the detection and localisation after
+  every stage under ``stages`` (:mod:`armsight.eval.calibrated`);
 - rss_mb_first_scene, rss_mb_last_scene: the process's resident memory after the first and after the last
   scene. Each scene is released before the next: the world is closed, the graph destroys its nodes, the
   workcell goes with its owner, the garbage collector takes the app's own cycles (a node and its
@@ -67,6 +71,7 @@ class SceneResult:
     final: list[tuple[str, tuple[float, ...], float]]
     events: list[dict[str, Any]]
     servo_limit_seconds: list[float] = field(default_factory=list)  # per placed block, as per_block_seconds
+    initial: list[Any] = field(default_factory=list)  # the true blocks at the start
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -79,6 +84,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="folder with catalogue.yaml, lab_config.yaml, ... (the scene is its catalogue's)")
     add_profile_argument(parser)
     add_realism_argument(parser)
+    parser.add_argument("--calibrate", action="store_true",
+                        help="run the calibration workflow on each seed's arm first (with --realism; per-stage scores)")
 
 
 def _app_settings(profile: RobotProfile, config_dir: Path | None = None) -> Any:
@@ -90,17 +97,19 @@ def _app_settings(profile: RobotProfile, config_dir: Path | None = None) -> Any:
 
 
 def run_scene(seed: int, touching_pairs: int, duration: float, spec: Any = None, settings: Any = None, *,
-              profile: RobotProfile, catalogue: Catalogue | None = None, realism: str = "nominal") -> SceneResult:
-    """One scene: each catalogue label ``scene_count`` times (the shipped catalogue unless given)."""
-    from armsight.sim.scenario import ScenarioConfig
+              profile: RobotProfile, catalogue: Catalogue | None = None, realism: str = "nominal",
+              world_files: dict[str, Any] | None = None) -> SceneResult:
+    """One scene: each catalogue label ``scene_count`` times (the shipped catalogue unless given);
+    ``world_files``: WorldOptions' camera_info and servo_offsets (a calibrated arm's)."""
 
     if spec is None:
         spec, settings = _app_settings(profile)
     cat = catalogue if catalogue is not None else default_catalogue()
-    scenario = ScenarioConfig(seed=seed, labels=cat.scene_labels(), touching_pairs=touching_pairs, catalogue=cat,
-                              realism=realism)
-    world = open_world(WorldOptions(profile=profile, robot="sim", seed=seed, scenario=scenario))
+    scenario = scene_config(seed, touching_pairs, cat, realism)
+    world = open_world(WorldOptions(profile=profile, robot="sim", seed=seed, scenario=scenario,
+                                    **(world_files or {})))
     try:
+        initial = list(world.sim.ground_truth().blocks)
         res = run_app(spec, settings, world, RunOptions(duration=duration, quiet=True))
         cell = world.sim
         before = cell.ground_truth().blocks
@@ -129,7 +138,15 @@ def run_scene(seed: int, touching_pairs: int, duration: float, spec: Any = None,
             per_block.append(round(e["t"] - last, 3))
             servo_limit.append(round(e["servo_limit_s"] - last_servo, 3))
         last, last_servo = e["t"], e["servo_limit_s"]
-    return SceneResult(seed, len(after), correct, knocked, per_block, res.sim_seconds, final, events, servo_limit)
+    return SceneResult(seed, len(after), correct, knocked, per_block, res.sim_seconds, final, events, servo_limit,
+                       initial)
+
+
+def scene_config(seed: int, touching_pairs: int, cat: Catalogue, realism: str = "nominal") -> Any:
+    from armsight.sim.scenario import ScenarioConfig
+
+    return ScenarioConfig(seed=seed, labels=cat.scene_labels(), touching_pairs=touching_pairs, catalogue=cat,
+                          realism=realism)
 
 
 def release_memory() -> None:
@@ -154,21 +171,40 @@ def rss_mb() -> float:
 
 def evaluate(seeds: int, first_seed: int = 0, touching_pairs: int = 2, duration: float = SCENE_DURATION,
              progress: Any = None, *, profile: RobotProfile, config_dir: Path | None = None,
-             realism: str = "nominal") -> dict[str, Any]:
+             realism: str = "nominal", calibrate: bool = False) -> dict[str, Any]:
     spec, settings = _app_settings(profile, config_dir)
     cat = catalogue_for(config_dir)
     scenes = []
     rss: list[float] = []
-    for seed in range(first_seed, first_seed + seeds):
-        r = run_scene(seed, touching_pairs, duration, spec, settings, profile=profile, catalogue=cat,
-                      realism=realism)
-        release_memory()
-        rss.append(rss_mb())
-        scenes.append(r)
-        if progress is not None:
-            progress(r)
-    again = run_scene(first_seed, touching_pairs, duration, spec, settings, profile=profile, catalogue=cat,
-                      realism=realism)
+    arms = None
+    if calibrate:
+        from armsight.eval.calibrated import CalibratedArms
+
+        arms = CalibratedArms(profile, realism)
+    first: tuple[Any, Any, dict[str, Any] | None] = (spec, settings, None)
+    try:
+        for seed in range(first_seed, first_seed + seeds):
+            run_spec, run_settings, files = spec, settings, None
+            if arms is not None:  # this seed's arm calibrated, sorted with the files the workflow left
+                stages = arms.calibrate(seed)
+                arms.score_stages(stages, scene_config(seed, touching_pairs, cat, realism))
+                run_spec, run_settings = _app_settings(profile, stages[-1].files["lab_config.yaml"].parent)
+                files = stages[-1].world_files()
+            r = run_scene(seed, touching_pairs, duration, run_spec, run_settings, profile=profile, catalogue=cat,
+                          realism=realism, world_files=files)
+            if seed == first_seed:
+                first = (run_spec, run_settings, files)
+            release_memory()
+            rss.append(rss_mb())
+            scenes.append(r)
+            if progress is not None:
+                progress(r)
+        again = run_scene(first_seed, touching_pairs, duration, first[0], first[1], profile=profile, catalogue=cat,
+                          realism=realism, world_files=first[2])
+        stage_scores = arms.stages_dict() if arms is not None else None
+    finally:
+        if arms is not None:
+            arms.close()
     blocks = sum(s.blocks for s in scenes)
     placed = sum(s.placed_correctly for s in scenes)
     per_block = [t for s in scenes for t in s.per_block_seconds]
@@ -185,8 +221,18 @@ def evaluate(seeds: int, first_seed: int = 0, touching_pairs: int = 2, duration:
         "rss_mb_first_scene": round(rss[0], 1) if rss else None,
         "rss_mb_last_scene": round(rss[-1], 1) if rss else None,
     }
-    if realism != "nominal":
+    if realism != "nominal" or calibrate:
+        from armsight.eval.calibrated import sorting_failures
+
         out["realism"] = realism
+        out["calibrated"] = calibrate
+        fails = [sorting_failures(s, s.initial) for s in scenes]
+        errs = [e for f in fails for e in f.pop("pick_err_mm")]
+        out["failures"] = {k: sum(f[k] for f in fails) for k in fails[0]} if fails else {}
+        out["failures"]["pick_err_mm_median"] = round(statistics.median(errs), 3) if errs else None
+        out["failures"]["pick_err_mm_p95"] = round(float(np.percentile(errs, 95)), 3) if errs else None
+    if stage_scores is not None:
+        out["stages"] = stage_scores
     return out
 
 
@@ -196,5 +242,6 @@ def main(args: argparse.Namespace) -> int:
               f"{r.sim_seconds:.1f} s simulated", file=sys.stderr, flush=True)
 
     print_figures(evaluate(args.seeds, args.first_seed, args.touching_pairs, args.duration, progress,
-                           profile=args.profile, config_dir=args.config_dir, realism=args.realism), args.json)
+                           profile=args.profile, config_dir=args.config_dir, realism=args.realism,
+                           calibrate=args.calibrate), args.json)
     return 0
