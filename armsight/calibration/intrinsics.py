@@ -52,8 +52,8 @@ def image_files(folder: str | Path) -> list[Path]:
     return files
 
 
-def calibrate_intrinsics(images: Iterable[tuple[str, np.ndarray]], board: Board, fix_k3: bool = False
-                         ) -> IntrinsicsResult:
+def calibrate_intrinsics(images: Iterable[tuple[str, np.ndarray]], board: Board, fix_k3: bool = False,
+                         reject_outliers: bool = True) -> IntrinsicsResult:
     """Calibrate from named images (BGR or gray); at least 3 views must show the whole board."""
     obj = board.object_points().astype(np.float32)
     obj_pts, img_pts, used, skipped = [], [], [], []
@@ -90,7 +90,7 @@ def calibrate_intrinsics(images: Iterable[tuple[str, np.ndarray]], board: Board,
     limit = max(REJECT_FACTOR * float(np.median(per_view)), REJECT_MIN_PX)
     good = [k for k, e in zip(keep, per_view, strict=True) if e <= limit]
     rejected: list[str] = []
-    if 3 <= len(good) < len(keep):
+    if reject_outliers and 3 <= len(good) < len(keep):
         rejected = [used[k] for k in keep if k not in good]
         keep = good
         rms, K, D, per_view = solve(keep)

@@ -44,6 +44,7 @@ FITTED_LINKS = ("base_height", "link1", "link2")  # servo 5's offset is the moun
 POSE_SPANS = (150, 150, 150, 150, 200)
 POSES = 30
 _CANDIDATES = 3000
+_POSES_CACHE: dict[tuple, tuple[tuple[int, ...], ...]] = {}
 
 
 @dataclass
@@ -117,8 +118,13 @@ def solve_servo_offsets(views: list[TagView], camera: CameraModel, profile: Robo
 
 def servo_poses(profile: RobotProfile, camera: CameraModel, tag_size: float = DEFAULT_TAG_SIZE,
                 count: int = POSES) -> list[tuple[int, ...]]:
-    """The observation pose and up to ``count - 1`` poses around it (:data:`POSE_SPANS`)."""
+    """The observation pose and up to ``count - 1`` poses around it (:data:`POSE_SPANS`); the same arm and camera
+    give the same list, worked out once (a few thousand candidates checked against the image and collisions)."""
     from armsight.calibration.hand_eye import hand_eye_poses
+
+    key = (profile.name, camera.K.tobytes(), camera.D.tobytes(), camera.width, camera.height, tag_size, count)
+    if key in _POSES_CACHE:
+        return list(_POSES_CACHE[key])
 
     rng = np.random.default_rng(0)
     span = np.asarray(POSE_SPANS, dtype=float)
@@ -126,6 +132,7 @@ def servo_poses(profile: RobotProfile, camera: CameraModel, tag_size: float = DE
                                     for _ in range(_CANDIDATES)]
     seen = hand_eye_poses(profile, offsets=offsets, tag_size=tag_size, margin_px=60.0, camera=camera)
     clear = [p for p in seen if collision_codes(profile.angles_deg(p), profile) == NONE]
+    _POSES_CACHE[key] = tuple(clear[:count])
     return clear[:count]
 
 

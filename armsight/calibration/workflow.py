@@ -77,12 +77,15 @@ def stage_intrinsics(profile: RobotProfile, level: str, arm_seed: int, out: Path
 def stage_servos(profile: RobotProfile, level: str, arm_seed: int, files: dict[str, Path], out: Path
                  ) -> dict[str, Any]:
     from armsight.calibration.extrinsics import nominal_T_world_tag, sim_tag_height, tag_scene
-    from armsight.calibration.servos import run_servo_calibration
+    from armsight.calibration.servos import run_servo_calibration, servo_poses
+    from armsight.config.camera_info_file import load_camera_info
     from armsight.config.servo_offsets_file import write_servo_offsets
 
+    # The poses are chosen with the shipped camera (60 px clear of the edges), the same list for every arm.
+    poses = servo_poses(profile, load_camera_info())
     world = _world(profile, tag_scene(arm_seed, level), files)
     try:
-        fit, used = run_servo_calibration(world, nominal_T_world_tag(sim_tag_height(world)))
+        fit, used = run_servo_calibration(world, nominal_T_world_tag(sim_tag_height(world)), poses=poses)
         drawn = dict(world.sim.errors.robot.servo_offsets)
     finally:
         world.close()

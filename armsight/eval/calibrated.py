@@ -83,6 +83,7 @@ class CalibratedArms:
         self.root = Path(root) if root is not None else Path(self._tmp.name)
         self.tallies = {name: StageTally() for name in STAGES}
         self._colors: Path | None = None
+        self.last_stages: list[Stage] = []
 
     def colors(self) -> Path:
         if self._colors is None:
@@ -95,13 +96,14 @@ class CalibratedArms:
         for s in stages:
             if s.summary:
                 self.tallies[s.name].summaries.append(s.summary)
+        self.last_stages = stages
         return stages
 
-    def score_stages(self, stages: list[Stage], scenario: Any) -> None:
+    def score_stages(self, stages: list[Stage], scenario: Any, gate: float = GATE_M) -> None:
         """Each stage's detection and localisation at the observation pose of ``scenario``."""
         for s in stages:
             found, truth = observe_blocks(self.profile, scenario, s.files)
-            self.tallies[s.name].add(found, truth)
+            self.tallies[s.name].add(found, truth, gate)
 
     def stages_dict(self) -> dict[str, Any]:
         return {name: t.as_dict() for name, t in self.tallies.items()}

@@ -14,6 +14,11 @@ Reported: ``blocks`` (matched), ``median_err_mm``, ``p95_err_mm``, ``max_err_mm`
 ``vendor_median_err_mm`` / ``vendor_p95_err_mm`` (the vendor's method on the same transform.yaml),
 ``missed`` (true blocks without a detection), ``extra`` (detections without a block) and the calibration's
 reprojection error.
+
+``--realism LEVEL --calibrate``: each layout's seed draws its own arm, the real arm's calibration workflow runs
+on it first (:mod:`armsight.eval.calibrated`), and the apps' detector with the workflow's files is scored after
+every stage (``stages``: uncalibrated, intrinsics, servos, extrinsics, offsets, colors); the top-level figures
+are the last stage's.
 """
 
 from __future__ import annotations
@@ -39,6 +44,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--gate", type=float, default=0.02, help="match gate, m (default 0.02)")
     parser.add_argument("--clean", action="store_true", help="no light/shade variation, no sensor noise")
     parser.add_argument("--json", action="store_true", help="print JSON")
+    parser.add_argument("--calibrate", action="store_true",
+                        help="run the calibration workflow on each layout's arm first (with --realism; per-stage "
+                             "scores)")
     from armsight.bringup.world import add_profile_argument
     from armsight.sim.realism import add_realism_argument
 
@@ -63,6 +71,40 @@ def calibrate_in_sim(seed: int = 0, *, profile: RobotProfile):
         return run_extrinsics(world, T_world_tag=nominal_T_world_tag(sim_tag_height(world)))
     finally:
         world.close()
+
+
+def evaluate_calibrated(seeds: int = 20, blocks: int = 6, seed_base: int = SEED_BASE, gate: float = 0.02,
+                        variation: bool = True, *, profile: RobotProfile, realism: str = "realistic",
+                        progress=None) -> dict:
+    """Each layout's arm calibrated by the workflow, then scored after every stage."""
+    from armsight.eval.calibrated import CalibratedArms
+    from armsight.sim.scenario import ScenarioConfig, layout_blocks
+
+    arms = CalibratedArms(profile, realism)
+    scenes = k = 0
+    try:
+        while scenes < seeds:
+            scenario = ScenarioConfig(seed=seed_base + k, blocks=blocks, light_variation=variation,
+                                      shade_variation=variation, sensor_noise=variation, overview_camera=False,
+                                      realism=realism)
+            k += 1
+            try:
+                layout_blocks(scenario)
+            except ConfigError:  # a layout that does not fit the work area: the next seed
+                continue
+            scenes += 1
+            arms.calibrate(scenario.seed)
+            arms.score_stages(arms.last_stages, scenario, gate)
+            if progress is not None:
+                progress(scenario.seed, arms.tallies["colors"])
+        stages = arms.stages_dict()
+    finally:
+        arms.close()
+    final = stages["colors"]
+    e = np.asarray(arms.tallies["colors"].errors) * 1000
+    return {"blocks": final["blocks"], "median_err_mm": final["median_err_mm"], "p95_err_mm": final["p95_err_mm"],
+            "max_err_mm": round(float(e.max()), 3) if len(e) else None, "missed": final["missed"],
+            "extra": final["extra"], "scenes": scenes, "realism": realism, "calibrated": True, "stages": stages}
 
 
 def evaluate(seeds: int = 20, blocks: int = 6, seed_base: int = SEED_BASE, gate: float = 0.02,
@@ -139,8 +181,18 @@ def main(args: argparse.Namespace) -> int:
     if args.seeds < 1 or args.blocks < 1:
         raise ConfigError("need at least one seed and one block", key="--seeds/--blocks",
                           value=(args.seeds, args.blocks))
-    res = evaluate(args.seeds, args.blocks, args.seed_base, args.gate, variation=not args.clean, profile=args.profile,
-                   realism=args.realism)
+    if args.calibrate:
+        import sys
+
+        def progress(seed: int, tally) -> None:
+            print(f"layout {seed}: calibrated and scored; {len(tally.errors)} blocks so far", file=sys.stderr,
+                  flush=True)
+
+        res = evaluate_calibrated(args.seeds, args.blocks, args.seed_base, args.gate, variation=not args.clean,
+                                  profile=args.profile, realism=args.realism, progress=progress)
+    else:
+        res = evaluate(args.seeds, args.blocks, args.seed_base, args.gate, variation=not args.clean,
+                       profile=args.profile, realism=args.realism)
     if args.json:
         print(json.dumps(res))
     else:

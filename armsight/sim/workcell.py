@@ -36,6 +36,7 @@ from armsight.vision.frame import Frame  # noqa: E402
 
 NOISE_SIGMA = 2.5  # grey levels, like a real sensor's read noise
 FRAME_RATE = 30.0
+SHADE_STEP = 4  # pixels between the rays the moving shadow is worked out on
 # The vendor clamps a move's duration to this before sending it (jetarm.md).
 MIN_DURATION_S, MAX_DURATION_S = 0.02, 30.0
 OPENCV_FROM_MUJOCO_CAM = np.diag([1.0, -1.0, -1.0, 1.0])
@@ -415,10 +416,14 @@ class Workcell:
 
     def _shade(self, img: np.ndarray) -> np.ndarray:
         """The moving shadow: each pixel darkened by the shadow's factor where its ray meets the table plane
-        (a block's top is darkened as the table point behind it: a few mm of parallax at the block's height)."""
+        (a block's top is darkened as the table point behind it: a few mm of parallax at the block's height).
+        The factor is worked out every SHADE_STEP pixels and interpolated: the band's edge is soft over a
+        centimetre or more (tens of pixels), and a frame's shading then costs a sixteenth of the rays."""
+        h, w = img.shape[:2]
         if getattr(self, "_rays", None) is None:
-            h, w = img.shape[:2]
-            u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
+            u, v = np.meshgrid(np.arange(0, w + SHADE_STEP, SHADE_STEP, dtype=np.float64),
+                               np.arange(0, h + SHADE_STEP, SHADE_STEP, dtype=np.float64))
+            self._ray_grid = u.shape
             pts = np.stack([u.ravel(), v.ravel()], axis=-1).reshape(-1, 1, 2)
             n = cv2.undistortPoints(pts, self._K_true, self._D_true).reshape(-1, 2)
             self._rays = np.hstack([n, np.ones((n.shape[0], 1))])
@@ -429,7 +434,11 @@ class Workcell:
             t = np.where(d[:, 2] < -1e-9, -c[2] / d[:, 2], np.nan)
         x, y = c[0] + t * d[:, 0], c[1] + t * d[:, 1]
         f = np.where(np.isfinite(t), self.errors.look.shadow.factor(x, y, self.now()), 1.0)
-        f = f.reshape(img.shape[:2]).astype(np.float32)
+        gh, gw = self._ray_grid
+        # Grid point (i, j) is pixel (j * STEP, i * STEP): pixel (u, v) reads the grid at (u / STEP, v / STEP).
+        to_grid = np.array([[1.0 / SHADE_STEP, 0.0, 0.0], [0.0, 1.0 / SHADE_STEP, 0.0]])
+        f = cv2.warpAffine(f.reshape(gh, gw).astype(np.float32), to_grid, (w, h),
+                           flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE)
         return np.clip(img.astype(np.float32) * f[..., None], 0, 255).round().astype(np.uint8)
 
     def render_segmentation(self, geoms: bool = False) -> np.ndarray:

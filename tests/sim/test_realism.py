@@ -223,3 +223,16 @@ def test_scene_json_keeps_the_truth_and_the_drawn_errors():
         np.testing.assert_allclose([b["position"] for b in d["blocks"]], [b.position for b in truth], atol=1e-8)
     finally:
         cell.close()
+
+
+def test_an_arm_seed_keeps_the_arm_and_camera_and_changes_only_the_room():
+    scene, arm = ErrorModel.draw("realistic", 11), ErrorModel.draw("realistic", 4)
+    both = ErrorModel.draw("realistic", 11, arm_seed=4)
+    assert both.robot.servo_offsets == arm.robot.servo_offsets and both.robot.link_deltas == arm.robot.link_deltas
+    np.testing.assert_array_equal(both.robot.T_mount_error, arm.robot.T_mount_error)
+    assert both.camera == arm.camera and both.look == scene.look and both.look != arm.look
+    same = ErrorModel.draw("realistic", 4, arm_seed=4)  # its own seed: the plain draw
+    assert same.robot.servo_offsets == arm.robot.servo_offsets and same.look == arm.look
+    with _cell(None, seed=11, realism="realistic", arm_seed=4) as cell:
+        assert cell.errors.robot.servo_offsets == arm.robot.servo_offsets
+        np.testing.assert_allclose(cell.K, arm.camera.K_true(cell.camera_info.K))
