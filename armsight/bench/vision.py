@@ -12,6 +12,10 @@ the lean one.
 camera's intrinsics and lens, light level and colour, the moving shadow, real block shades, the textured table,
 distractors) and scores against the true camera; the detector gets the shipped camera_info (``--camera fk``) or
 the true camera (``--camera truth``), and the thresholds of ``--lab-config`` (default the vendor's).
+``--arm-seed N --config-dir DIR`` renders every frame on arm N (its rooms still differ) and gives the detector
+what the calibration workflow left for that arm in DIR (``--camera calibrated``: camera_info.yaml and
+transform.yaml; lab_config.yaml unless ``--lab-config``; the arm at the observation pose through
+servo_offsets.yaml's deviations), as ``run --config-dir DIR`` would.
 
 Times: ``ms_per_frame_median``, ``seed_pipeline_ms_per_frame_median`` and
 ``lean_seed_pipeline_ms_per_frame_median`` are the CPU time of the detecting
@@ -63,10 +67,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_profile_argument(p)
     p.add_argument("--match-px", type=positive(), default=10.0, help="match gate in pixels (default 10)")
     p.add_argument("--annotate", type=OUT_FILE, default=None, help="write an annotated PNG of the first frame here")
-    p.add_argument("--camera", choices=("truth", "fk"), default="fk",
+    p.add_argument("--camera", choices=("truth", "fk", "calibrated"), default="fk",
                    help="camera given to the detector: forward kinematics of the commanded pulses with the shipped "
-                        "camera_info (the apps' view, default) or the simulator's true camera (pose, intrinsics, "
-                        "lens: what a perfect calibration would give)")
+                        "camera_info (the apps' view, default), the simulator's true camera (pose, intrinsics, "
+                        "lens: what a perfect calibration would give) or --config-dir's calibrated one")
+    p.add_argument("--arm-seed", type=int, default=None,
+                   help="with --realism: every frame on this seed's arm and camera (the calibrated arm)")
+    p.add_argument("--config-dir", type=Path, default=None,
+                   help="the calibration workflow's files for --arm-seed's arm (camera_info.yaml, transform.yaml, "
+                        "servo_offsets.yaml, lab_config.yaml)")
     from armsight.sim.realism import add_realism_argument
 
     add_realism_argument(p)
@@ -75,31 +84,36 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "vendor's)")
 
 
-def scene_config(i: int, realism: str = "nominal"):
+def scene_config(i: int, realism: str = "nominal", arm_seed: int | None = None):
     from armsight.sim.scenario import ScenarioConfig
 
     rng = np.random.default_rng(SCENE_SEED_BASE + i)
     n = int(rng.integers(3, 10))
     pairs = 1 if (i % 3 == 0 and n >= 4) else 0
     return ScenarioConfig(seed=SCENE_SEED_BASE + i, blocks=n, touching_pairs=pairs, light_variation=True,
-                          shade_variation=True, sensor_noise=True, overview_camera=False, realism=realism)
+                          shade_variation=True, sensor_noise=True, overview_camera=False, realism=realism,
+                          arm_seed=arm_seed)
 
 
-def render_frames(n: int, profile: RobotProfile, realism: str = "nominal") -> list[BenchFrame]:
+def render_frames(n: int, profile: RobotProfile, realism: str = "nominal", arm_seed: int | None = None,
+                  deviation: dict[int, int] | None = None) -> list[BenchFrame]:
+    """``n`` frames at the observation pose (``deviation``: the servo deviations a calibrated board adds)."""
     from armsight.bringup.sim_world import open_workcell
     from armsight.errors import ConfigError
 
     frames = []
     i = 0
     while len(frames) < n:
-        cfg = scene_config(i, realism)
+        cfg = scene_config(i, realism, arm_seed)
         i += 1
         try:
             cell = open_workcell(cfg, profile)
         except ConfigError:  # a layout that does not fit: the next seed
             continue
         try:
-            cell.set_pose(list(profile.poses.observation), gripper=profile.gripper.open_pulse)
+            pose = [p + (deviation or {}).get(sid, 0) for sid, p in zip(profile.arm_servo_ids,
+                                                                        profile.poses.observation, strict=True)]
+            cell.set_pose(pose, gripper=profile.gripper.open_pulse)
             img = cell.render_wrist()
             gt = cell.ground_truth()
             info = cell.camera_info
@@ -182,30 +196,59 @@ def _lens(frame: BenchFrame):
     return CameraModel(K=frame.K, D=frame.D, width=frame.size[0], height=frame.size[1])
 
 
-def _camera_for(frame: BenchFrame, which: str, profile: RobotProfile):
+def _camera_for(frame: BenchFrame, which: str, profile: RobotProfile, calibrated=None):
     from armsight.geometry.camera_model import CameraModel
     from armsight.geometry.table_mapping import TableMapping
     from armsight.robot.kinematics import camera_pose_pulses
 
     if which == "truth":  # the true camera: pose, intrinsics and lens (a perfectly calibrated one)
         return TableMapping(_lens(frame), frame.T_world_cam)
+    if which == "calibrated":
+        return calibrated
     T = camera_pose_pulses(list(profile.poses.observation), profile)
     lens = _lens(frame) if frame.info_K is None else CameraModel(K=frame.info_K, D=frame.info_D, width=frame.size[0],
                                                                    height=frame.size[1])
     return TableMapping(lens, T)
 
 
+def calibrated_setup(config_dir: Path, lab_config: str | None):
+    """(mapping, lab_config path, deviation) from a calibration workflow's folder."""
+    from armsight.config.camera_info_file import load_camera_info
+    from armsight.config.servo_offsets_file import read_servo_offsets
+    from armsight.config.transform_file import read_transform
+    from armsight.errors import ConfigError
+    from armsight.geometry.table_mapping import TableMapping
+
+    d = Path(config_dir)
+    for name in ("camera_info.yaml", "transform.yaml"):
+        if not (d / name).is_file():
+            raise ConfigError(f"--camera calibrated needs {name} there (from the calibrate commands)",
+                              key="--config-dir", value=str(d))
+    mapping = TableMapping.from_transform(load_camera_info(d / "camera_info.yaml"),
+                                          read_transform(d / "transform.yaml"))
+    lab = lab_config or (str(d / "lab_config.yaml") if (d / "lab_config.yaml").is_file() else None)
+    deviation = read_servo_offsets(d / "servo_offsets.yaml") if (d / "servo_offsets.yaml").is_file() else None
+    return mapping, lab, deviation
+
+
 def run(n_frames: int = 300, match_px: float = 10.0, camera: str = "fk", annotate: str | None = None,
         frames: list[BenchFrame] | None = None, *, profile: RobotProfile, realism: str = "nominal",
-        lab_config: str | None = None) -> dict:
+        lab_config: str | None = None, arm_seed: int | None = None, config_dir: Path | None = None) -> dict:
     import cv2
 
     from armsight.bench.seed_pipeline import LeanSeedPipeline, SeedPipeline
     from armsight.config.lab_config import default_lab_config_path, load_lab_config
+    from armsight.errors import ConfigError
     from armsight.vision.sorting_detector import SortingDetector
 
     cv2.setNumThreads(1)
-    frames = frames if frames is not None else render_frames(n_frames, profile, realism)
+    calibrated, deviation = None, None
+    if camera == "calibrated":
+        if config_dir is None or arm_seed is None:
+            raise ConfigError("the calibrated camera is one arm's: give --arm-seed N and --config-dir DIR",
+                              key="--camera", value=camera)
+        calibrated, lab_config, deviation = calibrated_setup(config_dir, lab_config)
+    frames = frames if frames is not None else render_frames(n_frames, profile, realism, arm_seed, deviation)
     lab = load_lab_config(lab_config)
     det = SortingDetector(lab)
     seed_K = frames[0].K if frames[0].info_K is None else frames[0].info_K
@@ -213,7 +256,7 @@ def run(n_frames: int = 300, match_px: float = 10.0, camera: str = "fk", annotat
     lean = LeanSeedPipeline(lab_config or default_lab_config_path(), seed_K)
     ours_ms, seed_ms, ours_wall, seed_wall, results = [], [], [], [], []
     for f in frames:  # warm-up: first calls allocate
-        det.set_camera(_camera_for(f, camera, profile))
+        det.set_camera(_camera_for(f, camera, profile, calibrated))
         det.detect(f.image)
         seed.detect(f.image)
         lean.detect(f.image)
@@ -221,7 +264,7 @@ def run(n_frames: int = 300, match_px: float = 10.0, camera: str = "fk", annotat
     # Each pipeline runs over all frames in its own loop, as it would in an app (interleaving them would let
     # one evict the other's tables from the caches between frames).
     for f in frames:
-        cam = _camera_for(f, camera, profile)
+        cam = _camera_for(f, camera, profile, calibrated)
         w0, c0 = time.perf_counter(), time.thread_time()
         det.set_camera(cam)  # the region and the top-face plane (a no-op while the pose is unchanged)
         dets = det.detect(f.image)
@@ -252,9 +295,10 @@ def run(n_frames: int = 300, match_px: float = 10.0, camera: str = "fk", annotat
     if realism != "nominal" or lab_config is not None:
         out["realism"] = realism
         out["lab_config"] = str(lab_config) if lab_config else "vendor defaults"
+    if camera != "fk" or arm_seed is not None:
+        out["camera"] = camera
+        out["arm_seed"] = arm_seed
     if annotate:
-        from armsight.errors import ConfigError
-
         Path(annotate).parent.mkdir(parents=True, exist_ok=True)
         if not cv2.imwrite(str(annotate), annotate_frame(frames[0], results[0])):
             raise ConfigError("could not write the image (a .png name in a writable folder?)", key="--annotate",
@@ -279,7 +323,7 @@ def annotate_frame(frame: BenchFrame, dets: list) -> np.ndarray:
 
 def main(args: argparse.Namespace) -> int:
     res = run(args.frames, args.match_px, args.camera, args.annotate, profile=args.profile, realism=args.realism,
-              lab_config=args.lab_config)
+              lab_config=args.lab_config, arm_seed=args.arm_seed, config_dir=args.config_dir)
     counts = res.pop("_counts")
     print_figures(res, args.json, width=36)
     if not args.json:
