@@ -8,8 +8,12 @@ The offsets of servos 1..4 and the camera mount (6 numbers) are fitted together 
 
 Servo 5 (the wrist roll) turns the camera about the tool's x axis just as a mount rolled about that axis
 would: ``R_x(t5 + o5) X = R_x(t5) (R_x(o5) X)`` for every pose, so no view can tell the two apart. Its offset
-is left at 0 and the roll goes into the fitted mount (which the apps then get from `calibrate hand-eye`, run
-after the offsets are applied); :attr:`ServoOffsetFit.unobservable` says so.
+is fitted as 0 and the roll goes into the fitted mount; :attr:`ServoOffsetFit.unobservable` says so. Then
+(:func:`roll_into_servo5`, the default of :func:`run_servo_calibration`) the roll of that mount against the
+profile's is handed to servo 5 instead, on the prior that the mount is square and the servo is not: a mount is
+machined (its roll error about a degree), a servo's zero is wherever its horn was pressed on (a few degrees),
+and the gripper's yaw follows servo 5 alone, so a roll left in the mount turns every grasp by it (enough for a
+finger to meet the neighbour of a touching pair). The camera's pose is the same either way.
 
 Deviation values: what the board adds to every commanded pulse so that the servo lands where it is told, the
 vendor's servo deviation (same unit, pulses of 0.24 degrees), is ``-o`` rounded to whole pulses.
@@ -19,6 +23,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
+import cv2
 import numpy as np
 
 from armsight.calibration.extrinsics import DEFAULT_TAG_ID, DEFAULT_TAG_SIZE
@@ -56,6 +61,7 @@ class ServoOffsetFit:
     per_view_px: list[float]
     views: int
     unobservable: list[int] = field(default_factory=lambda: [5])
+    roll_in_servo5: bool = False  # servo 5's offset is the mount's roll (roll_into_servo5), not fitted
     link_deltas_m: dict[str, float] = field(default_factory=dict)  # fitted link lengths minus the profile's
 
     @property
@@ -116,6 +122,24 @@ def solve_servo_offsets(views: list[TagView], camera: CameraModel, profile: Robo
                           link_deltas_m={k: float(getattr(prof.links, k) - getattr(L, k)) for k in FITTED_LINKS})
 
 
+def roll_into_servo5(fit: ServoOffsetFit, profile: RobotProfile) -> ServoOffsetFit:
+    """The fitted mount's roll about servo 5's axis (against the profile's mount) moved into servo 5's offset
+    (module docstring): T_world_tool(p5 + o) = T_world_tool(p5) R(o) about that axis, so the mount becomes
+    R(o)^-1 X and every camera pose stays as fitted."""
+    obs = np.asarray(profile.poses.observation, dtype=float)
+    step = np.zeros(len(obs))
+    step[profile.arm_servo_ids.index(5)] = 1.0
+    T0, T1 = fk_T_world_tool(profile.angles_deg(np.array([obs, obs + step])), profile)
+    per_pulse = cv2.Rodrigues((np.linalg.inv(T0) @ T1)[:3, :3])[0].ravel()  # rotation vector of one pulse
+    R_roll = fit.T_tool_cam[:3, :3] @ np.asarray(profile.T_tool_cam, dtype=float)[:3, :3].T
+    v = cv2.Rodrigues(R_roll)[0].ravel()
+    o5 = float(v @ per_pulse / (per_pulse @ per_pulse))
+    R = np.eye(4)
+    R[:3, :3] = cv2.Rodrigues(-o5 * per_pulse.reshape(3, 1))[0]
+    offsets = {**fit.offsets, 5: o5}
+    return replace(fit, offsets=offsets, T_tool_cam=R @ fit.T_tool_cam, roll_in_servo5=True)
+
+
 def servo_poses(profile: RobotProfile, camera: CameraModel, tag_size: float = DEFAULT_TAG_SIZE,
                 count: int = POSES) -> list[tuple[int, ...]]:
     """The observation pose and up to ``count - 1`` poses around it (:data:`POSE_SPANS`); the same arm and camera
@@ -138,10 +162,13 @@ def servo_poses(profile: RobotProfile, camera: CameraModel, tag_size: float = DE
 
 def run_servo_calibration(world, T_world_tag: np.ndarray, camera: CameraModel | None = None,
                           tag_id: int = DEFAULT_TAG_ID, tag_size: float = DEFAULT_TAG_SIZE, frames: int = 3,
-                          poses: list[tuple[int, ...]] | None = None) -> tuple[ServoOffsetFit, list[list[int]]]:
-    """Visit the poses, find the tag's corners at each (poses where it is not seen are skipped), solve."""
+                          poses: list[tuple[int, ...]] | None = None, roll_in_servo5: bool = True
+                          ) -> tuple[ServoOffsetFit, list[list[int]]]:
+    """Visit the poses, find the tag's corners at each (poses where it is not seen are skipped), solve; with
+    ``roll_in_servo5`` the mount's roll becomes servo 5's offset (:func:`roll_into_servo5`)."""
     camera = camera or world.camera_info
     poses = poses or servo_poses(world.profile, camera, tag_size)
     # world_to_pixel projects through the camera's lens model: the corners are compared as seen.
     views, used = observe_tag_views(world, poses, tag_id, frames)
-    return solve_servo_offsets(views, camera, world.profile, T_world_tag, tag_size), used
+    fit = solve_servo_offsets(views, camera, world.profile, T_world_tag, tag_size)
+    return (roll_into_servo5(fit, world.profile) if roll_in_servo5 else fit), used

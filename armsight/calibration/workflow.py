@@ -3,14 +3,14 @@ the order a person does them on a real JetArm, each step using the files of the 
 
 1. ``intrinsics``: the chessboard held in front of the wrist camera (:data:`BOARD_VIEWS` rendered views) ->
    camera_info.yaml (plumb-bob with k3 held at 0, views that disagree left out);
-2. ``servos``: the calibration tag at 30 poses -> servo_offsets.yaml (zero offsets of servos 1..4, applied by
-   the bus from here on, and the camera mount fitted with them);
+2. ``servos``: the calibration tag at 30 poses -> servo_offsets.yaml (zero offsets of servos 1..4, servo 5's
+   from the fitted mount's roll, applied by the bus from here on, and the camera mount fitted with them);
 3. ``extrinsics``: the tag at the observation pose -> transform.yaml (the camera there from the calibrated
    kinematics and mount, checked against the tag's corners: ``calibrate extrinsics --camera-pose kinematics
    --hand-eye servo_offsets.yaml``);
 4. ``offsets``: blocks at known points (the simulator's truth) -> calibration.yaml's pixel correction, measured
    with the apps' own detector and mapping;
-5. ``colors``: labelled renders of the level's rooms -> lab_config.yaml (``calibrate colors``).
+5. ``colors``: labelled renders of the level's rooms -> lab_config.yaml (``calibrate colors --scenes 40``).
 
 Every step runs at the same realism level on the arm and camera of ``arm_seed`` (its scenes differ: the tag
 scene, the chessboard, the block layouts), as the apps' run then does (``run --realism LEVEL --seed N
@@ -94,8 +94,10 @@ def stage_servos(profile: RobotProfile, level: str, arm_seed: int, files: dict[s
         "hand2cam_tf_matrix": fit.T_tool_cam, "poses": used})
     fitted = [s for s in fit.offsets if s not in fit.unobservable]
     err = [abs(fit.offsets[s] - drawn.get(s, 0)) for s in fitted]
+    e5 = round(abs(fit.offsets[5] - drawn.get(5, 0)), 3)
     return {"residual_px": round(fit.residual_px, 4), "residual_before_px": round(fit.residual_before_px, 4),
             "views": fit.views, "sim_truth": {"median_abs_error_pulses": round(float(np.median(err)), 3),
+                                              "servo5_abs_error_pulses": e5,
                                               "abs_error_pulses": {str(s): round(e, 3) for s, e in
                                                                    zip(fitted, err, strict=True)}}}
 
@@ -175,8 +177,13 @@ def observe_blocks(profile: RobotProfile, scenario: Any, files: dict[str, Path],
     return [(o.label, np.asarray(o.position, dtype=float)) for o in view.detect(image)], truth
 
 
-def learn_colors(profile: RobotProfile, level: str, out: Path, scenes: int = 16) -> dict[str, Any]:
-    """``calibrate colors --realism LEVEL``: thresholds from labelled renders of the level's rooms."""
+COLOR_SCENES = 40
+
+
+def learn_colors(profile: RobotProfile, level: str, out: Path, scenes: int = COLOR_SCENES) -> dict[str, Any]:
+    """``calibrate colors --realism LEVEL --scenes 40``: thresholds from labelled renders of the level's rooms.
+    Forty rooms, not the command's sixteen: a block's shade is drawn per block, and the rarer shades (a light,
+    purple-tinted blue under a bright lamp) fall outside a box learnt from fewer."""
     from armsight.calibration.colors import learn_thresholds, simulated_frames
     from armsight.config.lab_config import load_lab_config, save_lab_config
 

@@ -3,7 +3,14 @@ import numpy as np
 import pytest
 
 from armsight.calibration.extrinsics import DEFAULT_TAG_SIZE, nominal_T_world_tag
-from armsight.calibration.servos import TagView, project_views, servo_poses, solve_servo_offsets, tag_corners_world
+from armsight.calibration.servos import (
+    TagView,
+    project_views,
+    roll_into_servo5,
+    servo_poses,
+    solve_servo_offsets,
+    tag_corners_world,
+)
 from armsight.config.camera_info_file import load_camera_info
 from armsight.errors import ArmsightError
 from armsight.geometry.transforms import make_T
@@ -55,6 +62,15 @@ def test_the_roll_offset_goes_into_the_mount():
     assert np.abs([fit.offsets[s] for s in (1, 2, 3, 4)]).max() < 0.3 and fit.residual_px < 0.3
     R = np.asarray(JETARM.T_tool_cam)[:3, :3].T @ fit.T_tool_cam[:3, :3]
     assert np.degrees(np.arccos((np.trace(R) - 1) / 2)) == pytest.approx(10 * 0.24, abs=0.1)
+    # On the prior that the mount is square, the roll is servo 5's: its offset back, the mount the profile's.
+    moved = roll_into_servo5(fit, JETARM)
+    assert moved.offsets[5] == pytest.approx(10.0, abs=0.3) and moved.roll_in_servo5
+    np.testing.assert_allclose(moved.T_tool_cam, JETARM.T_tool_cam, atol=2e-4)
+    views = _views(true, np.asarray(JETARM.T_tool_cam), servo_poses(JETARM, CAMERA)[:3], np.random.default_rng(1), 0.0)
+    o = np.array([moved.offsets[s] for s in (1, 2, 3, 4, 5)])
+    same = project_views(o, moved.T_tool_cam, np.array([v.pulses for v in views]),
+                         tag_corners_world(T_WORLD_TAG, DEFAULT_TAG_SIZE), CAMERA, JETARM)
+    np.testing.assert_allclose(same, np.array([v.corners for v in views]), atol=0.3)  # the camera as fitted
 
 
 def test_too_few_views_is_an_error():
