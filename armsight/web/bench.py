@@ -63,7 +63,9 @@ def _server_cpu_s(pid: int) -> float:
     return total / tick
 
 
-def _chromium_pids(marker: str) -> list[int]:
+def chromium_pids(marker: str) -> list[int]:
+    """Chromium's processes whose command line holds ``marker`` (its profile folder): Playwright's browser is
+    not in our process group, so it is ended by PID."""
     pids = []
     for d in Path("/proc").iterdir():
         if d.name.isdigit():
@@ -83,17 +85,26 @@ def _percentile(xs: list[float], q: float) -> float | None:
     return round(v[min(len(v) - 1, int(q * len(v)))], 1)
 
 
+def dashboard_url(proc: subprocess.Popen, timeout_s: float) -> str | None:
+    """The base URL a dashboard process prints on stderr ("dashboard at http://..."), without a trailing
+    slash or query; None when it ends or ``timeout_s`` passes first."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        line = proc.stderr.readline() if proc.stderr is not None else ""
+        if not line:
+            return None
+        if m := re.search(r"dashboard at (http://[^?\s]+)", line):
+            return m.group(1).rstrip("/")
+    return None
+
+
 def _start_run(app: str) -> tuple[subprocess.Popen, str]:
     proc = subprocess.Popen([sys.executable, "-m", "armsight", "run", app, "--sim", "--duration", "3600",
                              "--dashboard", "--port", "0"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                             text=True)
-    deadline = time.monotonic() + START_TIMEOUT_S
-    while time.monotonic() < deadline:
-        line = proc.stderr.readline() if proc.stderr is not None else ""
-        if not line:
-            break
-        if m := re.search(r"dashboard at (http://[^?\s]+)", line):
-            return proc, m.group(1)
+    url = dashboard_url(proc, START_TIMEOUT_S)
+    if url is not None:
+        return proc, url
     _stop(proc)
     raise ConfigError("the dashboard run did not start", key="--app", value=app)
 
@@ -134,7 +145,7 @@ def measure(seconds: float, warmup: float = 3.0, app: str = "camera_view") -> di
                                         "window.armsight.latencies()]")
             cpu1, w1 = _server_cpu_s(proc.pid), time.monotonic()
         finally:
-            pids = _chromium_pids(profile)
+            pids = chromium_pids(profile)
             try:
                 context.close()
             finally:

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import os
-import re
 import signal
 import subprocess
 import sys
@@ -19,6 +18,8 @@ import urllib.request
 from pathlib import Path
 
 import pytest
+
+from armsight.web.bench import chromium_pids, dashboard_url
 
 CHROMIUM = "/usr/bin/chromium"
 pytestmark = [pytest.mark.e2e,
@@ -39,14 +40,7 @@ def served():
                              "--duration", "900", "--dashboard", "--port", "0", "--token", TOKEN],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
-        url = None
-        deadline = time.monotonic() + 180
-        while url is None and time.monotonic() < deadline:
-            line = proc.stderr.readline()
-            if not line:
-                break
-            if m := re.search(r"dashboard at (http://[^?\s]+)", line):
-                url = m.group(1).rstrip("/")
+        url = dashboard_url(proc, 180)
         assert url, "the run did not print the dashboard's address"
         yield url
     finally:
@@ -56,20 +50,6 @@ def served():
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.wait()
-
-
-def _chromium_pids(marker: str) -> list[int]:
-    pids = []
-    for d in Path("/proc").iterdir():
-        if not d.name.isdigit():
-            continue
-        try:
-            cmd = (d / "cmdline").read_bytes().decode(errors="replace")
-        except OSError:
-            continue
-        if marker in cmd and "chrom" in cmd:
-            pids.append(int(d.name))
-    return pids
 
 
 @pytest.fixture(scope="module")
@@ -82,7 +62,7 @@ def browser_context(tmp_path_factory):
     try:
         yield context
     finally:
-        pids = _chromium_pids(str(profile))
+        pids = chromium_pids(str(profile))
         try:
             context.close()
         finally:
@@ -211,14 +191,7 @@ def served_kcf(tmp_path_factory):
                              "--dashboard", "--port", "0", "--config-dir", str(folder)],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
-        url = None
-        deadline = time.monotonic() + 180
-        while url is None and time.monotonic() < deadline:
-            line = proc.stderr.readline()
-            if not line:
-                break
-            if m := re.search(r"dashboard at (http://[^?\s]+)", line):
-                url = m.group(1).rstrip("/")
+        url = dashboard_url(proc, 180)
         assert url, "the run did not print the dashboard's address"
         yield url, lab
     finally:

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import asyncio
 import json
-import re
 import signal
 import subprocess
 import sys
@@ -14,6 +13,8 @@ import urllib.error
 import urllib.request
 
 import pytest
+
+from armsight.web.bench import dashboard_url
 
 pytest.importorskip("fastapi")
 pytest.importorskip("zenoh")
@@ -55,14 +56,8 @@ def test_a_dashboard_attaches_to_a_run_elsewhere():
                                  "--connect", loc, "--port", "0"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                                 text=True)
         try:
-            url = None
             deadline = time.monotonic() + WAIT_S
-            while url is None and time.monotonic() < deadline:
-                line = dash.stderr.readline()
-                if not line:
-                    break
-                if m := re.search(r"dashboard at (http://[^?\s]+)", line):
-                    url = m.group(1).rstrip("/")
+            url = dashboard_url(dash, WAIT_S)
             assert url, "the dashboard did not print its address"
             while True:
                 status, graph = _get(f"{url}/api/graph")
