@@ -30,6 +30,7 @@ from armsight.sim.model.arm import finger_position, gripper_gap, gripper_pulse  
 from armsight.sim.model.camera import HEIGHT, WIDTH, camera_matrix  # noqa: E402
 from armsight.sim.model.mjcf import quat_from_R  # noqa: E402
 from armsight.sim.model.scene import scenario_model  # noqa: E402
+from armsight.sim.readback import ColourReader  # noqa: E402
 from armsight.sim.realism import ErrorModel, Errors  # noqa: E402
 from armsight.sim.scenario import BlockPlacement, ScenarioConfig, layout_blocks  # noqa: E402
 from armsight.vision.frame import Frame  # noqa: E402
@@ -181,10 +182,12 @@ class Workcell:
         self._calib_geom = m.geom("calibration_tag").id
         self._board_mocap = m.body_mocapid[m.body("chessboard").id] if scenario.chessboard else -1
         self._renderers: dict[str, mujoco.Renderer] = {}
+        self._readers: dict[str, ColourReader] = {}
+        self._cameras: dict[str, mujoco.MjvCamera] = {}
         self._wrist_opt = mujoco.MjvOption()
         self._wrist_opt.geomgroup[2] = 0  # the gripper would only clip the bottom edge of the wrist view
+        self._overview_opt = mujoco.MjvOption()
         self._last_render: tuple[int, np.ndarray] | None = None
-        self._wrist_rgb: np.ndarray | None = None
         self.camera_info = wrist_camera_model(scenario.lens_distortion)
         self.clock = SimClock(self)
         self.bus = SimServoBus(self)
@@ -379,19 +382,31 @@ class Workcell:
             r.scene.flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = int(skybox)
             _unsplittable(r)
             self._renderers[name] = r
+            self._readers[name] = ColourReader(r)
         return r
+
+    def _render_colour(self, name: str, width: int, height: int, camera: str, scene_option: mujoco.MjvOption,
+                       skybox: bool = False) -> np.ndarray:
+        """Camera ``camera``'s view now through renderer ``name``, BGR uint8 (a new array)."""
+        r = self._renderer(name, width, height, skybox=skybox)
+        cam = self._cameras.get(camera)
+        if cam is None:
+            cam = mujoco.MjvCamera()
+            cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
+            cam.fixedcamid = self.model.camera(camera).id
+            self._cameras[camera] = cam
+        with signals_deferred():
+            # what Renderer.update_scene does, without building the camera and checking its id every frame
+            mujoco.mjv_updateScene(self.model, self.data, scene_option, None, cam, int(mujoco.mjtCatBit.mjCAT_ALL),
+                                   r.scene)
+            return self._readers[name].render()
 
     def render_pinhole_wrist(self) -> np.ndarray:
         """The wrist view as a perfect pinhole camera (BGR uint8), before noise and distortion."""
         if self._last_render is not None and self._last_render[0] == self._steps:
             return self._last_render[1]
         self._sync()
-        r = self._renderer("wrist", WIDTH, HEIGHT)
-        r.update_scene(self.data, camera=self._wrist_cam_id, scene_option=self._wrist_opt)
-        if self._wrist_rgb is None:
-            self._wrist_rgb = np.empty((HEIGHT, WIDTH, 3), np.uint8)
-        # read into one buffer kept for the purpose; the frame handed out is the conversion's own array
-        bgr = cv2.cvtColor(r.render(out=self._wrist_rgb), cv2.COLOR_RGB2BGR)
+        bgr = self._render_colour("wrist", WIDTH, HEIGHT, "wrist", self._wrist_opt)
         self._last_render = (self._steps, bgr)
         return bgr
 
@@ -408,9 +423,7 @@ class Workcell:
     def _distort(self) -> np.ndarray:
         dist = self._distortion
         self._sync()
-        r = self._renderer("wrist_wide", *dist.canvas)
-        r.update_scene(self.data, camera="wrist_wide", scene_option=self._wrist_opt)
-        wide = cv2.cvtColor(r.render(), cv2.COLOR_RGB2BGR)
+        wide = self._render_colour("wrist_wide", *dist.canvas, "wrist_wide", self._wrist_opt)
         return cv2.remap(wide, dist.map_x, dist.map_y, interpolation=cv2.INTER_LINEAR,
                          borderMode=cv2.BORDER_REPLICATE)
 
@@ -475,9 +488,8 @@ class Workcell:
         if not self.scenario.overview_camera:
             raise ConfigError("this scenario has no overview camera", key="overview_camera", value=False)
         self._sync()
-        r = self._renderer(f"overview{width}x{height}", width, height, skybox=True)
-        r.update_scene(self.data, camera="overview")
-        return cv2.cvtColor(r.render(), cv2.COLOR_RGB2BGR)
+        return self._render_colour(f"overview{width}x{height}", width, height, "overview", self._overview_opt,
+                                   skybox=True)
 
     # ---- ground truth and scripted targets -------------------------------------------------------------
     def _body_truth(self, body_id: int, name: str, label: str) -> BlockTruth:
@@ -563,6 +575,7 @@ class Workcell:
         for r in self._renderers.values():
             r.close()
         self._renderers.clear()
+        self._readers.clear()
 
     def __enter__(self) -> Workcell:
         return self
