@@ -1,9 +1,10 @@
 """physics steps/s, render time, real-time factor with the camera
 
-Single-threaded on purpose (one core, the software rasteriser on one thread): the figure is what one
-simulated run costs, whatever else the machine does. ``realtime_factor_with_camera`` is simulated seconds
-per wall second while the arm moves between the course's poses and the wrist camera renders a frame every
-1/30 s of simulated time.
+``realtime_factor_with_camera`` is simulated seconds per wall second while the arm moves between the course's
+poses and the wrist camera renders a frame every 1/30 s of simulated time. The run gets the cores a simulated
+run gets (``--threads``, default every CPU this process may use): the software rasteriser (llvmpipe) splits
+each frame's tiles over that many threads, which is most of a frame's time. ``--threads 1`` pins the process
+to one core and llvmpipe to one thread: what one run costs when every other core is busy.
 """
 
 from __future__ import annotations
@@ -21,19 +22,29 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seconds", type=positive(), default=10.0, help="simulated seconds of the camera run")
     parser.add_argument("--seed", type=int, default=0, help="scene seed")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
+    parser.add_argument("--threads", type=positive(int), default=None,
+                        help="CPUs the run may use, llvmpipe's rasteriser threads among them (default: every CPU "
+                             "this process may use; 1: one core, one rasteriser thread)")
     from armsight.bringup.world import add_profile_argument
 
     add_profile_argument(parser)
 
 
-def _one_core() -> None:
-    # Before any GL context exists: llvmpipe reads its thread count once.
-    os.environ["LP_NUM_THREADS"] = "1"
+def available_cpus() -> int:
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+def limit_threads(threads: int | None) -> int:
+    """Let the run use ``threads`` CPUs (None: all it may use now), llvmpipe as many rasteriser threads; the
+    number used. Before any GL context exists: llvmpipe reads its thread count once."""
+    cpus = available_cpus()
+    n = cpus if threads is None else min(int(threads), cpus)
+    os.environ["LP_NUM_THREADS"] = str(n)
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ[var] = "1"
-    if hasattr(os, "sched_setaffinity"):
-        cpus = sorted(os.sched_getaffinity(0))
-        os.sched_setaffinity(0, {cpus[-1]})
+        os.environ[var] = "1"  # nothing here wants a BLAS pool beside the rasteriser
+    if n < cpus and hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, set(sorted(os.sched_getaffinity(0))[-n:]))
+    return n
 
 
 def _wave(cell, k: int) -> None:
@@ -45,7 +56,8 @@ def _wave(cell, k: int) -> None:
     cell.bus.move(0.8, [*zip(prof.arm_servo_ids, p, strict=True), (prof.gripper.servo_id, grip[k % len(grip)])])
 
 
-def run(seconds: float = 10.0, seed: int = 0, *, profile: RobotProfile) -> dict:
+def run(seconds: float = 10.0, seed: int = 0, *, profile: RobotProfile, threads: int = 1) -> dict:
+    """The figures; ``threads`` is what :func:`limit_threads` set up (reported, not applied here)."""
     import numpy as np
 
     from armsight.bringup.sim_world import open_workcell
@@ -101,12 +113,12 @@ def run(seconds: float = 10.0, seed: int = 0, *, profile: RobotProfile) -> dict:
         "frames": frames,
         "sim_seconds": round(sim, 3),
         "gl_backend": backend,
-        "threads": 1,
+        "threads": threads,
     }
 
 
 def main(args: argparse.Namespace) -> int:
-    _one_core()
-    result = run(args.seconds, args.seed, profile=args.profile)
+    threads = limit_threads(args.threads)
+    result = run(args.seconds, args.seed, profile=args.profile, threads=threads)
     print_figures(result, args.json)
     return 0
