@@ -62,8 +62,10 @@ from armsight.vision.association import IndexKeeper
 
 STABLE_FRAMES = 10
 STABLE_MM = 5.0
-# The grasp rules (armsight.robot.grasp): the vendor's wide-open footprint, then our narrower openings.
-GRASP_RULES = GraspRules(footprints(NARROW_OPEN_PULSES), BLOCK_SIZE)
+# The grasp rules (armsight.robot.grasp): the vendor's wide-open footprint, then our narrower openings; first
+# with room for a calibrated arm's pick error (its 95th percentile on realistic arms is about 2.5 mm).
+GRASP_MARGIN_M = 0.002
+GRASP_RULES = GraspRules(footprints(NARROW_OPEN_PULSES), BLOCK_SIZE, margin_m=GRASP_MARGIN_M)
 HEARTBEAT_TIMEOUT = 5.0
 MAX_ATTEMPTS = 3
 MAX_STACK = 3  # blocks of one label piled on its place position
@@ -138,6 +140,21 @@ class Settings(TableFlags):
 
 
 @dataclass
+class Retry:
+    """A block to pick again: where it was, its number, the attempts so far, and the grasps that came down on
+    something (the next try closes along another axis or opens narrower)."""
+
+    label: str
+    xy: tuple[float, float]
+    block: int
+    attempts: int
+    failed_grasps: tuple[Grasp, ...] = ()
+
+    def matches(self, o: Any) -> bool:
+        return self.label == o.label and math.dist(self.xy, o.position[:2]) < RETRY_RADIUS
+
+
+@dataclass
 class Track:
     """One block as seen across frames (by the association's index)."""
 
@@ -180,9 +197,9 @@ class ColorSorting(App):
         self.candidate: tuple[Track, Grasp] | None = None  # a stable block and a free grasp: pick it
         self.blocked_labels: list[str] = []
         self.stacks: dict[str, int] = {label: 0 for label in s.places}
-        # Blocks that slipped: picked again as the same block when one of their label lies near (a dropped
-        # block lands close to where it was taken from). Each: (label, xy, block number, attempts so far).
-        self.retries: list[tuple[str, tuple[float, float], int, int]] = []
+        # Blocks that slipped or were blocked: picked again as the same block when one of their label lies near
+        # (a dropped block lands close to where it was taken from).
+        self.retries: list[Retry] = []
         self.skipped_spots: dict[tuple[str, int, int], str] = {}
         self.results: list[dict[str, Any]] = []
         self.blocks_seen = 0
@@ -322,8 +339,13 @@ class ColorSorting(App):
         # Rather than stop when every block left is hemmed in, try the grasp that touches its neighbours
         # least. Should a finger come down on one, the arm backs off before closing (and the nudge often
         # frees the way); a block keeps its attempts across tries.
+        avoid: dict[int, tuple[Grasp, ...]] = {}
+        for t in stable:
+            r = next((r for r in self.retries if r.matches(t.last)), None)
+            if r is not None and r.failed_grasps:
+                avoid[t.index] = r.failed_grasps
         choice = choose_grasp([(t.index, t.last) for t in stable], objects, self.view.mapping, GRASP_RULES,
-                              force_when_hemmed=len(stable) == len(waiting))
+                              force_when_hemmed=len(stable) == len(waiting), avoid=avoid)
         self.blocked_labels = [self.tracks[k].label for k in choice.blocked]
         if choice.key is None or choice.grasp is None:
             return None
@@ -388,19 +410,19 @@ class ColorSorting(App):
                 self._finish_sorting()
                 return
 
-    def _block_number(self, o: Any) -> tuple[int, int]:
-        """(block number, attempt) for a block about to be picked: a retry of one that slipped nearby, or
-        the next block."""
-        for i, (label, xy, block, attempts) in enumerate(self.retries):
-            if label == o.label and math.dist(xy, o.position[:2]) < RETRY_RADIUS:
+    def _block_number(self, o: Any) -> tuple[int, int, tuple[Grasp, ...]]:
+        """(block number, attempt, the grasps that met something) for a block about to be picked: a retry of
+        one that slipped or was blocked nearby, or the next block."""
+        for i, r in enumerate(self.retries):
+            if r.matches(o):
                 del self.retries[i]
-                return block, attempts + 1
+                return r.block, r.attempts + 1, r.failed_grasps
         self.block_no += 1
-        return self.block_no, 1
+        return self.block_no, 1, ()
 
     def _handle(self, o: Any, grasp: Grasp) -> Generator[Any, None, None]:
         spot = self._spot(o)
-        block, attempt = self._block_number(o)
+        block, attempt, failed = self._block_number(o)
         total = self._total(block)
         label = o.label
         position = self.s.table.calibration.kinematics.apply(np.asarray(o.position, dtype=float))
@@ -431,7 +453,9 @@ class ColorSorting(App):
             if attempt >= self.s.max_attempts:
                 self._skip(spot, block, total, label, where, f"{outcome} {attempt} times")
             else:
-                self.retries.append((label, (o.position[0], o.position[1]), block, attempt))
+                if outcome == "blocked":
+                    failed = (*failed, grasp)
+                self.retries.append(Retry(label, (o.position[0], o.position[1]), block, attempt, failed))
                 self.report(f"block {block}: {label} {what}; trying again", event=outcome, block=block,
                             label=label, attempt=attempt)
             return
@@ -463,10 +487,10 @@ class ColorSorting(App):
 
     def _finish_sorting(self) -> None:
         # A block that slipped and was never seen near there again fell out of the work area: lost.
-        for label, xy, block, _ in self.retries:
-            where = f"({xy[0]:.3f}, {xy[1]:.3f})"
-            self._skip((label, int(round(xy[0] * 100)), int(round(xy[1] * 100))), block, self.blocks_seen, label,
-                       where, "lost: not seen again after it slipped")
+        for r in self.retries:
+            (x, y), label = r.xy, r.label
+            self._skip((label, int(round(x * 100)), int(round(y * 100))), r.block, self.blocks_seen, label,
+                       f"({x:.3f}, {y:.3f})", "lost: not seen again after it slipped")
         self.retries = []
         left = [t.label for t in self.tracks.values() if t.label in self.targets]
         text = f"done: {self.placed} placed, {self.skipped} skipped"

@@ -14,7 +14,7 @@ geometry's ``TableMapping`` is one), blocks from anything shaped like :class:`Se
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -88,6 +88,10 @@ class GraspRules:
     block_size: float  # cube edge (m): the footprint is measured on the block's top face
     variants: tuple[tuple[float, int], ...] = GRASP_VARIANTS
     shift_m: float = GRASP_SHIFT_M
+    # The pick's uncertainty (m): a footprint grown by this much on every side is tried first, so that a grasp
+    # whose fingers clear the neighbours by less (a pad's edge a millimetre off a neighbour's corner, with a
+    # calibrated arm's 1 to 2.5 mm of pick error) comes only after every grasp with room to spare.
+    margin_m: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -149,17 +153,42 @@ def fingers_clear_own_block(block: SeenBlock, centre: np.ndarray, angle: float, 
                for side in (-1.0, 1.0))
 
 
-def free_grasp(block: SeenBlock, objects: Sequence[SeenBlock], table: PixelTable, rules: GraspRules
-               ) -> Grasp | None:
+# A grasp that came down on something (the arm stopped short) rules out the grasps of its axis, within this
+# many degrees, at its opening or wider: they sweep at least where it met something.
+AVOID_AXIS_DEG = 20.0
+
+
+def avoided(grasp: Grasp, avoid: Sequence[Grasp]) -> bool:
+    """``grasp`` closes along the axis of one in ``avoid`` (either way round) and opens at least as wide."""
+    for a in avoid:
+        turn = abs((grasp.finger_yaw - a.finger_yaw + 90.0) % 180.0 - 90.0)
+        if turn <= AVOID_AXIS_DEG and grasp.footprint[0] >= a.footprint[0] - 1e-9:
+            return True
+    return False
+
+
+def free_grasp(block: SeenBlock, objects: Sequence[SeenBlock], table: PixelTable, rules: GraspRules,
+               avoid: Sequence[Grasp] = ()) -> Grasp | None:
     """The first footprint, variant and orientation (the block's angle, then +90) whose rectangle touches
     no neighbour in ``objects`` (``block`` itself may be among them) and whose fingers clear the block's
-    own corners; None when nothing is free."""
+    own corners; None when nothing is free. With ``rules.margin_m`` the rectangles grown by the margin on
+    every side are tried first. Grasps :func:`avoided` by ``avoid`` (ones that met something) are left out."""
+    margins = (rules.margin_m, 0.0) if rules.margin_m > 0.0 else (0.0,)
+    for margin in margins:
+        grasp = _free_grasp(block, objects, table, rules, avoid, margin)
+        if grasp is not None:
+            return grasp
+    return None
+
+
+def _free_grasp(block: SeenBlock, objects: Sequence[SeenBlock], table: PixelTable, rules: GraspRules,
+                avoid: Sequence[Grasp], margin: float) -> Grasp | None:
     top = _top(block, rules.block_size)
     centre = np.asarray(block.center_px, dtype=float)
     shift_px = table.pixel_length(rules.shift_m, top)
     for fp in rules.footprints:
-        length = table.pixel_length(fp.along_m, top)
-        width = table.pixel_length(fp.across_m, top)
+        length = table.pixel_length(fp.along_m + 2 * margin, top)
+        width = table.pixel_length(fp.across_m + 2 * margin, top)
         neighbours = [np.asarray(n.corners_px, dtype=np.float32) for n in objects
                       if n is not block and n.corners_px and math.dist(n.center_px, block.center_px) < length]
         for turn, slide in rules.variants:
@@ -177,19 +206,22 @@ def free_grasp(block: SeenBlock, objects: Sequence[SeenBlock], table: PixelTable
                 if slide:
                     pw = table.pixel_to_world(np.stack([centre, c]), top[2])
                     offset = (float(pw[1, 0] - pw[0, 0]), float(pw[1, 1] - pw[0, 1]))
-                return Grasp(world_yaw_of_image_direction(table, tuple(c), angle, top[2]), fp.open_pulse,
-                             (fp.along_m, fp.across_m), offset)
+                grasp = Grasp(world_yaw_of_image_direction(table, tuple(c), angle, top[2]), fp.open_pulse,
+                              (fp.along_m, fp.across_m), offset)
+                if not avoided(grasp, avoid):
+                    return grasp
     return None
 
 
-def least_touching_grasp(block: SeenBlock, objects: Sequence[SeenBlock], table: PixelTable, rules: GraspRules
-                         ) -> tuple[float, Grasp]:
-    """(overlap in px^2, grasp) of the narrowest footprint's orientation that overlaps neighbours least."""
+def least_touching_grasp(block: SeenBlock, objects: Sequence[SeenBlock], table: PixelTable, rules: GraspRules,
+                         avoid: Sequence[Grasp] = ()) -> tuple[float, Grasp]:
+    """(overlap in px^2, grasp) of the narrowest footprint's orientation that overlaps neighbours least (one
+    not :func:`avoided` when there is one)."""
     top = _top(block, rules.block_size)
     fp = rules.footprints[-1]
     length = table.pixel_length(fp.along_m, top)
     width = table.pixel_length(fp.across_m, top)
-    best: tuple[float, Grasp] | None = None
+    best: tuple[tuple[bool, float], Grasp] | None = None
     for extra in (0.0, 90.0):
         angle = block.angle_deg + extra
         rect = _rect(block.center_px, length, width, angle)
@@ -197,10 +229,11 @@ def least_touching_grasp(block: SeenBlock, objects: Sequence[SeenBlock], table: 
                    if n is not block and n.corners_px)
         grasp = Grasp(world_yaw_of_image_direction(table, block.center_px, angle, top[2]), fp.open_pulse,
                       (fp.along_m, fp.across_m))
-        if best is None or area < best[0]:
-            best = (area, grasp)
+        key = (avoided(grasp, avoid), area)
+        if best is None or key < best[0]:
+            best = (key, grasp)
     assert best is not None
-    return best
+    return best[0][1], best[1]
 
 
 # The hemmed-in fallback's search: the grasp centre slid along the closing axis (to share a tight gap between
@@ -233,12 +266,13 @@ def _pads_clearance(block: SeenBlock, others: Sequence[np.ndarray], centre: np.n
     return best
 
 
-def roomiest_grasp(block: SeenBlock, objects: Sequence[SeenBlock], table: PixelTable, rules: GraspRules
-                   ) -> tuple[float, Grasp]:
+def roomiest_grasp(block: SeenBlock, objects: Sequence[SeenBlock], table: PixelTable, rules: GraspRules,
+                   avoid: Sequence[Grasp] = ()) -> tuple[float, Grasp]:
     """For a hemmed-in block: (clearance in m, grasp) of the opening, orientation (the block's angle, +90)
     and grasp centre slid along the closing axis whose pads keep farthest off everything; the clearance is
     -1 when every one touches. Sliding lets the fingers share a tight gap on one side with room on the other:
-    closing, they push the block away from the tight side."""
+    closing, they push the block away from the tight side. Grasps :func:`avoided` by ``avoid`` count as
+    touching."""
     top = _top(block, rules.block_size)
     centre = np.asarray(block.center_px, dtype=float)
     others = [np.asarray(n.corners_px, dtype=np.float32) for n in objects if n is not block and n.corners_px]
@@ -259,33 +293,40 @@ def roomiest_grasp(block: SeenBlock, objects: Sequence[SeenBlock], table: PixelT
                     offset = (float(pw[1, 0] - pw[0, 0]), float(pw[1, 1] - pw[0, 1]))
                 grasp = Grasp(world_yaw_of_image_direction(table, tuple(c), angle, top[2]), fp.open_pulse,
                               (fp.along_m, fp.across_m), offset)
+                if avoided(grasp, avoid):
+                    m = -1.0
+                    if best is not None and (m, -abs(shift)) <= (best[0], best[1]):
+                        continue
                 best = (m, -abs(shift), grasp)
     assert best is not None
     return best[0], best[2]
 
 
 def choose_grasp(candidates: Sequence[tuple[int, SeenBlock]], objects: Sequence[SeenBlock], table: PixelTable,
-                 rules: GraspRules, force_when_hemmed: bool = False) -> GraspChoice:
+                 rules: GraspRules, force_when_hemmed: bool = False,
+                 avoid: Mapping[int, Sequence[Grasp]] | None = None) -> GraspChoice:
     """Which of ``candidates`` ((key, block): the blocks ready to pick; ``key`` breaks ties) to pick, and how.
 
     Nearest the arm first (picking it never reaches over another block), the first with a free grasp. When
     none has one and ``force_when_hemmed`` (the caller knows no other block is still settling), the block
     whose roomiest grasp (:func:`roomiest_grasp`) keeps its fingers farthest off everything; when every
-    one would touch, the block whose least-touching grasp overlaps its neighbours least.
+    one would touch, the block whose least-touching grasp overlaps its neighbours least. ``avoid``: by key,
+    the grasps of that block that met something on an earlier try (:func:`avoided`).
     """
+    avoid = avoid or {}
     ranked = sorted(candidates, key=lambda kb: (math.hypot(kb[1].position[0], kb[1].position[1]), kb[0]))
     blocked = []
     for key, block in ranked:
-        grasp = free_grasp(block, objects, table, rules)
+        grasp = free_grasp(block, objects, table, rules, avoid.get(key, ()))
         if grasp is not None:
             return GraspChoice(key, grasp, tuple(blocked))
         blocked.append(key)
     if ranked and force_when_hemmed:
-        roomy = [(roomiest_grasp(b, objects, table, rules), k) for k, b in ranked]
+        roomy = [(roomiest_grasp(b, objects, table, rules, avoid.get(k, ())), k) for k, b in ranked]
         (room, grasp), key = max(roomy, key=lambda t: (t[0][0], -t[1]))
         if room >= 0.0:
             return GraspChoice(key, grasp, tuple(blocked), forced=True)
-        touching = [(least_touching_grasp(b, objects, table, rules), k) for k, b in ranked]
+        touching = [(least_touching_grasp(b, objects, table, rules, avoid.get(k, ())), k) for k, b in ranked]
         (_, grasp), key = min(touching, key=lambda t: (t[0][0], t[1]))
         return GraspChoice(key, grasp, tuple(blocked), forced=True)
     return GraspChoice(None, None, tuple(blocked))

@@ -181,6 +181,39 @@ def test_a_descent_stopped_short_backs_off_without_closing_and_tries_again(monke
     assert calls[0] < JETARM.gripper.cube_closed_pulse - pick_place.EMPTY_MARGIN
 
 
+def test_a_blocked_grasp_is_tried_again_along_the_other_axis(monkeypatch):
+    # Whatever the finger met is still there on the next try: the retry closes along the other axis (or
+    # opens narrower), not the same way again.
+    from armsight.apps import pick_place
+    from armsight.robot.grasp import FINGER_WIDTH_M, NARROW_FOOTPRINTS_M, WIDE_FOOTPRINT_M, Grasp, avoided
+
+    real_reached, real_pick = pick_place.Manipulator.reached, pick_place.Manipulator.pick
+    plans, checks = [], []
+
+    def record(self, plan, *a, **k):
+        plans.append(plan)
+        return real_pick(self, plan, *a, **k)
+
+    def first_descent_blocked(self, pose, *a, **k):
+        checks.append(pose)
+        return False if len(checks) == 1 else real_reached(self, pose, *a, **k)
+
+    monkeypatch.setattr(pick_place.Manipulator, "pick", record)
+    monkeypatch.setattr(pick_place.Manipulator, "reached", first_descent_blocked)
+    world = sim(["red"], seed=4)
+    try:
+        res = run_app(load_app("color_sorting"), sorting_settings(), world, RunOptions(duration=30.0))
+    finally:
+        world.close()
+    assert res.summary["placed"] == 1 and res.summary["results"][0]["attempts"] == 2
+    assert len(plans) == 2
+    first, second = plans
+    along = {None: WIDE_FOOTPRINT_M, **dict(zip(pick_place.NARROW_OPEN_PULSES, NARROW_FOOTPRINTS_M, strict=True))}
+    as_grasp = [Grasp(p.finger_yaw, p.open_pulse, (along[p.open_pulse], FINGER_WIDTH_M)) for p in plans]
+    assert not avoided(as_grasp[1], [as_grasp[0]])
+    assert (first.finger_yaw, first.open_pulse) != (second.finger_yaw, second.open_pulse)
+
+
 def test_the_sorting_loop_runs_over_whatever_detector_it_is_given():
     from armsight.apps.table_view import block_detector
 

@@ -2,7 +2,7 @@
 pointing along world +x and image right (+u) along world -y, so every footprint's extent can be worked out by
 hand (3 cm cubes are 30 px squares)."""
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pytest
@@ -10,6 +10,7 @@ import pytest
 from armsight.robot.grasp import (
     FINGER_WIDTH_M,
     GraspRules,
+    avoided,
     choose_grasp,
     fingers_clear_own_block,
     footprints,
@@ -216,3 +217,50 @@ def test_a_hemmed_block_with_one_tight_side_is_gripped_off_centre():
     assert g.offset[1] > 0.0 and g.offset[0] == pytest.approx(0.0, abs=1e-9)
     forced = choose_grasp([(3, b)], objects, t, RULES, force_when_hemmed=True)
     assert forced.forced and forced.grasp == g
+
+
+def test_with_a_margin_the_grasp_with_room_to_spare_comes_before_the_one_that_only_just_clears():
+    # The neighbour's near face 46 px off along +u: the wide footprint (45 px) clears it by 1 mm, grown by
+    # a 2 mm margin it does not; closing along v (the 90 degree turn) it clears by far more.
+    b, n = block(0, 0), block(61, 0)
+    t = DownTable()
+    tight = free_grasp(b, [b, n], t, RULES)
+    assert tight is not None and same_yaw(tight.finger_yaw, expected_yaw(0.0)) and tight.open_pulse is None
+    roomy = free_grasp(b, [b, n], t, replace(RULES, margin_m=0.002))
+    assert roomy is not None and same_yaw(roomy.finger_yaw, expected_yaw(90.0)) and roomy.open_pulse is None
+    # Boxed in on four sides, a narrower opening has the margin; closer still, none has it and the one that
+    # only just clears (the narrowest, 25 px half-length, 1 px off the near faces) is still taken.
+    boxed = [b, *(block(du, dv) for du, dv in ((61, 0), (-61, 0), (0, 61), (0, -61)))]
+    narrower = free_grasp(b, boxed, t, replace(RULES, margin_m=0.002))
+    assert narrower is not None and narrower.open_pulse == NARROW[0]
+    close = [b, *(block(du, dv) for du, dv in ((41, 0), (-41, 0), (0, 41), (0, -41)))]
+    snug = free_grasp(b, close, t, replace(RULES, margin_m=0.002))
+    assert snug is not None and snug == free_grasp(b, close, t, RULES) and snug.open_pulse == NARROW[2]
+
+
+def test_a_grasp_that_met_something_rules_out_its_axis_at_its_opening_and_wider():
+    b = block(0, 0)
+    t = DownTable()
+    first = free_grasp(b, [b], t, RULES)
+    assert first is not None and first.open_pulse is None
+    second = free_grasp(b, [b], t, RULES, avoid=[first])
+    assert second is not None and second.open_pulse is None
+    assert abs((second.finger_yaw - first.finger_yaw) % 180.0 - 90.0) < 1e-6  # the other axis
+    third = free_grasp(b, [b], t, RULES, avoid=[first, second])
+    assert third is not None and third.open_pulse == NARROW[0]  # narrower, on either axis
+    assert avoided(first, [replace(first, finger_yaw=first.finger_yaw + 180.0 + 15.0)])
+    assert not avoided(third, [first]) and avoided(first, [third])
+
+
+def test_choose_grasp_passes_each_blocks_avoided_grasps():
+    t = DownTable()
+    b = block(0, 0)
+    plain = choose_grasp([(4, b)], [b], t, RULES)
+    other = choose_grasp([(4, b)], [b], t, RULES, avoid={4: (plain.grasp,)})
+    assert other.key == 4 and other.grasp == free_grasp(b, [b], t, RULES, avoid=[plain.grasp])
+    assert other.grasp != plain.grasp
+    # Hemmed in: the forced grasp leaves out the avoided one when another exists.
+    hb, objects = hemmed()
+    forced = choose_grasp([(3, hb)], objects, t, RULES, force_when_hemmed=True)
+    again = choose_grasp([(3, hb)], objects, t, RULES, force_when_hemmed=True, avoid={3: (forced.grasp,)})
+    assert again.forced and again.grasp is not None and not avoided(again.grasp, [forced.grasp])
