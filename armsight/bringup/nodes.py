@@ -41,6 +41,11 @@ REAL_STATE_HZ = 20.0
 # nothing for this long is stopped (a trajectory streams a segment every 20 ms).
 COMMAND_SILENCE_S = 2.0
 GUARD_CHECK_S = 0.05
+# A trajectory streams 20 ms segments, so its commander may vanish between two of them: a commander that goes
+# less than this after its last segment ended was moving the arm (and the guard stops it; the commander's
+# going is seen some time after the process died). An app that finished has stood still for longer
+# (color_sorting waits 1.5 s at the observation pose before it is done).
+MOVE_GAP_S = 1.0
 
 
 def init_finish(req: Trigger.Request, resp: Trigger.Response) -> Trigger.Response:
@@ -116,8 +121,10 @@ class ServoControllerNode(Node):
     local): an app created after this node has the arm's state before its first move.
 
     With ``guard`` (apps in other processes) the arm is stopped where it is when a remote commander's
-    ``/servo_controller`` publisher goes away (its liveliness token: the process died or left), or when a move
-    is still under way and nothing was commanded for ``COMMAND_SILENCE_S`` (the network dropped)."""
+    ``/servo_controller`` publisher goes away in the middle of a move (its liveliness token: the process died
+    or its network dropped), or when a move is still under way and nothing was commanded for
+    ``COMMAND_SILENCE_S`` (the network went quiet). A commander that goes while the arm is idle (an app that
+    finished) has only left: that is logged, and nothing is stopped."""
 
     def __init__(self, graph: Graph, world: World, state_hz: float | None = None, guard: bool = False) -> None:
         super().__init__(graph, "controller_manager")
@@ -169,12 +176,19 @@ class ServoControllerNode(Node):
     def _on_commander(self, who: str, alive: bool) -> None:
         if alive:
             self.get_logger().info(f"a commander appeared: {who}")
-        else:
+        elif self.moving(within=MOVE_GAP_S):
             self.stop_arm(f"the app commanding the arm went away ({who})")
+        else:
+            # An app that finished (or was killed while the arm stood still) leaves nothing to stop.
+            self.get_logger().info(f"the app commanding the arm left ({who}); the arm was idle")
+
+    def moving(self, within: float = 0.0) -> bool:
+        """Whether a commanded move is under way (by the world's clock), or ended less than ``within`` ago."""
+        return self._busy_until is not None and self.get_clock().now() < self._busy_until + within
 
     def _check_silence(self) -> None:
         now = self.get_clock().now()
-        if self._busy_until is None or self._last_command_at is None or now >= self._busy_until:
+        if self._last_command_at is None or not self.moving():
             return
         if now - self._last_command_at >= COMMAND_SILENCE_S:
             self.stop_arm(f"nothing commanded for {now - self._last_command_at:.1f} s in the middle of a move")

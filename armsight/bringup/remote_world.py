@@ -10,6 +10,8 @@ Time: when bringup runs the simulator it publishes ``/clock`` and this side foll
 the clock is the wall's. Either way the clock's wait returns early when the graph has work (a frame, a
 service's answer), so the app reacts at once. When ``/clock`` stops (the network dropped, bringup was
 killed) the clock says so, waits, and ends the run once the world has been gone for ``lost_after`` seconds.
+Whether bringup went away or the network dropped is :class:`~armsight.bringup.world_link.WorldLink`'s to
+tell: the first ends the run at once, the second waits for the world to come back.
 """
 
 from __future__ import annotations
@@ -22,7 +24,8 @@ from typing import TextIO
 
 from armsight.bringup.transport_options import TransportOptions, open_session
 from armsight.bringup.world import World, WorldOptions
-from armsight.errors import ArmsightError, ConfigError
+from armsight.bringup.world_link import LOST_AFTER_S, WorldLink, WorldLost, heartbeat_name
+from armsight.errors import ConfigError
 
 INIT_FINISH = ("/controller_manager/init_finish", "/kinematics/init_finish")
 TRIGGER = "std_srvs/srv/Trigger"
@@ -32,11 +35,7 @@ SERVO_STATES = "/controller_manager/servo_states"
 INIT_WAIT_S = 60.0  # how long a remote app waits for bringup's nodes to answer
 CLOCK_WAIT_S = 2.0  # after init_finish: a /clock by then means simulated time
 STALL_S = 2.0  # no /clock for this long (wall time): say so
-LOST_AFTER_S = 30.0  # no /clock for this long: the world is gone, the run ends
-
-
-class WorldLost(ArmsightError):
-    """The remote world's nodes have been silent too long: the run cannot go on."""
+__all__ = ["RemoteClock", "WorldLost", "open_remote_world", "wait_init_finish"]
 
 
 class RemoteClock:
@@ -47,7 +46,7 @@ class RemoteClock:
     """
 
     def __init__(self, simulated: bool, err: TextIO | None = None, lost_after: float = LOST_AFTER_S,
-                 stall_after: float = STALL_S) -> None:
+                 stall_after: float = STALL_S, link: WorldLink | None = None) -> None:
         self.simulated = simulated
         self._cond = threading.Condition()
         self._t = 0.0
@@ -59,6 +58,8 @@ class RemoteClock:
         self.stall_after = stall_after
         self.stalls = 0  # how many times /clock stopped for longer than stall_after
         self._stalled_since: float | None = None
+        self._told_stall = False
+        self.link = link  # says the world is out of reach when /clock stops with the network
 
     def set_time(self, t: float) -> None:
         """A ``/clock`` sample (on a Zenoh thread); time never goes back."""
@@ -86,6 +87,8 @@ class RemoteClock:
         target = self.now() + max(0.0, float(seconds))
         with self._cond:
             while True:
+                if self.link is not None:
+                    self.link.check()
                 if self._woken:
                     self._woken = False
                     return
@@ -102,8 +105,10 @@ class RemoteClock:
                 if silent > self.stall_after and self._stalled_since is None:
                     self._stalled_since = self._last_tick
                     self.stalls += 1
-                    self._say(f"warning: no /clock from the world's nodes for {silent:.1f} s (the network or "
-                              "armsight bringup is gone?); the arm stops itself; waiting")
+                    self._told_stall = self.link is None or not self.link.clock_stalled(silent)
+                    if self._told_stall:
+                        self._say(f"warning: no /clock from the world's nodes for {silent:.1f} s (the network or "
+                                  "armsight bringup is gone?); the arm stops itself; waiting")
                 if silent > self.lost_after:
                     raise WorldLost(f"the world's nodes have sent no /clock for {silent:.0f} s: the run ends")
                 self._cond.wait(0.1)
@@ -112,9 +117,12 @@ class RemoteClock:
 
     def _end_stall(self) -> None:
         if self._stalled_since is not None:
-            self._say(f"the world's clock is back after {self._last_tick - self._stalled_since:.1f} s; "
-                      "the run goes on")
+            if self._told_stall:
+                self._say(f"the world's clock is back after {self._last_tick - self._stalled_since:.1f} s; "
+                          "the run goes on")
             self._stalled_since = None
+            if self.link is not None:
+                self.link.clock_back()
 
 
 def wait_init_finish(session, timeout: float = INIT_WAIT_S, say: Callable[[str], None] | None = None) -> None:
@@ -146,13 +154,6 @@ def wait_init_finish(session, timeout: float = INIT_WAIT_S, say: Callable[[str],
     node.close()
 
 
-def _world_gone(who: str, alive: bool) -> None:
-    # The servo controller's state publisher is bringup's heartbeat: when its token goes, the process is gone
-    # (killed, or ended); the scene it held is gone with it, so the run cannot resume.
-    if not alive:
-        raise WorldLost(f"the world's nodes went away ({who}); the run ends")
-
-
 def open_remote_world(options: WorldOptions, err: TextIO | None = None) -> World:
     """Join the network, wait for the world's nodes, follow their clock. The world's transport is the graph's."""
     transport_options: TransportOptions | None = options.transport
@@ -169,7 +170,8 @@ def open_remote_world(options: WorldOptions, err: TextIO | None = None) -> World
         from armsight.wire import deserialize, type_hash
 
         wait_init_finish(session, say=lambda text: print(f"armsight: {text}", file=out, flush=True))
-        clock = RemoteClock(simulated=True, err=out)
+        link = WorldLink(session, err=out)
+        clock = RemoteClock(simulated=True, err=out, link=link)
         seen = threading.Event()
 
         def on_clock() -> None:
@@ -194,7 +196,8 @@ def open_remote_world(options: WorldOptions, err: TextIO | None = None) -> World
         deadline = time.monotonic() + CLOCK_WAIT_S
         while transport.publisher_count(SERVO_STATES) == 0 and time.monotonic() < deadline:
             time.sleep(0.02)
-        transport.watch_remote_publishers(SERVO_STATES, _world_gone)
+        link.world = heartbeat_name(session, SERVO_STATES) or link.world
+        transport.watch_remote_publishers(SERVO_STATES, link.on_change)
     except BaseException:
         session.close()
         raise

@@ -1,7 +1,7 @@
 """The servo controller's guard (armsight bringup): the arm stops when its remote commander goes or falls
 silent in the middle of a move, and not otherwise."""
 
-from armsight.bringup.nodes import COMMAND_SILENCE_S, ServoControllerNode
+from armsight.bringup.nodes import COMMAND_SILENCE_S, MOVE_GAP_S, ServoControllerNode
 from armsight.graph import Graph, InProcessTransport
 from armsight.graph import names as N
 from armsight.graph.messages import ServosPosition
@@ -68,3 +68,34 @@ def test_the_commander_going_away_stops_the_arm_and_the_next_one_moves_it_again(
     pub.publish(ServosPosition.of_pulses(0.5, ((1, 700),)))  # the next app
     g.run(until=3.5)
     assert world.bus.read_positions([1])[1] == 700
+
+
+def test_an_app_that_leaves_with_the_arm_idle_has_left_and_nothing_is_stopped():
+    transport = WatchedTransport()
+    world, g, controller, pub = setup(transport)
+    logs = []
+    g.log_sink = logs.append
+    ((_, on_change),) = transport.watchers
+    pub.publish(ServosPosition.of_pulses(0.5, ((1, 800),)))
+    g.run(until=0.5 + MOVE_GAP_S + 0.5)  # the move is over and the app stood still a while: it finished
+    on_change("/color_sorting (Zenoh session ab12)", False)
+    g.run(until=g.clock.now() + 0.1)
+    assert controller.guard_stops == []
+    said = [r.message for r in logs if "/color_sorting (Zenoh session ab12)" in r.message]
+    assert said == ["the app commanding the arm left (/color_sorting (Zenoh session ab12)); the arm was idle"]
+    assert not any("arm stopped" in r.message for r in logs)
+    assert world.bus.read_positions([1])[1] == 800
+
+
+def test_a_commander_gone_between_two_segments_of_a_trajectory_stops_the_arm():
+    transport = WatchedTransport()
+    world, g, controller, pub = setup(transport)
+    ((_, on_change),) = transport.watchers
+    t = 0.0
+    while t < 1.0:  # streamed 20 ms segments; the process dies after one ended and before the next
+        pub.publish(ServosPosition.of_pulses(0.02, ((1, 500 + int(100 * t)),)))
+        t += 0.02
+        g.run(until=t)
+    g.run(until=t + 0.2)  # the liveliness token's going reaches the world a little later
+    on_change("/color_sorting (Zenoh session ab12)", False)
+    assert controller.guard_stops == ["the app commanding the arm went away (/color_sorting (Zenoh session ab12))"]

@@ -11,6 +11,8 @@ from armsight.cli.main import main
     (["bringup", "--sim", "--camera", "usb:0"], ["--camera"]),
     (["bringup", "--robot", "board:/dev/rrc", "--realism", "harsh"], ["--realism"]),
     (["bringup", "--connect", "nonsense"], ["--connect", "PROTOCOL/HOST:PORT"]),
+    (["run", "color_sorting", "--robot", "remote", "--transport", "zenoh", "--zenoh-mode", "client", "--listen",
+      "tcp/127.0.0.1:0"], ["--listen", "a Zenoh client listens nowhere"]),
     (["run", "color_sorting", "--robot", "remote"], ["--transport", "add --transport zenoh"]),
     (["run", "color_sorting", "--robot", "remote", "--transport", "zenoh", "--camera", "usb:0"], ["--camera"]),
 ])
@@ -28,5 +30,6 @@ def test_bringup_help_names_the_flags(capsys):
     with pytest.raises(SystemExit):
         main(["bringup", "--help"])
     out = capsys.readouterr().out
-    for flag in ("--sim", "--robot", "--camera", "--transport", "--connect", "--listen", "--ros-distro", "--scene"):
+    for flag in ("--sim", "--robot", "--camera", "--transport", "--connect", "--listen", "--zenoh-mode", "--ros-distro",
+                 "--scene"):
         assert flag in out

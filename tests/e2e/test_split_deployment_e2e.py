@@ -123,8 +123,8 @@ def router():
     r.proc.stop()
 
 
-def bringup(router: Router, seed: int = 0) -> Proc:
-    p = Proc("bringup", "--sim", "--seed", str(seed), "--transport", "zenoh", "--connect", router.endpoint)
+def bringup(router: Router, seed: int = 0, *extra: str) -> Proc:
+    p = Proc("bringup", "--sim", "--seed", str(seed), "--transport", "zenoh", "--connect", router.endpoint, *extra)
     p.wait_for("waiting for apps", timeout=WAIT_S)
     return p
 
@@ -148,7 +148,7 @@ def events(app: Proc, name: str) -> list[dict]:
 
 
 def test_a_remote_app_sorts_9_of_9_pauses_resumes_and_rides_out_a_router_restart(router, tmp_path):
-    world = bringup(router)
+    world = bringup(router, 0, "--verbose")  # INFO too: the guard's word when the app leaves
     try:
         # The camera, seen from another process like ros2 topic hz sees it (a few reports, then the last), on
         # the simulator's /clock: the wall clock's rate is the machine's load, not the camera's.
@@ -183,11 +183,10 @@ def test_a_remote_app_sorts_9_of_9_pauses_resumes_and_rides_out_a_router_restart
             assert app.finish() == 0, app.text()
         finally:
             app.stop()
-        # Until the app was done nothing made bringup stop the arm: not the pause, not the router's restart
-        # (its leaving afterwards does, harmlessly).
-        done_t = events(app, "done")[0]["t"]
-        stops = [float(t) for line in world.err for t in re.findall(r"arm stopped at t=([0-9.]+)", line)]
-        assert all(t >= done_t for t in stops), (done_t, world.text())
+        # Nothing made bringup stop the arm: not the pause, not the router's restart, and not the app's leaving
+        # once it was done (the arm idle): that the guard tells as the app having left.
+        world.wait_for(r"the app commanding the arm left \(/color_sorting.*\); the arm was idle", "err", timeout=60)
+        assert not world.saw(r"arm stopped at t=", "err"), world.text()
         summary = json.loads((tmp_path / "out" / "summary.json").read_text())
         assert summary["placed"] == 9 and summary["blocks"] == 9, summary
         assert len(events(app, "pick")) > started

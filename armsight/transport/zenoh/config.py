@@ -1,7 +1,11 @@
 """Zenoh session and router settings, and the Zenoh configuration they become.
 
 A session is a peer with multicast scouting off (as rmw_zenoh's default session): it finds other peers
-through a router's gossip and then talks to them directly. Everything binds to loopback unless asked:
+through a router's gossip and then talks to them directly, so losing the router loses none of them. A
+client (``--zenoh-mode client``) instead sends everything through the router it connects to and listens
+nowhere: where peers cannot reach each other's addresses, or when one link must carry all of a process's
+traffic (its loss is then the loss of everything, which the fault tests rely on). Everything binds to
+loopback unless asked:
 a peer listens on ``tcp/127.0.0.1:0`` (an ephemeral port) and connects to a router on
 ``tcp/127.0.0.1:7447``; a router listens on ``tcp/127.0.0.1:7447``.
 """
@@ -20,6 +24,7 @@ DEFAULT_ROUTER_PORT = 7447
 DEFAULT_ROUTER_ENDPOINT = f"tcp/127.0.0.1:{DEFAULT_ROUTER_PORT}"
 DEFAULT_PEER_LISTEN = "tcp/127.0.0.1:0"
 MODES = ("peer", "client", "router")
+SESSION_MODES = ("peer", "client")  # what --zenoh-mode offers (a router is `armsight router`)
 
 _ENDPOINT = re.compile(r"^(tcp|udp|tls|quic)/(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})$")
 
@@ -71,7 +76,17 @@ class SessionSettings:
 
     @classmethod
     def from_flags(cls, connect=(), listen=(), mode: str = "peer") -> SessionSettings:
-        """From ``--connect``/``--listen`` values (each repeatable); empty lists keep the defaults."""
+        """From ``--connect``/``--listen`` values (each repeatable) and ``--zenoh-mode``; empty lists keep
+        the defaults. A client listens nowhere (everything goes through the router it connects to)."""
+        if mode not in SESSION_MODES:
+            raise ConfigError(f"--zenoh-mode is one of {', '.join(SESSION_MODES)}", key="--zenoh-mode", value=mode)
+        if mode == "client":
+            if listen:
+                raise ConfigError("a Zenoh client listens nowhere (everything goes through the router at "
+                                  "--connect): drop --listen or use --zenoh-mode peer", key="--listen",
+                                  value=" ".join(listen))
+            return cls(mode=mode, connect=parse_endpoints(connect, "--connect") if connect else cls.connect,
+                       listen=(), gossip=False)
         return cls(
             mode=mode,
             connect=parse_endpoints(connect, "--connect") if connect else cls.connect,

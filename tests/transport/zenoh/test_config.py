@@ -55,3 +55,18 @@ def test_the_zenoh_config_holds_the_settings():
     assert json.loads(config.get_json("connect/endpoints")) == ["tcp/127.0.0.1:7001"]
     assert json.loads(config.get_json("listen/endpoints")) == ["tcp/127.0.0.1:0"]
     assert json.loads(config.get_json("scouting/multicast/enabled")) is False
+
+
+def test_a_client_goes_through_the_router_only():
+    settings = SessionSettings.from_flags(connect=["tcp/127.0.0.1:7001"], mode="client")
+    assert settings.mode == "client" and settings.listen == () and not settings.gossip
+    cfg = settings.to_json5()
+    assert json.loads(cfg["mode"]) == "client" and json.loads(cfg["listen/endpoints"]) == []
+    assert SessionSettings.from_flags(mode="peer") == SessionSettings()
+
+
+def test_a_client_that_would_listen_and_an_unknown_mode_are_refused():
+    with pytest.raises(ConfigError, match="--listen"):
+        SessionSettings.from_flags(listen=["tcp/127.0.0.1:0"], mode="client")
+    with pytest.raises(ConfigError, match="--zenoh-mode"):
+        SessionSettings.from_flags(mode="router")

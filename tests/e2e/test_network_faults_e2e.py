@@ -1,0 +1,106 @@
+"""Network faults under split deployment (issue 12, item 6), every part its own process: a router on 127.0.0.1
+at a free port, ``armsight bringup --sim`` linked to it directly, and ``run color_sorting --robot remote`` as a
+Zenoh client whose one link goes through a TCP proxy (tests/support/tcp_proxy.py), so that cutting the proxy
+cuts the app off from the world altogether (a peer would keep its direct link to bringup).
+
+Behaviour only: what each side says and does; the waits are generous hang guards for a loaded machine.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+
+import pytest
+
+from armsight.wire import deserialize
+from tests.support.tcp_proxy import TcpProxy
+
+from .test_split_deployment_e2e import WAIT_S, Proc, Router, bringup, clock_follower
+
+pytestmark = pytest.mark.e2e
+
+DROP_S = 5.0
+STATES = "servo_controller_msgs/msg/ServoStateList"
+
+
+@pytest.fixture
+def router():
+    r = Router()
+    yield r
+    r.proc.stop()
+
+
+class StateLog:
+    """Every servo state the world publishes, as (stamp, positions), read in a thread of the test."""
+
+    def __init__(self, sub) -> None:
+        self.sub = sub
+        self.states: list[tuple[float, tuple[int, ...]]] = []
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            while (got := self.sub.take()) is not None:
+                msg = deserialize(got.payload, STATES)
+                stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+                self.states.append((stamp, tuple(s.position for s in msg.servo_state)))
+            time.sleep(0.01)
+
+    def between(self, t0: float, t1: float) -> list[tuple[int, ...]]:
+        return [p for t, p in list(self.states) if t0 <= t <= t1]
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(5)
+
+
+def spread(positions: list[tuple[int, ...]]) -> int:
+    """The most any servo moved over these states, in pulses."""
+    return max(max(col) - min(col) for col in zip(*positions, strict=True))
+
+
+def test_a_5_s_network_drop_mid_move_stops_the_arm_and_the_sort_resumes_and_finishes(router, tmp_path):
+    world = bringup(router, seed=2)
+    proxy = TcpProxy(router.port)
+    session, _clock, states = clock_follower(router)
+    log = StateLog(states)
+    try:
+        app = Proc("run", "color_sorting", "--robot", "remote", "--transport", "zenoh", "--zenoh-mode", "client",
+                   "--connect", proxy.endpoint, "--json", "--out", str(tmp_path / "out"))
+        try:
+            app.wait_for(r'"event": "pick"')  # the arm is on its way to the first block
+            time.sleep(0.3)
+            proxy.cut(DROP_S)
+            # The world's side: its servo controller stopped the arm, where it was.
+            stop = world.wait_for(r"arm stopped at t=([0-9.]+): (the app commanding the arm went away|nothing "
+                                  r"commanded for)", "err", timeout=60)
+            stopped_at = float(stop.group(1))
+            # The app's side: one line that says it lost the world, and which.
+            lost = app.wait_for(r"armsight: warning: lost the world's nodes \((/controller_manager[^)]*\))\)",
+                                "err", timeout=60)
+            assert "Zenoh session" in lost.group(1), app.text()
+            app.wait_for(r"armsight: the world's nodes are back after", "err", timeout=60)
+            # Still, measured on the world's side: the servo states in the second after the stop (the app was
+            # cut off all that time) read the same pulses, give or take the servos settling.
+            still = log.between(stopped_at + 0.1, stopped_at + 1.0)
+            assert len(still) >= 2 and spread(still) <= 3, (still, world.text())
+            app.wait_for(r'"summary"', timeout=WAIT_S)
+            rc = app.finish()
+        finally:
+            app.stop()
+        assert rc == 0, app.text()
+        err = "".join(app.err)
+        assert err.count("lost the world's nodes") == 1 and "no /clock" not in err, err
+        assert proxy.cuts == 1 and proxy.refused >= 1  # the app did try to come back while it was down
+        summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+        assert summary["ended"] == "done" and summary["placed"] == summary["blocks"] == 9, summary
+        assert world.proc.poll() is None  # bringup carries on for the next app
+    finally:
+        log.close()
+        session.close()
+        proxy.close()
+        world.stop()
