@@ -113,7 +113,7 @@ class DriverLink:
         self._present: dict[tuple[str, EntityKind], set[str]] = {}  # token keys of other sessions
         self._lost_at: dict[tuple[str, EntityKind], float] = {}
         self.failure: str | None = None
-        self._had_router = bool(session.routers())
+        self._routers = set(session.routers())  # the routers' Zenoh ids, as last looked at
         self._router_checked = 0.0
         self._watcher = session.watch_graph(self._on_change)
 
@@ -154,20 +154,26 @@ class DriverLink:
         return bool(self.session.routers() or self.session.peers())
 
     def _check_router(self, now: float) -> None:
-        """Say when the router goes and comes back (peers keep their direct links meanwhile)."""
+        """Say when the router goes and comes back (peers keep their direct links meanwhile).
+
+        Looked at every ``ROUTER_CHECK_S`` at most, and only when the app reads or moves, so a router that
+        restarts quickly may be back before a look sees it gone: a restarted router has a new Zenoh id,
+        and a router id that went is a router lost, whatever is there now."""
         if now < self._router_checked + ROUTER_CHECK_S:
             return
         self._router_checked = now
-        routers = bool(self.session.routers())
-        if routers == self._had_router:
+        routers = set(self.session.routers())
+        if routers == self._routers:
             return
-        self._had_router = routers
-        if routers:
+        gone, came = self._routers - routers, routers - self._routers
+        self._routers = routers
+        if gone:
+            if self.session.peers():
+                self.say("warning: lost the Zenoh router; the drivers are still reached directly, going on")
+            else:
+                self.say("warning: lost the Zenoh router and every peer; waiting for them")
+        if came:
             self.say("the Zenoh router is back")
-        elif self.session.peers():
-            self.say("warning: lost the Zenoh router; the drivers are still reached directly, going on")
-        else:
-            self.say("warning: lost the Zenoh router and every peer; waiting for them")
 
     def check(self) -> None:
         """Say what changed; raise DeviceError when a driver has ended or a stream stayed away too long."""

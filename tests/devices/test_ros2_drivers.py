@@ -22,11 +22,12 @@ class FakeSession:
 
     def __init__(self) -> None:
         self.router = True
+        self.router_id = "r"
         self.peer = True
         self.on_change = None
 
     def routers(self):
-        return ["r"] if self.router else []
+        return [self.router_id] if self.router else []
 
     def peers(self):
         return ["p"] if self.peer else []
@@ -142,6 +143,18 @@ def test_tokens_lost_with_the_network_are_waited_for_and_may_come_back(link):
     clock.t += 1.0
     link.check()
     assert said[-1] == "the Zenoh router is back" and link.failure is None
+
+
+def test_a_router_that_restarted_between_two_looks_is_said_lost_and_back(link):
+    link, session, clock, said = link
+    clock.t += 1.0
+    link.check()
+    assert said == []
+    session.router_id = "r2"  # gone and back again (a new Zenoh id) before the app looked
+    clock.t += 1.0
+    link.check()
+    assert said == ["warning: lost the Zenoh router; the drivers are still reached directly, going on",
+                    "the Zenoh router is back"]
 
 
 def test_own_tokens_are_not_the_drivers(link):

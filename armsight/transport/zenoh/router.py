@@ -7,8 +7,13 @@ peers cannot reach each other goes through it.
 from __future__ import annotations
 
 import json
+import time
 
+from armsight.errors import ConfigError
 from armsight.transport.zenoh.config import Endpoint, SessionSettings, open_zenoh, router_settings
+
+LOCATORS_WAIT_S = 60.0  # a hang guard: the router answers its own admin space at once unless starved
+ASK_S = 2.0
 
 
 class ZenohRouter:
@@ -25,12 +30,19 @@ class ZenohRouter:
     def endpoints(self) -> tuple[Endpoint, ...]:
         return self.settings.listen
 
-    def locators(self, timeout: float = 2.0) -> list[str]:
-        """Where the router listens, as bound (a ``:0`` port resolved; ``0.0.0.0`` as each address)."""
-        for reply in self._z.get(f"@/{self.zid}/router", timeout=timeout):
-            if reply.ok is not None:
-                return list(json.loads(reply.ok.payload.to_string()).get("locators", []))
-        return [str(e) for e in self.endpoints]
+    def locators(self, timeout: float = LOCATORS_WAIT_S) -> list[str]:
+        """Where the router listens, as bound (a ``:0`` port resolved; ``0.0.0.0`` as each address).
+
+        Asked of the router's own admin space until it answers: on a loaded machine one ask may time out,
+        and the endpoints as given (``:0``) are no address anyone can connect to."""
+        deadline = time.monotonic() + timeout
+        while True:
+            for reply in self._z.get(f"@/{self.zid}/router", timeout=ASK_S):
+                if reply.ok is not None:
+                    return list(json.loads(reply.ok.payload.to_string()).get("locators", []))
+            if time.monotonic() > deadline:
+                raise ConfigError(f"the Zenoh router did not say where it listens within {timeout:g} s",
+                                  key="--listen", value=" ".join(str(e) for e in self.endpoints))
 
     def peers(self) -> list[str]:
         return [str(z) for z in self._z.info.peers_zid()]
