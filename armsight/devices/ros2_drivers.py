@@ -53,6 +53,9 @@ TRIGGER_TYPE = "std_srvs/srv/Trigger"
 
 QUIET_S = 1.0  # a 30 Hz camera or a 20 Hz state that says nothing this long has stopped
 GIVE_UP_S = 10.0  # a stopped stream not back within this long ends the run
+# The app asking for a frame ends the run once the camera has been quiet this long: a loaded machine can
+# starve a 30 Hz driver for a second or two, which is said (QUIET_S) but is no stopped camera.
+NEEDED_QUIET_S = 3.0
 GONE_SETTLE_S = 0.3  # a token loss is judged this long after it (a router's restart also drops tokens)
 STOP_DURATION_S = 0.02  # the bus servos' shortest move: "stay where you are"
 ROUTER_CHECK_S = 0.2
@@ -210,9 +213,9 @@ class DriverLink:
         return s is not None and s.quiet_since is not None
 
     def needed(self, topic: str) -> None:
-        """The app wants ``topic`` now: if it has stopped, the run ends."""
+        """The app wants ``topic`` now: if it has stopped (quiet ``NEEDED_QUIET_S``), the run ends."""
         s = self._streams[topic]
-        if s.quiet_since is not None:
+        if s.quiet_since is not None and self.clock() - s.last >= NEEDED_QUIET_S:
             self._fail(f"the app needs a frame and nothing came on {topic} for {self.clock() - s.last:.1f} s: "
                        f"{s.what} stopped; the run ends, the arm stopped where it is")
 

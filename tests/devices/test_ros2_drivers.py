@@ -115,6 +115,18 @@ def test_quiet_images_end_the_run_only_when_a_frame_is_needed(link):
         link.needed(R.IMAGE_TOPIC)
 
 
+def test_a_camera_starved_for_a_moment_is_said_but_a_frame_needed_then_does_not_end_the_run(link):
+    link, _, clock, said = link
+    link.stream(R.IMAGE_TOPIC, "the camera driver", waits=False)
+    clock.t += R.QUIET_S + 0.5
+    link.check()
+    assert len(said) == 1
+    link.needed(R.IMAGE_TOPIC)  # quiet, not yet stopped
+    clock.t += R.NEEDED_QUIET_S
+    with pytest.raises(DeviceError, match="the app needs a frame"):
+        link.needed(R.IMAGE_TOPIC)
+
+
 def test_a_driver_whose_tokens_go_while_the_router_is_there_has_ended(link):
     link, session, clock, _ = link
     link.watch(R.SERVO_TOPIC, EntityKind.SUBSCRIPTION, "servo controller")

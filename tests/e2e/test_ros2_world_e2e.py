@@ -167,11 +167,14 @@ def test_images_that_stop_let_a_pick_finish_and_end_the_run_when_the_app_looks_a
         truth = drivers.truth()
     assert status == 2, err
     assert any(ln.endswith("placed") for ln in app.seen), app.seen
-    said = [ln for ln in err.splitlines() if "/depth_cam/rgb/image_raw" in ln and "stopped" in ln]
-    assert len(said) == 2, err
-    assert said[0].startswith("armsight: warning: nothing on /depth_cam/rgb/image_raw for ")
-    assert said[1].startswith("armsight: error: the app needs a frame and nothing came on "
-                              "/depth_cam/rgb/image_raw")
+    # The camera stopping is said, then the run's end when the app looked again; a loaded machine may have
+    # starved the drivers' camera for a moment before (said, and then back), which is not what ends the run.
+    said = [ln for ln in err.splitlines() if "/depth_cam/rgb/image_raw" in ln and ("stopped" in ln or "back" in ln)]
+    assert [ln for ln in said if ln.startswith("armsight: error:")] == said[-1:], err
+    assert said[-2].startswith("armsight: warning: nothing on /depth_cam/rgb/image_raw for "), err
+    assert said[-1].startswith("armsight: error: the app needs a frame and nothing came on "
+                               "/depth_cam/rgb/image_raw"), err
+    assert all(ln.startswith("armsight: warning: nothing on") == (i % 2 == 0) for i, ln in enumerate(said[:-2])), err
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["ended"].startswith("error: the app needs a frame") and summary["arm_stopped"] is True
     assert summary["placed"] == 1 and truth["moves"] > 0
