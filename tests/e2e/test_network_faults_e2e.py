@@ -64,7 +64,7 @@ def spread(positions: list[tuple[int, ...]]) -> int:
 
 
 def test_a_5_s_network_drop_mid_move_stops_the_arm_and_the_sort_resumes_and_finishes(router, tmp_path):
-    world = bringup(router, seed=2)
+    world = bringup(router, 2, "--verbose")  # INFO too: the guard's word if the arm was between moves
     proxy = TcpProxy(router.port)
     session, _clock, states = clock_follower(router)
     log = StateLog(states)
@@ -75,9 +75,11 @@ def test_a_5_s_network_drop_mid_move_stops_the_arm_and_the_sort_resumes_and_fini
             app.wait_for(r'"event": "pick"')  # the arm is on its way to the first block
             time.sleep(0.3)
             proxy.cut(DROP_S)
-            # The world's side: its servo controller stopped the arm, where it was.
-            stop = world.wait_for(r"arm stopped at t=([0-9.]+): (the app commanding the arm went away|nothing "
-                                  r"commanded for)", "err", timeout=60)
+            # The world's side: its servo controller stopped the arm where it was (or, had the cut come between
+            # two moves of the pick, saw the arm idle as its commander went).
+            stop = world.wait_for(r"\[([0-9.]+)\] \[controller_manager\]: (arm stopped at t=[0-9.]+: (the app "
+                                  r"commanding the arm went away|nothing commanded for)|the app commanding the arm "
+                                  r"left)", "err", timeout=60)
             stopped_at = float(stop.group(1))
             # The app's side: one line that says it lost the world, and which.
             lost = app.wait_for(r"armsight: warning: lost the world's nodes \((/controller_manager[^)]*\))\)",
