@@ -84,3 +84,21 @@ def test_a_multisampled_buffer_keeps_mujocos_resolve():
         assert ours.std() > 10
     finally:
         r.close()
+
+
+def test_reading_back_leaves_pyopengls_gl_module_unloaded():
+    # Its GL module weighs 10 MB in every rendering process (eval sorting reports rss): the three calls go through
+    # ctypes on the library MuJoCo's context glue loaded.
+    import subprocess
+    import sys
+
+    code = ("import sys\n"
+            "from armsight.robot.profile_registry import get_profile\n"
+            "from armsight.sim.scenario import ScenarioConfig\n"
+            "from armsight.sim.workcell import Workcell\n"
+            "w = Workcell(ScenarioConfig(seed=0, blocks=2), get_profile('jetarm'))\n"
+            "assert w.render_wrist().std() > 10 and w.render_overview().std() > 10\n"
+            "print('OpenGL.GL' in sys.modules)\n")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip() == "False"
