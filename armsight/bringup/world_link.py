@@ -87,7 +87,8 @@ class WorldLink:
         while self._linked() and time.monotonic() < deadline:
             time.sleep(0.02)
         if self._linked():
-            raise WorldLost(f"the world's nodes went away ({who}); the run ends")
+            raise WorldLost(f"the world's nodes went away ({who}) while the Zenoh router is still reached: "
+                            "bringup ended, was killed or lost its own network; the run ends")
         self._lose(self._no_link())
 
     def clock_stalled(self, silent: float) -> bool:

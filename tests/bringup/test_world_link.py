@@ -42,7 +42,9 @@ def link_with(session, now=None, lost_after=30.0):
 def test_the_world_gone_while_the_router_is_reached_ends_the_run_at_once():
     session = FakeSession()
     link, err = link_with(session)
-    with pytest.raises(WorldLost, match=r"went away \(/controller_manager \(Zenoh session ab12\)\); the run ends"):
+    with pytest.raises(WorldLost, match=r"went away \(/controller_manager \(Zenoh session ab12\)\) while the "
+                       r"Zenoh router is still reached: bringup ended, was killed or lost its own network; the "
+                       r"run ends"):
         link.on_change(WHO, False)
     assert err.getvalue() == ""  # the CLI says it, in its one error line
 
