@@ -50,10 +50,16 @@ def test_bytes_go_both_ways_a_cut_breaks_the_link_refuses_new_ones_then_forwards
             got = a.recv(16)
             assert got == b""
         a.close()
-        b = connect(proxy)  # the listening socket stays: the connection is made and reset at once
-        with _ended_or_reset():
-            assert b.recv(16) == b""
-        b.close()
+        # The listening socket stays: the connection is made and reset at once. On a loaded machine the reset
+        # can land before connect() returns, which then fails with EPIPE or ECONNRESET: the same refusal.
+        try:
+            b = connect(proxy)
+        except (BrokenPipeError, ConnectionResetError):
+            pass
+        else:
+            with _ended_or_reset():
+                assert b.recv(16) == b""
+            b.close()
         assert proxy.refused >= 1
         deadline = time.monotonic() + WAIT_S
         while proxy.down:
