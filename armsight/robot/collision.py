@@ -193,10 +193,15 @@ def collision_reason(angles_deg, profile: RobotProfile, table_z: float = 0.0,
 # ---- a cheap sufficient test for the pose-target search -------------------------------------------------
 #
 # The search asks about one or two poses at a time, where collision_codes' numpy calls cost far more than the
-# geometry. surely_clear() answers in plain floats whether the checks above cannot fire: each part's capsule
+# geometry. The test below answers in plain floats whether the checks above cannot fire: each part's capsule
 # projected onto the arm's vertical plane (projection never brings points closer, and a point's distance from
 # the base axis is at least its in-plane one), and each box's lowest corner exactly. It may say False for a
 # clear pose (the caller then runs collision_codes), never True for one collision_codes would flag.
+#
+# The search's poses at one pitch share the tool (its point is the target, its axes the pitch and the roll) and
+# differ in the elbow only, so the test takes the tool once and the elbow branches after it; a pair of parts is
+# first tried by a separating line (the link's own line, or the plane beyond its ends), the exact segment
+# distance only when that does not settle it.
 
 _MARGIN = 1e-9  # metres: rounding between the two computations is some 1e-16
 
@@ -213,15 +218,19 @@ class _PartSpec:
     plate: bool
     column: bool
 
+    @property
+    def shared(self) -> bool:
+        """Placed by the tool alone (the same for every elbow branch at one pitch and roll)."""
+        return self.frame == 2 and self.anchor != 1
+
+
+PlaneCheck = Callable[[float, float, float, float, tuple[tuple[float, float], ...], float], bool]
+
 
 @dataclass(frozen=True)
 class _BoundsModel:
     parts: tuple[_PartSpec, ...]
     pairs: tuple[tuple[int, int], ...]
-    # the same as plain tuples, for surely_clear's loop: part (frame, anchor, offset x3, half x3, k, half[k],
-    # radius + margin, plate, column); pair (i, j, gap, gap + both half lengths)
-    flat: tuple[tuple, ...]
-    flat_pairs: tuple[tuple[int, int, float, float], ...]
     base_height: float
     link1: float
     link2: float
@@ -230,7 +239,7 @@ class _BoundsModel:
     plate_top: float
     column_radius: float
     column_top: float
-    check: Callable[[float, float, float, float, float], bool] | None = None  # see _compile_check
+    check: PlaneCheck | None = None  # see _compile_check
 
 
 _BOUNDS: dict[tuple[int, int], tuple[RobotProfile, ArmShapes, _BoundsModel]] = {}
@@ -264,15 +273,8 @@ def _bounds_model(profile: RobotProfile, shapes: ArmShapes) -> _BoundsModel:
                                float(math.hypot(*h[others])), name in AGAINST_BASE_PLATE, name in AGAINST_COLUMN))
     names = [p.name for p in specs]
     pairs = tuple((names.index(a), names.index(b)) for a, b in SELF_PAIRS)
-    flat = tuple((p.frame, p.anchor, *p.offset, *p.half, p.k, p.half[p.k], p.radius + _MARGIN, p.plate, p.column)
-                 for p in specs)
-    flat_pairs = []
-    for i, j in pairs:
-        gap = specs[i].radius + specs[j].radius + _MARGIN
-        flat_pairs.append((i, j, gap, gap + specs[i].half[specs[i].k] + specs[j].half[specs[j].k]))
-    model = _BoundsModel(tuple(specs), pairs, tuple(flat), tuple(flat_pairs), L.base_height, L.link1, L.link2,
-                         L.tool_length, s.base_radius, s.base_plate_height,
-                         s.column_radius, L.base_height - s.shoulder_servo_half[2])
+    model = _BoundsModel(tuple(specs), pairs, L.base_height, L.link1, L.link2, L.tool_length, s.base_radius,
+                         s.base_plate_height, s.column_radius, L.base_height - s.shoulder_servo_half[2])
     model = replace(model, check=_compile_check(model))
     _BOUNDS[(id(profile), id(shapes))] = (profile, shapes, model)
     return model
@@ -303,64 +305,108 @@ def _segments_apart(a: tuple[float, float, float, float], b: tuple[float, float,
     return True
 
 
+def plane_check(profile: RobotProfile, shapes: ArmShapes = SHAPES) -> PlaneCheck:
+    """The sufficient test as ``check(r, z, pitch, roll, arms, table_z)``: the tool point at signed reach ``r``
+    and height ``z`` in the arm's plane, the tool's pitch and roll (radians), and for each elbow branch to test
+    ``(a2, a3)``, the elevations (radians) of the upper arm and the forearm. True only when every branch is
+    clear for :func:`collision_codes`."""
+    return _bounds_model(profile, shapes).check
+
+
 def surely_clear(angles_deg, profile: RobotProfile, table_z: float = 0.0, shapes: ArmShapes = SHAPES) -> bool:
     """True only when :func:`collision_codes` gives NONE for the pose (5,) in degrees; False when it might not."""
-    return _bounds_model(profile, shapes).check(float(angles_deg[1]), float(angles_deg[2]), float(angles_deg[3]),
-                                                float(angles_deg[4]), float(table_z))
+    m = _bounds_model(profile, shapes)
+    d1, d2, d3 = float(angles_deg[1]), float(angles_deg[2]), float(angles_deg[3])
+    a2, a3 = -math.radians(d1), -(math.radians(d1) + math.radians(d2))
+    pitch = math.radians(90.0 + d1 + d2 + d3)
+    r = m.link1 * math.cos(a2) + m.link2 * math.cos(a3) + m.tool_length * math.cos(pitch)
+    z = m.base_height + m.link1 * math.sin(a2) + m.link2 * math.sin(a3) - m.tool_length * math.sin(pitch)
+    return m.check(r, z, pitch, math.radians(float(angles_deg[4])), ((a2, a3),), float(table_z))
 
 
-def _compile_check(m: _BoundsModel):
-    """surely_clear's test for one arm as straight-line code with the arm's numbers written in: the search calls
-    it once or twice per target, where a loop over the parts would cost several times the arithmetic."""
+def _compile_check(m: _BoundsModel) -> PlaneCheck:
+    """The test for one arm as straight-line code with the arm's numbers written in: the search calls it once per
+    target, where a loop over the parts would cost several times the arithmetic."""
     def num(v: float) -> str:
         return repr(float(v))
 
-    src = ["def check(d1, d2, d3, d4, table_z):",
-           "    a2 = -radians(d1)",
-           "    a3 = -(radians(d1) + radians(d2))",
-           "    pitch = radians(90.0 + d1 + d2 + d3)",
-           "    t5 = radians(d4)",
-           "    ca2, sa2, ca3, sa3 = cos(a2), sin(a2), cos(a3), sin(a3)",
-           "    cp, sp, cr, sr = cos(pitch), sin(pitch), cos(t5), sin(t5)",
-           f"    ax1, az1 = {num(m.link1)} * ca2, {num(m.base_height)} + {num(m.link1)} * sa2",
-           f"    ax2, az2 = ax1 + {num(m.link2)} * ca3, az1 + {num(m.link2)} * sa3",
-           f"    ax3, az3 = ax2 + {num(m.tool_length)} * cp, az2 - {num(m.tool_length)} * sp",
-           # in-plane components (along the reach, up) of each frame's axes, and the absolute z components
-           "    f0 = (ca2, sa2, 0.0, 0.0, -sa2, ca2)",
-           "    f1 = (ca3, sa3, 0.0, 0.0, -sa3, ca3)",
-           "    f2 = (cp, -sp, sp * sr, cp * sr, sp * cr, cp * cr)",
-           "    q0 = (abs(sa2), 0.0, abs(ca2))",
-           "    q1 = (abs(sa3), 0.0, abs(ca3))",
-           "    q2 = (abs(sp), abs(cp * sr), abs(cp * cr))",
+    # in-plane (along the reach, up) components of each frame's axes (None: across the plane), and the absolute
+    # z components (None: zero), as expressions of the variables set below
+    axes = {0: (("ca2", "sa2"), None, ("-sa2", "ca2")), 1: (("ca3", "sa3"), None, ("-sa3", "ca3")),
+            2: (("cp", "-sp"), ("yx", "yz"), ("zx", "zz"))}
+    absz = {0: ("qs2", None, "qc2"), 1: ("qs3", None, "qc3"), 2: ("qp", "qy", "qz")}
+    anchors = [("0.0", num(m.base_height)), ("ex", "ez"), ("wx", "wz"), ("r", "z")]
+
+    def place(n: int, p: _PartSpec, ind: str) -> list[str]:
+        """The part's centre, its lowest corner against the table, its capsule's plane segment
+        (x0_n, z0_n)-(x1_n, z1_n), and the base plate and column."""
+        ax, az = anchors[p.anchor]
+        ex_ = [f"{num(o)} * {a[0]}" for o, a in zip(p.offset, axes[p.frame], strict=True) if o != 0.0 and a]
+        ez_ = [f"{num(o)} * {a[1]}" for o, a in zip(p.offset, axes[p.frame], strict=True) if o != 0.0 and a]
+        low = [f"{q} * {num(h)}" for q, h in zip(absz[p.frame], p.half, strict=True) if q and h != 0.0]
+        out = [f"cx{n} = {' + '.join([ax] + ex_)}", f"cz{n} = {' + '.join([az] + ez_)}",
+               f"if {' - '.join([f'cz{n}'] + low)} < floor:", "    return False"]
+        a = axes[p.frame][p.k]
+        if a is None:  # the capsule's axis is across the plane: a point there
+            out += [f"x0{n} = x1{n} = cx{n}", f"z0{n} = z1{n} = cz{n}"]
+        else:
+            hk = num(p.half[p.k])
+            out += [f"kx, kz = {hk} * {a[0]}, {hk} * {a[1]}",
+                    f"x0{n}, z0{n}, x1{n}, z1{n} = cx{n} - kx, cz{n} - kz, cx{n} + kx, cz{n} + kz"]
+        for on, radius, top in ((p.plate, m.plate_radius, f"plate_z + {num(p.radius)}"),
+                                (p.column, m.column_radius, num(m.column_top + p.radius))):
+            if on:  # inside the cylinder's reach sideways (either way) and below its top
+                rr = num(radius + p.radius + _MARGIN)
+                out += [f"if (x0{n} < {rr} or x1{n} < {rr}) and (x0{n} > -{rr} or x1{n} > -{rr}) "
+                        f"and (z0{n} < {top} or z1{n} < {top}):", "    return False"]
+        return [ind + line for line in out]
+
+    def pair(i: int, j: int, ind: str) -> list[str]:
+        a, b = m.parts[i], m.parts[j]
+        g = a.radius + b.radius + _MARGIN
+        apart = f"apart((x0{i}, z0{i}, x1{i}, z1{i}), (x0{j}, z0{j}, x1{j}, z1{j}), {num(g)})"
+        u = axes[b.frame][b.k]
+        if u is not None and b.frame in (0, 1):  # part j's segment lies on its link's line, u its unit direction
+            length = num(2.0 * b.half[b.k] + g)
+            out = [f"d0 = (x0{i} - x0{j}) * {u[1]} - (z0{i} - z0{j}) * {u[0]}",
+                   f"d1 = (x1{i} - x0{j}) * {u[1]} - (z1{i} - z0{j}) * {u[0]}",
+                   f"if (d0 < {num(g)} or d1 < {num(g)}) and (d0 > -{num(g)} or d1 > -{num(g)}):",
+                   f"    d0 = (x0{i} - x0{j}) * {u[0]} + (z0{i} - z0{j}) * {u[1]}",
+                   f"    d1 = (x1{i} - x0{j}) * {u[0]} + (z1{i} - z0{j}) * {u[1]}",
+                   f"    if (d0 < {length} or d1 < {length}) and (d0 > -{num(g)} or d1 > -{num(g)}) and not {apart}:",
+                   "        return False"]
+        else:  # the centres far enough apart, else the segments' distance
+            reach = num((g + a.half[a.k] + b.half[b.k]) ** 2)
+            out = [f"dx, dz = cx{i} - cx{j}, cz{i} - cz{j}",
+                   f"if dx * dx + dz * dz < {reach} and not {apart}:", "    return False"]
+        return [ind + line for line in out]
+
+    shared = [n for n, p in enumerate(m.parts) if p.shared]
+    branch = [n for n, p in enumerate(m.parts) if not p.shared]
+    src = ["def check(r, z, pitch, roll, arms, table_z):",
+           "    cp, sp, cr, sr = cos(pitch), sin(pitch), cos(roll), sin(roll)",
+           "    yx, yz, zx, zz = sp * sr, cp * sr, sp * cr, cp * cr",
+           "    qp, qy, qz = abs(sp), abs(yz), abs(zz)",
+           f"    wx, wz = r - {num(m.tool_length)} * cp, z + {num(m.tool_length)} * sp",
            f"    floor = table_z + {num(_MARGIN)}",
            f"    plate_z = table_z + {num(m.plate_top)}"]
-    anchors = [("0.0", num(m.base_height)), ("ax1", "az1"), ("ax2", "az2"), ("ax3", "az3")]
-    for n, (fr, an, o0, o1, o2, h0, h1, h2, k, hk, r, plate, column) in enumerate(m.flat):
-        ax, az = anchors[an]
-        f, q = f"f{fr}", f"q{fr}"
-        cx = " + ".join([ax] + [f"{num(o)} * {f}[{2 * i}]" for i, o in enumerate((o0, o1, o2)) if o != 0.0])
-        cz = " + ".join([az] + [f"{num(o)} * {f}[{2 * i + 1}]" for i, o in enumerate((o0, o1, o2)) if o != 0.0])
-        low = " - ".join([f"cz{n}"] + [f"{q}[{i}] * {num(h)}" for i, h in enumerate((h0, h1, h2)) if h != 0.0])
-        src += [f"    cx{n} = {cx}", f"    cz{n} = {cz}",
-                f"    if {low} < floor:",  # the box's lowest corner, exactly
-                "        return False",
-                f"    kx, kz = {f}[{2 * k}] * {num(hk)}, {f}[{2 * k + 1}] * {num(hk)}",
-                f"    s{n} = (cx{n} - kx, cz{n} - kz, cx{n} + kx, cz{n} + kz)",
-                f"    lo_x, hi_x = (s{n}[0], s{n}[2]) if s{n}[0] <= s{n}[2] else (s{n}[2], s{n}[0])",
-                f"    lo_z = s{n}[1] if s{n}[1] <= s{n}[3] else s{n}[3]"]
-        if plate:
-            rr = num(m.plate_radius + r)
-            src += [f"    if not (lo_x >= {rr} or hi_x <= -{rr} or lo_z >= plate_z + {num(r)}):",
-                    "        return False"]
-        if column:
-            rr = num(m.column_radius + r)
-            src += [f"    if not (lo_x >= {rr} or hi_x <= -{rr} or lo_z >= {num(m.column_top + r)}):",
-                    "        return False"]
-    for i, j, gap, reach in m.flat_pairs:
-        src += [f"    dx, dz = cx{i} - cx{j}, cz{i} - cz{j}",
-                f"    if dx * dx + dz * dz < {num(reach * reach)} and not apart(s{i}, s{j}, {num(gap)}):",
-                "        return False"]
+    for n in shared:
+        src += place(n, m.parts[n], "    ")
+    for i, j in m.pairs:  # pairs of shared parts only
+        if i in shared and j in shared:
+            src += pair(i, j, "    ")
+    src += ["    for a2, a3 in arms:",
+            "        ca2, sa2, ca3, sa3 = cos(a2), sin(a2), cos(a3), sin(a3)",
+            "        qs2, qc2, qs3, qc3 = abs(sa2), abs(ca2), abs(sa3), abs(ca3)",
+            f"        ex, ez = {num(m.link1)} * ca2, {num(m.base_height)} + {num(m.link1)} * sa2"]
+    for n in branch:
+        src += place(n, m.parts[n], "        ")
+    for i, j in m.pairs:
+        if not (i in shared and j in shared):
+            src += pair(i, j, "        ")
     src.append("    return True")
-    scope = {"radians": math.radians, "cos": math.cos, "sin": math.sin, "apart": _segments_apart}
+    scope = {"cos": math.cos, "sin": math.sin, "apart": _segments_apart}
     exec("\n".join(src), scope)  # noqa: S102 (our own text, from the arm's numbers)
-    return scope["check"]
+    check = scope["check"]
+    check.source = "\n".join(src)
+    return check

@@ -13,22 +13,23 @@ arccos and arctan2 on scalars, whose results are those of the array loops), so i
 
 The arcs are widened by a margin, so they never miss a reachable pitch; when the pitch they give has no
 solution after all (a joint limit, or the margin), or a solution is not provably clear of collisions
-(:func:`armsight.robot.collision.surely_clear`), :func:`first_clear_pitch` returns None and the caller runs the
+(:func:`armsight.robot.collision.plane_check`), :func:`first_clear_pitch` returns None and the caller runs the
 full batch search, which gives the answer it always gave.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
 
 from armsight.errors import ConfigError
-from armsight.robot.collision import surely_clear
-from armsight.robot.ik import _TWO_PI, _base_scalar, arm_constants
-from armsight.robot.profile import RobotProfile
+from armsight.robot.collision import plane_check
+from armsight.robot.ik import _TWO_PI, arm_constants
+from armsight.robot.profile import LIMIT_TOLERANCE_DEG, RobotProfile
 
 # A search longer than this is a mistake in the arguments (a resolution of 1e-9 degrees, say).
 MAX_SEARCH_PITCHES = 1_000_000
@@ -84,6 +85,7 @@ class SearchGrid:
     m_min: int
     m_max: int
     index: dict[int, int]
+    values: tuple[float, ...] = ()  # the pitches as plain floats
 
 
 @lru_cache(maxsize=64)
@@ -99,20 +101,33 @@ def _grid(pitch, pitch_range: tuple[float, float], resolution) -> SearchGrid:
     eps = 1e-9 * max(1.0, abs(lo), abs(hi))
     ms = [m for m in [0] + [s * j for j in range(1, steps + 1) for s in (1, -1)]
           if lo - eps <= (p + float(m) * res if m >= 0 else p - float(-m) * res) <= hi + eps]
+    values = tuple(pitches.tolist())
     if len(ms) != n:  # cannot happen; the closed form is then simply not used
-        return SearchGrid(p, res, pitches, 1, 0, {})
+        return SearchGrid(p, res, pitches, 1, 0, {}, values)
     index = {m: k for k, m in enumerate(ms)}
-    return SearchGrid(p, res, pitches, min(ms) if ms else 1, max(ms) if ms else 0, index)
+    return SearchGrid(p, res, pitches, min(ms) if ms else 1, max(ms) if ms else 0, index, values)
 
 
 def search_grid(pitch: float, pitch_range: tuple[float, float] | list[float], resolution: float) -> SearchGrid:
     """:func:`search_pitches` with the steps the closed form needs, kept per distinct search (apps repeat a
     handful of them)."""
+    try:  # a search seen before: its arguments were checked then
+        return _GRIDS[(pitch, *pitch_range, resolution)]
+    except (KeyError, TypeError):
+        pass
     lo, hi = _check_range(pitch_range)
     try:
-        return _grid(pitch, (lo, hi), resolution)
+        grid = _grid(pitch, (lo, hi), resolution)
     except TypeError:  # an unhashable argument: no cache (search_pitches says what is wrong with it)
         return _grid.__wrapped__(pitch, (lo, hi), resolution)
+    if len(_GRIDS) >= 256:
+        _GRIDS.clear()
+    _GRIDS[(pitch, lo, hi, resolution)] = grid
+    return grid
+
+
+# search_grid's answers by its arguments as given (lists of bounds unpacked), ahead of their checks
+_GRIDS: dict[tuple, SearchGrid] = {}
 
 
 def _rank(m: int) -> int:
@@ -144,85 +159,110 @@ def first_clear_pitch(position: tuple[float, float, float], roll: float, grid: S
                       table_z: float) -> tuple[int, list[tuple[float, ...]]] | None:
     """(index of the winning pitch in ``grid.pitches``, its solutions in degrees, elbow up first) when the
     first reachable pitch has solutions that are all provably clear; else None (run the batch search)."""
-    if not grid.index:
-        return None
-    x, y, z = position
-    t1, r, t5, _, base_ok = _base_scalar(x, y, roll, profile)
-    if not base_ok:
-        return None
-    L = profile.links
-    L1, L2, Lt = L.link1, L.link2, L.tool_length
-    zr = z - L.base_height
-    R = math.hypot(r, zr)
-    if R < 1e-9:
-        return None
-    # c3 = (|W|^2 - L1^2 - L2^2) / (2 L1 L2) within [-1 - slack, 1 + slack], |W|^2 = R^2 + Lt^2 - 2 Lt R cos th
-    k3 = 0.5 / (L1 * L2)
-    base = R * R + Lt * Lt - (L1 * L1 + L2 * L2)
-    cos_lo = (base - (1.0 + _COS_SLACK) / k3) / (2.0 * Lt * R) - _ARC_COS_MARGIN  # cos th >= cos_lo
-    cos_hi = (base + (1.0 + _COS_SLACK) / k3) / (2.0 * Lt * R) + _ARC_COS_MARGIN  # cos th <= cos_hi
-    if cos_lo > 1.0 or cos_hi < -1.0:
-        return None  # nothing in reach: the batch search says so, with its reason
-    A = 180.0 + _ARC_DEG_MARGIN if cos_lo <= -1.0 else math.degrees(math.acos(cos_lo)) + _ARC_DEG_MARGIN
-    B = 0.0 if cos_hi >= 1.0 else math.degrees(math.acos(cos_hi)) - _ARC_DEG_MARGIN
-    arcs = [(-A, A)] if B <= 0.0 else [(-A, -B), (B, A)]
-    # r cos p - zr sin p = R cos(p + delta)
-    theta0 = grid.pitch + math.degrees(math.atan2(zr, r))
-    m = _first_reachable_step(grid, theta0, arcs)
-    if m is None:
-        return None
-    i = grid.index[m]
-    sols = _solutions_at_pitch(float(grid.pitches[i]), r, zr, t1, t5, profile)
-    if not sols:
-        return None
-    for sol in sols:
-        if not surely_clear(sol, profile, table_z):
-            return None
-    return i, sols
+    hit = _SEARCHES.get(id(profile))
+    if hit is None or hit[0] is not profile:
+        hit = _SEARCHES[id(profile)] = (profile, _closed_form_search(profile))
+    return hit[1](position, roll, grid, table_z)
 
 
-def _solutions_at_pitch(pitch_deg: float, r: float, zr: float, t1: float, t5: float,
-                        profile: RobotProfile) -> list[tuple[float, ...]]:
-    """ik_batch at one pitch followed by IKBatch.solutions_at, in plain floats with the same operations."""
+_SEARCHES: dict[int, tuple[RobotProfile, Callable]] = {}
+
+
+def _closed_form_search(profile: RobotProfile) -> Callable:
+    """first_clear_pitch for one arm, its numbers gathered once: the search calls it once per target, where
+    looking them up on the profile would cost as much as the arithmetic. The IK at the pitch found is
+    :func:`armsight.robot.ik.ik_batch` followed by ``IKBatch.solutions_at``, in plain floats with the same
+    operations (numpy's arccos and arctan2 where the batch uses them), so its answers are the batch's."""
     L = profile.links
-    L1, L2, Lt = L.link1, L.link2, L.tool_length
+    L1, L2, Lt, h = L.link1, L.link2, L.tool_length, L.base_height
     c = arm_constants(profile)
-    pr = math.radians(pitch_deg)
-    rw = r - Lt * math.cos(pr)
-    zw = zr + Lt * math.sin(pr)
-    c3 = (rw * rw + zw * zw - (L1 * L1 + L2 * L2)) * (0.5 / (L1 * L2))
-    if not abs(c3) <= 1.0 + _COS_SLACK:
-        return []
-    c3 = max(min(c3, 1.0), -1.0)
-    q = float(np.arccos(c3))
-    beta = 0.5 * q if L1 == L2 else float(np.arctan2(L2 * math.sqrt(1.0 - c3 * c3), L1 + L2 * c3))
-    phi = float(np.arctan2(zw, rw))
+    tol = LIMIT_TOLERANCE_DEG
+    j1, j5 = profile.joints[0], profile.joints[4]
+    b_lo, b_hi, r_lo, r_hi = j1.lower_deg - tol, j1.upper_deg + tol, j5.lower_deg - tol, j5.upper_deg + tol
     lo1, w1 = c.lower_rad[1], c.width_rad[1]
     lo2, w2 = c.lower_rad[2], c.width_rad[2]
     lo3, w3 = c.lower_rad[3], c.width_rad[3]
     d2, d3, d4 = c.lower_t[1], c.lower_t[2], c.lower_t[3]
-    out = []
-    for sign in (1.0, -1.0):
-        t3 = sign * q
-        a2 = phi + sign * beta
-        t4 = (pr - 0.5 * math.pi) + a2 - t3
-        t2 = -a2
-        w = t2 - lo1
-        w -= _TWO_PI * math.floor(w * _INV_TWO_PI)
-        if not w <= w1:
-            continue
-        if c.elbow_needs_wrap:
-            w = t3 - lo2
-            w -= _TWO_PI * math.floor(w * _INV_TWO_PI)
-            if not w <= w2:
+    wrap3 = c.elbow_needs_wrap
+    equal_links = L1 == L2
+    k3 = 0.5 / (L1 * L2)
+    ll = L1 * L1 + L2 * L2
+    half_pi = 0.5 * math.pi
+    clear = plane_check(profile)
+    atan2, hypot, acos, degrees, radians = math.atan2, math.hypot, math.acos, math.degrees, math.radians
+    cos, sin, floor, copysign, sqrt = math.cos, math.sin, math.floor, math.copysign, math.sqrt
+    np_arccos, np_arctan2 = np.arccos, np.arctan2
+
+    def search(position, roll, grid, table_z):
+        index = grid.index
+        if not index:
+            return None
+        x, y, z = position
+        # the base yaw and the roll as armsight.robot.ik._base_scalar
+        t1 = degrees(atan2(y, x))
+        r = hypot(x, y)
+        if not (b_lo <= t1 <= b_hi):
+            t1, r = t1 - copysign(180.0, t1), -r
+        t1 -= 360.0 * floor((t1 - b_lo) / 360.0)
+        t5 = roll - 360.0 * floor((roll - r_lo) / 360.0)
+        if not (b_lo <= t1 <= b_hi and r_lo <= t5 <= r_hi):
+            return None
+        zr = z - h
+        R = hypot(r, zr)
+        if R < 1e-9:
+            return None
+        # c3 = (|W|^2 - L1^2 - L2^2) / (2 L1 L2) within [-1 - slack, 1 + slack], |W|^2 = R^2 + Lt^2 - 2 Lt R cos th
+        base = R * R + Lt * Lt - ll
+        cos_lo = (base - (1.0 + _COS_SLACK) / k3) / (2.0 * Lt * R) - _ARC_COS_MARGIN  # cos th >= cos_lo
+        cos_hi = (base + (1.0 + _COS_SLACK) / k3) / (2.0 * Lt * R) + _ARC_COS_MARGIN  # cos th <= cos_hi
+        if cos_lo > 1.0 or cos_hi < -1.0:
+            return None  # nothing in reach: the batch search says so, with its reason
+        A = 180.0 + _ARC_DEG_MARGIN if cos_lo <= -1.0 else degrees(acos(cos_lo)) + _ARC_DEG_MARGIN
+        B = 0.0 if cos_hi >= 1.0 else degrees(acos(cos_hi)) - _ARC_DEG_MARGIN
+        # r cos p - zr sin p = R cos(p + delta)
+        theta0 = grid.pitch + degrees(atan2(zr, r))
+        m = _first_reachable_step(grid, theta0, ((-A, A),) if B <= 0.0 else ((-A, -B), (B, A)))
+        if m is None:
+            return None
+        i = index[m]
+        pr = radians(grid.values[i])
+        # ik_batch at this one pitch
+        rw = r - Lt * cos(pr)
+        zw = zr + Lt * sin(pr)
+        c3 = (rw * rw + zw * zw - ll) * k3
+        if not abs(c3) <= 1.0 + _COS_SLACK:
+            return None
+        c3 = max(min(c3, 1.0), -1.0)
+        q = float(np_arccos(c3))
+        beta = 0.5 * q if equal_links else float(np_arctan2(L2 * sqrt(1.0 - c3 * c3), L1 + L2 * c3))
+        phi = float(np_arctan2(zw, rw))
+        sols, arms = [], []
+        for sign in (1.0, -1.0):
+            t3 = sign * q
+            a2 = phi + sign * beta
+            t4 = (pr - half_pi) + a2 - t3
+            t2 = -a2
+            w = t2 - lo1
+            w -= _TWO_PI * floor(w * _INV_TWO_PI)
+            if not w <= w1:
                 continue
-        elif not (t3 >= lo2 and t3 <= lo2 + w2):
-            continue
-        w = t4 - lo3
-        w -= _TWO_PI * math.floor(w * _INV_TWO_PI)
-        if not w <= w3:
-            continue
-        g2, g3, g4 = math.degrees(t2), math.degrees(t3), math.degrees(t4)
-        out.append((t1, g2 - 360.0 * math.floor((g2 - d2) / 360.0), g3 - 360.0 * math.floor((g3 - d3) / 360.0),
-                    g4 - 360.0 * math.floor((g4 - d4) / 360.0), t5))
-    return out
+            if wrap3:
+                w = t3 - lo2
+                w -= _TWO_PI * floor(w * _INV_TWO_PI)
+                if not w <= w2:
+                    continue
+            elif not (t3 >= lo2 and t3 <= lo2 + w2):
+                continue
+            w = t4 - lo3
+            w -= _TWO_PI * floor(w * _INV_TWO_PI)
+            if not w <= w3:
+                continue
+            g2, g3, g4 = degrees(t2), degrees(t3), degrees(t4)
+            sols.append((t1, g2 - 360.0 * floor((g2 - d2) / 360.0), g3 - 360.0 * floor((g3 - d3) / 360.0),
+                         g4 - 360.0 * floor((g4 - d4) / 360.0), t5))
+            arms.append((a2, a2 - t3))
+        if not sols or not clear(r, z, pr, radians(t5), arms, table_z):
+            return None
+        return i, sols
+
+    return search

@@ -17,7 +17,8 @@ says which collision stopped the requested pitch (or the nearest one to it that 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from collections.abc import Callable
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -60,7 +61,8 @@ class PoseTargetResult:
 
 def _check_position(position) -> tuple[float, float, float]:
     try:
-        x, y, z = (float(v) for v in position)
+        x, y, z = position
+        x, y, z = float(x), float(y), float(z)
     except (TypeError, ValueError):
         x = y = z = math.nan
     if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
@@ -75,7 +77,7 @@ def _check_pulses(pulses, profile: RobotProfile, key: str = "current_pulses") ->
         c = [float(v) for v in pulses]
     except (TypeError, ValueError):
         c = []
-    if len(c) != n or not all(math.isfinite(v) for v in c):
+    if len(c) != n or not all(map(math.isfinite, c)):
         raise ConfigError(f"expected {n} pulses for servos {list(profile.arm_servo_ids)}", key=key,
                           value=np.asarray(pulses).tolist())
     return c
@@ -104,41 +106,81 @@ def integer_pulses_nearest_fk(pulses_exact, target, profile: RobotProfile) -> tu
     choices stay inside the servo range and the joint limits. Plain floats: eight planar FKs cost less so
     than one numpy call per step.
     """
-    c = arm_constants(profile)
-    L = profile.links
     e = [float(v) for v in pulses_exact]
     x, y, z = (float(v) for v in target)
+    return _rounding(profile)(e[0], e[1], e[2], e[3], e[4], x, y, z)
+
+
+_ROUNDINGS: dict[int, tuple[RobotProfile, Callable]] = {}
+
+
+def _rounding(profile: RobotProfile) -> Callable:
+    hit = _ROUNDINGS.get(id(profile))
+    if hit is None or hit[0] is not profile:
+        hit = _ROUNDINGS[id(profile)] = (profile, _nearest_fk_rounding(profile))
+    return hit[1]
+
+
+def _nearest_fk_rounding(profile: RobotProfile) -> Callable:
+    """integer_pulses_nearest_fk for one arm. Every integer pulse's joint angle (and the shoulder's reach and
+    height) is worked out once, with the same operations as per call, so the answers are the same numbers."""
+    c = arm_constants(profile)
+    L = profile.links
     lo, hi, centre, scale, offset = c.int_lo_t, c.int_hi_t, c.centre_t, c.scale_t, c.offset_t
     radians, cos, sin, floor = math.radians, math.cos, math.sin, math.floor
-
-    p1, p5 = min(max(round(e[0]), lo[0]), hi[0]), min(max(round(e[4]), lo[4]), hi[4])
-    t1 = radians((p1 - centre[0]) / scale[0] + offset[0])
-    r_t = x * cos(t1) + y * sin(t1)  # the target in the plane the rounded base yaw turns to
-    z_t = z - L.base_height
-    L1, L2, Lt = L.link1, L.link2, L.tool_length
+    L1, L2, Lt, h = L.link1, L.link2, L.tool_length, L.base_height
     half_pi = 0.5 * math.pi
-    best = (p1, min(max(round(e[1]), lo[1]), hi[1]), min(max(round(e[2]), lo[2]), hi[2]),
-            min(max(round(e[3]), lo[3]), hi[3]), p5)
-    best_d = math.inf
-    f2, f3, f4 = floor(e[1]), floor(e[2]), floor(e[3])
-    c3 = {min(max(f3, lo[2]), hi[2]), min(max(f3 + 1, lo[2]), hi[2])}
-    c4 = {min(max(f4, lo[3]), hi[3]), min(max(f4 + 1, lo[3]), hi[3])}
-    t3s = [(p3, radians((p3 - centre[2]) / scale[2] + offset[2])) for p3 in c3]
-    t4s = [(p4, radians((p4 - centre[3]) / scale[3] + offset[3])) for p4 in c4]
-    for p2 in {min(max(f2, lo[1]), hi[1]), min(max(f2 + 1, lo[1]), hi[1])}:
-        a2 = -radians((p2 - centre[1]) / scale[1] + offset[1])
-        r2, z2 = L1 * cos(a2), L1 * sin(a2)
-        for p3, t3 in t3s:
-            a3 = a2 - t3
-            r3, z3 = L2 * cos(a3), L2 * sin(a3)
-            for p4, t4 in t4s:
-                ee = a3 - t4 - half_pi
-                dr = r2 + r3 + Lt * cos(ee) - r_t
-                dz = z2 + z3 + Lt * sin(ee) - z_t
+    lo0, lo1, lo2, lo3, lo4 = lo
+    hi0, hi1, hi2, hi3, hi4 = hi
+
+    def angles(j: int, sign: float = 1.0) -> list[float]:  # index: the pulse (lo[j] .. hi[j])
+        return [0.0] * lo[j] + [sign * radians((p - centre[j]) / scale[j] + offset[j]) for p in range(lo[j], hi[j] + 1)]
+
+    t1_of = angles(0)
+    cos1 = [cos(t) for t in t1_of]
+    sin1 = [sin(t) for t in t1_of]
+    a2_of = angles(1, -1.0)
+    r2_of = [L1 * cos(a) for a in a2_of]
+    z2_of = [L1 * sin(a) for a in a2_of]
+    t3_of, t4_of = angles(2), angles(3)
+
+    def rounding(e0: float, e1: float, e2: float, e3: float, e4: float, x: float, y: float,
+                 z: float) -> tuple[int, ...]:
+        p1, p5 = min(max(round(e0), lo0), hi0), min(max(round(e4), lo4), hi4)
+        r_t = x * cos1[p1] + y * sin1[p1]  # the target in the plane the rounded base yaw turns to
+        z_t = z - h
+        best = None
+        best_d = math.inf
+        f2, f3, f4 = floor(e1), floor(e2), floor(e3)
+        # sets, as ever: their order decides between exactly equal distances
+        s4 = tuple({min(max(f4, lo3), hi3), min(max(f4 + 1, lo3), hi3)})
+        q4, w4 = s4 if len(s4) == 2 else (s4[0], s4[0])  # a wrist pulse twice: the repeat never wins (d < best_d)
+        u4, v4 = t4_of[q4], t4_of[w4]
+        for p2 in {min(max(f2, lo1), hi1), min(max(f2 + 1, lo1), hi1)}:
+            a2, r2, z2 = a2_of[p2], r2_of[p2], z2_of[p2]
+            for p3 in {min(max(f3, lo2), hi2), min(max(f3 + 1, lo2), hi2)}:
+                a3 = a2 - t3_of[p3]
+                r23, z23 = r2 + L2 * cos(a3), z2 + L2 * sin(a3)
+                ee = a3 - u4 - half_pi
+                dr = r23 + Lt * cos(ee) - r_t
+                dz = z23 + Lt * sin(ee) - z_t
                 d = dr * dr + dz * dz
                 if d < best_d:
-                    best, best_d = (p1, p2, p3, p4, p5), d
-    return best
+                    best_d, b2, b3, b4 = d, p2, p3, q4
+                    best = True
+                ee = a3 - v4 - half_pi
+                dr = r23 + Lt * cos(ee) - r_t
+                dz = z23 + Lt * sin(ee) - z_t
+                d = dr * dr + dz * dz
+                if d < best_d:
+                    best_d, b2, b3, b4 = d, p2, p3, w4
+                    best = True
+        if best is None:  # no finite distance: plain rounding
+            return (p1, min(max(round(e1), lo1), hi1), min(max(round(e2), lo2), hi2), min(max(round(e3), lo3), hi3),
+                    p5)
+        return p1, b2, b3, b4, p5
+
+    return rounding
 
 
 def set_pose_target(position, pitch: float, pitch_range: tuple[float, float] | list[float], resolution: float,
@@ -156,45 +198,59 @@ def set_pose_target(position, pitch: float, pitch_range: tuple[float, float] | l
     p = _check_position(position)
     current = _check_pulses(current_pulses, profile)
     grid = search_grid(pitch, pitch_range, resolution)
-    pitches = grid.pitches
     roll = float(roll)
     if not math.isfinite(roll):
         raise ConfigError("roll must be a finite number of degrees", key="roll", value=roll)
-    if pitches.size == 0:
+    if not grid.values:
         raise ConfigError("no pitch of the search lies inside pitch_range (absolute bounds)", key="pitch_range",
                           value=[float(v) for v in pitch_range])
     if p[2] < table_z:
         return PoseTargetResult(False, None, None, REASON_BELOW_TABLE, roll_deg=roll)
 
-    consts = arm_constants(profile)
     fast = first_clear_pitch(p, roll, grid, profile, table_z)
     if fast is not None:
         i, solutions = fast
     else:
-        i, solutions, reason = _search_batch(p, pitches, roll, profile, table_z)
+        i, solutions, reason = _search_batch(p, grid.pitches, roll, profile, table_z)
         if not solutions:
-            return PoseTargetResult(False, None, None, reason, roll_deg=roll, pitches_tried=int(pitches.size))
+            return PoseTargetResult(False, None, None, reason, roll_deg=roll, pitches_tried=len(grid.values))
 
-    best, best_exact, best_cost = solutions[0], consts.pulses_of(solutions[0]), math.inf
+    # of the solutions the one closest to the current pulses: ArmConstants.pulses_of and the sum of absolute
+    # changes, written out for five joints (the same operations in the same order)
+    c = arm_constants(profile)
+    (o0, o1, o2, o3, o4), (s0, s1, s2, s3, s4), (m0, m1, m2, m3, m4) = c.offset_t, c.scale_t, c.centre_t
+    c0, c1, c2, c3, c4 = current
+    best, best_exact, best_cost = solutions[0], None, math.inf
     for sol in solutions:
-        exact = consts.pulses_of(sol)
-        cost = sum(abs(e - c) for e, c in zip(exact, current, strict=True))
+        a0, a1, a2, a3, a4 = sol
+        exact = ((a0 - o0) * s0 + m0, (a1 - o1) * s1 + m1, (a2 - o2) * s2 + m2, (a3 - o3) * s3 + m3,
+                 (a4 - o4) * s4 + m4)
+        if best_exact is None:
+            best_exact = exact
+        cost = abs(exact[0] - c0) + abs(exact[1] - c1) + abs(exact[2] - c2) + abs(exact[3] - c3) + abs(exact[4] - c4)
         if cost < best_cost:
             best, best_exact, best_cost = sol, exact, cost
-    ints = integer_pulses_nearest_fk(best_exact, p, profile) if fk_rounding else consts.round_pulses_of(best_exact)
-    return PoseTargetResult(
-        reachable=True,
-        pulses=tuple(ints),
-        pitch_deg=float(pitches[i]),
-        reason=None,
-        roll_deg=best[4],
-        yaw_deg=best[0],
-        angles_deg=best,
-        pulses_exact=tuple(best_exact),
-        variation=float(sum(abs(n - c) for n, c in zip(ints, current, strict=True))),
-        pitches_tried=i + 1,
-        solutions=len(solutions),
-    )
+    e0, e1, e2, e3, e4 = best_exact
+    if fk_rounding:
+        ints = _rounding(profile)(e0, e1, e2, e3, e4, p[0], p[1], p[2])
+    else:
+        ints = tuple(c.round_pulses_of(list(best_exact)))
+    n0, n1, n2, n3, n4 = ints
+    variation = float(abs(n0 - c0) + abs(n1 - c1) + abs(n2 - c2) + abs(n3 - c3) + abs(n4 - c4))
+    return _reachable_result(ints, grid.values[i], best, best_exact, variation, i + 1, len(solutions))
+
+
+_RESULT_FIELDS = tuple(f.name for f in fields(PoseTargetResult))
+
+
+def _reachable_result(pulses: tuple[int, ...], pitch_deg: float, angles: tuple[float, ...],
+                      exact: tuple[float, ...], variation: float, tried: int, n_solutions: int) -> PoseTargetResult:
+    """PoseTargetResult(True, pulses, pitch_deg, None, angles[4], angles[0], angles, exact, ...) without the
+    frozen dataclass's __init__, whose eleven object.__setattr__ calls cost a tenth of a fast search."""
+    res = object.__new__(PoseTargetResult)
+    res.__dict__.update(zip(_RESULT_FIELDS, (True, pulses, pitch_deg, None, angles[4], angles[0], angles, exact,
+                                             variation, tried, n_solutions), strict=True))
+    return res
 
 
 def _search_batch(p: tuple[float, float, float], pitches: np.ndarray, roll: float, profile: RobotProfile,

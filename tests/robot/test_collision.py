@@ -12,6 +12,7 @@ from armsight.robot.collision import (
     arm_parts,
     collision_codes,
     collision_reason,
+    plane_check,
 )
 from armsight.robot.ik import ik_batch, solve_ik
 from armsight.robot.kinematics import fk_position_pitch
@@ -96,3 +97,31 @@ def test_the_gripper_box_ends_at_the_tool_point():
     parts = arm_parts(res.angles_deg, JETARM)
     assert float(parts["gripper"].lowest_z()[0]) == pytest.approx(0.02, abs=1e-9)
     assert min(float(p.lowest_z()[0]) for p in parts.values()) == pytest.approx(0.02, abs=1e-9)
+
+
+@pytest.mark.parametrize("table_z", [0.0, 0.02])
+def test_the_plane_check_of_two_elbows_is_both_poses_clear(table_z):
+    # the pose-target search asks about both elbow branches at one pitch and roll at once
+    rng = np.random.default_rng(4)
+    check = plane_check(JETARM)
+    L = JETARM.links
+    agree = 0
+    for _ in range(3000):
+        pitch, roll = rng.uniform(-np.pi, np.pi, 2)
+        arms = tuple((float(a), float(b)) for a, b in rng.uniform(-0.2, np.pi + 0.2, (2, 2)))
+        # the tool point where the first branch puts it; the second branch then ends elsewhere, which the
+        # check does not assume away (it tests each branch's links against the same tool)
+        a2, a3 = arms[0]
+        r = L.link1 * np.cos(a2) + L.link2 * np.cos(a3) + L.tool_length * np.cos(pitch)
+        z = L.base_height + L.link1 * np.sin(a2) + L.link2 * np.sin(a3) - L.tool_length * np.sin(pitch)
+        both = check(float(r), float(z), float(pitch), float(roll), arms, table_z)
+        each = [check(float(r), float(z), float(pitch), float(roll), (arm,), table_z) for arm in arms]
+        assert both == all(each)
+        agree += both
+        if each[0]:  # a clear verdict on a real pose is one collision_codes agrees with
+            d1 = -np.degrees(a2)
+            d2 = -np.degrees(a3) - d1
+            d3 = np.degrees(pitch) - 90.0 - d1 - d2
+            angles = np.array([0.0, d1, d2, d3, np.degrees(roll)])
+            assert collision_codes(angles[None, :], JETARM, table_z)[0] == NONE
+    assert agree > 100  # and the two-branch verdict is not just "no"

@@ -62,3 +62,25 @@ def test_surely_clear_never_clears_a_colliding_pose(profile):
         codes = collision_codes(poses[:5000], profile, table_z)
         clear = np.array([surely_clear(p, profile, table_z) for p in poses[:5000]])
         assert not (clear & (codes != NONE)).any()
+
+
+@pytest.mark.parametrize("roll, table_z", [(0.0, 0.0), (37.0, 0.0), (-90.0, 0.02), (110.0, 0.01)])
+def test_the_closed_form_gives_the_batch_searchs_answers_near_the_table_and_the_base(profile, roll, table_z,
+                                                                                      monkeypatch):
+    # where the collision tests decide: tool points just above the (raised) table, next to the base and over it
+    rng = np.random.default_rng(3)
+    n = 400
+    r, yaw = rng.uniform(0.0, 0.32, n), rng.uniform(-np.pi, np.pi, n)
+    targets = np.c_[r * np.cos(yaw), r * np.sin(yaw), table_z + rng.uniform(-0.002, 0.04, n)]
+    cur = list(profile.poses.home)
+
+    def answers():
+        return [pose_target.set_pose_target(t.tolist(), REQUESTED_PITCH, PITCH_RANGE, RESOLUTION, cur, roll,
+                                            profile=profile, table_z=table_z) for t in targets]
+
+    fast = answers()
+    monkeypatch.setattr(pose_target, "first_clear_pitch", lambda *a, **k: None)
+    batch = answers()
+    assert {b.reason for b in batch if not b.reachable} >= {"out of reach"}
+    assert sum(b.reachable for b in batch) > n // 4
+    assert fast == batch

@@ -1,3 +1,5 @@
+import dataclasses
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -11,9 +13,11 @@ from armsight.robot.pose_target import (
     REASON_BELOW_TABLE,
     REASON_JOINT_LIMIT,
     REASON_OUT_OF_REACH,
+    PoseTargetResult,
     SetPoseTargetRequest,
     handle_set_pose_target,
     integer_pulse_bounds,
+    integer_pulses_nearest_fk,
     round_pulses,
     search_pitches,
     set_pose_target,
@@ -155,3 +159,42 @@ def test_service_handler_mirrors_the_vendor_fields():
     assert resp.min_variation == sum(abs(a - b) for a, b in zip(resp.pulse, HOME, strict=True))
     bad = handle_set_pose_target(SetPoseTargetRequest([0.6, 0, 0.1], 80, [-90, 90], 1, 1.0), HOME, profile=JETARM)
     assert not bad.success and bad.pulse == [] and bad.reason == REASON_OUT_OF_REACH
+
+
+def test_fk_rounding_takes_the_floor_ceil_choice_closest_to_the_target():
+    rng = np.random.default_rng(9)
+    lo, hi = integer_pulse_bounds(JETARM)
+    for _ in range(300):
+        exact = rng.uniform(lo - 0.4, hi + 0.4)
+        target = rng.uniform([-0.3, -0.3, 0.0], [0.3, 0.3, 0.3])
+        got = integer_pulses_nearest_fk(exact, target, JETARM)
+        assert got[0] == np.clip(np.rint(exact[0]), lo[0], hi[0]) and got[4] == np.clip(np.rint(exact[4]), lo[4], hi[4])
+        choices = [(got[0], a, b, c, got[4]) for a in np.clip(np.floor(exact[1]) + [0, 1], lo[1], hi[1])
+                   for b in np.clip(np.floor(exact[2]) + [0, 1], lo[2], hi[2])
+                   for c in np.clip(np.floor(exact[3]) + [0, 1], lo[3], hi[3])]
+        assert got in choices
+        # the distance in the plane the rounded base turns to, from the FK of every choice
+        pos, _ = fk_position_pitch(JETARM.angles_deg(np.array(choices, dtype=float)), JETARM)
+        yaw = np.radians(JETARM.angles_deg(np.array(got, dtype=float))[0])
+        r_t = target[0] * np.cos(yaw) + target[1] * np.sin(yaw)
+        d = (pos[:, 0] * np.cos(yaw) + pos[:, 1] * np.sin(yaw) - r_t) ** 2 + (pos[:, 2] - target[2]) ** 2
+        assert d[choices.index(got)] <= d.min() + 1e-15
+
+
+def test_a_reachable_answer_is_an_ordinary_result():
+    res = set_pose_target((0.2, 0.05, 0.02), 80, (-90, 90), 1, HOME, profile=JETARM)
+    built = PoseTargetResult(True, res.pulses, res.pitch_deg, None, res.angles_deg[4], res.angles_deg[0],
+                             res.angles_deg, res.pulses_exact, res.variation, res.pitches_tried, res.solutions)
+    assert res == built and repr(res) == repr(built) and hash(res) == hash(built)
+    assert dataclasses.replace(res, reason="x").reason == "x"
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        res.pulses = None
+
+
+def test_a_search_seen_before_is_still_checked_and_answered_alike():
+    a = set_pose_target((0.2, 0.05, 0.02), 80, [-90, 90], 1, HOME, profile=JETARM)
+    assert set_pose_target((0.2, 0.05, 0.02), 80.0, (-90.0, 90.0), 1.0, HOME, profile=JETARM) == a
+    assert set_pose_target((0.2, 0.05, 0.02), 80, np.array([-90.0, 90.0]), 1, HOME, profile=JETARM) == a
+    for bad in [(90, -90), (-90,), "ab", None]:
+        with pytest.raises(ConfigError):
+            set_pose_target((0.2, 0.05, 0.02), 80, bad, 1, HOME, profile=JETARM)
