@@ -6,10 +6,11 @@ timed); the target is that tool point. A second set drops the pitch rule (any in
 and only counts what each solver solves: ikpy (position only) can then reach targets that need a pitch
 outside [-90, 90]; those are checked again with our search over the whole circle [-180, 180].
 
-Ours: :func:`set_pose_target` with the full pitch search (requested pitch 80, the apps' pick pitch, range
-[-90, 90] at 1 degree) from the home pose. ikpy: a 5-DOF chain built in code
+Ours: :func:`set_pose_target` (the entry point the apps call) with the full pitch search (requested pitch 80, the
+apps' pick pitch, range [-90, 90] at 1 degree) from the home pose. ikpy: a 5-DOF chain built in code
 from the same link lengths and limits, position only, started from the home pose, on the same targets.
-The two are timed alternately, target by target, so that both see the same machine load.
+Each is timed as the median of ``--repeat`` runs per target, and the two alternately, target by target, so that
+both see the same machine load; the figures are the medians over the targets.
 
 Round trip: forward kinematics of our answer against the target; on the unrounded solution
 (``roundtrip_max_err_mm``) and on the integer pulses the bus receives (``..._int_pulses``: the floor/ceil
@@ -45,7 +46,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from armsight.bringup.world import add_profile_argument
 
     add_profile_argument(parser)
-    parser.add_argument("--repeat", type=int, default=5, help="timed runs of our search per target (median)")
+    parser.add_argument("--repeat", type=int, default=5,
+                        help="timed runs per target of our search and of ikpy's (the median of each)")
     parser.add_argument("--no-ikpy", action="store_true", help="skip the ikpy comparison")
     parser.add_argument("--no-any-pitch-set", action="store_true",
                         help="skip the second target set (any pitch; solved counts only)")
@@ -100,14 +102,18 @@ def ikpy_chain(profile: RobotProfile):
         return Chain(links, active_links_mask=[False, True, True, True, True, True, False])
 
 
-def _ikpy_errors_mm(chain, targets: np.ndarray, init: np.ndarray) -> tuple[np.ndarray, list[float]]:
+def _ikpy_errors_mm(chain, targets: np.ndarray, init: np.ndarray, repeat: int = 1) -> tuple[np.ndarray, list[float]]:
+    """ikpy's error (mm) on each target and its time (us) per target: the median of ``repeat`` runs, as ours."""
     errs, times = np.full(len(targets), np.inf), []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for i, target in enumerate(targets):
-            t0 = time.perf_counter_ns()
-            q = chain.inverse_kinematics(target, initial_position=init)
-            times.append((time.perf_counter_ns() - t0) / 1e3)
+            runs = []
+            for _ in range(max(1, repeat)):
+                t0 = time.perf_counter_ns()
+                q = chain.inverse_kinematics(target, initial_position=init)
+                runs.append(time.perf_counter_ns() - t0)
+            times.append(float(np.median(runs)) / 1e3)
             errs[i] = float(np.linalg.norm(chain.forward_kinematics(q)[:3, 3] - target)) * 1e3
     return errs, times
 
@@ -164,7 +170,7 @@ def run(n_targets: int = 1000, seed: int = 0, repeat: int = 5, with_ikpy: bool =
             err_nearest.append(float(np.linalg.norm(p_near - target)) * 1e3)
             found_pitch.append(res.pitch_deg)
         if chain is not None:
-            e, t = _ikpy_errors_mm(chain, target[None, :], init)
+            e, t = _ikpy_errors_mm(chain, target[None, :], init, repeat)
             ikpy_err[i] = e[0]
             ikpy_us.extend(t)
 
@@ -183,6 +189,7 @@ def run(n_targets: int = 1000, seed: int = 0, repeat: int = 5, with_ikpy: bool =
         "resolution_deg": RESOLUTION,
         "found_at_requested_pitch": int(sum(1 for p in found_pitch if p == REQUESTED_PITCH)),
         "us_per_search_p90": round(float(np.percentile(ours_us, 90)), 2),
+        "repeats_per_target": max(1, repeat),
         "seed": seed,
         "target_rule": "in-limit joint angles, tool point above the table, pitch in [-90, 90]",
     }

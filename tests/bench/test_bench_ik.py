@@ -1,6 +1,6 @@
 import numpy as np
 
-from armsight.bench.ik import ikpy_chain, random_targets, run
+from armsight.bench.ik import _ikpy_errors_mm, ikpy_chain, random_targets, run
 from armsight.robot.kinematics import fk_position_pitch
 from armsight.robot.profile_registry import get_profile
 
@@ -33,3 +33,21 @@ def test_small_run_reports_the_issue_keys():
         assert key in out
     assert out["targets"] == 20 and out["ours_solved"] == 20
     assert out["roundtrip_max_err_mm"] <= 0.1
+
+
+def test_ikpy_is_timed_like_ours_the_median_of_the_repeats_per_target():
+    class Chain:  # counts the solves; the answer is the target itself
+        calls = 0
+
+        def inverse_kinematics(self, target, initial_position):
+            Chain.calls += 1
+            return target
+
+        def forward_kinematics(self, q):
+            T = np.eye(4)
+            T[:3, 3] = q
+            return T
+
+    targets = np.zeros((4, 3))
+    errs, times = _ikpy_errors_mm(Chain(), targets, np.zeros(7), repeat=5)
+    assert Chain.calls == 20 and len(times) == 4 and np.all(errs == 0.0)
