@@ -19,6 +19,7 @@ not a part: between the fingers it is the grasp, not a collision.
 from __future__ import annotations
 
 import math
+import operator
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
@@ -199,9 +200,9 @@ def collision_reason(angles_deg, profile: RobotProfile, table_z: float = 0.0,
 # clear pose (the caller then runs collision_codes), never True for one collision_codes would flag.
 #
 # The search's poses at one pitch share the tool (its point is the target, its axes the pitch and the roll) and
-# differ in the elbow only, so the test takes the tool once and the elbow branches after it; a pair of parts is
-# first tried by a separating line (the link's own line, or the plane beyond its ends), the exact segment
-# distance only when that does not settle it.
+# differ in the elbow only, so the test takes the tool once and the elbow branches after it. Each group of tests
+# is first tried on bounds that hold for the whole group (see _compile_check), part by part only when those do
+# not settle it.
 
 _MARGIN = 1e-9  # metres: rounding between the two computations is some 1e-16
 
@@ -324,9 +325,23 @@ def surely_clear(angles_deg, profile: RobotProfile, table_z: float = 0.0, shapes
     return m.check(r, z, pitch, math.radians(float(angles_deg[4])), ((a2, a3),), float(table_z))
 
 
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 def _compile_check(m: _BoundsModel) -> PlaneCheck:
     """The test for one arm as straight-line code with the arm's numbers written in: the search calls it once per
-    target, where a loop over the parts would cost several times the arithmetic."""
+    target, where a loop over the parts would cost several times the arithmetic.
+
+    The tool's parts are boxes in the tool's own plane coordinates (``a`` along the approach from the tool point,
+    ``b`` across it), fixed but for the roll; the links are placed by their elevations. Each group of tests is
+    first tried on bounds that hold for the whole group (the tool's parts against the base; the tool's parts
+    that can meet the upper arm, the forearm or the elbow servo, as one box each), and part by part only when the
+    bounds do not settle it."""
     def num(v: float) -> str:
         return repr(float(v))
 
@@ -337,15 +352,18 @@ def _compile_check(m: _BoundsModel) -> PlaneCheck:
     absz = {0: ("qs2", None, "qc2"), 1: ("qs3", None, "qc3"), 2: ("qp", "qy", "qz")}
     anchors = [("0.0", num(m.base_height)), ("ex", "ez"), ("wx", "wz"), ("r", "z")]
 
-    def place(n: int, p: _PartSpec, ind: str) -> list[str]:
+    def place(n: int, p: _PartSpec, ind: str, table: bool = True, base: bool = True) -> list[str]:
         """The part's centre, its lowest corner against the table, its capsule's plane segment
         (x0_n, z0_n)-(x1_n, z1_n), and the base plate and column."""
         ax, az = anchors[p.anchor]
         ex_ = [f"{num(o)} * {a[0]}" for o, a in zip(p.offset, axes[p.frame], strict=True) if o != 0.0 and a]
         ez_ = [f"{num(o)} * {a[1]}" for o, a in zip(p.offset, axes[p.frame], strict=True) if o != 0.0 and a]
         low = [f"{q} * {num(h)}" for q, h in zip(absz[p.frame], p.half, strict=True) if q and h != 0.0]
-        out = [f"cx{n} = {' + '.join([ax] + ex_)}", f"cz{n} = {' + '.join([az] + ez_)}",
-               f"if {' - '.join([f'cz{n}'] + low)} < floor:", "    return False"]
+        out = [f"cx{n} = {' + '.join([ax] + ex_)}", f"cz{n} = {' + '.join([az] + ez_)}"]
+        if table:
+            out += [f"if {' - '.join([f'cz{n}'] + low)} < floor:", "    return False"]
+        if not base:
+            return [ind + line for line in out]
         a = axes[p.frame][p.k]
         if a is None:  # the capsule's axis is across the plane: a point there
             out += [f"x0{n} = x1{n} = cx{n}", f"z0{n} = z1{n} = cz{n}"]
@@ -361,51 +379,177 @@ def _compile_check(m: _BoundsModel) -> PlaneCheck:
                         f"and (z0{n} < {top} or z1{n} < {top}):", "    return False"]
         return [ind + line for line in out]
 
-    def pair(i: int, j: int, ind: str) -> list[str]:
-        a, b = m.parts[i], m.parts[j]
-        g = a.radius + b.radius + _MARGIN
-        apart = f"apart((x0{i}, z0{i}, x1{i}, z1{i}), (x0{j}, z0{j}, x1{j}, z1{j}), {num(g)})"
-        u = axes[b.frame][b.k]
-        if u is not None and b.frame in (0, 1):  # part j's segment lies on its link's line, u its unit direction
-            length = num(2.0 * b.half[b.k] + g)
-            out = [f"d0 = (x0{i} - x0{j}) * {u[1]} - (z0{i} - z0{j}) * {u[0]}",
-                   f"d1 = (x1{i} - x0{j}) * {u[1]} - (z1{i} - z0{j}) * {u[0]}",
-                   f"if (d0 < {num(g)} or d1 < {num(g)}) and (d0 > -{num(g)} or d1 > -{num(g)}):",
-                   f"    d0 = (x0{i} - x0{j}) * {u[0]} + (z0{i} - z0{j}) * {u[1]}",
-                   f"    d1 = (x1{i} - x0{j}) * {u[0]} + (z1{i} - z0{j}) * {u[1]}",
-                   f"    if (d0 < {length} or d1 < {length}) and (d0 > -{num(g)} or d1 > -{num(g)}) and not {apart}:",
-                   "        return False"]
-        else:  # the centres far enough apart, else the segments' distance
-            reach = num((g + a.half[a.k] + b.half[b.k]) ** 2)
-            out = [f"dx, dz = cx{i} - cx{j}, cz{i} - cz{j}",
-                   f"if dx * dx + dz * dz < {reach} and not {apart}:", "    return False"]
-        return [ind + line for line in out]
-
     shared = [n for n, p in enumerate(m.parts) if p.shared]
     branch = [n for n, p in enumerate(m.parts) if not p.shared]
+    lt = m.tool_length
+
+    # the tool's parts in tool plane coordinates: centre (a_c constant, b_c an expression of the roll) and the
+    # segment's half extents (da constant, db an expression)
+    def tool_box(p: _PartSpec) -> tuple[float, str, float, str]:
+        a_c = p.offset[0] - (lt if p.anchor == 2 else 0.0)
+        b_c = " + ".join([f"{num(o)} * {v}" for o, v in ((p.offset[1], "sr"), (p.offset[2], "cr")) if o != 0.0]
+                         ) or "0.0"
+        da = p.half[0] if p.k == 0 else 0.0
+        db = {0: "0.0", 1: f"{num(p.half[1])} * asr", 2: f"{num(p.half[2])} * acr"}[p.k]
+        return a_c, b_c, da, db
+
+    def box(members: list[tuple[int, float]], name: str) -> tuple[float, float, list[str]]:
+        """The a range (constants) and the b range (lines setting {name}_lo, {name}_hi) of the parts ``members``
+        (index, inflation) as one box."""
+        a_lo = min(tool_box(m.parts[n])[0] - tool_box(m.parts[n])[2] - g for n, g in members)
+        a_hi = max(tool_box(m.parts[n])[0] + tool_box(m.parts[n])[2] + g for n, g in members)
+        los, his = [], []
+        for n, g in members:
+            _, b_c, _, db = tool_box(m.parts[n])
+            los.append(f"{b_c} - {db} - {num(g)}")
+            his.append(f"{b_c} + {db} + {num(g)}")
+        lines = [f"{name}_lo = {los[0]}" if len(los) == 1 else f"{name}_lo = min({', '.join(los)})",
+                 f"{name}_hi = {his[0]}" if len(his) == 1 else f"{name}_hi = max({', '.join(his)})"]
+        return a_lo, a_hi, lines
+
+    def tool_segment(n: int) -> str:
+        a_c, b_c, da, db = tool_box(m.parts[n])
+        k = m.parts[n].k
+        if k == 0:
+            return f"({num(a_c - da)}, {b_c}, {num(a_c + da)}, {b_c})"
+        hv = f"{num(m.parts[n].half[k])} * {'sr' if k == 1 else 'cr'}"
+        return f"({num(a_c)}, {b_c} - {hv}, {num(a_c)}, {b_c} + {hv})"
+
     src = ["def check(r, z, pitch, roll, arms, table_z):",
            "    cp, sp, cr, sr = cos(pitch), sin(pitch), cos(roll), sin(roll)",
            "    yx, yz, zx, zz = sp * sr, cp * sr, sp * cr, cp * cr",
            "    qp, qy, qz = abs(sp), abs(yz), abs(zz)",
-           f"    wx, wz = r - {num(m.tool_length)} * cp, z + {num(m.tool_length)} * sp",
+           "    acp = abs(cp)",
+           f"    wx, wz = r - {num(lt)} * cp, z + {num(lt)} * sp",
            f"    floor = table_z + {num(_MARGIN)}",
-           f"    plate_z = table_z + {num(m.plate_top)}"]
+           f"    plate_z = table_z + {num(m.plate_top)}",
+           "    boxes = per_roll.get(roll)",
+           "    if boxes is None:",
+           "        if len(per_roll) >= 64:",
+           "            per_roll.clear()",
+           "        boxes = per_roll[roll] = roll_boxes(sr, cr)",
+           "    ROLL_NAMES = boxes"]
+    # the tool's parts: each lowest corner exactly (z - a sp + b cp at the lowest corner)
     for n in shared:
-        src += place(n, m.parts[n], "    ")
-    for i, j in m.pairs:  # pairs of shared parts only
-        if i in shared and j in shared:
-            src += pair(i, j, "    ")
-    src += ["    for a2, a3 in arms:",
-            "        ca2, sa2, ca3, sa3 = cos(a2), sin(a2), cos(a3), sin(a3)",
-            "        qs2, qc2, qs3, qc3 = abs(sa2), abs(ca2), abs(sa3), abs(ca3)",
-            f"        ex, ez = {num(m.link1)} * ca2, {num(m.base_height)} + {num(m.link1)} * sa2"]
-    for n in branch:
-        src += place(n, m.parts[n], "        ")
+        p = m.parts[n]
+        a_c, b_c, _, _ = tool_box(p)
+        terms = [f"{num(-a_c)} * sp"] + [f"{num(o)} * {v}" for o, v in ((p.offset[1], "yz"), (p.offset[2], "zz"))
+                                         if o != 0.0]
+        terms += [f"- {q} * {num(h)}" for q, h in zip(("qp", "qy", "qz"), p.half, strict=True) if h != 0.0]
+        src += [f"    if z + {' + '.join(terms[:1 + (p.offset[1] != 0.0) + (p.offset[2] != 0.0)])} "
+                f"{' '.join(terms[1 + (p.offset[1] != 0.0) + (p.offset[2] != 0.0):])} < floor:", "        return False"]
+    # ... and against the base, as one box inflated by each part's radius, part by part if that is not enough
+    base_parts = [n for n in shared if m.parts[n].plate or m.parts[n].column]
+    roll_src, roll_names = [], []  # the boxes' b ranges, worked out once per roll
+    if base_parts:
+        a_lo, a_hi, lines = box([(n, m.parts[n].radius + _MARGIN) for n in base_parts], "bb")
+        roll_src += ["    " + line for line in lines]
+        roll_names += ["bb_lo", "bb_hi"]
+        ac, ah = 0.5 * (a_lo + a_hi), 0.5 * (a_hi - a_lo)
+        src += ["    bc, bh = 0.5 * (bb_lo + bb_hi), 0.5 * (bb_hi - bb_lo)",
+                f"    xc, xh = r + {num(ac)} * cp + bc * sp, {num(ah)} * acp + bh * qp",
+                f"    zlo = z - {num(ac)} * sp + bc * cp - {num(ah)} * qp - bh * acp"]
+        conds = []
+        if any(m.parts[n].plate for n in base_parts):
+            rr = num(m.plate_radius + _MARGIN)
+            conds.append(f"(xc - xh < {rr} and xc + xh > -{rr} and zlo < plate_z + {num(_MARGIN)})")
+        if any(m.parts[n].column for n in base_parts):
+            rr = num(m.column_radius + _MARGIN)
+            conds.append(f"(xc - xh < {rr} and xc + xh > -{rr} and zlo < {num(m.column_top + _MARGIN)})")
+        src.append(f"    if {' or '.join(conds)}:")
+        for n in base_parts:
+            src += place(n, m.parts[n], "        ", table=False)
+    # the groups of pairs, by the link they test the tool against
+    groups: dict[int, list[tuple[int, float]]] = {}
     for i, j in m.pairs:
-        if not (i in shared and j in shared):
-            src += pair(i, j, "        ")
+        if m.parts[i].shared == m.parts[j].shared:
+            raise ValueError(f"collision pair {m.parts[i].name} / {m.parts[j].name}: one must be the tool's")
+        if not m.parts[i].shared:
+            i, j = j, i
+        if m.parts[j].frame not in (0, 1):
+            raise ValueError(f"collision pair {m.parts[i].name} / {m.parts[j].name}: the other must be a link's")
+        groups.setdefault(j, []).append((i, m.parts[i].radius + m.parts[j].radius + _MARGIN))
+    boxes = {}
+    for j, members in groups.items():
+        a_lo, a_hi, lines = box(members, f"g{j}")
+        boxes[j] = (a_lo, a_hi)
+        roll_src += ["    " + line for line in lines]
+        roll_names += [f"g{j}_lo", f"g{j}_hi"]
+    src += [f"    sa, sb = -r * cp - ({num(m.base_height)} - z) * sp, -r * sp + ({num(m.base_height)} - z) * cp",
+            "    for a2, a3 in arms:",
+            "        ca2, sa2, ca3, sa3 = cos(a2), sin(a2), cos(a3), sin(a3)",
+            f"        ex, ez = {num(m.link1)} * ca2, {num(m.base_height)} + {num(m.link1)} * sa2"]
+    # the links' parts: coarse first (every end high enough for the table and the plate, the column's parts
+    # beside it or above it), part by part otherwise
+    ends_of = {}  # part -> anchors of its segment's ends, and its corner's drop below them
+    for n in branch:
+        p = m.parts[n]
+        if axes[p.frame][p.k] is None and p.offset == (0.0, 0.0, 0.0):  # a servo: a point at its joint
+            ends_of[n] = ((p.anchor,), math.hypot(p.half[0], p.half[2]))
+        elif p.k == 0 and p.anchor in (0, 1) and p.offset == (p.half[0], 0.0, 0.0):  # a link, joint to joint
+            ends_of[n] = ((p.anchor, p.anchor + 1), p.half[2])
+    coarse = len(ends_of) == len(branch) and all(m.parts[n].plate for n in branch)
+    if coarse:
+        need = {0: 0.0, 1: 0.0, 2: 0.0}  # height above the plate's top each joint needs
+        for n in branch:
+            for a in ends_of[n][0]:
+                need[a] = max(need[a], ends_of[n][1], m.parts[n].radius)
+        col = [n for n in branch if m.parts[n].column]
+        rho = max((m.parts[n].radius for n in col), default=0.0)
+        col_ends = {a for n in col for a in ends_of[n][0]}
+        if col_ends - {1, 2}:
+            coarse = False
+    if coarse:
+        at = {0: num(m.base_height), 1: "ez", 2: "wz"}
+        src.insert(len(src) - 4, f"    links_low = {at[0]} < plate_z + {num(need[0] + _MARGIN)} "
+                                 f"or wz < plate_z + {num(need[2] + _MARGIN)}")
+        rc, top = num(m.column_radius + rho + _MARGIN), num(m.column_top + rho + _MARGIN)
+        if col:
+            src.insert(len(src) - 4, f"    w_out, w_in, w_high = wx >= {rc}, wx <= -{rc}, wz >= {top}")
+            beside = (f"not ((w_out and ex >= {rc}) or (w_in and ex <= -{rc}) or (w_high and ez >= {top}))"
+                      if 1 in col_ends else "not (w_out or w_in or w_high)")
+        else:
+            beside = "False"
+        src.append(f"        if links_low or ez < plate_z + {num(need[1] + _MARGIN)} or {beside}:")
+        src.append("            qs2, qc2, qs3, qc3 = abs(sa2), abs(ca2), abs(sa3), abs(ca3)")
+        for n in branch:
+            src += place(n, m.parts[n], "            ")
+    else:
+        src.append("        qs2, qc2, qs3, qc3 = abs(sa2), abs(ca2), abs(sa3), abs(ca3)")
+        for n in branch:
+            src += place(n, m.parts[n], "        ")
+    src.append("        ea, eb = (ex - r) * cp - (ez - z) * sp, (ex - r) * sp + (ez - z) * cp")
+    for j, members in groups.items():
+        p = m.parts[j]
+        # the link's plane segment in tool coordinates: its ends among the shoulder, the elbow and the wrist
+        ends = {0: ("sa", "sb"), 1: ("ea", "eb"), 2: (num(-lt), "0.0")}
+        if axes[p.frame][p.k] is None:
+            seg = (*ends[p.anchor], *ends[p.anchor])
+        elif p.anchor in (0, 1) and p.k == 0 and p.offset == (p.half[0], 0.0, 0.0):
+            seg = (*ends[p.anchor], *ends[p.anchor + 1])
+        else:
+            raise ValueError(f"collision pair with {p.name}: a link's segment must run joint to joint")
+        a_lo, a_hi = boxes[j]
+        s0a, s0b, s1a, s1b = seg
+        # both ends beyond one side of the box (an end that is a number is compared here)
+        reject = []
+        for e0, e1, beyond, bound in ((s0a, s1a, operator.lt, num(a_lo)), (s0a, s1a, operator.gt, num(a_hi)),
+                                      (s0b, s1b, operator.lt, f"g{j}_lo"), (s0b, s1b, operator.gt, f"g{j}_hi")):
+            ends = list(dict.fromkeys((e0, e1)))
+            fixed = [e for e in ends if _is_number(e) and _is_number(bound)]
+            if any(not beyond(float(e), float(bound)) for e in fixed):
+                continue
+            terms = [f"{e} {'<' if beyond is operator.lt else '>'} {bound}" for e in ends if e not in fixed]
+            reject.append(f"({' and '.join(terms)})" if terms else "True")
+        src.append(f"        if not ({' or '.join(reject) or 'False'}):")
+        for i, g in members:
+            src += [f"            if not apart({tool_segment(i)}, ({s0a}, {s0b}, {s1a}, {s1b}), {num(g)}):",
+                    "                return False"]
     src.append("    return True")
-    scope = {"cos": math.cos, "sin": math.sin, "apart": _segments_apart}
+    src = [line.replace("ROLL_NAMES", ", ".join(roll_names)) for line in src]
+    src += ["def roll_boxes(sr, cr):", "    asr, acr = abs(sr), abs(cr)", *roll_src,
+            f"    return ({', '.join(roll_names)},)"]
+    scope = {"cos": math.cos, "sin": math.sin, "apart": _segments_apart, "per_roll": {}}
     exec("\n".join(src), scope)  # noqa: S102 (our own text, from the arm's numbers)
     check = scope["check"]
     check.source = "\n".join(src)

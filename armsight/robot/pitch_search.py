@@ -130,28 +130,27 @@ def search_grid(pitch: float, pitch_range: tuple[float, float] | list[float], re
 _GRIDS: dict[tuple, SearchGrid] = {}
 
 
-def _rank(m: int) -> int:
-    """Position of step m in the unfiltered search order 0, +1, -1, +2, -2, ..."""
-    return 2 * m - 1 if m > 0 else -2 * m
-
-
-def _first_reachable_step(grid: SearchGrid, theta0: float, arcs: list[tuple[float, float]]) -> int | None:
+def _first_reachable_step(grid: SearchGrid, theta0: float, arcs: tuple[tuple[float, float], ...]) -> int | None:
     """The kept step m, first in search order, with ``theta0 + m * resolution`` on one of the arcs (degrees,
     modulo 360), or None."""
     d = grid.resolution
     m_min, m_max = grid.m_min, grid.m_max
-    best = None
+    ceil, floor = math.ceil, math.floor
+    best, best_rank = None, 0
     for c_lo, c_hi in arcs:
-        k0 = math.ceil((theta0 + m_min * d - c_hi) / 360.0)
-        k1 = math.floor((theta0 + m_max * d - c_lo) / 360.0)
-        for k in range(k0, k1 + 1):
-            a = max(m_min, math.ceil((c_lo + 360.0 * k - theta0) / d))
-            b = min(m_max, math.floor((c_hi + 360.0 * k - theta0) / d))
+        for k in range(ceil((theta0 + m_min * d - c_hi) / 360.0), floor((theta0 + m_max * d - c_lo) / 360.0) + 1):
+            a = ceil((c_lo + 360.0 * k - theta0) / d)
+            b = floor((c_hi + 360.0 * k - theta0) / d)
+            if a < m_min:
+                a = m_min
+            if b > m_max:
+                b = m_max
             if a > b:
                 continue
             m = 0 if a <= 0 <= b else (a if a > 0 else b)
-            if best is None or _rank(m) < _rank(best):
-                best = m
+            rank = 2 * m - 1 if m > 0 else -2 * m  # the position of step m in the order 0, +1, -1, +2, -2, ...
+            if best is None or rank < best_rank:
+                best, best_rank = m, rank
     return best
 
 
@@ -188,6 +187,7 @@ def _closed_form_search(profile: RobotProfile) -> Callable:
     k3 = 0.5 / (L1 * L2)
     ll = L1 * L1 + L2 * L2
     half_pi = 0.5 * math.pi
+    lt2, two_lt, span = Lt * Lt, 2.0 * Lt, (1.0 + _COS_SLACK) / k3
     clear = plane_check(profile)
     atan2, hypot, acos, degrees, radians = math.atan2, math.hypot, math.acos, math.degrees, math.radians
     cos, sin, floor, copysign, sqrt = math.cos, math.sin, math.floor, math.copysign, math.sqrt
@@ -212,9 +212,9 @@ def _closed_form_search(profile: RobotProfile) -> Callable:
         if R < 1e-9:
             return None
         # c3 = (|W|^2 - L1^2 - L2^2) / (2 L1 L2) within [-1 - slack, 1 + slack], |W|^2 = R^2 + Lt^2 - 2 Lt R cos th
-        base = R * R + Lt * Lt - ll
-        cos_lo = (base - (1.0 + _COS_SLACK) / k3) / (2.0 * Lt * R) - _ARC_COS_MARGIN  # cos th >= cos_lo
-        cos_hi = (base + (1.0 + _COS_SLACK) / k3) / (2.0 * Lt * R) + _ARC_COS_MARGIN  # cos th <= cos_hi
+        base = R * R + lt2 - ll
+        cos_lo = (base - span) / (two_lt * R) - _ARC_COS_MARGIN  # cos th >= cos_lo
+        cos_hi = (base + span) / (two_lt * R) + _ARC_COS_MARGIN  # cos th <= cos_hi
         if cos_lo > 1.0 or cos_hi < -1.0:
             return None  # nothing in reach: the batch search says so, with its reason
         A = 180.0 + _ARC_DEG_MARGIN if cos_lo <= -1.0 else degrees(acos(cos_lo)) + _ARC_DEG_MARGIN
@@ -232,7 +232,10 @@ def _closed_form_search(profile: RobotProfile) -> Callable:
         c3 = (rw * rw + zw * zw - ll) * k3
         if not abs(c3) <= 1.0 + _COS_SLACK:
             return None
-        c3 = max(min(c3, 1.0), -1.0)
+        if c3 > 1.0:
+            c3 = 1.0
+        elif c3 < -1.0:
+            c3 = -1.0
         q = float(np_arccos(c3))
         beta = 0.5 * q if equal_links else float(np_arctan2(L2 * sqrt(1.0 - c3 * c3), L1 + L2 * c3))
         phi = float(np_arctan2(zw, rw))

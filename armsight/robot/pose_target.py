@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -144,42 +144,68 @@ def _nearest_fk_rounding(profile: RobotProfile) -> Callable:
     z2_of = [L1 * sin(a) for a in a2_of]
     t3_of, t4_of = angles(2), angles(3)
 
-    def rounding(e0: float, e1: float, e2: float, e3: float, e4: float, x: float, y: float,
-                 z: float) -> tuple[int, ...]:
-        p1, p5 = min(max(round(e0), lo0), hi0), min(max(round(e4), lo4), hi4)
-        r_t = x * cos1[p1] + y * sin1[p1]  # the target in the plane the rounded base yaw turns to
-        z_t = z - h
-        best = None
-        best_d = math.inf
+    def looped(p1: int, p5: int, r_t: float, z_t: float, e1: float, e2: float, e3: float) -> tuple[int, ...]:
+        """The eight choices in a loop, the first of the closest kept: the reference for ``rounding`` below."""
+        best, best_d = None, math.inf
         f2, f3, f4 = floor(e1), floor(e2), floor(e3)
-        # sets, as ever: their order decides between exactly equal distances
-        s4 = tuple({min(max(f4, lo3), hi3), min(max(f4 + 1, lo3), hi3)})
-        q4, w4 = s4 if len(s4) == 2 else (s4[0], s4[0])  # a wrist pulse twice: the repeat never wins (d < best_d)
-        u4, v4 = t4_of[q4], t4_of[w4]
         for p2 in {min(max(f2, lo1), hi1), min(max(f2 + 1, lo1), hi1)}:
             a2, r2, z2 = a2_of[p2], r2_of[p2], z2_of[p2]
             for p3 in {min(max(f3, lo2), hi2), min(max(f3 + 1, lo2), hi2)}:
                 a3 = a2 - t3_of[p3]
-                r23, z23 = r2 + L2 * cos(a3), z2 + L2 * sin(a3)
-                ee = a3 - u4 - half_pi
-                dr = r23 + Lt * cos(ee) - r_t
-                dz = z23 + Lt * sin(ee) - z_t
-                d = dr * dr + dz * dz
-                if d < best_d:
-                    best_d, b2, b3, b4 = d, p2, p3, q4
-                    best = True
-                ee = a3 - v4 - half_pi
-                dr = r23 + Lt * cos(ee) - r_t
-                dz = z23 + Lt * sin(ee) - z_t
-                d = dr * dr + dz * dz
-                if d < best_d:
-                    best_d, b2, b3, b4 = d, p2, p3, w4
-                    best = True
+                r3, z3 = L2 * cos(a3), L2 * sin(a3)
+                for p4 in {min(max(f4, lo3), hi3), min(max(f4 + 1, lo3), hi3)}:
+                    ee = a3 - t4_of[p4] - half_pi
+                    dr = r2 + r3 + Lt * cos(ee) - r_t
+                    dz = z2 + z3 + Lt * sin(ee) - z_t
+                    d = dr * dr + dz * dz
+                    if d < best_d:
+                        best, best_d = (p1, p2, p3, p4, p5), d
         if best is None:  # no finite distance: plain rounding
             return (p1, min(max(round(e1), lo1), hi1), min(max(round(e2), lo2), hi2), min(max(round(e3), lo3), hi3),
                     p5)
-        return p1, b2, b3, b4, p5
+        return best
 
+    # ``looped`` written out for the usual case (no joint at its limit, the closest choice alone): the same
+    # distances; the loop's order of the choices matters only between equal distances, left to it
+    block = """
+    a3 = a2 - t3_{c}
+    r23, z23 = r2 + L2 * cos(a3), z2 + L2 * sin(a3)
+    ee = a3 - t4_a - half_pi
+    dr = r23 + Lt * cos(ee) - r_t
+    dz = z23 + Lt * sin(ee) - z_t
+    d{n0} = dr * dr + dz * dz
+    ee = a3 - t4_b - half_pi
+    dr = r23 + Lt * cos(ee) - r_t
+    dz = z23 + Lt * sin(ee) - z_t
+    d{n1} = dr * dr + dz * dz"""
+    src = """
+def rounding(e0, e1, e2, e3, e4, x, y, z):
+    p1, p5 = round(e0), round(e4)
+    p1 = lo0 if p1 < lo0 else (hi0 if p1 > hi0 else p1)
+    p5 = lo4 if p5 < lo4 else (hi4 if p5 > hi4 else p5)
+    r_t = x * cos1[p1] + y * sin1[p1]  # the target in the plane the rounded base yaw turns to
+    z_t = z - h
+    i2, i3, i4 = floor(e1), floor(e2), floor(e3)
+    if not (lo1 <= i2 < hi1 and lo2 <= i3 < hi2 and lo3 <= i4 < hi3):  # a joint at its limit
+        return looped(p1, p5, r_t, z_t, e1, e2, e3)
+    t3_a, t3_b, t4_a, t4_b = t3_of[i3], t3_of[i3 + 1], t4_of[i4], t4_of[i4 + 1]
+    a2, r2, z2 = a2_of[i2], r2_of[i2], z2_of[i2]""" + block.format(c="a", n0=0, n1=1) + block.format(c="b", n0=2, n1=3)
+    src += """
+    a2, r2, z2 = a2_of[i2 + 1], r2_of[i2 + 1], z2_of[i2 + 1]""" + block.format(c="a", n0=4, n1=5)
+    src += block.format(c="b", n0=6, n1=7) + """
+    ds = (d0, d1, d2, d3, d4, d5, d6, d7)
+    d = min(ds)
+    if not d < inf or ds.count(d) > 1:  # not a number, or a tie: the loop's way with them
+        return looped(p1, p5, r_t, z_t, e1, e2, e3)
+    k = ds.index(d)
+    return p1, i2 + (k >> 2), i3 + ((k >> 1) & 1), i4 + (k & 1), p5
+"""
+    scope = dict(lo0=lo0, lo1=lo1, lo2=lo2, lo3=lo3, lo4=lo4, hi0=hi0, hi1=hi1, hi2=hi2, hi3=hi3, hi4=hi4,
+                 cos1=cos1, sin1=sin1, a2_of=a2_of, r2_of=r2_of, z2_of=z2_of, t3_of=t3_of, t4_of=t4_of, h=h, L2=L2,
+                 Lt=Lt, half_pi=half_pi, cos=cos, sin=sin, floor=floor, inf=math.inf, looped=looped)
+    exec(src, scope)  # noqa: S102 (our own text)
+    rounding = scope["rounding"]
+    rounding.looped = looped
     return rounding
 
 
@@ -217,40 +243,43 @@ def set_pose_target(position, pitch: float, pitch_range: tuple[float, float] | l
 
     # of the solutions the one closest to the current pulses: ArmConstants.pulses_of and the sum of absolute
     # changes, written out for five joints (the same operations in the same order)
-    c = arm_constants(profile)
-    (o0, o1, o2, o3, o4), (s0, s1, s2, s3, s4), (m0, m1, m2, m3, m4) = c.offset_t, c.scale_t, c.centre_t
+    hit = _ARMS.get(id(profile))
+    if hit is None or hit[0] is not profile:
+        hit = _ARMS[id(profile)] = _arm(profile)
+    _, (o0, o1, o2, o3, o4), (s0, s1, s2, s3, s4), (m0, m1, m2, m3, m4), rounding = hit
     c0, c1, c2, c3, c4 = current
-    best, best_exact, best_cost = solutions[0], None, math.inf
+    best, best_exact, best_cost = None, None, math.inf
     for sol in solutions:
         a0, a1, a2, a3, a4 = sol
-        exact = ((a0 - o0) * s0 + m0, (a1 - o1) * s1 + m1, (a2 - o2) * s2 + m2, (a3 - o3) * s3 + m3,
-                 (a4 - o4) * s4 + m4)
-        if best_exact is None:
-            best_exact = exact
-        cost = abs(exact[0] - c0) + abs(exact[1] - c1) + abs(exact[2] - c2) + abs(exact[3] - c3) + abs(exact[4] - c4)
-        if cost < best_cost:
-            best, best_exact, best_cost = sol, exact, cost
-    e0, e1, e2, e3, e4 = best_exact
+        e0, e1, e2 = (a0 - o0) * s0 + m0, (a1 - o1) * s1 + m1, (a2 - o2) * s2 + m2
+        e3, e4 = (a3 - o3) * s3 + m3, (a4 - o4) * s4 + m4
+        cost = abs(e0 - c0) + abs(e1 - c1) + abs(e2 - c2) + abs(e3 - c3) + abs(e4 - c4)
+        if best is None or cost < best_cost:  # the first stands unless a smaller cost beats it
+            best, best_exact = sol, (e0, e1, e2, e3, e4)
+            if cost < best_cost:
+                best_cost = cost
     if fk_rounding:
-        ints = _rounding(profile)(e0, e1, e2, e3, e4, p[0], p[1], p[2])
+        ints = rounding(*best_exact, p[0], p[1], p[2])
     else:
-        ints = tuple(c.round_pulses_of(list(best_exact)))
+        ints = tuple(arm_constants(profile).round_pulses_of(list(best_exact)))
     n0, n1, n2, n3, n4 = ints
     variation = float(abs(n0 - c0) + abs(n1 - c1) + abs(n2 - c2) + abs(n3 - c3) + abs(n4 - c4))
-    return _reachable_result(ints, grid.values[i], best, best_exact, variation, i + 1, len(solutions))
-
-
-_RESULT_FIELDS = tuple(f.name for f in fields(PoseTargetResult))
-
-
-def _reachable_result(pulses: tuple[int, ...], pitch_deg: float, angles: tuple[float, ...],
-                      exact: tuple[float, ...], variation: float, tried: int, n_solutions: int) -> PoseTargetResult:
-    """PoseTargetResult(True, pulses, pitch_deg, None, angles[4], angles[0], angles, exact, ...) without the
-    frozen dataclass's __init__, whose eleven object.__setattr__ calls cost a tenth of a fast search."""
+    # built without the frozen dataclass's __init__, whose eleven object.__setattr__ calls cost a tenth of a
+    # fast search (the same object: the fields in __dict__)
     res = object.__new__(PoseTargetResult)
-    res.__dict__.update(zip(_RESULT_FIELDS, (True, pulses, pitch_deg, None, angles[4], angles[0], angles, exact,
-                                             variation, tried, n_solutions), strict=True))
+    res.__dict__.update({"reachable": True, "pulses": ints, "pitch_deg": grid.values[i], "reason": None,
+                         "roll_deg": best[4], "yaw_deg": best[0], "angles_deg": best, "pulses_exact": best_exact,
+                         "variation": variation, "pitches_tried": i + 1, "solutions": len(solutions)})
     return res
+
+
+_ARMS: dict[int, tuple] = {}
+
+
+def _arm(profile: RobotProfile) -> tuple:
+    """What set_pose_target needs of one arm after the search, gathered once."""
+    c = arm_constants(profile)
+    return profile, c.offset_t, c.scale_t, c.centre_t, _rounding(profile)
 
 
 def _search_batch(p: tuple[float, float, float], pitches: np.ndarray, roll: float, profile: RobotProfile,

@@ -15,6 +15,7 @@ from armsight.robot.pose_target import (
     REASON_OUT_OF_REACH,
     PoseTargetResult,
     SetPoseTargetRequest,
+    _rounding,
     handle_set_pose_target,
     integer_pulse_bounds,
     integer_pulses_nearest_fk,
@@ -185,7 +186,7 @@ def test_a_reachable_answer_is_an_ordinary_result():
     res = set_pose_target((0.2, 0.05, 0.02), 80, (-90, 90), 1, HOME, profile=JETARM)
     built = PoseTargetResult(True, res.pulses, res.pitch_deg, None, res.angles_deg[4], res.angles_deg[0],
                              res.angles_deg, res.pulses_exact, res.variation, res.pitches_tried, res.solutions)
-    assert res == built and repr(res) == repr(built) and hash(res) == hash(built)
+    assert res == built and repr(res) == repr(built) and hash(res) == hash(built) and vars(res) == vars(built)
     assert dataclasses.replace(res, reason="x").reason == "x"
     with pytest.raises(dataclasses.FrozenInstanceError):
         res.pulses = None
@@ -198,3 +199,20 @@ def test_a_search_seen_before_is_still_checked_and_answered_alike():
     for bad in [(90, -90), (-90,), "ab", None]:
         with pytest.raises(ConfigError):
             set_pose_target((0.2, 0.05, 0.02), 80, bad, 1, HOME, profile=JETARM)
+
+
+def test_the_written_out_fk_rounding_is_the_loop():
+    # the usual case written out, the loop for joints at their limits and equal distances: the same answers
+    rounding = _rounding(JETARM)
+    lo, hi = integer_pulse_bounds(JETARM)
+    rng = np.random.default_rng(12)
+    exact = rng.uniform(lo - 1.5, hi + 1.5, size=(20000, 5))
+    exact[::3, 1:4] = rng.choice([lo[1:4] - 0.3, lo[1:4] + 0.4, hi[1:4] - 0.6, hi[1:4] + 0.2], size=len(exact[::3]))
+    exact[1::7] = np.floor(exact[1::7])  # whole pulses
+    targets = rng.uniform([-0.3, -0.3, 0.0], [0.3, 0.3, 0.3], size=(len(exact), 3))
+    for e, t in zip(exact.tolist(), targets.tolist(), strict=True):
+        p1 = int(np.clip(np.rint(e[0]), lo[0], hi[0]))
+        p5 = int(np.clip(np.rint(e[4]), lo[4], hi[4]))
+        yaw = np.radians(JETARM.angles_deg(np.array([p1, 500, 500, 500, p5], dtype=float))[0])
+        r_t = t[0] * np.cos(yaw) + t[1] * np.sin(yaw)
+        assert rounding(*e, *t) == rounding.looped(p1, p5, float(r_t), t[2] - JETARM.links.base_height, *e[1:4])
