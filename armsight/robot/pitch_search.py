@@ -111,10 +111,11 @@ def _grid(pitch, pitch_range: tuple[float, float], resolution) -> SearchGrid:
 def search_grid(pitch: float, pitch_range: tuple[float, float] | list[float], resolution: float) -> SearchGrid:
     """:func:`search_pitches` with the steps the closed form needs, kept per distinct search (apps repeat a
     handful of them)."""
-    try:  # a search seen before: its arguments were checked then
-        return _GRIDS[(pitch, *pitch_range, resolution)]
-    except (KeyError, TypeError):
-        pass
+    if type(pitch_range) in (tuple, list):  # a search seen before: its arguments were checked then
+        try:
+            return _GRIDS[(pitch, *pitch_range, resolution)]
+        except (KeyError, TypeError):
+            pass
     lo, hi = _check_range(pitch_range)
     try:
         grid = _grid(pitch, (lo, hi), resolution)

@@ -196,6 +196,9 @@ def test_a_search_seen_before_is_still_checked_and_answered_alike():
     a = set_pose_target((0.2, 0.05, 0.02), 80, [-90, 90], 1, HOME, profile=JETARM)
     assert set_pose_target((0.2, 0.05, 0.02), 80.0, (-90.0, 90.0), 1.0, HOME, profile=JETARM) == a
     assert set_pose_target((0.2, 0.05, 0.02), 80, np.array([-90.0, 90.0]), 1, HOME, profile=JETARM) == a
+    # bounds given once only (a generator), in a search not seen before
+    once = set_pose_target((0.2, 0.05, 0.02), 80, (v for v in (-89.5, 89.5)), 1, HOME, profile=JETARM)
+    assert once == set_pose_target((0.2, 0.05, 0.02), 80, (-89.5, 89.5), 1, HOME, profile=JETARM)
     for bad in [(90, -90), (-90,), "ab", None]:
         with pytest.raises(ConfigError):
             set_pose_target((0.2, 0.05, 0.02), 80, bad, 1, HOME, profile=JETARM)
