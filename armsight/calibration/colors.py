@@ -27,12 +27,16 @@ import numpy as np
 
 from armsight.config.lab_config import LabConfig, LabRange
 from armsight.errors import ConfigError
+from armsight.vision.color_detect import blur_to_lab
 
 BACKGROUND = "background"
 TABLE = "table"
-LOW, HIGH = 0.5, 99.5  # percentiles of a colour's pixels that its box spans before widening
-WIDEN = 6  # LAB units added on every side (unseen light and shades)
-MAX_TAKEN = 0.002  # at most this fraction of other pixels a box may take on any one side it is pulled in from
+CORE = (25.0, 75.0)  # percentiles of a colour's pixels the box grows from
+GROW_STEPS = (1, 2, 4, 8, 16)  # LAB units a side may move in one step of the growth
+GROW_EPS = 1e-6  # others' fraction a unit of growth costs beside what it takes (so equal gains go the short way)
+MAX_TAKEN = 0.002  # at most this fraction of other pixels a box may take (summed over the other labels)
+BLOCK_FULL = 0.85  # a block with this fraction of its pixels inside counts as kept whole
+PIXEL_WEIGHT = 0.05  # a block's value per fraction of its pixels, beside that
 MARGIN_PERCENTILE = 1.0
 ERODE_PX = 2  # block masks lose their edge pixels (blended with what is behind)
 MAX_SAMPLES = 60000  # per label, pixels kept for fitting (a seeded subsample)
@@ -71,24 +75,35 @@ class ColourCalibration:
                 "colours": {c.name: {k: v for k, v in c.__dict__.items() if k != "name"} for c in self.colours}}
 
 
-def _lab_pixels(frames: Sequence[LabelledFrame], label: str, rng: np.random.Generator,
-                erode: bool) -> np.ndarray:
-    out = []
+def _lab_pixels(frames: Sequence[LabelledFrame], label: str, rng: np.random.Generator, erode: bool,
+                blocks: bool = False) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+    """The label's pixels in LAB as the detector sees them (after its blur), a seeded subsample; with
+    ``blocks`` also each pixel's block (a connected piece of the eroded mask, numbered over all frames)."""
+    out, ids = [], []
     kernel = np.ones((2 * ERODE_PX + 1, 2 * ERODE_PX + 1), np.uint8)
+    n_blocks = 0
     for f in frames:
         m = f.masks.get(label)
         if m is None or not m.any():
             continue
         if erode:
             m = cv2.erode(m.astype(np.uint8), kernel).astype(bool)
-        lab = cv2.cvtColor(f.image, cv2.COLOR_BGR2LAB)
+        lab = blur_to_lab(f.image)
         out.append(lab[m])
+        if blocks:
+            n, cc = cv2.connectedComponents(m.astype(np.uint8))
+            ids.append(cc[m] - 1 + n_blocks)
+            n_blocks += n - 1
     if not out:
-        return np.zeros((0, 3), np.uint8)
+        empty = np.zeros((0, 3), np.uint8)
+        return (empty, np.zeros(0, int)) if blocks else empty
     px = np.concatenate(out)
+    bid = np.concatenate(ids) if blocks else None
     if len(px) > MAX_SAMPLES:
-        px = px[rng.choice(len(px), MAX_SAMPLES, replace=False)]
-    return px
+        keep = rng.choice(len(px), MAX_SAMPLES, replace=False)
+        px = px[keep]
+        bid = bid[keep] if bid is not None else None
+    return (px, bid) if blocks else px
 
 
 def _inside(px: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -101,38 +116,99 @@ def _box_distance(px: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return np.linalg.norm(d, axis=-1)
 
 
-def fit_box(own: np.ndarray, others: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """A box around ``own`` pixels (robust range, widened) pulled in, one side at a time, wherever it takes
-    more than :data:`MAX_TAKEN` of ``others``."""
-    o = own.astype(float)
-    lo = np.clip(np.floor(np.percentile(o, LOW, axis=0)) - WIDEN, 0, 255)
-    hi = np.clip(np.ceil(np.percentile(o, HIGH, axis=0)) + WIDEN, 0, 255)
-    if len(others) == 0:
-        return lo.astype(int), hi.astype(int)
-    oth = others.astype(float)
-    for _ in range(400):
-        taken = _inside(oth, lo, hi)
-        if taken.mean() <= MAX_TAKEN:
-            break
-        # The side whose one-unit pull frees the most other pixels per own pixel lost.
+def _block_value(inside: np.ndarray, size: np.ndarray) -> float:
+    """What a box is worth to the blocks it covers: a block counts in full once :data:`BLOCK_FULL` of its
+    pixels are inside (the detector's opening and top-face fit cope with a ragged edge), less below that, and a
+    little more for every pixel (so that, blocks being equal, the box keeps the most pixels)."""
+    f = inside / np.maximum(size, 1)
+    return float(np.sum(np.minimum(1.0, f / BLOCK_FULL)) + PIXEL_WEIGHT * np.sum(f))
+
+
+def fit_box(own: np.ndarray, others: np.ndarray, own_blocks: np.ndarray | None = None,
+            other_groups: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """A box around ``own`` pixels that takes at most :data:`MAX_TAKEN` of ``others`` and keeps as many of the
+    colour's blocks as that allows, then as wide a margin as the others leave.
+
+    ``own_blocks``: each own pixel's block (default: one block); ``other_groups``: each other pixel's group (a
+    label: the table, the background, another colour; default one group), each group's taken fraction counted
+    on its own so that a small group (another colour) weighs as much as the table.
+
+    1. From the core of the own pixels (the :data:`CORE` percentiles), grow: each step moves the side (by 1 to
+       16 units, so a thin gap is stepped over) that adds the most block value (:func:`_block_value`) per
+       fraction of others taken, as long as the others' fractions sum to at most :data:`MAX_TAKEN`. Growing,
+       not pulling in from a wide box: a side is only given up where the others really are, so a bright shade
+       is not lost to a patch of warm-lit white a little way beyond it.
+    2. Each side then moves out into the empty room beyond it, half way to the first other pixel (the
+       widest margin on both sides: shades and light not seen in training fall in, the others' stay out).
+    """
+    o = np.asarray(own).astype(np.int16)
+    bid = np.zeros(len(o), int) if own_blocks is None else np.asarray(own_blocks, int)
+    size = np.bincount(bid, minlength=int(bid.max()) + 1 if len(bid) else 1).astype(float)
+    lo = np.floor(np.percentile(o, CORE[0], axis=0)).astype(np.int16)
+    hi = np.ceil(np.percentile(o, CORE[1], axis=0)).astype(np.int16)
+    oth = np.asarray(others).astype(np.int16).reshape(-1, 3)
+    grp = np.zeros(len(oth), int) if other_groups is None else np.asarray(other_groups, int)
+    gsize = np.bincount(grp).astype(float) if len(grp) else np.zeros(1)
+    w_oth = 1.0 / np.maximum(gsize[grp], 1.0)  # a pixel's share of its group's fraction
+
+    counts = np.bincount(bid[_inside(o, lo, hi)], minlength=len(size)).astype(float)
+    taken = float(w_oth[_inside(oth, lo, hi)].sum())
+    while True:
+        value = _block_value(counts, size)
         best = None
         for ch in range(3):
+            rest = [c for c in range(3) if c != ch]
+            own_beside = np.all([(o[:, c] >= lo[c]) & (o[:, c] <= hi[c]) for c in rest], axis=0)
+            oth_beside = np.all([(oth[:, c] >= lo[c]) & (oth[:, c] <= hi[c]) for c in rest], axis=0)
             for side in (0, 1):
-                nlo, nhi = lo.copy(), hi.copy()
-                if side == 0:
-                    nlo[ch] += 1
-                else:
-                    nhi[ch] -= 1
-                if nlo[ch] > nhi[ch]:
-                    continue
-                freed = taken.sum() - _inside(oth, nlo, nhi).sum()
-                lost = _inside(o, lo, hi).sum() - _inside(o, nlo, nhi).sum()
-                score = freed / (lost + 1.0)
-                if best is None or score > best[0]:
-                    best = (score, nlo, nhi)
-        if best is None or best[0] <= 0:
+                edge = int(lo[ch] if side == 0 else hi[ch])
+                for k in GROW_STEPS:
+                    new = edge - k if side == 0 else edge + k
+                    if not 0 <= new <= 255:
+                        break
+                    a, z = (new, edge - 1) if side == 0 else (edge + 1, new)
+                    add_own = own_beside & (o[:, ch] >= a) & (o[:, ch] <= z)
+                    add_oth = float(w_oth[oth_beside & (oth[:, ch] >= a) & (oth[:, ch] <= z)].sum())
+                    if taken + add_oth > MAX_TAKEN:
+                        break
+                    c = counts + np.bincount(bid[add_own], minlength=len(size))
+                    gain = _block_value(c, size) - value
+                    if gain <= 0:
+                        continue
+                    score = gain / (add_oth + GROW_EPS * k)
+                    if best is None or score > best[0]:
+                        best = (score, ch, side, new, c, add_oth)
+        if best is None:
             break
-        lo, hi = best[1], best[2]
+        _, ch, side, new, counts, add = best
+        if side == 0:
+            lo[ch] = new
+        else:
+            hi[ch] = new
+        taken += add
+    # 2. Out into the empty room, half way to the first other pixel (or to the end of the channel).
+    for ch in range(3):
+        others_ch = [c for c in range(3) if c != ch]
+        beside = np.all([(oth[:, c] >= lo[c]) & (oth[:, c] <= hi[c]) for c in others_ch], axis=0)
+        own_beside = np.all([(o[:, c] >= lo[c]) & (o[:, c] <= hi[c]) for c in others_ch], axis=0)
+        v = oth[beside, ch]
+        ov = o[own_beside, ch]
+        below = v[v < lo[ch]]
+        above = v[v > hi[ch]]
+        # The bound may go as far as the first other pixel (none: the end of the channel), and goes half way
+        # there from the own pixels' extreme.
+        own_lo = min(int(lo[ch]), int(ov.min())) if len(ov) else int(lo[ch])
+        own_hi = max(int(hi[ch]), int(ov.max())) if len(ov) else int(hi[ch])
+        if len(below):
+            first = int(below.max())
+            lo[ch] = min(int(lo[ch]), max(first + 1, -((-(first + own_lo)) // 2)))
+        else:
+            lo[ch] = 0
+        if len(above):
+            first = int(above.min())
+            hi[ch] = max(int(hi[ch]), min(first - 1, (first + own_hi) // 2))
+        else:
+            hi[ch] = 255
     return lo.astype(int), hi.astype(int)
 
 
@@ -155,15 +231,22 @@ def learn_thresholds(frames: Sequence[LabelledFrame], colours: Sequence[str], ba
     missing = [c for c in colours if c not in labels]
     if missing:
         raise ConfigError("no labelled pixels for these colours", key="colours", value=missing)
-    train_px = {lab: _lab_pixels(train, lab, rng, erode=lab in colours) for lab in labels}
+    train_px, train_blocks = {}, {}
+    for lab in labels:
+        if lab in colours:
+            train_px[lab], train_blocks[lab] = _lab_pixels(train, lab, rng, erode=True, blocks=True)
+        else:
+            train_px[lab] = _lab_pixels(train, lab, rng, erode=False)
     held_px = {lab: _lab_pixels(held, lab, rng, erode=lab in colours) for lab in labels}
     config = base
     reports = []
     for c in colours:
-        others = np.concatenate([train_px[k] for k in labels if k != c] or [np.zeros((0, 3), np.uint8)])
+        rest = [k for k in labels if k != c]
+        others = np.concatenate([train_px[k] for k in rest] or [np.zeros((0, 3), np.uint8)])
+        groups = np.concatenate([np.full(len(train_px[k]), i) for i, k in enumerate(rest)] or [np.zeros(0, int)])
         if len(train_px[c]) == 0:
             raise ConfigError("no training pixels for a colour", key="colours", value=c)
-        lo, hi = fit_box(train_px[c], others)
+        lo, hi = fit_box(train_px[c], others, train_blocks[c], groups)
         config = config.with_range(LabRange(c, tuple(int(v) for v in lo), tuple(int(v) for v in hi)))
         neighbours = {k: _margin(train_px[k], lo, hi) for k in colours if k != c}
         neighbours = {k: v for k, v in neighbours.items() if v is not None}
@@ -268,6 +351,48 @@ SIM_SEED_BASE = 9000  # not the seeds bench vision (4000+) or eval localization 
 SIM_TIMES_S = (0.0, 4.0)  # frames per scene: the moving shadow has moved between them
 
 
+def top_faces(truth: Any, shape: tuple[int, int]) -> dict[str, np.ndarray]:
+    """Per block (by name), the pixels its top face projects to through the true camera (occlusion not
+    applied: AND with the block's segmentation)."""
+    from armsight.geometry.camera_model import CameraModel
+    from armsight.geometry.table_mapping import world_to_pixel
+
+    D = truth.D if truth.D is not None else np.zeros(5)
+    camera = CameraModel(truth.K, D, shape[1], shape[0])
+    out = {}
+    for b in truth.blocks:
+        h = b.size / 2
+        a = np.radians(b.yaw_deg)
+        R = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+        xy = np.array([[-h, -h], [h, -h], [h, h], [-h, h]]) @ R.T + np.asarray(b.position[:2])
+        corners = np.column_stack([xy, np.full(4, b.position[2] + h)])
+        px = world_to_pixel(corners, camera, truth.T_world_cam)
+        mask = np.zeros(shape, np.uint8)
+        if np.all(np.isfinite(px)):
+            cv2.fillPoly(mask, [np.round(px).astype(np.int32)], 1)
+        out[b.name] = mask.astype(bool)
+    return out
+
+
+ROI_MARGIN_PX = 24  # the detector's region (8 px round the work area) and room for a camera a little off
+
+
+def work_area_region(truth: Any, shape: tuple[int, int], block_height: float,
+                     margin_px: int = ROI_MARGIN_PX) -> np.ndarray:
+    """The pixels of the detector's work-area region (:func:`armsight.vision.roi.work_area_roi`) seen by the
+    true camera, as a mask."""
+    from armsight.geometry.camera_model import CameraModel
+    from armsight.geometry.table_mapping import TableMapping
+    from armsight.vision.roi import work_area_roi
+
+    D = truth.D if truth.D is not None else np.zeros(5)
+    roi = work_area_roi(TableMapping(CameraModel(truth.K, D, shape[1], shape[0]), truth.T_world_cam),
+                        block_height=block_height, margin_px=margin_px)
+    mask = np.zeros(shape, bool)
+    mask[roi.y:roi.y + roi.h, roi.x:roi.x + roi.w] = True
+    return mask
+
+
 def simulated_frames(profile: Any, realism: str, scenes: int = 12, seed_base: int = SIM_SEED_BASE,
                      blocks: int = 8) -> list[LabelledFrame]:
     """Labelled wrist frames at the observation pose from ``scenes`` seeded layouts at this realism level
@@ -298,13 +423,22 @@ def simulated_frames(profile: Any, realism: str, scenes: int = 12, seed_base: in
                 img = cell.render_wrist()
                 seg = cell.render_segmentation(geoms=True)
                 masks = {c: np.zeros(seg.shape, bool) for c in colour_labels}
+                on_colour = np.zeros(seg.shape, bool)
+                tops = top_faces(cell.ground_truth(), seg.shape)
                 for name, label in label_of.items():
                     if label in masks:
-                        masks[label] |= seg == name
-                on_colour = np.logical_or.reduce([masks[c] for c in colour_labels])
+                        # A colour's pixels are its blocks' top faces: the sides are darker and the detector
+                        # finds a block by its top; they are neither the colour nor background.
+                        block = seg == name
+                        on_colour |= block
+                        masks[label] |= block & tops.get(name, False)
                 masks[TABLE] = seg == "table"
                 # Everything else (the sheet, tag blocks, distractors, the arm) no colour may take.
                 masks[BACKGROUND] = ~on_colour & ~masks[TABLE]
+                # Only what the detector looks at counts: the work area's region of the image (a little wider,
+                # for an arm whose camera the calibration places a few pixels off).
+                region = work_area_region(cell.ground_truth(), seg.shape, cfg.cat.block_size)
+                masks = {k: m & region for k, m in masks.items()}
                 frames.append(LabelledFrame(image=img, masks=masks, name=f"seed{cfg.seed}_t{t:g}"))
         finally:
             cell.close()

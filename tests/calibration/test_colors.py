@@ -83,3 +83,46 @@ def test_a_bad_region_names_the_file(tmp_path):
     (tmp_path / "labels.yaml").write_text("frames:\n  a.png:\n    - {label: red, rect: [1, 2]}\n")
     with pytest.raises(ConfigError, match="rect"):
         load_marked_frames(tmp_path)
+
+
+def test_fit_box_keeps_a_rare_bright_shade_that_no_other_pixel_is_near():
+    """A few bright blocks beyond most of the colour's pixels, and warm-lit white a little way above them in L
+    but well below in a: the box grows where the others are not, so the bright blocks stay in."""
+    rng = np.random.default_rng(3)
+    common = rng.normal((80, 170, 160), 4, size=(20 * 400, 3))
+    bright = rng.normal((165, 185, 180), 2, size=(2 * 400, 3))
+    own = np.vstack([common, bright]).clip(0, 255)
+    blocks = np.repeat(np.arange(22), 400)
+    white = rng.normal((190, 148, 150), 2, size=(4000, 3)).clip(0, 255)
+    table = rng.normal((60, 136, 145), 3, size=(8000, 3)).clip(0, 255)
+    lo, hi = fit_box(own, np.vstack([white, table]), blocks, np.repeat([0, 1], [4000, 8000]))
+    per_block = np.bincount(blocks, np.all((own >= lo) & (own <= hi), axis=1)) / 400
+    assert per_block.min() > 0.9  # every block, the bright ones too
+    assert np.all((white >= lo) & (white <= hi), axis=1).mean() <= 0.002
+    assert np.all((table >= lo) & (table <= hi), axis=1).mean() <= 0.002
+    assert hi[0] >= 170  # L open above the bright shade
+
+
+def test_fit_box_puts_a_free_bound_half_way_to_the_nearest_other():
+    rng = np.random.default_rng(4)
+    own = rng.integers(140, 161, size=(3000, 3)).astype(float)
+    other = np.full((500, 3), 150.0)
+    other[:, 1] = 200.0  # the only others: above own on a, 40 units away
+    lo, hi = fit_box(own, other)
+    assert hi[1] == 180  # half way from own's top (160) to the first other (200)
+    assert lo[1] == 0 and hi[0] == 255  # no other in those directions: the whole channel
+
+
+def test_simulated_frames_mark_top_faces_inside_the_work_area():
+    from armsight.calibration.colors import BACKGROUND, TABLE, simulated_frames
+    from armsight.robot.profile_registry import get_profile
+
+    frames = simulated_frames(get_profile("jetarm"), "realistic", scenes=1)
+    assert len(frames) == 2
+    f = frames[0]
+    colour = f.masks["red"] | f.masks["green"] | f.masks["blue"]
+    assert colour.any()
+    lab = cv2.cvtColor(f.image, cv2.COLOR_BGR2LAB)
+    labelled = colour | f.masks[TABLE] | f.masks[BACKGROUND]
+    assert not labelled.all()  # outside the work area's region nothing is labelled (distractors aside)
+    assert lab[f.masks["red"]][:, 1].mean() > 140  # red is red (a high), not the table's brown
