@@ -163,9 +163,13 @@ CAMERA_POSES = ("tag", "kinematics")
 
 def run_extrinsics(world, tag_id: int = DEFAULT_TAG_ID, tag_size: float = DEFAULT_TAG_SIZE, frames: int = 10,
                    T_tool_cam: np.ndarray | None = None, T_world_tag: np.ndarray | None = None,
-                   camera_pose: str = "tag") -> ExtrinsicsResult:
+                   camera_pose: str = "tag", kinematics=None) -> ExtrinsicsResult:
     """Go to the observation pose, watch the tag for ``frames`` frames, solve: ``camera_pose`` "tag" (the
-    vendor's: solvePnP on the tag) or "kinematics" (:func:`extrinsics_from_kinematics`)."""
+    vendor's: solvePnP on the tag) or "kinematics" (:func:`extrinsics_from_kinematics`).
+
+    ``kinematics`` (a :class:`armsight.calibration.servos.CalibratedKinematics`, with "kinematics"): the camera
+    where the calibrated arm stands on average when told the observation pose, not where it stopped this time:
+    transform.yaml serves every later visit, and each stops somewhere else in the servos' deadband."""
     from armsight.calibration.tag_views import read_pulses
 
     if camera_pose not in CAMERA_POSES:
@@ -177,6 +181,9 @@ def run_extrinsics(world, tag_id: int = DEFAULT_TAG_ID, tag_size: float = DEFAUL
     if camera_pose == "kinematics":
         T_tc = profile.T_tool_cam if T_tool_cam is None else T_tool_cam
         T_wt = nominal_T_world_tag() if T_world_tag is None else T_world_tag
+        if kinematics is not None:
+            return extrinsics_from_kinematics(obs, camera, kinematics.expected_pulses(profile.poses.observation),
+                                              tag_size, kinematics.profile, T_tc, T_wt)
         return extrinsics_from_kinematics(obs, camera, read_pulses(world), tag_size, profile, T_tc, T_wt)
     return extrinsics_from_observation(obs, camera, pulses, tag_size, profile, T_tool_cam, T_world_tag)
 

@@ -4,6 +4,13 @@ Each block's top-face centre is detected (the vision package's sorting detector)
 vendor's method (transform.yaml, the plane shifted to the block top, no correction); the known points are
 matched nearest-first, and per axis a line true = scale * mapped + offset is fitted by least squares
 (x and y; z is left at scale 1, offset 0 since the vendor's method sets z to the plane's height).
+
+Whether the correction helps is a question for blocks it was not fitted on (:func:`heldout_check`): each
+layout is a fresh visit of the observation pose, and a servo stops anywhere inside its deadband, so every
+visit's camera sits a little differently (a millimetre or two on the table at the simulator's harsh level).
+A correction fitted on a few visits learns those visits as much as any lasting bias of transform.yaml, and
+a scale fitted over the work area's 9 cm learns them most; scored on a layout left out, such a correction
+can be worse than none. A real user does the same check: lay the blocks out again, somewhere else.
 """
 
 from __future__ import annotations
@@ -65,6 +72,48 @@ def fit_axis_correction(measured: np.ndarray, known: np.ndarray, fit_scale: bool
     rms = lambda e: float(np.sqrt(np.mean(np.sum(e**2, axis=1)))) * 1000  # noqa: E731
     return OffsetFit(correction=corr, pairs=len(m), rms_before_mm=rms(before), rms_after_mm=rms(after),
                      residuals_mm=after * 1000)
+
+
+HELPS = 0.95  # a correction is kept when it brings the held-out median error below this fraction of none's
+
+
+@dataclass
+class HeldOutCheck:
+    """Leave one layout out: the median error of its blocks without a correction and with the one fitted on
+    the other layouts (mm, horizontal), pooled over every layout left out."""
+
+    layouts: int
+    before_mm: float
+    after_mm: float
+
+    @property
+    def helps(self) -> bool:
+        return self.after_mm < HELPS * self.before_mm
+
+    def as_dict(self) -> dict:
+        return {"layouts": self.layouts, "heldout_before_mm": round(self.before_mm, 4),
+                "heldout_after_mm": round(self.after_mm, 4), "helps": self.helps}
+
+
+def heldout_check(layouts: list[tuple[np.ndarray, np.ndarray]], fit_scale: bool = False) -> HeldOutCheck | None:
+    """:class:`HeldOutCheck` over ``layouts`` ((measured, known) pairs of arrays, one per layout); None with
+    fewer than two layouts that have blocks."""
+    layouts = [(np.asarray(m, float).reshape(-1, 3), np.asarray(k, float).reshape(-1, 3)) for m, k in layouts]
+    layouts = [(m, k) for m, k in layouts if len(m)]
+    if len(layouts) < 2:
+        return None
+    before, after = [], []
+    for i, (m, k) in enumerate(layouts):
+        rest_m = np.concatenate([x for j, (x, _) in enumerate(layouts) if j != i])
+        rest_k = np.concatenate([y for j, (_, y) in enumerate(layouts) if j != i])
+        try:
+            corr = fit_axis_correction(rest_m, rest_k, fit_scale=fit_scale).correction
+        except ArmsightError:
+            return None
+        before += list(np.linalg.norm((m - k)[:, :2], axis=1))
+        after += list(np.linalg.norm((corr.apply(m) - k)[:, :2], axis=1))
+    return HeldOutCheck(layouts=len(layouts), before_mm=float(np.median(before)) * 1000,
+                        after_mm=float(np.median(after)) * 1000)
 
 
 def block_top_pixels(image: np.ndarray, camera, T_world_cam: np.ndarray, detector=None) -> list[tuple[str, np.ndarray]]:

@@ -160,6 +160,40 @@ def servo_poses(profile: RobotProfile, camera: CameraModel, tag_size: float = DE
     return clear[:count]
 
 
+@dataclass
+class CalibratedKinematics:
+    """What a servo_offsets.yaml says about the arm beyond the deviations the bus applies: the fitted link
+    lengths, and what is left of each offset once the whole-pulse deviation has taken its share (the
+    fraction a read-back still misses, pulses per arm servo)."""
+
+    profile: RobotProfile  # the profile with the fitted link lengths
+    residual_offsets: np.ndarray  # (5,) pulses: estimate + deviation
+
+    def expected_pulses(self, commanded) -> np.ndarray:
+        """Where the servos stand, on average over visits, when told ``commanded`` (a servo stops anywhere in its
+        deadband, evenly about the target): the pulses to put through the kinematics."""
+        return np.asarray(commanded, dtype=float) + self.residual_offsets
+
+
+def calibrated_kinematics(path, profile: RobotProfile) -> CalibratedKinematics:
+    """:class:`CalibratedKinematics` from a servo_offsets.yaml (``estimate`` and ``link_deltas_m`` when it has
+    them, as ``calibrate servos`` writes; else the profile and no residuals)."""
+    from armsight.config.servo_offsets_file import read_servo_offsets
+    from armsight.config.yaml_io import read_yaml
+
+    doc = read_yaml(path)
+    dev = read_servo_offsets(path)
+    est = doc.get("estimate") if isinstance(doc.get("estimate"), dict) else {}
+    links = doc.get("link_deltas_m") if isinstance(doc.get("link_deltas_m"), dict) else {}
+    L = profile.links
+    known = {k: float(v) for k, v in links.items() if hasattr(L, str(k)) and isinstance(v, int | float)}
+    prof = replace(profile, links=replace(L, **{k: getattr(L, k) + v for k, v in known.items()})) if known \
+        else profile
+    residual = np.array([float(est[s]) + dev.get(s, 0) if s in est and isinstance(est[s], int | float) else 0.0
+                         for s in profile.arm_servo_ids])
+    return CalibratedKinematics(profile=prof, residual_offsets=residual)
+
+
 def run_servo_calibration(world, T_world_tag: np.ndarray, camera: CameraModel | None = None,
                           tag_id: int = DEFAULT_TAG_ID, tag_size: float = DEFAULT_TAG_SIZE, frames: int = 3,
                           poses: list[tuple[int, ...]] | None = None, roll_in_servo5: bool = True

@@ -6,10 +6,10 @@ the order a person does them on a real JetArm, each step using the files of the 
 2. ``servos``: the calibration tag at 30 poses -> servo_offsets.yaml (zero offsets of servos 1..4, servo 5's
    from the fitted mount's roll, applied by the bus from here on, and the camera mount fitted with them);
 3. ``extrinsics``: the tag at the observation pose -> transform.yaml (the camera there from the calibrated
-   kinematics and mount, checked against the tag's corners: ``calibrate extrinsics --camera-pose kinematics
-   --hand-eye servo_offsets.yaml``);
+   kinematics, link lengths and mount, where the arm stands on average when told that pose, checked against
+   the tag's corners: ``calibrate extrinsics --camera-pose kinematics --hand-eye servo_offsets.yaml``);
 4. ``offsets``: blocks at known points (the simulator's truth) -> calibration.yaml's pixel correction, measured
-   with the apps' own detector and mapping;
+   with the apps' own detector and mapping, kept only when it helps on a layout it was not fitted on;
 5. ``colors``: labelled renders of the level's rooms -> lab_config.yaml (``calibrate colors --scenes 40``).
 
 Every step runs at the same realism level on the arm and camera of ``arm_seed`` (its scenes differ: the tag
@@ -31,9 +31,14 @@ from armsight.robot.profile import RobotProfile
 
 STAGES = ("uncalibrated", "intrinsics", "servos", "extrinsics", "offsets", "colors")
 BOARD_VIEWS = 20
-OFFSET_LAYOUTS = 3
+OFFSET_LAYOUTS = 4
 OFFSET_BLOCKS = 8
 OFFSET_SEED_STEP = 1000  # the offsets stage's layouts: arm_seed + OFFSET_SEED_STEP * (k + 1)
+# The tag scene of the servos and extrinsics stages: arm_seed's arm in a scene of its own. Not arm_seed's own
+# scene: a scene's seed also draws where each servo stops inside its deadband, and a calibration whose visit
+# of the observation pose landed exactly where the scored scene's first visit lands (the same draws) would
+# be scored on the one visit it knows, which no real calibration is.
+TAG_SEED_STEP = 500
 
 # The file each stage leaves, by its --config-dir name.
 STAGE_FILE = {"intrinsics": "camera_info.yaml", "servos": "servo_offsets.yaml", "extrinsics": "transform.yaml",
@@ -83,7 +88,7 @@ def stage_servos(profile: RobotProfile, level: str, arm_seed: int, files: dict[s
 
     # The poses are chosen with the shipped camera (60 px clear of the edges), the same list for every arm.
     poses = servo_poses(profile, load_camera_info())
-    world = _world(profile, tag_scene(arm_seed, level), files)
+    world = _world(profile, tag_scene(arm_seed + TAG_SEED_STEP, level, arm_seed=arm_seed), files)
     try:
         fit, used = run_servo_calibration(world, nominal_T_world_tag(sim_tag_height(world)), poses=poses)
         drawn = dict(world.sim.errors.robot.servo_offsets)
@@ -91,7 +96,8 @@ def stage_servos(profile: RobotProfile, level: str, arm_seed: int, files: dict[s
         world.close()
     write_servo_offsets(out, fit.deviations, extra={
         "estimate": {int(k): round(v, 3) for k, v in fit.offsets.items()}, "unobservable": fit.unobservable,
-        "hand2cam_tf_matrix": fit.T_tool_cam, "poses": used})
+        "hand2cam_tf_matrix": fit.T_tool_cam, "poses": used,
+        "link_deltas_m": {k: round(v, 7) for k, v in fit.link_deltas_m.items()}})
     fitted = [s for s in fit.offsets if s not in fit.unobservable]
     err = [abs(fit.offsets[s] - drawn.get(s, 0)) for s in fitted]
     e5 = round(abs(fit.offsets[5] - drawn.get(5, 0)), 3)
@@ -105,14 +111,17 @@ def stage_servos(profile: RobotProfile, level: str, arm_seed: int, files: dict[s
 def stage_extrinsics(profile: RobotProfile, level: str, arm_seed: int, files: dict[str, Path], out: Path
                      ) -> dict[str, Any]:
     from armsight.calibration.extrinsics import nominal_T_world_tag, run_extrinsics, sim_tag_height, tag_scene
+    from armsight.calibration.servos import calibrated_kinematics
     from armsight.config.transform_file import read_hand_camera, write_transform
     from armsight.geometry.transforms import rotation_angle_deg
 
-    mount = read_hand_camera(files["servo_offsets.yaml"]) if "servo_offsets.yaml" in files else None
-    world = _world(profile, tag_scene(arm_seed, level), files)
+    servo_file = files.get("servo_offsets.yaml")
+    mount = read_hand_camera(servo_file) if servo_file is not None else None
+    kin = calibrated_kinematics(servo_file, profile) if servo_file is not None else None
+    world = _world(profile, tag_scene(arm_seed + TAG_SEED_STEP, level, arm_seed=arm_seed), files)
     try:
         res = run_extrinsics(world, T_tool_cam=mount, T_world_tag=nominal_T_world_tag(sim_tag_height(world)),
-                             camera_pose="kinematics" if mount is not None else "tag")
+                             camera_pose="kinematics" if mount is not None else "tag", kinematics=kin)
         T_true = world.sim.T_world_cam()
     finally:
         world.close()
@@ -125,15 +134,19 @@ def stage_extrinsics(profile: RobotProfile, level: str, arm_seed: int, files: di
 
 def stage_offsets(profile: RobotProfile, level: str, arm_seed: int, files: dict[str, Path], out: Path
                   ) -> dict[str, Any]:
-    from armsight.calibration.offsets import fit_axis_correction, match_nearest
+    """Blocks at known points in :data:`OFFSET_LAYOUTS` layouts (each a fresh visit of the observation pose),
+    matched to the truth by label; the per-axis offset (no scale: :mod:`armsight.calibration.offsets`) is
+    written only when, fitted on all layouts but one, it brings the one left out closer
+    (:func:`armsight.calibration.offsets.heldout_check`); else calibration.yaml keeps the identity."""
+    from armsight.calibration.offsets import fit_axis_correction, heldout_check, match_nearest
     from armsight.config.calibration_file import read_calibration, write_calibration
     from armsight.errors import ConfigError
+    from armsight.geometry.axis_correction import AxisCorrection
     from armsight.sim.scenario import ScenarioConfig
 
-    measured, known = [], []
+    layouts: list[tuple[np.ndarray, np.ndarray]] = []
     k = 0
-    layouts = 0
-    while layouts < OFFSET_LAYOUTS and k < 4 * OFFSET_LAYOUTS:
+    while len(layouts) < OFFSET_LAYOUTS and k < 4 * OFFSET_LAYOUTS:
         k += 1
         scenario = ScenarioConfig(seed=arm_seed + OFFSET_SEED_STEP * k, blocks=OFFSET_BLOCKS, overview_camera=False,
                                   realism=level, arm_seed=arm_seed)
@@ -141,19 +154,29 @@ def stage_offsets(profile: RobotProfile, level: str, arm_seed: int, files: dict[
             found, truth = observe_blocks(profile, scenario, files, correct=False)
         except ConfigError:  # a layout that does not fit the work area
             continue
-        layouts += 1
-        m = np.array([p for _, p in found]).reshape(-1, 3)
-        t = np.array([b.position for b in truth]).reshape(-1, 3)
-        for i, j in match_nearest(m, t):
-            measured.append(m[i])
-            known.append(t[j])
-    fit = fit_axis_correction(np.array(measured).reshape(-1, 3), np.array(known).reshape(-1, 3))
+        measured, known = [], []
+        for label in {b.label for b in truth}:
+            m = np.array([p for lab, p in found if lab == label]).reshape(-1, 3)
+            t = np.array([b.position for b in truth if b.label == label]).reshape(-1, 3)
+            for i, j in match_nearest(m, t):
+                measured.append(m[i])
+                known.append(t[j])
+        layouts.append((np.array(measured).reshape(-1, 3), np.array(known).reshape(-1, 3)))
+    all_m = np.concatenate([m for m, _ in layouts])
+    all_k = np.concatenate([t for _, t in layouts])
+    fit = fit_axis_correction(all_m, all_k, fit_scale=False)
+    check = heldout_check(layouts, fit_scale=False)
+    applied = check is not None and check.helps
     cal = read_calibration(None)
-    cal.pixel = fit.correction
+    cal.pixel = fit.correction if applied else AxisCorrection()
+    verdict = (f"held out: {check.before_mm:.3f} mm without, {check.after_mm:.3f} mm with"
+               if check is not None else "no held-out check") + ("" if applied else "; not applied")
     write_calibration(out, cal, header=f"armsight calibration workflow: offsets, {level} arm {arm_seed}; "
-                                       f"{fit.pairs} blocks, RMS {fit.rms_before_mm:.3f} -> {fit.rms_after_mm:.3f} mm")
+                                       f"{fit.pairs} blocks, RMS {fit.rms_before_mm:.3f} -> {fit.rms_after_mm:.3f} mm; "
+                                       f"{verdict}")
     return {"blocks": fit.pairs, "rms_before_mm": round(fit.rms_before_mm, 4),
-            "rms_after_mm": round(fit.rms_after_mm, 4)}
+            "rms_after_mm": round(fit.rms_after_mm, 4), "applied": applied,
+            **(check.as_dict() if check is not None else {})}
 
 
 def observe_blocks(profile: RobotProfile, scenario: Any, files: dict[str, Path], correct: bool = True

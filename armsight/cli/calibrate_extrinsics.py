@@ -50,11 +50,20 @@ def main(args: argparse.Namespace) -> int:
     if args.frames < 1:
         raise ConfigError("need at least one frame", key="--frames", value=args.frames)
     T_tool_cam = read_hand_camera(args.hand_eye) if args.hand_eye else None
+    kinematics = None
+    if args.hand_eye and args.camera_pose == "kinematics":
+        from armsight.calibration.servos import calibrated_kinematics
+        from armsight.config.yaml_io import read_yaml
+
+        doc = read_yaml(args.hand_eye)
+        if isinstance(doc, dict) and "deviation" in doc:  # calibrate servos' file: its links and offsets too
+            kinematics = calibrated_kinematics(args.hand_eye, args.profile)
     world = open_calibration_world(args, tag_scenario(args))
     try:
         height = args.tag_height if args.tag_height is not None else (sim_tag_height(world) if world.is_sim else 0.0)
         res = run_extrinsics(world, args.tag_id, args.tag_size, args.frames, T_tool_cam=T_tool_cam,
-                             T_world_tag=nominal_T_world_tag(height), camera_pose=args.camera_pose)
+                             T_world_tag=nominal_T_world_tag(height), camera_pose=args.camera_pose,
+                             kinematics=kinematics)
     finally:
         world.close()
     cfg = res.transform

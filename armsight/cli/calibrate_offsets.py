@@ -6,6 +6,10 @@ plane at the block top, no correction), matches them to the known points and fit
 ``kinematics`` and ``depth`` sections of ``--calibration`` (default: identity). Under the simulator the
 known points are the blocks' true centres in ``--scenes`` seeded layouts; on the real arm give them with
 ``--known "x,y;x,y;..."`` (block centres in metres, world frame).
+
+With two or more layouts the correction is checked on each layout left out (fitted on the others,
+:func:`armsight.calibration.offsets.heldout_check`) and written only if it brings the held-out blocks closer;
+else calibration.yaml's ``pixel`` stays the identity and the summary says ``applied: false``.
 """
 
 from __future__ import annotations
@@ -15,7 +19,7 @@ import json
 
 import numpy as np
 
-from armsight.calibration.offsets import fit_axis_correction, match_nearest, measure_blocks
+from armsight.calibration.offsets import fit_axis_correction, heldout_check, match_nearest, measure_blocks
 from armsight.cli._calibration_world import add_world_arguments, open_calibration_world
 from armsight.config.calibration_file import read_calibration, write_calibration
 from armsight.config.catalogue import default_catalogue
@@ -52,6 +56,7 @@ def main(args: argparse.Namespace) -> int:
     transform = read_transform(args.transform)
     base = read_calibration(args.calibration)
     measured, known = [], []
+    layouts: list[tuple[np.ndarray, np.ndarray]] = []
 
     def observe(world, truth: np.ndarray) -> None:
         try:
@@ -59,9 +64,11 @@ def main(args: argparse.Namespace) -> int:
         finally:
             world.close()
         m = np.array([p for _, p in found]).reshape(-1, 3)
-        for i, j in match_nearest(m, truth):
+        pairs = match_nearest(m, truth)
+        for i, j in pairs:
             measured.append(m[i])
             known.append(truth[j])
+        layouts.append((m[[i for i, _ in pairs]], truth[[j for _, j in pairs]]))
 
     if args.robot == "sim":
         from armsight.sim.scenario import ScenarioConfig
@@ -82,17 +89,27 @@ def main(args: argparse.Namespace) -> int:
         observe(open_calibration_world(args), truth)
     fit = fit_axis_correction(np.array(measured).reshape(-1, 3), np.array(known).reshape(-1, 3),
                               fit_scale=not args.no_scale)
-    base.pixel = fit.correction
+    check = heldout_check(layouts, fit_scale=not args.no_scale)
+    applied = check is None or check.helps
+    if applied:
+        base.pixel = fit.correction
+    else:
+        from armsight.geometry.axis_correction import AxisCorrection
+
+        base.pixel = AxisCorrection()
+    verdict = "" if check is None else (f"; held out {check.before_mm:.3f} mm without, {check.after_mm:.3f} mm with"
+                                        + ("" if applied else ": not applied"))
     write_calibration(args.out, base, header=(
         f"armsight calibrate offsets: {fit.pairs} blocks; RMS {fit.rms_before_mm:.3f} mm before, "
-        f"{fit.rms_after_mm:.3f} mm after the pixel correction"))
+        f"{fit.rms_after_mm:.3f} mm after the pixel correction{verdict}"))
     summary = {"blocks": fit.pairs, "rms_before_mm": round(fit.rms_before_mm, 4),
-               "rms_after_mm": round(fit.rms_after_mm, 4),
-               "pixel": {"offset": [round(float(v), 6) for v in fit.correction.offset],
-                         "scale": [round(float(v), 6) for v in fit.correction.scale]}, "out": str(args.out)}
+               "rms_after_mm": round(fit.rms_after_mm, 4), "applied": applied,
+               **({"heldout": check.as_dict()} if check is not None else {}),
+               "pixel": {"offset": [round(float(v), 6) for v in base.pixel.offset],
+                         "scale": [round(float(v), 6) for v in base.pixel.scale]}, "out": str(args.out)}
     if args.json:
         print(json.dumps(summary))
     else:
-        print(f"{fit.pairs} blocks: RMS {fit.rms_before_mm:.3f} mm before, {fit.rms_after_mm:.3f} mm after")
+        print(f"{fit.pairs} blocks: RMS {fit.rms_before_mm:.3f} mm before, {fit.rms_after_mm:.3f} mm after{verdict}")
         print(f"pixel offset {summary['pixel']['offset']} scale {summary['pixel']['scale']}; wrote {args.out}")
     return 0

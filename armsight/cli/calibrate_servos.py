@@ -76,6 +76,8 @@ def main(args: argparse.Namespace) -> int:
         "estimate": {int(k): round(v, 3) for k, v in fit.offsets.items()}, "unobservable": fit.unobservable,
         # The mount fitted with the offsets (servo 5's roll in it): `calibrate extrinsics --hand-eye FILE` reads it.
         "hand2cam_tf_matrix": fit.T_tool_cam,
+        # The link lengths fitted with them: `calibrate extrinsics --camera-pose kinematics` puts them in the chain.
+        "link_deltas_m": {k: round(v, 7) for k, v in fit.link_deltas_m.items()},
         "residuals": {"residual_px": summary["residual_px"], "residual_before_px": summary["residual_before_px"],
                       "views": fit.views}, "poses": used})
     if drawn is not None:

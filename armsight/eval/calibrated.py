@@ -59,18 +59,23 @@ def _merge(summaries: list[dict[str, Any]]) -> dict[str, Any]:
     if not summaries:
         return {}
     out: dict[str, Any] = {}
+    flags: dict[str, list[bool]] = {}
 
     def walk(prefix: str, d: dict[str, Any]) -> None:
         for k, v in d.items():
             if isinstance(v, dict):
                 walk(f"{prefix}{k}.", v)
-            elif isinstance(v, int | float) and not isinstance(v, bool):
+            elif isinstance(v, bool):  # a yes/no per arm (the offsets applied): the fraction of arms saying yes
+                flags.setdefault(f"{prefix}{k}", []).append(v)
+            elif isinstance(v, int | float):
                 out.setdefault(f"{prefix}{k}", []).append(float(v))
 
     for s in summaries:
         walk("", s)
-    return {f"calibration_{k}_median": round(float(np.median(v)), 4) for k, v in out.items()
-            if len(v) == len(summaries) and "abs_error_pulses." not in k}
+    merged = {f"calibration_{k}_median": round(float(np.median(v)), 4) for k, v in out.items()
+              if len(v) == len(summaries) and "abs_error_pulses." not in k}
+    merged.update({f"calibration_{k}_fraction": round(sum(v) / len(summaries), 4) for k, v in flags.items()})
+    return merged
 
 
 class CalibratedArms:

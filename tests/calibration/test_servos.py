@@ -98,3 +98,24 @@ def test_calibrate_servos_writes_the_file_the_run_applies(tmp_path, capsys):
         assert isinstance(world.bus, DeviatedServoBus) and world.bus.deviation == read_servo_offsets(out)
     finally:
         world.close()
+
+
+def test_calibrated_kinematics_from_the_servo_file(tmp_path):
+    """What calibrate servos' file says beyond the deviations: the fitted links in the chain, and the part of
+    each offset the whole-pulse deviation leaves (a read-back still misses it)."""
+    from armsight.calibration.servos import calibrated_kinematics
+    from armsight.config.servo_offsets_file import write_servo_offsets
+
+    path = write_servo_offsets(tmp_path / "servo_offsets.yaml", {1: 2, 2: -9, 3: 0, 4: -13, 5: 15}, extra={
+        "estimate": {1: -1.648, 2: 9.046, 3: 0.2, 4: 13.138, 5: -14.975},
+        "link_deltas_m": {"base_height": 0.0002, "link2": -0.0005}})
+    kin = calibrated_kinematics(path, JETARM)
+    assert np.allclose(kin.residual_offsets, [0.352, 0.046, 0.2, 0.138, 0.025])
+    assert kin.profile.links.base_height == pytest.approx(JETARM.links.base_height + 0.0002)
+    assert kin.profile.links.link2 == pytest.approx(JETARM.links.link2 - 0.0005)
+    assert kin.profile.links.link1 == JETARM.links.link1
+    obs = np.array(JETARM.poses.observation, dtype=float)
+    assert np.allclose(kin.expected_pulses(obs), obs + kin.residual_offsets)
+    # A file with deviations only (an older one): the profile as it is, nothing left over.
+    bare = calibrated_kinematics(write_servo_offsets(tmp_path / "bare.yaml", {1: 3}), JETARM)
+    assert bare.profile is JETARM and not bare.residual_offsets.any()

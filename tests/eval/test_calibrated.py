@@ -26,6 +26,9 @@ def test_a_stage_tally_matches_by_label_within_the_gate():
     t.summaries += [{"rms_px": 0.1, "sim_truth": {"err": 2.0}}, {"rms_px": 0.3, "sim_truth": {"err": 4.0}}]
     d = t.as_dict()
     assert d["calibration_rms_px_median"] == pytest.approx(0.2) and d["calibration_sim_truth.err_median"] == 3.0
+    t.summaries += [{"rms_px": 0.2, "applied": True}]
+    d = t.as_dict()
+    assert d["calibration_applied_fraction"] == pytest.approx(1 / 3, abs=1e-4)  # a yes/no: the share of arms saying yes
 
 
 def test_failures_split_into_missed_failed_unreachable_and_off():
