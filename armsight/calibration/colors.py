@@ -31,6 +31,8 @@ from armsight.vision.color_detect import blur_to_lab
 
 BACKGROUND = "background"
 TABLE = "table"
+LOW, HIGH = 0.5, 99.5  # with no others to keep out: the percentiles a box spans before widening
+WIDEN = 6  # LAB units added on every side then (unseen light and shades)
 CORE = (25.0, 75.0)  # percentiles of a colour's pixels the box grows from
 GROW_STEPS = (1, 2, 4, 8, 16)  # LAB units a side may move in one step of the growth
 GROW_EPS = 1e-6  # others' fraction a unit of growth costs beside what it takes (so equal gains go the short way)
@@ -131,7 +133,8 @@ def fit_box(own: np.ndarray, others: np.ndarray, own_blocks: np.ndarray | None =
 
     ``own_blocks``: each own pixel's block (default: one block); ``other_groups``: each other pixel's group (a
     label: the table, the background, another colour; default one group), each group's taken fraction counted
-    on its own so that a small group (another colour) weighs as much as the table.
+    on its own so that a small group (another colour) weighs as much as the table. With no others at all (a
+    sample alone, as the web tuner proposes), the robust :data:`LOW`-:data:`HIGH` range widened by :data:`WIDEN`.
 
     1. From the core of the own pixels (the :data:`CORE` percentiles), grow: each step moves the side (by 1 to
        16 units, so a thin gap is stepped over) that adds the most block value (:func:`_block_value`) per
@@ -142,6 +145,10 @@ def fit_box(own: np.ndarray, others: np.ndarray, own_blocks: np.ndarray | None =
        widest margin on both sides: shades and light not seen in training fall in, the others' stay out).
     """
     o = np.asarray(own).astype(np.int16)
+    if len(others) == 0:  # nothing to keep out (a sample alone): the robust range, widened
+        lo = np.clip(np.floor(np.percentile(o, LOW, axis=0)) - WIDEN, 0, 255)
+        hi = np.clip(np.ceil(np.percentile(o, HIGH, axis=0)) + WIDEN, 0, 255)
+        return lo.astype(int), hi.astype(int)
     bid = np.zeros(len(o), int) if own_blocks is None else np.asarray(own_blocks, int)
     size = np.bincount(bid, minlength=int(bid.max()) + 1 if len(bid) else 1).astype(float)
     lo = np.floor(np.percentile(o, CORE[0], axis=0)).astype(np.int16)
