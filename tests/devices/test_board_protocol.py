@@ -1,5 +1,5 @@
 import pytest
-from hypothesis import given
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from armsight.devices.protocol import (
@@ -85,6 +85,13 @@ commands = st.one_of(
 )
 
 
+# Drawing these examples (a stop frame names up to 253 servos, a stream up to 8 frames cut up to 10 times) is
+# data-heavy, and on a loaded machine hypothesis's generation-time health check fails the test as "too slow"
+# though nothing is wrong with the code under test: only that check is suppressed, and with no per-example
+# deadline a stall on a busy CPU is not a failure either. Every other health check still applies.
+under_load = settings(suppress_health_check=[HealthCheck.too_slow], deadline=None)
+
+
 @st.composite
 def replies(draw):
     sub = draw(st.sampled_from(sorted(READ_SUBS)))
@@ -95,6 +102,7 @@ def replies(draw):
     return ServoReply(draw(servo_id), sub, draw(st.integers(-128, 127)), draw(value))
 
 
+@under_load
 @given(commands)
 def test_every_command_round_trips(cmd):
     frame = cmd.encode()
@@ -104,18 +112,21 @@ def test_every_command_round_trips(cmd):
     assert decode_command(packet) == cmd
 
 
+@under_load
 @given(replies())
 def test_every_reply_round_trips(reply):
     (packet,) = FrameDecoder().feed(reply.encode())
     assert decode_reply(packet) == reply
 
 
+@under_load
 @given(st.integers(0, 0xFFFF))
 def test_battery_report_round_trips(mv):
     (packet,) = FrameDecoder().feed(BatteryReport(mv).encode())
     assert decode_reply(packet) == BatteryReport(mv)
 
 
+@under_load
 @given(st.lists(commands, min_size=1, max_size=8), st.data())
 def test_a_stream_of_commands_decodes_whatever_the_chunking(cmds, data):
     stream = b"".join(c.encode() for c in cmds)
@@ -197,6 +208,7 @@ def test_a_length_above_the_limit_is_dropped_at_once():
     assert dec.stats.too_long == 1
 
 
+@under_load
 @given(st.binary(max_size=600), st.binary(max_size=50))
 def test_the_decoder_never_raises_on_any_bytes(junk, more):
     dec = FrameDecoder()
@@ -206,6 +218,7 @@ def test_the_decoder_never_raises_on_any_bytes(junk, more):
     assert dec.pending == 0
 
 
+@under_load
 @given(st.binary(max_size=300).map(lambda b: b.replace(b"\xaa", b"")), commands, st.binary(max_size=300))
 def test_a_frame_after_garbage_is_always_found(junk, cmd, tail):
     # Garbage without a 0xAA cannot hold a header; whatever follows the frame does not matter.
