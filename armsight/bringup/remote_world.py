@@ -19,16 +19,15 @@ from __future__ import annotations
 import sys
 import threading
 import time
-from collections.abc import Callable
 from typing import TextIO
 
+from armsight.bringup.init_finish_wait import wait_init_finish
 from armsight.bringup.transport_options import TransportOptions, open_session
 from armsight.bringup.world import World, WorldOptions
 from armsight.bringup.world_link import LOST_AFTER_S, WorldLink, WorldLost, heartbeat_name
 from armsight.errors import ConfigError
 
 INIT_FINISH = ("/controller_manager/init_finish", "/kinematics/init_finish")
-TRIGGER = "std_srvs/srv/Trigger"
 CLOCK_TOPIC = "/clock"
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
 SERVO_STATES = "/controller_manager/servo_states"
@@ -125,33 +124,9 @@ class RemoteClock:
                 self.link.clock_back()
 
 
-def wait_init_finish(session, timeout: float = INIT_WAIT_S, say: Callable[[str], None] | None = None) -> None:
-    """Call each ``init_finish`` until it answers success (bringup may still be starting)."""
-    from armsight.transport.zenoh.session import ServiceError
-    from armsight.wire import deserialize, serialize, service_class, type_hash
-
-    srv = service_class(TRIGGER)
-    node = session.create_node("armsight_remote_init")
-    deadline = time.monotonic() + timeout
-    told = False
-    for name in INIT_FINISH:
-        client = node.create_client(name, TRIGGER, type_hash(TRIGGER), timeout=5.0)
-        while True:
-            if client.service_is_ready():
-                try:
-                    reply = client.call(serialize(srv.Request()))
-                    if deserialize(reply.payload, srv.Response.TYPE_NAME).success:
-                        break
-                except ServiceError:
-                    pass
-            if time.monotonic() > deadline:
-                raise ConfigError(f"{name} did not answer within {timeout:g} s: is `armsight bringup --transport "
-                                  "zenoh` running and reachable?", key="--robot", value="remote")
-            if not told and say is not None:
-                say(f"waiting for {name} (armsight bringup)")
-                told = True
-            time.sleep(0.05)
-    node.close()
+def _bringup_silent(name: str) -> ConfigError:
+    return ConfigError(f"{name} did not answer within {INIT_WAIT_S:g} s: is `armsight bringup --transport zenoh` "
+                       "running and reachable?", key="--robot", value="remote")
 
 
 def open_remote_world(options: WorldOptions, err: TextIO | None = None) -> World:
@@ -169,7 +144,10 @@ def open_remote_world(options: WorldOptions, err: TextIO | None = None) -> World
         from armsight.transport.zenoh.qos import IMAGE_QOS
         from armsight.wire import deserialize, type_hash
 
-        wait_init_finish(session, say=lambda text: print(f"armsight: {text}", file=out, flush=True))
+        init_node = session.create_node("armsight_remote_init")
+        wait_init_finish(init_node, INIT_FINISH, INIT_WAIT_S,
+                         lambda text: print(f"armsight: {text}", file=out, flush=True), _bringup_silent)
+        init_node.close()
         link = WorldLink(session, err=out)
         clock = RemoteClock(simulated=True, err=out, link=link)
         seen = threading.Event()

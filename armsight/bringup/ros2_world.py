@@ -15,9 +15,9 @@ armsight computes its own inverse kinematics.
 from __future__ import annotations
 
 import sys
-import time
 from collections.abc import Callable
 
+from armsight.bringup.init_finish_wait import wait_init_finish, wait_until
 from armsight.bringup.world import World, WorldOptions
 from armsight.errors import ConfigError, DeviceError
 from armsight.transport.zenoh.config import SessionOptions
@@ -25,8 +25,6 @@ from armsight.transport.zenoh.config import SessionOptions
 ROS2_CAMERA_PREFIX = "ros2:"
 CONNECT_WAIT_S = 5.0  # for a router or peer
 DRIVER_WAIT_S = 30.0  # for the drivers' init_finish and first messages (a Jetson's launch takes a while)
-INIT_CALL_TIMEOUT_S = 2.0
-NOTE_AFTER_S = 1.0  # a wait longer than this is said
 
 
 def is_ros2_camera(camera: str | None) -> bool:
@@ -60,50 +58,14 @@ def check_ros2_options(options: WorldOptions) -> str:
     return ros2_camera_topic(options.camera)
 
 
-def _wait(what: str, ready: Callable[[], bool], timeout: float, say: Callable[[str], None],
-          fail: Callable[[], BaseException]) -> None:
-    started = time.monotonic()
-    noted = False
-    while not ready():
-        waited = time.monotonic() - started
-        if waited > timeout:
-            raise fail()
-        if not noted and waited > NOTE_AFTER_S:
-            say(f"waiting for {what} (at most {timeout:g} s)")
-            noted = True
-        time.sleep(0.02)
-
-
 def _say(text: str) -> None:
     print(f"armsight: {text}", file=sys.stderr, flush=True)
 
 
-def _wait_init_finish(node, name: str, timeout: float, say: Callable[[str], None]) -> None:
-    """Call the node's ``init_finish`` until it answers success, as the course's programs do."""
-    from armsight.transport.zenoh.session import ServiceError
-    from armsight.wire import deserialize, serialize, type_hash
-    from armsight.wire.msgs.std_srvs import Trigger
-
-    client = node.create_client(name, "std_srvs/srv/Trigger", type_hash("std_srvs/srv/Trigger"),
-                                timeout=INIT_CALL_TIMEOUT_S)
-    state = {"answer": None}
-
-    def ready() -> bool:
-        if not client.service_is_ready():
-            return False
-        try:
-            reply = client.call(serialize(Trigger.Request()))
-        except ServiceError:
-            return False
-        state["answer"] = deserialize(reply.payload, "std_srvs/srv/Trigger_Response")
-        return bool(state["answer"].success)
-
-    try:
-        _wait(name, ready, timeout, say, lambda: DeviceError(
-            f"{name} did not answer success within {timeout:g} s: is the vendor's driver running, on the same "
-            "ROS_DOMAIN_ID, with rmw_zenoh and this router (and --ros-distro humble for a Humble image)?"))
-    finally:
-        client.close()
+def _driver_silent(name: str) -> DeviceError:
+    return DeviceError(f"{name} did not answer success within {DRIVER_WAIT_S:g} s: is the vendor's driver running, "
+                       "on the same ROS_DOMAIN_ID, with rmw_zenoh and this router (and --ros-distro humble for a "
+                       "Humble image)?")
 
 
 def open_ros2_world(options: WorldOptions, say: Callable[[str], None] = _say) -> World:
@@ -131,7 +93,7 @@ def open_ros2_world(options: WorldOptions, say: Callable[[str], None] = _say) ->
     closers: list[Callable[[], None]] = [session.close]
     try:
         endpoints = " ".join(str(e) for e in link_options.settings.connect)
-        _wait(f"a Zenoh router or peer at {endpoints}", lambda: bool(session.routers() or session.peers()),
+        wait_until(f"a Zenoh router or peer at {endpoints}", lambda: bool(session.routers() or session.peers()),
               CONNECT_WAIT_S, say, lambda: ConfigError(
                   f"no Zenoh router or peer answers within {CONNECT_WAIT_S:g} s (is `armsight router`, zenohd "
                   "or rmw_zenohd running there?)", key="--connect", value=endpoints))
@@ -140,10 +102,10 @@ def open_ros2_world(options: WorldOptions, say: Callable[[str], None] = _say) ->
         closers.append(link.close)
         bus = None
         if options.robot == "ros2":
-            _wait_init_finish(node, CONTROLLER_INIT, DRIVER_WAIT_S, say)
+            wait_init_finish(node, [CONTROLLER_INIT], DRIVER_WAIT_S, say, _driver_silent)
             bus = Ros2ServoBus(node, link, options.profile.all_servo_ids)
             closers.append(bus.close)
-            _wait(f"the servo states on {STATES_TOPIC}", bus.poll, DRIVER_WAIT_S, say, lambda: DeviceError(
+            wait_until(f"the servo states on {STATES_TOPIC}", bus.poll, DRIVER_WAIT_S, say, lambda: DeviceError(
                 f"{STATES_TOPIC} sent no state of servos {list(options.profile.all_servo_ids)} within "
                 f"{DRIVER_WAIT_S:g} s"))
         camera = Ros2Camera(node, link, topic, camera_info)
@@ -154,7 +116,7 @@ def open_ros2_world(options: WorldOptions, say: Callable[[str], None] = _say) ->
             first["frame"] = first["frame"] or camera.poll()
             return first["frame"] is not None
 
-        _wait(f"images on {topic} and {camera.info_topic}", image_ready, DRIVER_WAIT_S, say, lambda: DeviceError(
+        wait_until(f"images on {topic} and {camera.info_topic}", image_ready, DRIVER_WAIT_S, say, lambda: DeviceError(
             f"no image on {topic} with its camera_info on {camera.info_topic} within {DRIVER_WAIT_S:g} s"))
     except BaseException:
         for close in reversed(closers):
