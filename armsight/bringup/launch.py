@@ -27,7 +27,7 @@ from armsight.bringup.ending import (
     write_json_atomic,
 )
 from armsight.bringup.nodes import CAMERA_FPS, CameraNode, ClockNode, KinematicsNode, ServoControllerNode
-from armsight.bringup.recording import VideoRecorder, WindowSink, write_windows
+from armsight.bringup.recording import CameraFeed, VideoRecorder, WindowSink, write_windows
 from armsight.bringup.world import World, WorldOptions, open_world
 from armsight.config.yaml_io import to_plain
 from armsight.errors import ConfigError
@@ -143,9 +143,13 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
     sink = WindowSink(graph, watch_windows) if watch_windows else None
     recorder = None
     if video_path is not None:
-        recorder = _recorder(video_path, options.video_fps, app, sink, camera, world)
+        # --robot remote: the camera is bringup's; its frames are taken off the image topic instead.
+        feed = CameraFeed(graph) if camera is None else None
+        recorder = _recorder(video_path, options.video_fps, app, sink, camera, feed, world)
         if camera is not None:
             camera.add_frame_listener(lambda msg: recorder.maybe_add(msg.header.stamp_s))
+        else:
+            feed.add_frame_listener(recorder.maybe_add)
 
     start = world.clock.now()
     duration = spec.default_duration if options.duration is None else float(options.duration)
@@ -284,7 +288,7 @@ def _say_out_of_time(app: App, tasks: list[str], move: LastMove | None, duration
 
 
 def _recorder(path: Path, fps: float, app: App, sink: WindowSink | None, camera: CameraNode | None,
-              world: World) -> VideoRecorder:
+              feed: CameraFeed | None, world: World) -> VideoRecorder:
     seen = {"updates": -1}
 
     def left() -> np.ndarray | None:
@@ -293,7 +297,9 @@ def _recorder(path: Path, fps: float, app: App, sink: WindowSink | None, camera:
         if sink is not None and window in sink.latest and sink.updates[window] != seen["updates"]:
             seen["updates"] = sink.updates[window]
             return sink.latest[window]
-        return camera.last_image.data if camera is not None and camera.last_image is not None else None
+        if camera is not None:
+            return camera.last_image.data if camera.last_image is not None else None
+        return feed.last_image if feed is not None else None
 
     right: Callable[[], np.ndarray | None] | None = None
     if world.sim is not None and hasattr(world.sim, "render_overview"):

@@ -12,7 +12,7 @@ from armsight.transport.zenoh.config import SessionSettings
 from armsight.transport.zenoh.liveliness import EntityKind
 from armsight.transport.zenoh.router import ZenohRouter
 from armsight.transport.zenoh.session import ZenohSession
-from armsight.wire import deserialize, serialize, service_class, type_hash
+from armsight.wire import serialize, service_class, type_hash
 
 SRV = service_class(TRIGGER)
 WAIT_S = 60.0  # generous: a loaded machine; nothing here is timed

@@ -1,0 +1,59 @@
+"""A remote app's run folder holds the video of what it saw (issue 12): ``armsight run color_sorting --robot
+remote --transport zenoh`` writes ``runs/<time>/video.mp4`` with the frames bringup's camera sent it,
+annotated by the app as in one process. Separate processes, a router on 127.0.0.1 at a free port."""
+
+from __future__ import annotations
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from tests.e2e.test_split_deployment_e2e import WAIT_S, Router, bringup, remote_app
+
+pytestmark = pytest.mark.e2e
+
+
+def status_text_pixels(frame: np.ndarray) -> int:
+    """Near-white pixels where color_sorting writes ``placed N  skipped M`` on its result image (white,
+    from (10, 22)); the wrist camera's own view there is the table or the board's black rim."""
+    return int((frame[8:28, 10:250] > 215).all(axis=2).sum())
+
+
+def test_a_remote_runs_video_holds_the_frames_it_received_annotated(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # the app's runs/<time>/ lands here (the child starts in this folder)
+    router = Router()
+    try:
+        world = bringup(router)
+        try:
+            app = remote_app(router, "--duration", "6")
+            try:
+                app.wait_for(r'"summary"', timeout=WAIT_S)
+                assert app.finish() in (0, 3), app.text()  # 3: the 6 s ran out mid-sort, as asked
+            finally:
+                app.stop()
+        finally:
+            world.stop()
+    finally:
+        router.proc.stop()
+    (run_dir,) = (tmp_path / "runs").iterdir()
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["frames"] > 0  # the app saw bringup's camera
+    cap = cv2.VideoCapture(str(run_dir / "video.mp4"))
+    assert cap.isOpened()
+    frames = []
+    while True:
+        ok, frame = cap.read()
+        if not ok:
+            break
+        frames.append(frame)
+    cap.release()
+    assert len(frames) > 0 and len(frames) == summary["video_frames"]
+    for frame in frames:
+        assert frame.shape == (480, 640, 3)  # the wrist panel alone: the simulator is bringup's
+        assert frame.std() > 20.0  # a scene, not a blank or one-colour frame
+    # The wrist camera's view changes as the arm moves to its observation pose and on to a block.
+    assert max(np.abs(f.astype(int) - frames[0].astype(int)).mean() for f in frames) > 10.0
+    # The app's result image (its status line) is in the video, not only the raw camera.
+    assert sum(status_text_pixels(f) > 50 for f in frames) > 0
