@@ -32,6 +32,7 @@ from armsight.bringup.world import World, WorldOptions, open_world
 from armsight.config.yaml_io import to_plain
 from armsight.errors import ConfigError
 from armsight.graph import Graph, LogRecord
+from armsight.graph.executor import ManualClock
 
 VIDEO_FPS = 15.0
 
@@ -59,7 +60,9 @@ class RunOptions:
     # simulator, the run's SimControl (pause, new scene, target path; else None) once they exist, in the
     # executor's thread; what it returns is called when the run has ended.
     attach: Callable[[Graph, App, Any], Callable[[], None] | None] | None = None
-    real_time: bool = False  # under the simulator, keep the clock at the wall clock's pace (a person watches)
+    # Under the simulator or on a replayed bag, keep the clock at the wall clock's pace (a person or another
+    # process watches).
+    real_time: bool = False
 
 
 @dataclass
@@ -162,7 +165,7 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
         if bag is not None:
             bag.start()
         app.start()
-        advance = _paced(world) if options.real_time and world.is_sim and world.sim is not None else None
+        advance = _paced(world) if options.real_time and _steps_its_clock(world) else None
         if control is not None:
             advance = control.advance(advance or world.clock.sleep)
         if clock_node is not None:
@@ -233,6 +236,12 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
         raise failure
     return RunResult(summary=summary, app=app, graph=graph, sim_seconds=sim_seconds, files=files,
                      out_of_time=out_of_time, windows=dict(sink.latest) if sink is not None else {})
+
+
+def _steps_its_clock(world: World) -> bool:
+    """Whether the world's time moves only as the run steps it (the simulator, a replayed bag's clock), so
+    that a run can go faster than the wall clock."""
+    return (world.is_sim and world.sim is not None) or isinstance(world.clock, ManualClock)
 
 
 def _paced(world: World) -> Callable[[float], None]:

@@ -39,7 +39,8 @@ def open_replay_world(path: Path, profile: RobotProfile) -> tuple[World, float, 
 def replay(spec: AppSpec, settings: Any, path: Path, profile: RobotProfile, options: RunOptions,
            transport: TransportOptions | None = None) -> RunResult:
     """Run ``spec`` on the bag at ``path`` until its last frame (or ``options.duration``); with a Zenoh
-    ``transport`` its graph is seen from other processes (at the replay's own pace)."""
+    ``transport`` its graph is seen from other processes. ``options.real_time`` keeps the recorded pace (for
+    whoever watches); else the replay goes as fast as the app."""
     if spec.needs_arm:
         raise ConfigError(f"{spec.name} moves the arm; replay runs vision apps (no arm)", key="--app",
                           value=spec.name)

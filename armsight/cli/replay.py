@@ -2,7 +2,9 @@
 
 The bag's ``/depth_cam/rgb/image_raw`` and ``/depth_cam/rgb/camera_info`` (as ``armsight run APP --record``
 writes them) feed the app frame by frame at their recorded stamps and rate, with no arm; the run ends with
-the last frame. ``--record OUT`` records the replay in its turn, ``--out`` writes the app's windows.
+the last frame. ``--record OUT`` records the replay in its turn, ``--out`` writes the app's windows. With
+``--transport zenoh`` the replay's topics (the recorded camera, the app's results) are seen from other
+processes at the recorded pace (``--fast``: as fast as the app goes).
 """
 
 from __future__ import annotations
@@ -38,6 +40,9 @@ def app_parser(spec) -> argparse.ArgumentParser:
                       help="folder with transform.yaml, lab_config.yaml, calibration.yaml")
     full.add_argument("--verbose", action="store_true", help="print INFO logs too")
     add_transport_arguments(full)
+    full.add_argument("--fast", action="store_true",
+                      help="with --transport zenoh: replay as fast as the app goes (default: at the recorded "
+                           "pace, for whoever watches from other processes)")
     if spec.settings_type is not None:
         flags.add_flags(full.add_argument_group(spec.name), spec.settings_type)
     return full
@@ -61,7 +66,8 @@ def main(args: argparse.Namespace) -> int:
     transport = transport_options(ns)
     settings = flags.from_args(spec.settings_type, ns) if spec.settings_type is not None else None
     options = RunOptions(duration=ns.duration, json=ns.json, out=ns.out, verbose=ns.verbose,
-                         config_dir=ns.config_dir, bag=ns.record, bag_topics=parse_topics(ns.topics))
+                         config_dir=ns.config_dir, bag=ns.record, bag_topics=parse_topics(ns.topics),
+                         real_time=transport.zenoh and not ns.fast)
     result = replay(spec, settings, args.bag, ns.profile, options, transport)
     if ns.json:
         print(json.dumps({"summary": result.summary}, default=str), flush=True)
