@@ -87,33 +87,24 @@ def test_each_init_finish_is_called_until_it_answers_success(sessions):
         second.close()
 
 
-def test_a_server_that_never_says_success_ends_in_the_callers_error_naming_it(sessions):
+@pytest.mark.parametrize("refuser", [True, False], ids=["says-false", "missing"])
+def test_a_server_that_never_says_success_or_is_missing_ends_in_the_callers_error(sessions, refuser):
     world, app = sessions
-    refusing = Server(world, "refuser", 10**9)
+    name = "/refuser/init_finish" if refuser else "/nobody/init_finish"
+    refusing = Server(world, "refuser", 10**9) if refuser else None
     node = app.create_node("waiter")
     said: list[str] = []
     try:
-        with pytest.raises(ConfigError, match="/refuser/init_finish"):
-            wait_init_finish(node, ["/refuser/init_finish"], 1.5, said.append,
-                             lambda name: ConfigError(f"{name} did not answer", key="--robot", value="remote"))
-        assert refusing.calls >= 1  # it was reached and said no, not missed
-        assert said == ["waiting for /refuser/init_finish (at most 1.5 s)"]
+        with pytest.raises(ConfigError, match=name):
+            wait_init_finish(node, [name], 1.5, said.append,
+                             lambda n: ConfigError(f"{n} did not answer", key="--robot", value="remote"))
+        assert said == [f"waiting for {name} (at most 1.5 s)"]
+        if refusing is not None:
+            assert refusing.calls >= 1  # it was reached and said no, not missed
     finally:
         node.close()
-        refusing.close()
-
-
-def test_a_missing_server_is_waited_for_then_refused(sessions):
-    _, app = sessions
-    node = app.create_node("waiter")
-    said: list[str] = []
-    try:
-        with pytest.raises(ConfigError, match="/nobody/init_finish"):
-            wait_init_finish(node, ["/nobody/init_finish"], 1.5, said.append,
-                             lambda name: ConfigError(f"{name} did not answer", key="--robot", value="remote"))
-        assert said == ["waiting for /nobody/init_finish (at most 1.5 s)"]
-    finally:
-        node.close()
+        if refusing is not None:
+            refusing.close()
 
 
 def test_wait_until_says_once_and_raises_the_callers_error():
