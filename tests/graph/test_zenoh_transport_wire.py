@@ -1,9 +1,10 @@
 """What an armsight graph puts on the wire, read with the Zenoh binding alone, as an rmw_zenoh_cpp peer reads it
 (issue 12; rmw_zenoh's docs/design.md, ../shared/ros2-wire.md): for a topic (the camera's image, best effort keep
-last 1) and a service (a Trigger ``init_finish``) the key expressions, the CDR payload and its encoding, the
-33-byte attachment on samples, queries and replies, and the liveliness tokens, in ``ROS_DOMAIN_ID`` 7 and in
-Humble's form. None of armsight's own decoders reads what is checked here: the expectations are written out
-from the documented layout. A router on 127.0.0.1 (a free port); conditions are waited for, nothing is timed.
+last 1; the servo commands reliable) and a service (a Trigger ``init_finish``) the key expressions, the CDR
+payload and its encoding, the 33-byte attachment on samples, queries and replies, and the liveliness tokens, in
+``ROS_DOMAIN_ID`` 7 and in Humble's form. None of armsight's own decoders reads what is checked here: the
+expectations are written out from the documented layout. A router on 127.0.0.1 (a free port); conditions are
+waited for, nothing is timed.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from armsight.transport.zenoh.router import ZenohRouter
 from armsight.wire.image import image_from_array
 from armsight.wire.msgs import std_srvs
 from armsight.wire.msgs.sensor_msgs import Image
+from armsight.wire.msgs.servo_controller_msgs import ServosPosition
 
 WAIT_S = 60.0
 DOMAIN = 7
@@ -84,6 +86,8 @@ def test_a_topic_and_a_service_as_rmw_zenoh_lays_them_out(locator, monkeypatch, 
             return resp
 
         graph.create_node("controller_manager").create_service(std_srvs.Trigger, "~/init_finish", init_finish)
+        # an app's servo commands: the graph's default QoS
+        graph.create_node("color_sorting").create_publisher(ServosPosition, "/servo_controller")
 
         # Liveliness: the node, publisher and service server tokens, in the documented layout.
         zid = str(transport.session.zid)
@@ -100,13 +104,14 @@ def test_a_topic_and_a_service_as_rmw_zenoh_lays_them_out(locator, monkeypatch, 
             with lock:
                 return sorted(alive)
 
-        wait(lambda: sum(("/MP/" in k) + ("/SS/" in k) + ("/NN/" in k) for k in tokens()) >= 4, "the tokens")
+        wait(lambda: sum(("/MP/" in k) + ("/SS/" in k) + ("/NN/" in k) for k in tokens()) >= 6, "the tokens")
         watch.undeclare()
         seen = tokens()
-        mp = [k for k in seen if "/MP/" in k]
+        commands = [k for k in seen if "/MP/" in k and "servo_controller" in k]
+        mp = [k for k in seen if "/MP/" in k and k not in commands]
         ss = [k for k in seen if "/SS/" in k]
         nn = [k for k in seen if "/NN/" in k]
-        assert len(mp) == 1 and len(ss) == 1 and len(nn) == 2, seen
+        assert len(mp) == 1 and len(ss) == 1 and len(nn) == 3 and len(commands) == 1, seen
         # @ros2_lv/<domain>/<zid>/<node id>/<entity id>/MP/<enclave %>/<namespace %>/<node>/<mangled topic>/
         # <dds type>/<hash>/<qos: best effort (2), volatile, keep last 1>
         assert mp[0].startswith(f"@ros2_lv/{DOMAIN}/{zid}/")
@@ -115,10 +120,14 @@ def test_a_topic_and_a_service_as_rmw_zenoh_lays_them_out(locator, monkeypatch, 
         # reliable, volatile, keep last 10: the defaults left empty
         assert ss[0].split("/", 5)[5] == (f"SS/%/%/controller_manager/%controller_manager%init_finish/"
                                           f"std_srvs::srv::dds_::Trigger_/{trigger_hash}/::,10:,:,:,,")
+        # commands: reliable, volatile, keep last 10 (the type's hash is computed like the others')
+        assert commands[0].split("/", 5)[5].startswith(
+            "MP/%/%/color_sorting/%servo_controller/servo_controller_msgs::msg::dds_::ServosPosition_/")
+        assert commands[0].endswith("/::,10:,:,:,,")
         node_ids = {k.split("/")[3] for k in nn}
-        assert {k.split("/")[3] for k in (*mp, *ss)} <= node_ids
+        assert {k.split("/")[3] for k in (*mp, *ss, *commands)} <= node_ids
         assert all(k.split("/")[3] == k.split("/")[4] for k in nn)  # a node's token: its id twice
-        assert {k.rsplit("/", 1)[1] for k in nn} == {"depth_cam", "controller_manager"}
+        assert {k.rsplit("/", 1)[1] for k in nn} == {"depth_cam", "controller_manager", "color_sorting"}
 
         # The topic: key, CDR encoding and payload, the attachment numbering samples from 0 with one GID.
         wait(lambda: pub.get_subscription_count() > 0, "the plain subscriber to match", graph)
