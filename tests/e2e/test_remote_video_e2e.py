@@ -52,7 +52,9 @@ def test_a_remote_runs_video_holds_the_frames_it_received_annotated(tmp_path, mo
     assert len(frames) > 0 and len(frames) == summary["video_frames"]
     for frame in frames:
         assert frame.shape == (480, 640, 3)  # the wrist panel alone: the simulator is bringup's
-        assert frame.std() > 20.0  # a scene, not a blank or one-colour frame
+        # a scene, not a black or one-colour frame (a close-up of one block still varies by tens of levels;
+        # a blank frame only by the codec's noise)
+        assert frame.mean() > 10.0 and frame.std() > 5.0
     # The wrist camera's view changes as the arm moves to its observation pose and on to a block.
     assert max(np.abs(f.astype(int) - frames[0].astype(int)).mean() for f in frames) > 10.0
     # The app's result image (its status line) is in the video, not only the raw camera.
