@@ -27,7 +27,7 @@ from armsight.bringup.ending import (
     write_json_atomic,
 )
 from armsight.bringup.nodes import CAMERA_FPS, CameraNode, ClockNode, KinematicsNode, ServoControllerNode
-from armsight.bringup.recording import CameraFeed, VideoRecorder, WindowSink, write_windows
+from armsight.bringup.recording import VideoRecorder, WindowSink, write_windows
 from armsight.bringup.world import World, WorldOptions, open_world
 from armsight.config.yaml_io import to_plain
 from armsight.errors import ConfigError
@@ -146,13 +146,15 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
     sink = WindowSink(graph, watch_windows) if watch_windows else None
     recorder = None
     if video_path is not None:
-        # --robot remote: the camera is bringup's; its frames are taken off the image topic instead.
-        feed = CameraFeed(graph) if camera is None else None
-        recorder = _recorder(video_path, options.video_fps, app, sink, camera, feed, world)
+        recorder = _recorder(video_path, options.video_fps, app, sink, camera, world)
         if camera is not None:
             camera.add_frame_listener(lambda msg: recorder.maybe_add(msg.header.stamp_s))
-        else:
-            feed.add_frame_listener(recorder.maybe_add)
+        elif sink is not None and app.video_window in watch_windows:
+            # --robot remote: the camera is bringup's, and its frames come here only while the app looks (a
+            # subscription of the video's own would keep 30 images a second crossing the network in the middle
+            # of every move, which the moves' timing cannot afford): the video takes the app's view as it
+            # draws each frame it received.
+            sink.add_update_listener(app.video_window, recorder.maybe_add)
 
     start = world.clock.now()
     duration = spec.default_duration if options.duration is None else float(options.duration)
@@ -297,7 +299,7 @@ def _say_out_of_time(app: App, tasks: list[str], move: LastMove | None, duration
 
 
 def _recorder(path: Path, fps: float, app: App, sink: WindowSink | None, camera: CameraNode | None,
-              feed: CameraFeed | None, world: World) -> VideoRecorder:
+              world: World) -> VideoRecorder:
     seen = {"updates": -1}
 
     def left() -> np.ndarray | None:
@@ -306,9 +308,7 @@ def _recorder(path: Path, fps: float, app: App, sink: WindowSink | None, camera:
         if sink is not None and window in sink.latest and sink.updates[window] != seen["updates"]:
             seen["updates"] = sink.updates[window]
             return sink.latest[window]
-        if camera is not None:
-            return camera.last_image.data if camera.last_image is not None else None
-        return feed.last_image if feed is not None else None
+        return camera.last_image.data if camera is not None and camera.last_image is not None else None
 
     right: Callable[[], np.ndarray | None] | None = None
     if world.sim is not None and hasattr(world.sim, "render_overview"):

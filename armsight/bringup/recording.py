@@ -12,7 +12,6 @@ import numpy as np
 from armsight.bringup.ending import write_atomic
 from armsight.errors import ArmsightError, signals_deferred
 from armsight.graph import Graph, Node, qos_profile_latest_image
-from armsight.graph import names as N
 from armsight.graph.messages import Image, image_array
 
 
@@ -24,40 +23,22 @@ class WindowSink(Node):
         super().__init__(graph, name)
         self.latest: dict[str, np.ndarray] = {}
         self.updates: dict[str, int] = {}
+        self._listeners: dict[str, list[Callable[[float], None]]] = {}
         for window, topic in topics.items():
             self.create_subscription(Image, topic, self._keeper(window), qos_profile_latest_image)
+
+    def add_update_listener(self, window: str, fn: Callable[[float], None]) -> None:
+        """Called with the image's stamp (seconds) each time ``window`` is updated, once it is kept."""
+        self._listeners.setdefault(window, []).append(fn)
 
     def _keeper(self, window: str) -> Callable[[Image], None]:
         def keep(msg: Image) -> None:
             self.latest[window] = image_array(msg)
             self.updates[window] = self.updates.get(window, 0) + 1
+            for fn in self._listeners.get(window, ()):
+                fn(msg.header.stamp_s)
 
         return keep
-
-
-class CameraFeed(Node):
-    """The camera as a client of its image topic sees it, for a run whose camera is another process's
-    (``--robot remote``: bringup's ``depth_cam``). It stands in for the camera node's frame listeners: the
-    video takes a frame from it at each image that arrives, as it does from the camera in one process, and
-    its subscription keeps the remote camera publishing while the app looks away (the arm moving), as a
-    frame listener keeps a local one."""
-
-    def __init__(self, graph: Graph, name: str = "video_feed") -> None:
-        super().__init__(graph, name)
-        self.frames = 0
-        self.last_image: np.ndarray | None = None
-        self._listeners: list[Callable[[float], None]] = []
-        self.create_subscription(Image, N.IMAGE_RAW, self._on_image, qos_profile_latest_image)
-
-    def add_frame_listener(self, fn: Callable[[float], None]) -> None:
-        """Called with each frame's stamp (seconds) once the frame is kept."""
-        self._listeners.append(fn)
-
-    def _on_image(self, msg: Image) -> None:
-        self.last_image = image_array(msg)
-        self.frames += 1
-        for fn in self._listeners:
-            fn(msg.header.stamp_s)
 
 
 def as_bgr(image: np.ndarray) -> np.ndarray:
