@@ -46,6 +46,11 @@ def open_calibration_world(args: argparse.Namespace, scenario=None) -> World:
     """The world the command runs in; under the simulator ``scenario`` (a ScenarioConfig) sets the scene."""
     if args.robot == "none":
         raise ConfigError("calibration moves the arm; use --robot sim or board:PORT", key="--robot", value="none")
+    if args.robot == "remote":
+        # --robot remote is an app's view of bringup's graph (no bus, no camera of its own); calibration drives
+        # the servos and reads the camera itself, which over the network is the ROS 2 world's to do.
+        raise ConfigError("calibration drives the arm and its camera itself: use --robot sim, board:PORT or ros2 "
+                          "(the arm's ROS 2 driver nodes over rmw_zenoh)", key="--robot", value="remote")
     check_world_arguments(args)
     realism = getattr(args, "realism", "nominal")
     # Under the simulator without a scenario, bringup lays out the default scene for --seed.
