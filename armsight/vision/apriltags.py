@@ -59,6 +59,21 @@ def diagonal_intersection(corners: np.ndarray) -> tuple[float, float]:
     return float(c[0]), float(c[1])
 
 
+def diagonal_intersections(corners: np.ndarray) -> np.ndarray:
+    """:func:`diagonal_intersection` for quads (N, 4, 2) at once: (N, 2), the same arithmetic."""
+    q = np.asarray(corners, dtype=float)
+    p0, p1 = q[:, 0], q[:, 1]
+    d1, d2 = q[:, 2] - p0, q[:, 3] - p1
+    den = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+    flat = np.abs(den) < 1e-12
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = ((p1[:, 0] - p0[:, 0]) * d2[:, 1] - (p1[:, 1] - p0[:, 1]) * d2[:, 0]) / den
+    c = p0 + t[:, None] * d1
+    if flat.any():
+        c[flat] = q[flat].mean(axis=1)
+    return c
+
+
 def tag_object_points(size: float) -> np.ndarray:
     """The four corners in the tag frame, in ArUco's corner order (what SOLVEPNP_IPPE_SQUARE expects)."""
     h = size / 2.0
@@ -107,6 +122,17 @@ class TagDetector:
         self.params = params or default_parameters()
         self._detector = cv2.aruco.ArucoDetector(self.dictionary, self.params)
         self.ids = ids
+
+    def detect_corners(self, gray: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The tags of a gray image as arrays, for a per-frame path that needs no objects: ids (N,) int and
+        corners (N, 4, 2) float64 (ArUco order), in :meth:`detect`'s order (by id) and with its id filter."""
+        corners, ids, _ = self._detector.detectMarkers(gray)
+        if ids is None:
+            return np.empty(0, int), np.empty((0, 4, 2))
+        ids = ids.ravel().astype(int)
+        keep = np.flatnonzero([self.ids is None or int(i) in self.ids for i in ids])
+        keep = keep[np.argsort(ids[keep], kind="stable")]
+        return ids[keep], np.array([corners[k].reshape(4, 2) for k in keep], dtype=np.float64).reshape(-1, 4, 2)
 
     def detect(self, image: np.ndarray, roi: tuple[int, int, int, int] | None = None,
                tag_size: float | None = None, K: np.ndarray | None = None, D: np.ndarray | None = None

@@ -38,16 +38,41 @@ class ColorResult:
         return self.blobs[0] if self.blobs else None
 
 
-def blur_to_lab(bgr: np.ndarray) -> np.ndarray:
-    """The course's pre-processing: Gaussian blur 3x3 then BGR -> LAB (uint8)."""
-    return cv2.cvtColor(cv2.GaussianBlur(bgr, BLUR_KSIZE, BLUR_SIGMA), cv2.COLOR_BGR2LAB)
+def blur_to_lab(bgr: np.ndarray, blurred: np.ndarray | None = None, out: np.ndarray | None = None) -> np.ndarray:
+    """The course's pre-processing: Gaussian blur 3x3 then BGR -> LAB (uint8). ``blurred`` and ``out``
+    (HxWx3 uint8, like ``bgr``) are buffers to write into instead of new images."""
+    return cv2.cvtColor(cv2.GaussianBlur(bgr, BLUR_KSIZE, BLUR_SIGMA, dst=blurred), cv2.COLOR_BGR2LAB, dst=out)
 
 
-def color_mask(lab: np.ndarray, lab_range: LabRange) -> np.ndarray:
-    """inRange, then erode and dilate 3x3 (an opening that drops single-pixel noise)."""
-    mask = cv2.inRange(lab, lab_range.lower_array, lab_range.upper_array)
+def color_mask(lab: np.ndarray, lab_range: LabRange, scratch: np.ndarray | None = None,
+               out: np.ndarray | None = None) -> np.ndarray:
+    """inRange, then erode and dilate 3x3 (an opening that drops single-pixel noise). ``scratch`` and ``out``
+    (HxW uint8) are buffers to write into instead of new images."""
+    mask = cv2.inRange(lab, lab_range.lower_array, lab_range.upper_array, dst=scratch)
     # MORPH_OPEN is erode then dilate with the same kernel, in one call
-    return cv2.morphologyEx(mask, cv2.MORPH_OPEN, KERNEL)
+    return cv2.morphologyEx(mask, cv2.MORPH_OPEN, KERNEL, dst=out)
+
+
+@dataclass
+class FrameBuffers:
+    """Images a per-frame path writes into, kept from frame to frame while the size stays the same: new
+    images every frame cost page faults and cache misses (about a third of the colour path's time)."""
+
+    bgr: np.ndarray  # a contiguous copy of the region (filters run faster on it than on a strided view)
+    blurred: np.ndarray
+    lab: np.ndarray
+    scratch: np.ndarray  # inRange's mask before the opening
+    mask: np.ndarray
+    lightness: np.ndarray  # LAB's L channel, contiguous (what the tag detector reads)
+
+    @staticmethod
+    def make(h: int, w: int) -> FrameBuffers:
+        three = [np.empty((h, w, 3), np.uint8) for _ in range(3)]
+        one = [np.empty((h, w), np.uint8) for _ in range(3)]
+        return FrameBuffers(*three, *one)
+
+    def fits(self, image: np.ndarray) -> bool:
+        return self.bgr.shape == image.shape
 
 
 def blobs_in_mask(mask: np.ndarray, min_area: float = 0.0, max_area: float = float("inf"),

@@ -22,9 +22,9 @@ import numpy as np
 from armsight.config.catalogue import Catalogue, default_catalogue
 from armsight.config.lab_config import LabConfig, load_lab_config
 from armsight.geometry.table_mapping import TableMapping
-from armsight.vision.apriltags import SORTING_TAG_SIZE, TagDetector, default_parameters
+from armsight.vision.apriltags import SORTING_TAG_SIZE, TagDetector, default_parameters, diagonal_intersections
 from armsight.vision.blob import normalize_yaw_deg
-from armsight.vision.color_detect import SORTING_AREA_RANGE, blobs_in_mask, blur_to_lab, color_mask
+from armsight.vision.color_detect import SORTING_AREA_RANGE, FrameBuffers, blobs_in_mask, blur_to_lab, color_mask
 from armsight.vision.roi import Roi, work_area_roi
 from armsight.vision.top_face import PlaneView, TopFaceFitter, square_corners
 from armsight.vision.touching import split_by_size
@@ -84,6 +84,7 @@ class SortingDetector:
         self.camera: TableMapping | None = None
         self.roi: Roi | None = None
         self.view: PlaneView | None = None
+        self._buffers: FrameBuffers | None = None
         if camera is not None:
             self.set_camera(camera)
 
@@ -116,12 +117,16 @@ class SortingDetector:
         roi = self.roi
         ox, oy = (roi.x, roi.y) if roi is not None else (0, 0)
         crop = roi.crop(bgr) if roi is not None else bgr
-        lab = blur_to_lab(crop)
+        buf = self._buffers
+        if buf is None or not buf.fits(crop):
+            buf = self._buffers = FrameBuffers.make(*crop.shape[:2])
+        np.copyto(buf.bgr, crop)
+        lab = blur_to_lab(buf.bgr, buf.blurred, buf.lab)
         out: list[Detection] = []
         lo, hi = cfg.area_range
         outlines: list[tuple[str, np.ndarray, float]] = []
         for name, r in self.ranges:
-            mask = color_mask(lab, r)
+            mask = color_mask(lab, r, buf.scratch, buf.mask)
             if self.view is None:
                 for blob in blobs_in_mask(mask, cfg.min_contour_area, float("inf"), largest_only=False):
                     out.extend(self._blob_detections(name, blob, (ox, oy), lo, hi))
@@ -135,35 +140,37 @@ class SortingDetector:
         if outlines:
             out.extend(self._fitted_detections_many(outlines, (ox, oy), lo, hi))
         if self.tags is not None:
-            out.extend(self._tag_detections(self.tags.detect(lab[:, :, 0]), (ox, oy)))
+            ids, corners = self.tags.detect_corners(cv2.extractChannel(lab, 0, dst=buf.lightness))
+            out.extend(self._tag_detections(ids, corners, (ox, oy)))
         return out
 
-    def _tag_detections(self, tags: list, offset: tuple[int, int]) -> list[Detection]:
+    def _tag_detections(self, ids: np.ndarray, corners: np.ndarray, offset: tuple[int, int]) -> list[Detection]:
         """Tag detections in frame pixels; with a camera model their centres and yaws on the top plane, all
         tags of the frame mapped in one call."""
-        if not tags:
+        n = len(ids)
+        if not n:
             return []
-        corners = [t.corners + offset for t in tags]
-        centres = [_diag(c) for c in corners]
-        edges = np.array([c[1] - c[0] for c in corners])
+        corners = corners + offset
+        centres = diagonal_intersections(corners)
+        edges = corners[:, 1] - corners[:, 0]
         yaws = normalize_yaw_deg(np.degrees(np.arctan2(edges[:, 1], edges[:, 0])))
-        pws: list[np.ndarray | None] = [None] * len(tags)
-        wys: list[float | None] = [None] * len(tags)
+        pws: list[np.ndarray | None] = [None] * n
+        wys: list[float | None] = [None] * n
         if self.view is not None:
-            xy = self.view.to_plane(np.concatenate([np.vstack([c, q]) for c, q in zip(centres, corners,
-                                                                                      strict=True)]))
-            xy = xy.reshape(len(tags), 5, 2)
+            xy = self.view.to_plane(np.concatenate([centres[:, None], corners], axis=1).reshape(-1, 2))
+            xy = xy.reshape(n, 5, 2)
             e = xy[:, 2] - xy[:, 1]
             # ArUco's top edge runs along the tag's +x; report the block's yaw folded like a cube's.
             wy = normalize_yaw_deg(np.degrees(np.arctan2(e[:, 1], e[:, 0])), 360.0)
             height = self.view.height
-            pws = [np.array([xy[n, 0, 0], xy[n, 0, 1], height]) for n in range(len(tags))]
-            wys = [float(v) for v in wy]
+            pws = [np.array([xy[k, 0, 0], xy[k, 0, 1], height]) for k in range(n)]
+            wys = wy.tolist()
         out = []
-        for n, t in enumerate(tags):
-            area = float(cv2.contourArea(corners[n].astype(np.float32)))
-            out.append(Detection(self._tag_labels.get(t.id, f"tag{t.id}"), centres[n], float(yaws[n]), corners[n],
-                                 area, pws[n], wys[n], tag_id=t.id))
+        for k in range(n):
+            tid = int(ids[k])
+            area = float(cv2.contourArea(corners[k].astype(np.float32)))
+            out.append(Detection(self._tag_labels.get(tid, f"tag{tid}"), (float(centres[k, 0]), float(centres[k, 1])),
+                                 float(yaws[k]), corners[k], area, pws[k], wys[k], tag_id=tid))
         return out
 
     def _fitted_detections_many(self, outlines: list[tuple[str, np.ndarray, float]], offset: tuple[int, int],
@@ -243,8 +250,3 @@ def _d(D: np.ndarray) -> np.ndarray:
     d[: len(D)] = D
     return d
 
-
-def _diag(corners: np.ndarray) -> tuple[float, float]:
-    from armsight.vision.apriltags import diagonal_intersection
-
-    return diagonal_intersection(corners)

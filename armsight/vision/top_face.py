@@ -29,6 +29,7 @@ import cv2
 import numpy as np
 
 from armsight.geometry.table_mapping import TableMapping
+from armsight.geometry.transforms import invert_T, transform_points
 
 
 @dataclass(frozen=True, eq=False)
@@ -36,10 +37,23 @@ class PlaneView:
     """A posed camera looking at the table-parallel plane z = ``height``: pixels <-> plane points (metres).
 
     The mapping itself is :mod:`armsight.geometry.table_mapping`'s (ray-plane intersection, the lens undone
-    first; and back through the lens); this adds what the top-face fit needs of the camera's position."""
+    first; and back through the lens); this adds what the top-face fit needs of the camera's position, worked
+    out once per view (a view lives as long as the arm pose: every frame of it reuses them)."""
 
     mapping: TableMapping
     height: float
+
+    def __post_init__(self) -> None:
+        T = np.asarray(self.mapping.T_world_cam, dtype=float)
+        cam_height = float(T[2, 3])
+        ground = T[:2, 3]
+        object.__setattr__(self, "_T", T)
+        object.__setattr__(self, "_T_cam_world", invert_T(T))
+        object.__setattr__(self, "_cam_height", cam_height)
+        object.__setattr__(self, "_ground", ground)
+        # the support function of the camera's foot, and the shrink factor of the table-level square
+        object.__setattr__(self, "_hG", _U @ ground)
+        object.__setattr__(self, "_s0", (cam_height - self.height) / cam_height)
 
     @staticmethod
     def make(mapping: TableMapping, height: float) -> PlaneView:
@@ -52,12 +66,12 @@ class PlaneView:
     @property
     def ground(self) -> np.ndarray:
         """(2,) the camera centre's foot on the table, world x y."""
-        return np.asarray(self.mapping.T_world_cam, dtype=float)[:2, 3]
+        return self._ground
 
     @property
     def cam_height(self) -> float:
         """The camera centre's z."""
-        return float(self.mapping.T_world_cam[2, 3])
+        return self._cam_height
 
     def to_plane(self, px: np.ndarray) -> np.ndarray:
         """(N, 2) image pixels -> (N, 2) world x y on the plane."""
@@ -67,7 +81,11 @@ class PlaneView:
     def to_image(self, xy: np.ndarray) -> np.ndarray:
         """(N, 2) plane points -> (N, 2) image pixels (distorted when the camera has distortion)."""
         xy = np.asarray(xy, dtype=float).reshape(-1, 2)
-        return self.mapping.world_to_pixel(np.column_stack([xy, np.full(len(xy), self.height)]))
+        p = np.empty((len(xy), 3))
+        p[:, :2] = xy
+        p[:, 2] = self.height
+        # table_mapping.world_to_pixel with the inverse pose worked out once
+        return self.mapping.camera.project(transform_points(self._T_cam_world, p))
 
     def metres_per_px_fast(self, xy: np.ndarray) -> float:
         """Depth over focal length at ``xy``: the plane's metres per pixel for a plane facing the camera, which
@@ -118,16 +136,14 @@ def top_support(outline_xy: np.ndarray, view: PlaneView, outward: float = 0.0, e
     hS = (outline_xy @ _U.T).max(axis=0) + outward
     if not extruded:
         return hS
-    s0 = (view.cam_height - view.height) / view.cam_height
-    hG = _U @ view.ground
+    s0, hG = view._s0, view._hG
     return np.where(hS >= hG, hS, (hS - (1.0 - s0) * hG) / s0)
 
 
 def _supports(xy: np.ndarray, view: PlaneView, outward: float) -> tuple[np.ndarray, np.ndarray]:
     """(raw, extrusion-inverted) support functions of an outline: the interval's two ends."""
     hS = (xy @ _U.T).max(axis=0) + outward
-    s0 = (view.cam_height - view.height) / view.cam_height
-    hG = _U @ view.ground
+    s0, hG = view._s0, view._hG
     return hS, np.where(hS >= hG, hS, (hS - (1.0 - s0) * hG) / s0)
 
 
@@ -146,6 +162,26 @@ class _RectModel:
         # M with its U-span removed (what a best-fitting centre cannot absorb), and its squared norms
         self.Mperp = self.M - self.MP @ _U.T
         self.Mperp_sq = (self.Mperp * self.Mperp).sum(axis=1)
+        # the forms _fit_rows multiplies by, made once (views: the same products as written out there)
+        self.PT, self.UT, self.MperpT = self.P.T, _U.T, self.Mperp.T
+        self.Mperp_sq_row = self.Mperp_sq[None, :]
+        self._windows: dict[int, np.ndarray] = {}
+        self._aranges: dict[int, np.ndarray] = {}
+
+    def windows(self, half_window: int) -> np.ndarray:
+        """(G, 2 half_window + 1): the grid indices within ``half_window`` steps of each grid angle."""
+        w = self._windows.get(half_window)
+        if w is None:
+            G = len(self.thetas)
+            w = self._windows[half_window] = (np.arange(G)[:, None] + np.arange(-half_window, half_window + 1)) % G
+        return w
+
+    def aranges(self, k: int) -> np.ndarray:
+        """(k, 1): row numbers for indexing k rows at once."""
+        a = self._aranges.get(k)
+        if a is None:
+            a = self._aranges[k] = np.arange(k)[:, None]
+        return a
 
     def fit(self, h: np.ndarray, around: int | None = None, half_window: int = 3
             ) -> tuple[np.ndarray, float, float, int]:
@@ -237,19 +273,23 @@ class TopFaceFitter:
         single square does not explain it goes through :meth:`fit` for its pair and two-square tries."""
         if not outlines_px:
             return []
-        hulls = [cv2.convexHull(np.asarray(o, dtype=np.float32).reshape(-1, 1, 2)).reshape(-1, 2)
-                 for o in outlines_px]
-        sizes = np.array([len(h) for h in hulls])
-        starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
-        xy = view.to_plane(np.concatenate(hulls))
-        T = np.asarray(view.mapping.T_world_cam, dtype=float)
+        # int32 outlines (findContours' own) go to the hull as they are: the same hull as from float32 points
+        hulls = [cv2.convexHull((o if o.dtype == np.int32 else np.asarray(o, dtype=np.float32)).reshape(-1, 1, 2))
+                 .reshape(-1, 2) for o in outlines_px]
+        xy = view.to_plane(np.concatenate(hulls) if len(hulls) > 1 else hulls[0])
+        T = view._T
+        starts = [0]
+        for h in hulls[:-1]:
+            starts.append(starts[-1] + len(h))
         first = xy[starts]
         # metres_per_px_fast at each hull's first point, for all of them
         mpp = ((first[:, 0] - T[0, 3]) * T[0, 2] + (first[:, 1] - T[1, 3]) * T[1, 2]
                + (view.height - T[2, 3]) * T[2, 2]) / view.mapping.camera.fx
-        hS = np.maximum.reduceat(xy @ _U.T, starts, axis=0) + (self.edge_bias_px * mpp)[:, None]
-        s0 = (view.cam_height - view.height) / view.cam_height
-        hG = _U @ view.ground
+        proj = xy @ _U.T
+        ends = starts[1:] + [len(xy)]
+        hS = np.array([proj[a:b].max(axis=0) for a, b in zip(starts, ends, strict=True)]) \
+            + (self.edge_bias_px * mpp)[:, None]
+        s0, hG = view._s0, view._hG
         hi, lo = hS, np.where(hS >= hG, hS, (hS - (1.0 - s0) * hG) / s0)
         if self.sides == "in_mask":
             hi = lo
@@ -258,29 +298,34 @@ class TopFaceFitter:
         c1, th1 = self._interval_fit_many(self.single, lo, hi)
         d = _PHI[None, :] - th1[:, None]
         sup = self.single.A * np.abs(np.cos(d)) + self.single.B * np.abs(np.sin(d)) + c1 @ _U.T
-        r1 = np.sqrt(np.mean((sup - np.clip(sup, lo, hi)) ** 2, axis=1))
+        miss = sup - np.minimum(np.maximum(sup, lo), hi)  # the part outside [lo, hi] (np.clip, cheaper)
+        r1 = np.sqrt((miss * miss).sum(axis=1) / N_DIRECTIONS)
         out = []
+        half_turn = np.pi / 2
         for k, o in enumerate(outlines_px):
             if max_count >= 2 and not r1[k] <= 1.0 * mpp[k]:
                 out.append(self.fit(o, view, max_count))  # perhaps two blocks: the full set of tries
             else:
-                out.append(SquareFit(c1[k][None, :], np.array([_fold(float(th1[k]), np.pi / 2)]), float(r1[k]), 1))
+                out.append(SquareFit(c1[k][None, :], np.array([_fold(float(th1[k]), half_turn)]), float(r1[k]), 1))
         return out
 
     def _interval_fit_many(self, model: _RectModel, lo: np.ndarray, hi: np.ndarray, iterations: int = 3
                            ) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`_interval_fit` for rows of support intervals (K, N): centres (K, 2) and angles (K,)."""
         c, th, i = _fit_rows(model, lo)
-        same = np.all(lo == hi, axis=1)
+        same = (lo == hi).all(axis=1)
         if same.all():
             return c, th
         Mi = model.M[i]
-        cc = c.copy()
+        cc = c
+        UT, PT = model.UT, model.PT
         for _ in range(iterations):
-            target = np.clip(Mi + cc @ _U.T, lo, hi)
-            cc = (target - Mi) @ model.P.T
-        target = np.clip(Mi + cc @ _U.T, lo, hi)
+            target = np.minimum(np.maximum(Mi + cc @ UT, lo), hi)
+            cc = (target - Mi) @ PT
+        target = np.minimum(np.maximum(Mi + cc @ UT, lo), hi)
         c2, th2, _ = _fit_rows(model, target, around=i, half_window=2)
+        if not same.any():
+            return c2, th2
         return np.where(same[:, None], c, c2), np.where(same, th, th2)
 
     def _two_squares(self, xy: np.ndarray, view: PlaneView, mpp: float, centres: np.ndarray, lo: np.ndarray,
@@ -344,35 +389,39 @@ def _fit_rows(model: _RectModel, H: np.ndarray, around: np.ndarray | None = None
     (K,). A row whose best angle sits on its window's edge is finished by the one-row fit, as it would be.
 
     The misfit at every grid angle comes from one product: the best centre removes the U-span of h - M_g, so
-    the residual is h_perp - M_perp_g and its square is |h_perp|^2 - 2 h_perp . M_perp_g + |M_perp_g|^2."""
-    G = len(model.thetas)
-    ch = H @ model.P.T  # (K, 2): the centre if the model were zero
-    hp = H - ch @ _U.T
-    sse_all = (hp * hp).sum(axis=1)[:, None] - 2.0 * (hp @ model.Mperp.T) + model.Mperp_sq[None, :]  # (K, G)
-    K = len(H)
-    ar = np.arange(K)
+    the residual is h_perp - M_perp_g and its square is |h_perp|^2 - 2 h_perp . M_perp_g + |M_perp_g|^2.
+    (Written for a handful of rows a frame: few numpy calls, window index tables made once per model.)"""
+    ch = H @ model.PT  # (K, 2): the centre if the model were zero
+    hp = H - ch @ model.UT
+    sse_all = (hp * hp).sum(axis=1)[:, None] - 2.0 * (hp @ model.MperpT) + model.Mperp_sq_row  # (K, G)
     if around is None:
-        coarse = np.arange(0, G, 4)
-        around, half_window = coarse[np.argmin(sse_all[:, coarse], axis=1)], 4
-    rows = (around[:, None] + np.arange(-half_window, half_window + 1)[None, :]) % G  # (K, W)
-    sse = sse_all[ar[:, None], rows]
-    n = sse.shape[1]
-    k = np.argmin(sse, axis=1)
-    y0, y1, y2 = sse[ar, (k - 1) % n], sse[ar, k], sse[ar, (k + 1) % n]
+        # the coarse pass over every 4th grid angle, then the fine grid around its best
+        around, half_window = sse_all[:, ::4].argmin(axis=1) * 4, 4
+    rows = model.windows(half_window)[around]  # (K, W) grid indices
+    n = rows.shape[1]
+    ar = model.aranges(len(H))
+    sse = sse_all[ar, rows]
+    k = sse.argmin(axis=1)
+    km, kp = (k - 1) % n, (k + 1) % n
+    y0, y1, y2 = sse[ar[:, 0], km], sse[ar[:, 0], k], sse[ar[:, 0], kp]
     den = y0 - 2 * y1 + y2
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.where(den > 0, 0.5 * (y0 - y2) / den, 0.0)
-    t = np.clip(t, -0.5, 0.5)
-    j = np.where(t > 0, (k + 1) % n, (k - 1) % n)
-    i = rows[ar, k]
-    ck = ch - model.MP[i]  # the best centre per angle, at the best one and its neighbour
-    cc = ck + np.abs(t)[:, None] * ((ch - model.MP[rows[ar, j]]) - ck)
+    curved = den > 0
+    t = np.where(curved, 0.5 * (y0 - y2) / np.where(curved, den, 1.0), 0.0)
+    t = np.minimum(np.maximum(t, -0.5), 0.5)
+    # Linear interpolation of the centre between the best grid angle and its neighbour on t's side.
+    i = rows[ar[:, 0], k]
+    ij = rows[ar[:, 0], np.where(t > 0, kp, km)]
+    ck = ch - model.MP[i]
+    cc = ck + np.abs(t)[:, None] * ((ch - model.MP[ij]) - ck)
     th = model.thetas[i] + t * model.step
     if half_window < 12:
-        for e in np.flatnonzero((k == 0) | (k == n - 1)):  # move the window there, as the one-row fit does
-            ce, te, _, ie = model.fit(H[e], around=int(rows[e, k[e]]), half_window=half_window + 2)
-            cc[e], th[e], i[e] = ce, te, ie
+        edge = (k == 0) | (k == n - 1)
+        if edge.any():
+            for e in np.flatnonzero(edge):  # move the window there, as the one-row fit does
+                ce, te, _, ie = model.fit(H[e], around=int(rows[e, k[e]]), half_window=half_window + 2)
+                cc[e], th[e], i[e] = ce, te, ie
     return cc, th, i
+
 
 def _rect_support(model: _RectModel, c: np.ndarray, th: float) -> np.ndarray:
     d = _PHI - th

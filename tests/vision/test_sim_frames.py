@@ -68,3 +68,20 @@ def test_lean_seed_pipeline_finds_what_the_course_pipeline_finds():
     finally:
         course.close()
         lean.close()
+
+
+def test_sorting_detector_on_bench_frames_gives_what_the_plain_steps_give():
+    """Simulated frames with sensor noise, light and shade, touching pairs: the one-pass path agrees with the
+    plain functions on every detection, frame after frame on one detector."""
+    from armsight.bench.vision import _camera_for, render_frames
+    from armsight.vision.sorting_detector import SortingDetector
+
+    from .plain_path import assert_same_detections, plain_detections
+
+    frames = render_frames(4, profile=JETARM)
+    det = SortingDetector()
+    for f in frames:
+        det.set_camera(_camera_for(f, "fk", JETARM))
+        dets = det.detect(f.image)
+        assert any(d.is_tag for d in dets) or len(dets) >= 3
+        assert_same_detections(dets, plain_detections(det, f.image))

@@ -2,6 +2,7 @@ import numpy as np
 
 from armsight.vision.sorting_detector import SortingDetector, SortingDetectorConfig
 
+from .plain_path import assert_same_detections, plain_detections
 from .synth import render, sim_view, top_center_px
 
 _A = np.radians(20.0 - 90.0)
@@ -55,3 +56,28 @@ def test_without_camera_model_reports_blob_rectangles():
     assert (_match(dets, SCENE[:3]) < 12.0).all()  # whole-blob centres: off by the visible side faces
     assert all(d.p_world is None for d in dets)
 
+
+
+def test_one_pass_gives_what_the_plain_steps_give():
+    """The per-frame path (buffers kept between frames, outlines fitted together, tags as arrays) against the
+    plain functions, frame after frame on one detector: a touching pair, tags, blocks at other places."""
+    rng = np.random.default_rng(3)
+    scenes = [SCENE, SCENE[:3], [(lab, x + rng.uniform(-0.01, 0.01), y + rng.uniform(-0.01, 0.01), a + 13.0)
+                                 for lab, x, y, a in SCENE]]
+    det = SortingDetector(camera=sim_view())
+    for scene in scenes + scenes[:1]:
+        img = render(scene)
+        dets = det.detect(img)
+        assert len(dets) >= len(scene) - 1
+        assert_same_detections(dets, plain_detections(det, img))
+
+
+def test_buffers_follow_the_image_size():
+    """Without a camera model the whole image is searched: images of another size get their own buffers."""
+    det = SortingDetector()
+    img = render(SCENE[:3])
+    first = det.detect(img)
+    half = det.detect(np.ascontiguousarray(img[:, 160:]))
+    again = det.detect(img)
+    assert [(d.label, d.center) for d in again] == [(d.label, d.center) for d in first]
+    assert sorted(d.label for d in half) == sorted(d.label for d in SortingDetector().detect(img[:, 160:]))
