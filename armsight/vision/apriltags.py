@@ -129,10 +129,11 @@ class TagDetector:
         corners, ids, _ = self._detector.detectMarkers(gray)
         if ids is None:
             return np.empty(0, int), np.empty((0, 4, 2))
-        ids = ids.ravel().astype(int)
-        keep = np.flatnonzero([self.ids is None or int(i) in self.ids for i in ids])
-        keep = keep[np.argsort(ids[keep], kind="stable")]
-        return ids[keep], np.array([corners[k].reshape(4, 2) for k in keep], dtype=np.float64).reshape(-1, 4, 2)
+        found = ids.ravel().tolist()
+        wanted = self.ids
+        keep = sorted((k for k, i in enumerate(found) if wanted is None or i in wanted), key=found.__getitem__)
+        return (np.array([found[k] for k in keep], dtype=int),
+                np.array([corners[k] for k in keep], dtype=np.float64).reshape(-1, 4, 2))
 
     def detect(self, image: np.ndarray, roi: tuple[int, int, int, int] | None = None,
                tag_size: float | None = None, K: np.ndarray | None = None, D: np.ndarray | None = None

@@ -157,20 +157,24 @@ class SortingDetector:
         pws: list[np.ndarray | None] = [None] * n
         wys: list[float | None] = [None] * n
         if self.view is not None:
-            xy = self.view.to_plane(np.concatenate([centres[:, None], corners], axis=1).reshape(-1, 2))
-            xy = xy.reshape(n, 5, 2)
+            pts = np.empty((n, 5, 2))
+            pts[:, 0] = centres
+            pts[:, 1:] = corners
+            xy = self.view.to_plane(pts.reshape(-1, 2)).reshape(n, 5, 2)
             e = xy[:, 2] - xy[:, 1]
             # ArUco's top edge runs along the tag's +x; report the block's yaw folded like a cube's.
-            wy = normalize_yaw_deg(np.degrees(np.arctan2(e[:, 1], e[:, 0])), 360.0)
-            height = self.view.height
-            pws = [np.array([xy[k, 0, 0], xy[k, 0, 1], height]) for k in range(n)]
-            wys = wy.tolist()
+            wys = normalize_yaw_deg(np.degrees(np.arctan2(e[:, 1], e[:, 0])), 360.0).tolist()
+            p_world = np.empty((n, 3))
+            p_world[:, :2] = xy[:, 0]
+            p_world[:, 2] = self.view.height
+            pws = list(p_world)
+        yaw_list = yaws.tolist()
+        centre_list = centres.tolist()
         out = []
-        for k in range(n):
-            tid = int(ids[k])
+        for k, tid in enumerate(ids.tolist()):
             area = float(cv2.contourArea(corners[k].astype(np.float32)))
-            out.append(Detection(self._tag_labels.get(tid, f"tag{tid}"), (float(centres[k, 0]), float(centres[k, 1])),
-                                 float(yaws[k]), corners[k], area, pws[k], wys[k], tag_id=tid))
+            out.append(Detection(self._tag_labels.get(tid, f"tag{tid}"), tuple(centre_list[k]), yaw_list[k],
+                                 corners[k], area, pws[k], wys[k], tag_id=tid))
         return out
 
     def _fitted_detections_many(self, outlines: list[tuple[str, np.ndarray, float]], offset: tuple[int, int],
@@ -178,31 +182,38 @@ class SortingDetector:
         """:meth:`_fitted_detections` for every outline of a frame, the fits and the mapping back to the image
         done for all of them at once."""
         assert self.view is not None
-        fits = self.fitter.fit_many([c.reshape(-1, 2) + offset for _, c, _ in outlines], self.view,
+        shift = np.array(offset, dtype=np.int32)  # int32 outlines stay int32 (the hull takes them as they are)
+        fits = self.fitter.fit_many([c.reshape(-1, 2) + shift for _, c, _ in outlines], self.view,
                                     max_count=2 if self.config.split_touching else 1)
         kept = []
         for (name, _, area), fit in zip(outlines, fits, strict=True):
             per_area = area / fit.count
             if lo <= per_area <= hi:
-                kept.extend((name, per_area, fit, c, yaw) for c, yaw in zip(fit.centers, fit.yaws, strict=True))
+                kept.extend((name, per_area, fit.count > 1, c, yaw) for c, yaw in zip(fit.centers, fit.yaws,
+                                                                                          strict=True))
         if not kept:
             return []
+        n = len(kept)
         centres = np.array([k[3] for k in kept])
         yaws = np.array([k[4] for k in kept])
         h = self.config.block_size / 2.0
-        cs, sn = np.cos(yaws), np.sin(yaws)
-        loc = np.array([[h, h], [-h, h], [-h, -h], [h, -h]])
-        # square_corners for each: loc @ R(yaw)^T + centre
-        sq = np.stack([loc[:, 0][None] * cs[:, None] - loc[:, 1][None] * sn[:, None],
-                       loc[:, 0][None] * sn[:, None] + loc[:, 1][None] * cs[:, None]], axis=-1) + centres[:, None]
-        px = self.view.to_image(np.concatenate([centres[:, None], sq], axis=1).reshape(-1, 2)).reshape(-1, 5, 2)
+        cs, sn = np.cos(yaws)[:, None], np.sin(yaws)[:, None]
+        lx, ly = np.array([h, -h, -h, h]), np.array([h, h, -h, -h])
+        # each square's centre and corners (square_corners: loc @ R(yaw)^T + centre), mapped in one call
+        pts = np.empty((n, 5, 2))
+        pts[:, 0] = centres
+        pts[:, 1:, 0] = lx * cs - ly * sn + centres[:, :1]
+        pts[:, 1:, 1] = lx * sn + ly * cs + centres[:, 1:]
+        px = self.view.to_image(pts.reshape(-1, 2)).reshape(-1, 5, 2)
         d = px[:, 2] - px[:, 1]  # the square's local +x edge, in the image
-        yaw_img = normalize_yaw_deg(np.degrees(np.arctan2(d[:, 1], d[:, 0])))
-        world_yaw = np.degrees(yaws)
-        height = self.view.height
-        return [Detection(name, (float(px[n, 0, 0]), float(px[n, 0, 1])), float(yaw_img[n]), px[n, 1:], per_area,
-                          np.array([c[0], c[1], height]), float(world_yaw[n]), split=fit.count > 1)
-                for n, (name, per_area, fit, c, _) in enumerate(kept)]
+        yaw_img = normalize_yaw_deg(np.degrees(np.arctan2(d[:, 1], d[:, 0]))).tolist()
+        world_yaw = np.degrees(yaws).tolist()
+        p_world = np.empty((n, 3))
+        p_world[:, :2] = centres
+        p_world[:, 2] = self.view.height
+        centre_px = px[:, 0].tolist()
+        return [Detection(name, tuple(centre_px[k]), yaw_img[k], px[k, 1:], per_area, p_world[k], world_yaw[k],
+                          split=split) for k, (name, per_area, split, _, _) in enumerate(kept)]
 
     def _fitted_detections(self, name: str, contour: np.ndarray, area: float, offset: tuple[int, int], lo: float,
                            hi: float) -> list[Detection]:
