@@ -131,8 +131,9 @@ class SortingDetector:
                 for blob in blobs_in_mask(mask, cfg.min_contour_area, float("inf"), largest_only=False):
                     out.extend(self._blob_detections(name, blob, (ox, oy), lo, hi))
                 continue
-            # With a camera model only the outline matters: no rectangle per contour.
-            contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+            # With a camera model only the outline matters: no rectangle per contour; its runs kept as their
+            # ends (the same area and hull; the fitter expands the few outlines it needs whole).
+            contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
             for contour in contours:
                 area = cv2.contourArea(contour)
                 if area >= cfg.min_contour_area:
@@ -184,7 +185,7 @@ class SortingDetector:
         assert self.view is not None
         shift = np.array(offset, dtype=np.int32)  # int32 outlines stay int32 (the hull takes them as they are)
         fits = self.fitter.fit_many([c.reshape(-1, 2) + shift for _, c, _ in outlines], self.view,
-                                    max_count=2 if self.config.split_touching else 1)
+                                    max_count=2 if self.config.split_touching else 1, compressed=True)
         kept = []
         for (name, _, area), fit in zip(outlines, fits, strict=True):
             per_area = area / fit.count

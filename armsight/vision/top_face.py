@@ -267,10 +267,15 @@ class TopFaceFitter:
         alt = min(cands, key=lambda f: f.rms)
         return alt if alt.rms < 0.5 * r1 else best
 
-    def fit_many(self, outlines_px: list[np.ndarray], view: PlaneView, max_count: int = 2) -> list[SquareFit]:
+    def fit_many(self, outlines_px: list[np.ndarray], view: PlaneView, max_count: int = 2,
+                 compressed: bool = False) -> list[SquareFit]:
         """:meth:`fit` for every outline of a frame: the plane mapping, the support functions and the single
         square's fit for all of them at once (one numpy call each instead of one per outline); an outline whose
-        single square does not explain it goes through :meth:`fit` for its pair and two-square tries."""
+        single square does not explain it goes through :meth:`fit` for its pair and two-square tries.
+
+        ``compressed``: the outlines are findContours' CHAIN_APPROX_SIMPLE ones (int32, runs kept as their
+        ends). The hull (all the single square needs) is the same as the full outline's; an outline that goes
+        on to the pair tries is expanded back to every pixel (:func:`expand_chain`) first."""
         if not outlines_px:
             return []
         # int32 outlines (findContours' own) go to the hull as they are: the same hull as from float32 points
@@ -304,7 +309,8 @@ class TopFaceFitter:
         half_turn = np.pi / 2
         for k, o in enumerate(outlines_px):
             if max_count >= 2 and not r1[k] <= 1.0 * mpp[k]:
-                out.append(self.fit(o, view, max_count))  # perhaps two blocks: the full set of tries
+                # perhaps two blocks: the full set of tries
+                out.append(self.fit(expand_chain(o) if compressed else o, view, max_count))
             else:
                 out.append(SquareFit(c1[k][None, :], np.array([_fold(float(th1[k]), half_turn)]), float(r1[k]), 1))
         return out
@@ -421,6 +427,18 @@ def _fit_rows(model: _RectModel, H: np.ndarray, around: np.ndarray | None = None
                 ce, te, _, ie = model.fit(H[e], around=int(rows[e, k[e]]), half_window=half_window + 2)
                 cc[e], th[e], i[e] = ce, te, ie
     return cc, th, i
+
+
+def expand_chain(points: np.ndarray) -> np.ndarray:
+    """A closed CHAIN_APPROX_SIMPLE contour (N, 2) or (N, 1, 2), int, back to the CHAIN_APPROX_NONE one (M, 2):
+    every run between two kept points is a straight line of pixel steps (horizontal, vertical or diagonal),
+    so its pixels are the steps from one end to the other."""
+    p = np.asarray(points).reshape(-1, 2)
+    d = np.roll(p, -1, axis=0) - p
+    n = np.maximum(np.abs(d).max(axis=1), 1)
+    idx = np.repeat(np.arange(len(p)), n)
+    k = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
+    return (p[idx] + np.sign(d)[idx] * k[:, None]).astype(p.dtype)
 
 
 def _rect_support(model: _RectModel, c: np.ndarray, th: float) -> np.ndarray:

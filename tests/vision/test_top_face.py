@@ -28,3 +28,26 @@ def test_support_inversion_recovers_the_top_square_from_the_whole_silhouette():
         assert np.allclose(top_support(outline, v, extruded=True), want, atol=1e-9)
         # the raw outline reaches further toward the camera than the top face does
         assert (top_support(outline, v, extruded=False) >= want - 1e-12).all()
+
+
+def test_expand_chain_gives_back_every_pixel_of_the_outline():
+    """findContours' compressed outlines (runs kept as their ends) expand to the full ones, for blobs with
+    straight, diagonal and ragged edges, one-pixel spurs and single pixels."""
+    import cv2
+
+    from armsight.vision.top_face import expand_chain
+
+    rng = np.random.default_rng(5)
+    mask = np.zeros((120, 160), np.uint8)
+    cv2.rectangle(mask, (5, 5), (30, 20), 255, -1)
+    cv2.fillConvexPoly(mask, np.array([[60, 10], [90, 40], [60, 70], [30, 40]], np.int32), 255)
+    cv2.line(mask, (100, 10), (140, 30), 255, 1)
+    mask[80:118, 5:150] = (rng.random((38, 145)) > 0.6) * 255
+    mask[3, 150] = 255
+    full, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    simple, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    assert len(full) == len(simple) > 10
+    assert sum(len(s) < len(f) for f, s in zip(full, simple, strict=True)) > 5
+    for f, s in zip(full, simple, strict=True):
+        e = expand_chain(s)
+        assert e.dtype == f.dtype and np.array_equal(e, f.reshape(-1, 2))
