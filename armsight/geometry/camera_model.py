@@ -212,9 +212,10 @@ class CameraModel:
         return "rational_polynomial" if len(self.D) == 8 else "plumb_bob"
 
     # ---- pixels <-> normalised ---------------------------------------------------------------------
-    def _to_normalized(self, uv: np.ndarray) -> np.ndarray:
+    def _to_normalized(self, uv: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """(N, 2) normalised points, into ``out``'s first two columns when given."""
         fx, s, cx, fy, cy = self._fx_s_cx_fy_cy
-        out = np.empty((len(uv), 2))
+        out = np.empty((len(uv), 2)) if out is None else out
         y = out[:, 1]
         np.divide(uv[:, 1] - cy, fy, out=y)
         np.divide(uv[:, 0] - cx - s * y, fx, out=out[:, 0])
@@ -261,10 +262,12 @@ class CameraModel:
         """Pixels (2,) or (N, 2) -> rays in the camera frame (3,) or (N, 3): (x, y, 1) through the ideal
         normalised point, or unit vectors when ``normalize``. The lens is undone first."""
         uv, single = as_points(uv, 2)
-        xy = self._to_normalized(uv)
-        if self.has_distortion:
-            xy = undistort_normalized(xy, self.D, method)
-        rays = np.concatenate([xy, np.ones((len(xy), 1))], axis=1)
+        rays = np.empty((len(uv), 3))
+        if self._distorted:
+            rays[:, :2] = undistort_normalized(self._to_normalized(uv), self.D, method)
+        else:
+            self._to_normalized(uv, out=rays)
+        rays[:, 2] = 1.0
         if normalize:
             rays /= np.linalg.norm(rays, axis=1, keepdims=True)
         return rays[0] if single else rays

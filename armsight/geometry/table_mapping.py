@@ -90,9 +90,9 @@ def pixel_to_world(uv: np.ndarray | list, camera: CameraModel, T_world_cam: np.n
     d = rays_cam @ T[:3, :3].T
     o = T[:3, 3]
     dz = d[:, 2]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = (float(height) - o[2]) / dz
-    s[~((np.abs(dz) > 1e-12) & (s > 0))] = np.nan
+    s = np.full(len(dz), np.nan)
+    np.divide(float(height) - o[2], dz, out=s, where=np.abs(dz) > 1e-12)
+    s[~(s > 0)] = np.nan  # behind the camera, or a ray along the plane (NaN already)
     out = o + s[:, None] * d
     return out[0] if single else out
 

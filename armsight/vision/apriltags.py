@@ -66,8 +66,8 @@ def diagonal_intersections(corners: np.ndarray) -> np.ndarray:
     d1, d2 = q[:, 2] - p0, q[:, 3] - p1
     den = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
     flat = np.abs(den) < 1e-12
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = ((p1[:, 0] - p0[:, 0]) * d2[:, 1] - (p1[:, 1] - p0[:, 1]) * d2[:, 0]) / den
+    t = np.zeros(len(q))
+    np.divide((p1[:, 0] - p0[:, 0]) * d2[:, 1] - (p1[:, 1] - p0[:, 1]) * d2[:, 0], den, out=t, where=~flat)
     c = p0 + t[:, None] * d1
     if flat.any():
         c[flat] = q[flat].mean(axis=1)
