@@ -53,6 +53,24 @@ def color_mask(lab: np.ndarray, lab_range: LabRange, scratch: np.ndarray | None 
     return cv2.morphologyEx(mask, cv2.MORPH_OPEN, KERNEL, dst=out)
 
 
+def color_mask_box(lab: np.ndarray, lab_range: LabRange, scratch: np.ndarray, out: np.ndarray
+                   ) -> tuple[int, int, int, int] | None:
+    """:func:`color_mask` written into ``out`` only inside the box it returns (x, y, w, h), None when no pixel
+    is in range: the bounding box of inRange's pixels grown by one, so that the erosion sees the empty pixels
+    around them as the whole image's does (and an opening reaches no further than the pixels it opens): inside
+    the box ``out`` equals :func:`color_mask` exactly and outside it the mask is zero
+    (``out`` there is left as it was). A colour's pixels cover a few percent of the frame: the opening and the
+    contours need only that box."""
+    cv2.inRange(lab, lab_range.lower_array, lab_range.upper_array, dst=scratch)
+    x, y, w, h = cv2.boundingRect(scratch)
+    if w == 0:
+        return None
+    H, W = scratch.shape
+    x0, y0, x1, y1 = max(x - 1, 0), max(y - 1, 0), min(x + w + 1, W), min(y + h + 1, H)
+    cv2.morphologyEx(scratch[y0:y1, x0:x1], cv2.MORPH_OPEN, KERNEL, dst=out[y0:y1, x0:x1])
+    return x0, y0, x1 - x0, y1 - y0
+
+
 @dataclass
 class FrameBuffers:
     """Images a per-frame path writes into, kept from frame to frame while the size stays the same: new

@@ -24,7 +24,14 @@ from armsight.config.lab_config import LabConfig, load_lab_config
 from armsight.geometry.table_mapping import TableMapping
 from armsight.vision.apriltags import SORTING_TAG_SIZE, TagDetector, default_parameters, diagonal_intersections
 from armsight.vision.blob import normalize_yaw_deg
-from armsight.vision.color_detect import SORTING_AREA_RANGE, FrameBuffers, blobs_in_mask, blur_to_lab, color_mask
+from armsight.vision.color_detect import (
+    SORTING_AREA_RANGE,
+    FrameBuffers,
+    blobs_in_mask,
+    blur_to_lab,
+    color_mask,
+    color_mask_box,
+)
 from armsight.vision.roi import Roi, work_area_roi
 from armsight.vision.top_face import PlaneView, TopFaceFitter, square_corners
 from armsight.vision.touching import split_by_size
@@ -126,14 +133,19 @@ class SortingDetector:
         lo, hi = cfg.area_range
         outlines: list[tuple[str, np.ndarray, float]] = []
         for name, r in self.ranges:
-            mask = color_mask(lab, r, buf.scratch, buf.mask)
             if self.view is None:
+                mask = color_mask(lab, r, buf.scratch, buf.mask)
                 for blob in blobs_in_mask(mask, cfg.min_contour_area, float("inf"), largest_only=False):
                     out.extend(self._blob_detections(name, blob, (ox, oy), lo, hi))
                 continue
+            box = color_mask_box(lab, r, buf.scratch, buf.mask)  # the mask is zero outside the box
+            if box is None:
+                continue
+            bx, by, bw, bh = box
             # With a camera model only the outline matters: no rectangle per contour; its runs kept as their
             # ends (the same area and hull; the fitter expands the few outlines it needs whole).
-            contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+            contours, _ = cv2.findContours(buf.mask[by:by + bh, bx:bx + bw], cv2.RETR_EXTERNAL,
+                                           cv2.CHAIN_APPROX_SIMPLE, offset=(bx, by))
             for contour in contours:
                 area = cv2.contourArea(contour)
                 if area >= cfg.min_contour_area:

@@ -59,3 +59,48 @@ def test_multi_colour_pass_equals_single_colour_calls():
         assert (one.blob is None) == (many[name].blob is None)
     assert many["green"].blob is None
     assert abs(many["blue"].blob.center[0] - 450) < 0.6
+
+
+def test_mask_in_its_box_is_the_whole_mask():
+    """color_mask_box: inside the box it returns the mask is color_mask's, outside it color_mask is zero; blobs
+    at the image's edges and single noisy pixels included; no pixel in range gives no box."""
+    from armsight.vision.color_detect import color_mask_box
+
+    cfg = load_lab_config()
+    rng = np.random.default_rng(2)
+    img = _scene([((60.0, 50.0), (70, 40), 20.0, RED), ((600.0, 455.0), (90, 70), -30.0, RED),
+                  ((300.0, 240.0), (60, 60), 0.0, BLUE)])
+    img[300:340, 450:520] = RED  # hard edges along the rows and columns: the box's own edge rows are full
+    noisy = img.copy()
+    for x, y in rng.integers(0, (640, 480), size=(40, 2)):
+        noisy[y, x] = RED
+    lab_of = {"img": blur_to_lab(img), "noisy": blur_to_lab(noisy)}
+    scratch, out = np.empty((480, 640), np.uint8), np.full((480, 640), 7, np.uint8)
+    for lab in lab_of.values():
+        for name in ("red", "blue", "green"):
+            whole = color_mask(lab, cfg[name])
+            box = color_mask_box(lab, cfg[name], scratch, out)
+            if not whole.any():
+                assert box is None or not out[box[1]:box[1] + box[3], box[0]:box[0] + box[2]].any()
+                continue
+            x, y, w, h = box
+            assert np.array_equal(out[y:y + h, x:x + w], whole[y:y + h, x:x + w])
+            inside = np.zeros_like(whole, bool)
+            inside[y:y + h, x:x + w] = True
+            assert not whole[~inside].any()
+            if name == "blue":  # one blob: a box around it, not the frame
+                assert w < 100 and h < 100
+    # Thin pieces at the box's own edges, where an opening inside a tight box would see past them.
+    lab = np.full((120, 160, 3), (200, 128, 128), np.uint8)
+    inside_red = (100, 165, 170)
+    lab[10:12, 20:60] = inside_red  # two rows thick: the opening removes it
+    lab[30:60, 30:70] = inside_red
+    lab[40:80, 158:160] = inside_red  # two columns at the image's right edge
+    lab[119, 0:5] = inside_red
+    whole = color_mask(lab, cfg["red"])
+    out = np.full((120, 160), 7, np.uint8)
+    x, y, w, h = color_mask_box(lab, cfg["red"], np.empty((120, 160), np.uint8), out)
+    assert np.array_equal(out[y:y + h, x:x + w], whole[y:y + h, x:x + w])
+    assert (x, y, x + w, y + h) == (0, 9, 160, 120) and not whole[10:12].any() and whole[30:60, 30:70].all()
+    assert color_mask_box(blur_to_lab(np.full((40, 40, 3), 230, np.uint8)), cfg["red"],
+                          np.empty((40, 40), np.uint8), np.empty((40, 40), np.uint8)) is None
