@@ -73,24 +73,26 @@ def color_mask_box(lab: np.ndarray, lab_range: LabRange, scratch: np.ndarray, ou
 
 @dataclass
 class FrameBuffers:
-    """Images a per-frame path writes into, kept from frame to frame while the size stays the same: new
-    images every frame cost page faults and cache misses (about a third of the colour path's time)."""
+    """Images a per-frame path writes into, kept from frame to frame while the size stays the same: fewer and
+    smaller images in the caches. The region is copied into ``lab`` (filters run faster on a contiguous image
+    than on a strided view), then blurred and converted there in place (the same results as into new images:
+    both are per-row filters that keep their own row buffers)."""
 
-    bgr: np.ndarray  # a contiguous copy of the region (filters run faster on it than on a strided view)
-    blurred: np.ndarray
-    lab: np.ndarray
-    scratch: np.ndarray  # inRange's mask before the opening
-    mask: np.ndarray
-    lightness: np.ndarray  # LAB's L channel, contiguous (what the tag detector reads)
+    lab: np.ndarray  # HxWx3: the region, blurred, in LAB
+    scratch: np.ndarray  # HxW: inRange's mask before the opening; once the colours are done, LAB's L channel
+    mask: np.ndarray  # HxW
 
     @staticmethod
     def make(h: int, w: int) -> FrameBuffers:
-        three = [np.empty((h, w, 3), np.uint8) for _ in range(3)]
-        one = [np.empty((h, w), np.uint8) for _ in range(3)]
-        return FrameBuffers(*three, *one)
+        return FrameBuffers(np.empty((h, w, 3), np.uint8), np.empty((h, w), np.uint8), np.empty((h, w), np.uint8))
 
     def fits(self, image: np.ndarray) -> bool:
-        return self.bgr.shape == image.shape
+        return self.lab.shape == image.shape
+
+    def blur_to_lab(self, bgr: np.ndarray) -> np.ndarray:
+        """:func:`blur_to_lab` of ``bgr`` (the buffers' size), in ``lab``."""
+        np.copyto(self.lab, bgr)
+        return blur_to_lab(self.lab, self.lab, self.lab)
 
 
 def blobs_in_mask(mask: np.ndarray, min_area: float = 0.0, max_area: float = float("inf"),

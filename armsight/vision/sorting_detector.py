@@ -28,7 +28,6 @@ from armsight.vision.color_detect import (
     SORTING_AREA_RANGE,
     FrameBuffers,
     blobs_in_mask,
-    blur_to_lab,
     color_mask,
     color_mask_box,
 )
@@ -127,8 +126,7 @@ class SortingDetector:
         buf = self._buffers
         if buf is None or not buf.fits(crop):
             buf = self._buffers = FrameBuffers.make(*crop.shape[:2])
-        np.copyto(buf.bgr, crop)
-        lab = blur_to_lab(buf.bgr, buf.blurred, buf.lab)
+        lab = buf.blur_to_lab(crop)
         out: list[Detection] = []
         lo, hi = cfg.area_range
         outlines: list[tuple[str, np.ndarray, float]] = []
@@ -153,7 +151,8 @@ class SortingDetector:
         if outlines:
             out.extend(self._fitted_detections_many(outlines, (ox, oy), lo, hi))
         if self.tags is not None:
-            ids, corners = self.tags.detect_corners(cv2.extractChannel(lab, 0, dst=buf.lightness))
+            # the tag detector reads the L channel, contiguous (the colours are done with the scratch image)
+            ids, corners = self.tags.detect_corners(cv2.extractChannel(lab, 0, dst=buf.scratch))
             out.extend(self._tag_detections(ids, corners, (ox, oy)))
         return out
 
