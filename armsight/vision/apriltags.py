@@ -7,7 +7,8 @@ right edge, y toward the printed top edge, z out of the tag toward the viewer; `
 coordinates to camera coordinates.
 
 Speed: the detector is configured once (one adaptive-threshold window, sub-pixel corner refinement) and
-:meth:`TagDetector.detect` takes an optional region of interest so that only the work area is searched.
+:meth:`TagDetector.detect` takes an optional region of interest so that only the work area is searched. A
+detector given the ids it looks for decodes candidates against those codes only (see :class:`TagDetector`).
 """
 
 from __future__ import annotations
@@ -114,24 +115,65 @@ def default_parameters(fast: bool = True) -> cv2.aruco.DetectorParameters:
     return p
 
 
+def wanted_codes(dictionary: cv2.aruco.Dictionary, ids: set[int]) -> tuple[cv2.aruco.Dictionary | None, list[int]]:
+    """The family's dictionary cut down to ``ids`` (the valid ones, ascending) and those ids (the new
+    dictionary's index -> tag id); None when no id is valid.
+
+    Decoding against the wanted codes only finds exactly the wanted tags the whole family finds, with the same
+    corners in the same order: a candidate is accepted for the first code within ``int(maxCorrectionBits *
+    errorCorrectionRate)`` (3 for tag36h11) bit errors, any two codes (any rotations) are at least 11 apart, and an
+    uncertain cell counts as an error against both values, so no candidate comes within 3 of two codes; the
+    candidates, their grouping and their order are formed before decoding. What differs is only that a tag of
+    another id is now rejected rather than accepted and then dropped by the id filter, which matters only for a
+    quad that contains all four corners of such a tag (a tag printed inside a tag).
+    """
+    n = dictionary.bytesList.shape[0]
+    keep = sorted({int(i) for i in ids if 0 <= int(i) < n})
+    if not keep:
+        return None, []
+    return cv2.aruco.Dictionary(dictionary.bytesList[keep], dictionary.markerSize, dictionary.maxCorrectionBits), keep
+
+
 class TagDetector:
-    """A reusable detector for one family (tag36h11); ``detect`` returns every tag found, by id."""
+    """A reusable detector for one family (tag36h11); ``detect`` returns every tag found, by id.
+
+    With ``ids`` only those tags are reported, and candidates are decoded against those codes only
+    (:func:`wanted_codes`: the same tags as decoding against the whole family and filtering; on the sorting
+    frames, three tag ids, a fifth to a quarter of the detector's time less)."""
 
     def __init__(self, params: cv2.aruco.DetectorParameters | None = None, ids: set[int] | None = None) -> None:
         self.dictionary = cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11)
         self.params = params or default_parameters()
-        self._detector = cv2.aruco.ArucoDetector(self.dictionary, self.params)
         self.ids = ids
+        self._id_of: list[int] | None = None  # the detector's index -> tag id (None: the index is the id)
+        self._detector: cv2.aruco.ArucoDetector | None = None
+        if ids is None:
+            self._detector = cv2.aruco.ArucoDetector(self.dictionary, self.params)
+        else:
+            codes, self._id_of = wanted_codes(self.dictionary, ids)
+            if codes is not None:
+                self._detector = cv2.aruco.ArucoDetector(codes, self.params)
+
+    def _markers(self, gray: np.ndarray) -> tuple[tuple, list[int]]:
+        """detectMarkers' corners and the tag ids, in its order."""
+        if self._detector is None:  # no valid id wanted
+            return (), []
+        corners, idx, _ = self._detector.detectMarkers(gray)
+        if idx is None:
+            return (), []
+        found = idx.ravel().tolist()
+        if self._id_of is not None:
+            id_of = self._id_of
+            found = [id_of[i] for i in found]
+        return corners, found
 
     def detect_corners(self, gray: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The tags of a gray image as arrays, for a per-frame path that needs no objects: ids (N,) int and
         corners (N, 4, 2) float64 (ArUco order), in :meth:`detect`'s order (by id) and with its id filter."""
-        corners, ids, _ = self._detector.detectMarkers(gray)
-        if ids is None:
+        corners, found = self._markers(gray)
+        if not found:
             return np.empty(0, int), np.empty((0, 4, 2))
-        found = ids.ravel().tolist()
-        wanted = self.ids
-        keep = sorted((k for k, i in enumerate(found) if wanted is None or i in wanted), key=found.__getitem__)
+        keep = sorted(range(len(found)), key=found.__getitem__)
         return (np.array([found[k] for k in keep], dtype=int),
                 np.array([corners[k] for k in keep], dtype=np.float64).reshape(-1, 4, 2))
 
@@ -146,14 +188,9 @@ class TagDetector:
             x, y, w, h = roi
             gray = gray[y:y + h, x:x + w]
             ox, oy = x, y
-        corners, ids, _ = self._detector.detectMarkers(gray)
+        corners, found = self._markers(gray)
         out: list[TagDetection] = []
-        if ids is None:
-            return out
-        for c, i in zip(corners, ids.ravel(), strict=True):
-            tid = int(i)
-            if self.ids is not None and tid not in self.ids:
-                continue
+        for c, tid in zip(corners, found, strict=True):
             pts = c.reshape(4, 2).astype(np.float64) + (ox, oy)
             T = err = None
             if tag_size is not None and K is not None:

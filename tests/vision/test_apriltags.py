@@ -53,3 +53,61 @@ def test_diagonal_intersection_and_pose_of_exact_projection():
     assert np.allclose(diagonal_intersection(px), (0.01 / 0.3 * 450 + 320, -0.02 / 0.3 * 450 + 240))
     Tp, err = tag_pose(px, 0.05, K_SIM)
     assert np.allclose(Tp[:3, 3], T[:3, 3], atol=1e-6) and err < 1e-6
+
+
+def _whole_family(params, ids, gray):
+    """What the detector gave before it decoded against the wanted codes only: the whole family, then the id
+    filter, by id (detectMarkers' order among equal ids)."""
+    import cv2
+
+    whole = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11), params)
+    corners, found, _ = whole.detectMarkers(gray)
+    found = [] if found is None else found.ravel().tolist()
+    keep = sorted((k for k, i in enumerate(found) if i in ids), key=found.__getitem__)
+    return [found[k] for k in keep], np.array([corners[k] for k in keep], dtype=np.float64).reshape(-1, 4, 2)
+
+
+def _assert_as_whole_family(det, gray):
+    ids, corners = det.detect_corners(gray)
+    want_ids, want_corners = _whole_family(det.params, det.ids, gray)
+    assert ids.tolist() == want_ids
+    assert np.array_equal(corners, want_corners)  # bit for bit
+    plain = det.detect(gray)
+    assert [t.id for t in plain] == want_ids
+    assert all(np.array_equal(t.corners, c) for t, c in zip(plain, corners, strict=True))
+    return want_ids
+
+
+def test_wanted_codes_give_what_the_whole_family_gives_with_other_ids_about():
+    """Tags of other ids in view (decoded by the whole family, then dropped; now not decoded at all): the wanted
+    tags come out the same, bit for bit and in the same order."""
+    from .synth import render
+
+    scene = [("tag2", 0.15, 0.03, 10.0), ("tag5", 0.19, -0.04, -30.0), ("tag7", 0.13, -0.05, 55.0),
+             ("tag2", 0.21, 0.05, 80.0), ("tag1", 0.17, -0.01, 0.0)]
+    gray = render(scene)[:, :, 1].copy()
+    assert _assert_as_whole_family(TagDetector(ids={2, 5}), gray) == [2, 2, 5]
+    assert _assert_as_whole_family(TagDetector(ids={7, 600}), gray) == [7]  # 600 is no tag36h11 id
+    assert TagDetector(ids={600}).detect(gray) == [] and len(TagDetector(ids=set()).detect_corners(gray)[0]) == 0
+    assert sorted(t.id for t in TagDetector().detect(gray)) == [1, 2, 2, 5, 7]
+
+
+def test_wanted_codes_give_what_the_whole_family_gives_on_bench_frames():
+    """Simulated frames (nominal and harsh: dim light, a moving shadow), the sorting detector's parameters and
+    region: the same ids and corners as the whole family, bit for bit (scripts/compare_tag_codes.py makes the
+    big comparison)."""
+    import cv2
+
+    from armsight.bench.vision import _camera_for, render_frames
+    from armsight.robot.profile_registry import get_profile
+    from armsight.vision.sorting_detector import SortingDetector
+
+    profile = get_profile("jetarm")
+    det = SortingDetector()
+    seen = 0
+    for realism in ("nominal", "harsh"):
+        for f in render_frames(2, profile, realism=realism):
+            det.set_camera(_camera_for(f, "fk", profile))
+            gray = cv2.cvtColor(det.roi.crop(f.image), cv2.COLOR_BGR2GRAY)
+            seen += len(_assert_as_whole_family(det.tags, gray))
+    assert seen >= 4
