@@ -225,7 +225,7 @@ class _PartSpec:
         return self.frame == 2 and self.anchor != 1
 
 
-PlaneCheck = Callable[[float, float, float, float, tuple[tuple[float, float], ...], float], bool]
+PlaneCheck = Callable[[float, float, float, float, float, tuple[tuple[float, float], ...], float], bool]
 
 
 @dataclass(frozen=True)
@@ -307,10 +307,10 @@ def _segments_apart(a: tuple[float, float, float, float], b: tuple[float, float,
 
 
 def plane_check(profile: RobotProfile, shapes: ArmShapes = SHAPES) -> PlaneCheck:
-    """The sufficient test as ``check(r, z, pitch, roll, arms, table_z)``: the tool point at signed reach ``r``
-    and height ``z`` in the arm's plane, the tool's pitch and roll (radians), and for each elbow branch to test
-    ``(a2, a3)``, the elevations (radians) of the upper arm and the forearm. True only when every branch is
-    clear for :func:`collision_codes`."""
+    """The sufficient test as ``check(r, z, cp, sp, roll, arms, table_z)``: the tool point at signed reach ``r``
+    and height ``z`` in the arm's plane, the cosine and sine of the tool's pitch, its roll (radians), and for
+    each elbow branch to test ``(a2, a3)``, the elevations (radians) of the upper arm and the forearm. True only
+    when every branch is clear for :func:`collision_codes`."""
     return _bounds_model(profile, shapes).check
 
 
@@ -322,7 +322,8 @@ def surely_clear(angles_deg, profile: RobotProfile, table_z: float = 0.0, shapes
     pitch = math.radians(90.0 + d1 + d2 + d3)
     r = m.link1 * math.cos(a2) + m.link2 * math.cos(a3) + m.tool_length * math.cos(pitch)
     z = m.base_height + m.link1 * math.sin(a2) + m.link2 * math.sin(a3) - m.tool_length * math.sin(pitch)
-    return m.check(r, z, pitch, math.radians(float(angles_deg[4])), ((a2, a3),), float(table_z))
+    return m.check(r, z, math.cos(pitch), math.sin(pitch), math.radians(float(angles_deg[4])), ((a2, a3),),
+                   float(table_z))
 
 
 def _is_number(text: str) -> bool:
@@ -415,20 +416,19 @@ def _compile_check(m: _BoundsModel) -> PlaneCheck:
         hv = f"{num(m.parts[n].half[k])} * {'sr' if k == 1 else 'cr'}"
         return f"({num(a_c)}, {b_c} - {hv}, {num(a_c)}, {b_c} + {hv})"
 
-    src = ["def check(r, z, pitch, roll, arms, table_z):",
-           "    cp, sp, cr, sr = cos(pitch), sin(pitch), cos(roll), sin(roll)",
+    src = ["def check(r, z, cp, sp, roll, arms, table_z):",
+           "    boxes = per_roll.get(roll)",
+           "    if boxes is None:",
+           "        if len(per_roll) >= 64:",
+           "            per_roll.clear()",
+           "        boxes = per_roll[roll] = (cos(roll), sin(roll), *roll_boxes(sin(roll), cos(roll)))",
+           "    cr, sr, ROLL_NAMES = boxes",
            "    yx, yz, zx, zz = sp * sr, cp * sr, sp * cr, cp * cr",
            "    qp, qy, qz = abs(sp), abs(yz), abs(zz)",
            "    acp = abs(cp)",
            f"    wx, wz = r - {num(lt)} * cp, z + {num(lt)} * sp",
            f"    floor = table_z + {num(_MARGIN)}",
-           f"    plate_z = table_z + {num(m.plate_top)}",
-           "    boxes = per_roll.get(roll)",
-           "    if boxes is None:",
-           "        if len(per_roll) >= 64:",
-           "            per_roll.clear()",
-           "        boxes = per_roll[roll] = roll_boxes(sr, cr)",
-           "    ROLL_NAMES = boxes"]
+           f"    plate_z = table_z + {num(m.plate_top)}"]
     # the tool's parts: each lowest corner exactly (z - a sp + b cp at the lowest corner)
     for n in shared:
         p = m.parts[n]
@@ -477,7 +477,7 @@ def _compile_check(m: _BoundsModel) -> PlaneCheck:
         roll_names += [f"g{j}_lo", f"g{j}_hi"]
     src += [f"    sa, sb = -r * cp - ({num(m.base_height)} - z) * sp, -r * sp + ({num(m.base_height)} - z) * cp",
             "    for a2, a3 in arms:",
-            "        ca2, sa2, ca3, sa3 = cos(a2), sin(a2), cos(a3), sin(a3)",
+            "        ca2, sa2 = cos(a2), sin(a2)",
             f"        ex, ez = {num(m.link1)} * ca2, {num(m.base_height)} + {num(m.link1)} * sa2"]
     # the links' parts: coarse first (every end high enough for the table and the plate, the column's parts
     # beside it or above it), part by part otherwise
@@ -511,10 +511,12 @@ def _compile_check(m: _BoundsModel) -> PlaneCheck:
         else:
             beside = "False"
         src.append(f"        if links_low or ez < plate_z + {num(need[1] + _MARGIN)} or {beside}:")
+        src.append("            ca3, sa3 = cos(a3), sin(a3)")  # the forearm's direction: only here
         src.append("            qs2, qc2, qs3, qc3 = abs(sa2), abs(ca2), abs(sa3), abs(ca3)")
         for n in branch:
             src += place(n, m.parts[n], "            ")
     else:
+        src.append("        ca3, sa3 = cos(a3), sin(a3)")
         src.append("        qs2, qc2, qs3, qc3 = abs(sa2), abs(ca2), abs(sa3), abs(ca3)")
         for n in branch:
             src += place(n, m.parts[n], "        ")

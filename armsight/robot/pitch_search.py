@@ -111,11 +111,17 @@ def _grid(pitch, pitch_range: tuple[float, float], resolution) -> SearchGrid:
 def search_grid(pitch: float, pitch_range: tuple[float, float] | list[float], resolution: float) -> SearchGrid:
     """:func:`search_pitches` with the steps the closed form needs, kept per distinct search (apps repeat a
     handful of them)."""
+    last = _LAST
+    if pitch is last[0] and pitch_range is last[1] and resolution is last[2]:  # the same objects as last time
+        return last[3]
     if type(pitch_range) in (tuple, list):  # a search seen before: its arguments were checked then
         try:
-            return _GRIDS[(pitch, *pitch_range, resolution)]
+            grid = _GRIDS[(pitch, *pitch_range, resolution)]
         except (KeyError, TypeError):
             pass
+        else:
+            _remember(pitch, pitch_range, resolution, grid)
+            return grid
     lo, hi = _check_range(pitch_range)
     try:
         grid = _grid(pitch, (lo, hi), resolution)
@@ -124,11 +130,26 @@ def search_grid(pitch: float, pitch_range: tuple[float, float] | list[float], re
     if len(_GRIDS) >= 256:
         _GRIDS.clear()
     _GRIDS[(pitch, lo, hi, resolution)] = grid
+    _remember(pitch, pitch_range, resolution, grid)
     return grid
 
 
 # search_grid's answers by its arguments as given (lists of bounds unpacked), ahead of their checks
 _GRIDS: dict[tuple, SearchGrid] = {}
+_NUMBERS = (float, int)
+
+
+def _remember(pitch, pitch_range, resolution, grid: SearchGrid) -> None:
+    """Keep the arguments of the last search for an identity check, when none of them can change: numbers and a
+    tuple of numbers (apps pass the same constants on every call)."""
+    global _LAST
+    if (type(pitch) in _NUMBERS and type(resolution) in _NUMBERS and type(pitch_range) is tuple
+            and all(type(v) in _NUMBERS for v in pitch_range)):
+        _LAST = (pitch, pitch_range, resolution, grid)
+
+
+# the last search's arguments (the objects themselves, held so that their identities stay theirs) and its grid
+_LAST: tuple = (object(), object(), object(), None)
 
 
 def _first_reachable_step(grid: SearchGrid, theta0: float, arcs: tuple[tuple[float, float], ...]) -> int | None:
@@ -228,8 +249,9 @@ def _closed_form_search(profile: RobotProfile) -> Callable:
         i = index[m]
         pr = radians(grid.values[i])
         # ik_batch at this one pitch
-        rw = r - Lt * cos(pr)
-        zw = zr + Lt * sin(pr)
+        cp, sp = cos(pr), sin(pr)
+        rw = r - Lt * cp
+        zw = zr + Lt * sp
         c3 = (rw * rw + zw * zw - ll) * k3
         if not abs(c3) <= 1.0 + _COS_SLACK:
             return None
@@ -265,7 +287,7 @@ def _closed_form_search(profile: RobotProfile) -> Callable:
             sols.append((t1, g2 - 360.0 * floor((g2 - d2) / 360.0), g3 - 360.0 * floor((g3 - d3) / 360.0),
                          g4 - 360.0 * floor((g4 - d4) / 360.0), t5))
             arms.append((a2, a2 - t3))
-        if not sols or not clear(r, z, pr, radians(t5), arms, table_z):
+        if not sols or not clear(r, z, cp, sp, radians(t5), arms, table_z):
             return None
         return i, sols
 

@@ -74,7 +74,7 @@ def _check_position(position) -> tuple[float, float, float]:
 def _check_pulses(pulses, profile: RobotProfile, key: str = "current_pulses") -> list[float]:
     n = len(profile.joints)
     try:
-        c = [float(v) for v in pulses]
+        c = list(map(float, pulses))
     except (TypeError, ValueError):
         c = []
     if len(c) != n or not all(map(math.isfinite, c)):
@@ -192,12 +192,15 @@ def rounding(e0, e1, e2, e3, e4, x, y, z):
     a2, r2, z2 = a2_of[i2], r2_of[i2], z2_of[i2]""" + block.format(c="a", n0=0, n1=1) + block.format(c="b", n0=2, n1=3)
     src += """
     a2, r2, z2 = a2_of[i2 + 1], r2_of[i2 + 1], z2_of[i2 + 1]""" + block.format(c="a", n0=4, n1=5)
+    # the first smallest distance (min() of the eight and its index, as comparisons), and whether another equals it
     src += block.format(c="b", n0=6, n1=7) + """
-    ds = (d0, d1, d2, d3, d4, d5, d6, d7)
-    d = min(ds)
-    if not d < inf or ds.count(d) > 1:  # not a number, or a tie: the loop's way with them
+    d, k, tie = d0, 0, False""" + "".join(f"""
+    if d{n} < d:
+        d, k, tie = d{n}, {n}, False
+    elif d{n} == d:
+        tie = True""" for n in range(1, 8)) + """
+    if tie or not d < inf:  # a tie, or not a number: the loop's way with them
         return looped(p1, p5, r_t, z_t, e1, e2, e3)
-    k = ds.index(d)
     return p1, i2 + (k >> 2), i3 + ((k >> 1) & 1), i4 + (k & 1), p5
 """
     scope = dict(lo0=lo0, lo1=lo1, lo2=lo2, lo3=lo3, lo4=lo4, hi0=hi0, hi1=hi1, hi2=hi2, hi3=hi3, hi4=hi4,
@@ -221,18 +224,33 @@ def set_pose_target(position, pitch: float, pitch_range: tuple[float, float] | l
     choice whose tool point is closest to the target (:func:`integer_pulses_nearest_fk`), or the nearest
     integers with ``fk_rounding=False``.
     """
-    p = _check_position(position)
-    current = _check_pulses(current_pulses, profile)
+    # the checks of _check_position and _check_pulses, written out (they raise the error when these fail)
+    try:
+        x, y, z = position
+        x, y, z = float(x), float(y), float(z)
+    except (TypeError, ValueError):
+        x = math.nan
+    if not (-_INF < x < _INF and -_INF < y < _INF and -_INF < z < _INF):
+        _check_position(position)
+    try:
+        c0, c1, c2, c3, c4 = map(float, current_pulses)
+    except (TypeError, ValueError):
+        c0 = math.nan
+    if not (-_INF < c0 < _INF and -_INF < c1 < _INF and -_INF < c2 < _INF and -_INF < c3 < _INF
+            and -_INF < c4 < _INF and len(profile.joints) == 5):
+        _check_pulses(current_pulses, profile)
+        raise ConfigError("set_pose_target is for arms of five joints", key="profile", value=len(profile.joints))
     grid = search_grid(pitch, pitch_range, resolution)
     roll = float(roll)
-    if not math.isfinite(roll):
+    if not -_INF < roll < _INF:
         raise ConfigError("roll must be a finite number of degrees", key="roll", value=roll)
     if not grid.values:
         raise ConfigError("no pitch of the search lies inside pitch_range (absolute bounds)", key="pitch_range",
                           value=[float(v) for v in pitch_range])
-    if p[2] < table_z:
+    if z < table_z:
         return PoseTargetResult(False, None, None, REASON_BELOW_TABLE, roll_deg=roll)
 
+    p = (x, y, z)
     fast = first_clear_pitch(p, roll, grid, profile, table_z)
     if fast is not None:
         i, solutions = fast
@@ -242,37 +260,51 @@ def set_pose_target(position, pitch: float, pitch_range: tuple[float, float] | l
             return PoseTargetResult(False, None, None, reason, roll_deg=roll, pitches_tried=len(grid.values))
 
     # of the solutions the one closest to the current pulses: ArmConstants.pulses_of and the sum of absolute
-    # changes, written out for five joints (the same operations in the same order)
+    # changes, written out for five joints (the same operations in the same order; the base and the roll, the
+    # same for every solution at one pitch, are worked out once)
     hit = _ARMS.get(id(profile))
     if hit is None or hit[0] is not profile:
         hit = _ARMS[id(profile)] = _arm(profile)
     _, (o0, o1, o2, o3, o4), (s0, s1, s2, s3, s4), (m0, m1, m2, m3, m4), rounding = hit
-    c0, c1, c2, c3, c4 = current
-    best, best_exact, best_cost = None, None, math.inf
-    for sol in solutions:
-        a0, a1, a2, a3, a4 = sol
-        e0, e1, e2 = (a0 - o0) * s0 + m0, (a1 - o1) * s1 + m1, (a2 - o2) * s2 + m2
-        e3, e4 = (a3 - o3) * s3 + m3, (a4 - o4) * s4 + m4
-        cost = abs(e0 - c0) + abs(e1 - c1) + abs(e2 - c2) + abs(e3 - c3) + abs(e4 - c4)
-        if best is None or cost < best_cost:  # the first stands unless a smaller cost beats it
-            best, best_exact = sol, (e0, e1, e2, e3, e4)
+    best = solutions[0]
+    a0, a1, a2, a3, a4 = best
+    e0, e4 = (a0 - o0) * s0 + m0, (a4 - o4) * s4 + m4
+    k0, k4 = abs(e0 - c0), abs(e4 - c4)
+    e1, e2, e3 = (a1 - o1) * s1 + m1, (a2 - o2) * s2 + m2, (a3 - o3) * s3 + m3
+    best_exact = (e0, e1, e2, e3, e4)
+    if len(solutions) > 1:  # the first stands unless a smaller cost beats it
+        best_cost = k0 + abs(e1 - c1) + abs(e2 - c2) + abs(e3 - c3) + k4
+        if not best_cost < _INF:
+            best_cost = _INF
+        t1, t5, f0, f4, j0, j4 = a0, a4, e0, e4, k0, k4
+        for sol in solutions[1:]:
+            a0, a1, a2, a3, a4 = sol
+            if a0 == t1 and a4 == t5:
+                e0, e4, k0, k4 = f0, f4, j0, j4
+            else:  # not at one pitch (cannot happen): the base and the roll of this one
+                e0, e4 = (a0 - o0) * s0 + m0, (a4 - o4) * s4 + m4
+                k0, k4 = abs(e0 - c0), abs(e4 - c4)
+            e1, e2, e3 = (a1 - o1) * s1 + m1, (a2 - o2) * s2 + m2, (a3 - o3) * s3 + m3
+            cost = k0 + abs(e1 - c1) + abs(e2 - c2) + abs(e3 - c3) + k4
             if cost < best_cost:
-                best_cost = cost
+                best, best_exact, best_cost = sol, (e0, e1, e2, e3, e4), cost
     if fk_rounding:
-        ints = rounding(*best_exact, p[0], p[1], p[2])
+        ints = rounding(*best_exact, x, y, z)
     else:
         ints = tuple(arm_constants(profile).round_pulses_of(list(best_exact)))
     n0, n1, n2, n3, n4 = ints
     variation = float(abs(n0 - c0) + abs(n1 - c1) + abs(n2 - c2) + abs(n3 - c3) + abs(n4 - c4))
     # built without the frozen dataclass's __init__, whose eleven object.__setattr__ calls cost a tenth of a
-    # fast search (the same object: the fields in __dict__)
-    res = object.__new__(PoseTargetResult)
-    res.__dict__.update({"reachable": True, "pulses": ints, "pitch_deg": grid.values[i], "reason": None,
-                         "roll_deg": best[4], "yaw_deg": best[0], "angles_deg": best, "pulses_exact": best_exact,
-                         "variation": variation, "pitches_tried": i + 1, "solutions": len(solutions)})
+    # fast search (the same object: the fields in its __dict__)
+    res = _new(PoseTargetResult)
+    _set(res, "__dict__", {"reachable": True, "pulses": ints, "pitch_deg": grid.values[i], "reason": None,
+                           "roll_deg": best[4], "yaw_deg": best[0], "angles_deg": best, "pulses_exact": best_exact,
+                           "variation": variation, "pitches_tried": i + 1, "solutions": len(solutions)})
     return res
 
 
+_INF = math.inf
+_new, _set = object.__new__, object.__setattr__
 _ARMS: dict[int, tuple] = {}
 
 

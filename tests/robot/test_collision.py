@@ -114,8 +114,9 @@ def test_the_plane_check_of_two_elbows_is_both_poses_clear(table_z):
         a2, a3 = arms[0]
         r = L.link1 * np.cos(a2) + L.link2 * np.cos(a3) + L.tool_length * np.cos(pitch)
         z = L.base_height + L.link1 * np.sin(a2) + L.link2 * np.sin(a3) - L.tool_length * np.sin(pitch)
-        both = check(float(r), float(z), float(pitch), float(roll), arms, table_z)
-        each = [check(float(r), float(z), float(pitch), float(roll), (arm,), table_z) for arm in arms]
+        cp, sp = float(np.cos(pitch)), float(np.sin(pitch))
+        both = check(float(r), float(z), cp, sp, float(roll), arms, table_z)
+        each = [check(float(r), float(z), cp, sp, float(roll), (arm,), table_z) for arm in arms]
         assert both == all(each)
         agree += both
         if each[0]:  # a clear verdict on a real pose is one collision_codes agrees with
