@@ -12,6 +12,10 @@ from the same link lengths and limits, position only, started from the home pose
 Each is timed as the median of ``--repeat`` runs per target, and the two alternately, target by target, so that
 both see the same machine load; the figures are the medians over the targets.
 
+Goals (issue 16, measured in one run): ``meets_speedup`` is ``speedup_vs_ikpy >= 500`` (REQUIRED_SPEEDUP) and
+``meets_us_per_search`` is ``us_per_search_median <= 20`` (REQUIRED_US_PER_SEARCH); both figures come from the same
+run, so the two keys say whether that one run met both goals.
+
 Round trip: forward kinematics of our answer against the target; on the unrounded solution
 (``roundtrip_max_err_mm``) and on the integer pulses the bus receives (``..._int_pulses``: the floor/ceil
 choice closest to the target; ``..._plain_rounding``: nearest integers). Those are bounded by the 0.24 degree
@@ -35,7 +39,8 @@ REQUESTED_PITCH = 80.0
 PITCH_RANGE = (-90.0, 90.0)
 RESOLUTION = 1.0
 IKPY_SOLVED_MM = 1.0  # generous to ikpy: "solved" within 1 mm
-REQUIRED_SPEEDUP = 100.0
+REQUIRED_SPEEDUP = 500.0  # issue 16: speedup_vs_ikpy >= 500
+REQUIRED_US_PER_SEARCH = 20.0  # issue 16: us_per_search_median <= 20
 REQUIRED_ROUNDTRIP_MM = 0.1
 
 
@@ -204,12 +209,19 @@ def run(n_targets: int = 1000, seed: int = 0, repeat: int = 5, with_ikpy: bool =
             "ours_solves_every_target_ikpy_solves": bool(not (ikpy_ok & ~ours_ok).any()),
             "ikpy_us_per_search_p90": round(float(np.percentile(ikpy_us, 90)), 2),
         })
-        out["meets_speedup"] = bool(out["speedup_vs_ikpy"] >= REQUIRED_SPEEDUP)
+        out.update(goals(out["us_per_search_median"], out["speedup_vs_ikpy"]))
     if chain is not None and any_pitch_set:
         out["any_pitch_set"] = any_pitch_comparison(n_targets, seed, profile)
     out["meets_roundtrip"] = bool(out["roundtrip_max_err_mm"] is not None
                                   and out["roundtrip_max_err_mm"] <= REQUIRED_ROUNDTRIP_MM)
     return out
+
+
+def goals(us_per_search_median: float, speedup_vs_ikpy: float) -> dict:
+    """The issue's goals against one run's figures, with the thresholds they are compared with."""
+    return {"meets_speedup": bool(speedup_vs_ikpy >= REQUIRED_SPEEDUP), "required_speedup": REQUIRED_SPEEDUP,
+            "meets_us_per_search": bool(us_per_search_median <= REQUIRED_US_PER_SEARCH),
+            "required_us_per_search": REQUIRED_US_PER_SEARCH}
 
 
 def main(args: argparse.Namespace) -> int:

@@ -152,30 +152,6 @@ def _remember(pitch, pitch_range, resolution, grid: SearchGrid) -> None:
 _LAST: tuple = (object(), object(), object(), None)
 
 
-def _first_reachable_step(grid: SearchGrid, theta0: float, arcs: tuple[tuple[float, float], ...]) -> int | None:
-    """The kept step m, first in search order, with ``theta0 + m * resolution`` on one of the arcs (degrees,
-    modulo 360), or None."""
-    d = grid.resolution
-    m_min, m_max = grid.m_min, grid.m_max
-    ceil, floor = math.ceil, math.floor
-    best, best_rank = None, 0
-    for c_lo, c_hi in arcs:
-        for k in range(ceil((theta0 + m_min * d - c_hi) / 360.0), floor((theta0 + m_max * d - c_lo) / 360.0) + 1):
-            a = ceil((c_lo + 360.0 * k - theta0) / d)
-            b = floor((c_hi + 360.0 * k - theta0) / d)
-            if a < m_min:
-                a = m_min
-            if b > m_max:
-                b = m_max
-            if a > b:
-                continue
-            m = 0 if a <= 0 <= b else (a if a > 0 else b)
-            rank = 2 * m - 1 if m > 0 else -2 * m  # the position of step m in the order 0, +1, -1, +2, -2, ...
-            if best is None or rank < best_rank:
-                best, best_rank = m, rank
-    return best
-
-
 def first_clear_pitch(position: tuple[float, float, float], roll: float, grid: SearchGrid, profile: RobotProfile,
                       table_z: float) -> tuple[int, list[tuple[float, ...]]] | None:
     """(index of the winning pitch in ``grid.pitches``, its solutions in degrees, elbow up first) when the
@@ -211,24 +187,45 @@ def _closed_form_search(profile: RobotProfile) -> Callable:
     half_pi = 0.5 * math.pi
     lt2, two_lt, span = Lt * Lt, 2.0 * Lt, (1.0 + _COS_SLACK) / k3
     clear = plane_check(profile)
-    atan2, hypot, acos, degrees, radians = math.atan2, math.hypot, math.acos, math.degrees, math.radians
+    atan2, hypot, acos, ceil = math.atan2, math.hypot, math.acos, math.ceil
     cos, sin, floor, copysign, sqrt = math.cos, math.sin, math.floor, math.copysign, math.sqrt
     np_arccos, np_arctan2 = np.arccos, np.arctan2
+    two_pi, inv_two_pi = _TWO_PI, _INV_TWO_PI
+    # math.degrees and math.radians are these products (the same numbers), without a call each
+    r2d, d2r = 180.0 / math.pi, math.pi / 180.0
+    hi2 = lo2 + w2
+    # Shortcuts for an angle already inside its window (a whole-turn shift of 0, which the wrap then leaves as it
+    # is); they need windows narrower than a turn, as every JetArm joint's is.
+    narrow = b_hi - b_lo < 359.0 and max(w1, w3) < 6.2
+    u2, u3, u4 = d2 + 359.0, d3 + 359.0, d4 + 359.0  # g in [d, u]: wrapped into [d, d + 360) it stays g
+    last_roll: tuple = (object(), 0.0, 0.0)  # the last roll (the object itself), its t5 and t5 in radians
 
     def search(position, roll, grid, table_z):
+        nonlocal last_roll
         index = grid.index
         if not index:
             return None
         x, y, z = position
         # the base yaw and the roll as armsight.robot.ik._base_scalar
-        t1 = degrees(atan2(y, x))
+        t1 = atan2(y, x) * r2d
         r = hypot(x, y)
-        if not (b_lo <= t1 <= b_hi):
-            t1, r = t1 - copysign(180.0, t1), -r
-        t1 -= 360.0 * floor((t1 - b_lo) / 360.0)
-        t5 = roll - 360.0 * floor((roll - r_lo) / 360.0)
-        if not (b_lo <= t1 <= b_hi and r_lo <= t5 <= r_hi):
-            return None
+        if narrow and b_lo <= t1 <= b_hi:
+            pass  # the wrap leaves it, and it is inside the limits
+        else:
+            if not (b_lo <= t1 <= b_hi):
+                t1, r = t1 - copysign(180.0, t1), -r
+            t1 -= 360.0 * floor((t1 - b_lo) / 360.0)
+            if not b_lo <= t1 <= b_hi:
+                return None
+        lr = last_roll
+        if roll is lr[0]:
+            t5, rt5 = lr[1], lr[2]
+        else:
+            t5 = roll - 360.0 * floor((roll - r_lo) / 360.0)
+            if not r_lo <= t5 <= r_hi:
+                return None
+            rt5 = t5 * d2r
+            last_roll = (roll, t5, rt5)
         zr = z - h
         R = hypot(r, zr)
         if R < 1e-9:
@@ -239,15 +236,34 @@ def _closed_form_search(profile: RobotProfile) -> Callable:
         cos_hi = (base + span) / (two_lt * R) + _ARC_COS_MARGIN  # cos th <= cos_hi
         if cos_lo > 1.0 or cos_hi < -1.0:
             return None  # nothing in reach: the batch search says so, with its reason
-        A = 180.0 + _ARC_DEG_MARGIN if cos_lo <= -1.0 else degrees(acos(cos_lo)) + _ARC_DEG_MARGIN
-        B = 0.0 if cos_hi >= 1.0 else degrees(acos(cos_hi)) - _ARC_DEG_MARGIN
+        A = 180.0 + _ARC_DEG_MARGIN if cos_lo <= -1.0 else acos(cos_lo) * r2d + _ARC_DEG_MARGIN
+        B = 0.0 if cos_hi >= 1.0 else acos(cos_hi) * r2d - _ARC_DEG_MARGIN
         # r cos p - zr sin p = R cos(p + delta)
-        theta0 = grid.pitch + degrees(atan2(zr, r))
-        m = _first_reachable_step(grid, theta0, ((-A, A),) if B <= 0.0 else ((-A, -B), (B, A)))
+        theta0 = grid.pitch + atan2(zr, r) * r2d
+        # the kept step m, first in search order, with theta0 + m * resolution on one of the arcs (degrees,
+        # modulo 360): on each arc and each turn k the steps a..b that land on it, the one of them first in
+        # the order 0, +1, -1, +2, -2, ... (its rank there: 2m - 1 for m > 0, -2m otherwise)
+        d, m_min, m_max = grid.resolution, grid.m_min, grid.m_max
+        lo_t, hi_t = theta0 + m_min * d, theta0 + m_max * d
+        m, best_rank = None, 0
+        for c_lo, c_hi in ((-A, A),) if B <= 0.0 else ((-A, -B), (B, A)):
+            for k in range(ceil((lo_t - c_hi) / 360.0), floor((hi_t - c_lo) / 360.0) + 1):
+                a = ceil((c_lo + 360.0 * k - theta0) / d)
+                b = floor((c_hi + 360.0 * k - theta0) / d)
+                if a < m_min:
+                    a = m_min
+                if b > m_max:
+                    b = m_max
+                if a > b:
+                    continue
+                n = 0 if a <= 0 <= b else (a if a > 0 else b)
+                rank = 2 * n - 1 if n > 0 else -2 * n
+                if m is None or rank < best_rank:
+                    m, best_rank = n, rank
         if m is None:
             return None
         i = index[m]
-        pr = radians(grid.values[i])
+        pr = grid.values[i] * d2r
         # ik_batch at this one pitch
         cp, sp = cos(pr), sin(pr)
         rw = r - Lt * cp
@@ -262,32 +278,39 @@ def _closed_form_search(profile: RobotProfile) -> Callable:
         q = float(np_arccos(c3))
         beta = 0.5 * q if equal_links else float(np_arctan2(L2 * sqrt(1.0 - c3 * c3), L1 + L2 * c3))
         phi = float(np_arctan2(zw, rw))
+        pb = pr - half_pi
         sols, arms = [], []
-        for sign in (1.0, -1.0):
-            t3 = sign * q
-            a2 = phi + sign * beta
-            t4 = (pr - half_pi) + a2 - t3
+        # the branches t3 = sign * q, a2 = phi + sign * beta for sign +1, -1 (the same numbers, no products)
+        for t3, a2 in ((q, phi + beta), (-q, phi - beta)):
+            t4 = pb + a2 - t3
             t2 = -a2
             w = t2 - lo1
-            w -= _TWO_PI * floor(w * _INV_TWO_PI)
-            if not w <= w1:
-                continue
+            if not (narrow and 0.0 <= w <= w1):
+                w -= two_pi * floor(w * inv_two_pi)
+                if not w <= w1:
+                    continue
             if wrap3:
                 w = t3 - lo2
-                w -= _TWO_PI * floor(w * _INV_TWO_PI)
+                w -= two_pi * floor(w * inv_two_pi)
                 if not w <= w2:
                     continue
-            elif not (t3 >= lo2 and t3 <= lo2 + w2):
+            elif not lo2 <= t3 <= hi2:
                 continue
             w = t4 - lo3
-            w -= _TWO_PI * floor(w * _INV_TWO_PI)
-            if not w <= w3:
-                continue
-            g2, g3, g4 = degrees(t2), degrees(t3), degrees(t4)
-            sols.append((t1, g2 - 360.0 * floor((g2 - d2) / 360.0), g3 - 360.0 * floor((g3 - d3) / 360.0),
-                         g4 - 360.0 * floor((g4 - d4) / 360.0), t5))
+            if not (narrow and 0.0 <= w <= w3):
+                w -= two_pi * floor(w * inv_two_pi)
+                if not w <= w3:
+                    continue
+            g2, g3, g4 = t2 * r2d, t3 * r2d, t4 * r2d
+            if not d2 <= g2 <= u2:
+                g2 -= 360.0 * floor((g2 - d2) / 360.0)
+            if not d3 <= g3 <= u3:
+                g3 -= 360.0 * floor((g3 - d3) / 360.0)
+            if not d4 <= g4 <= u4:
+                g4 -= 360.0 * floor((g4 - d4) / 360.0)
+            sols.append((t1, g2, g3, g4, t5))
             arms.append((a2, a2 - t3))
-        if not sols or not clear(r, z, cp, sp, radians(t5), arms, table_z):
+        if not sols or not clear(r, z, cp, sp, rt5, arms, table_z):
             return None
         return i, sols
 

@@ -1,6 +1,6 @@
 import numpy as np
 
-from armsight.bench.ik import _ikpy_errors_mm, ikpy_chain, random_targets, run
+from armsight.bench.ik import _ikpy_errors_mm, goals, ikpy_chain, random_targets, run
 from armsight.robot.kinematics import fk_position_pitch
 from armsight.robot.profile_registry import get_profile
 
@@ -51,3 +51,11 @@ def test_ikpy_is_timed_like_ours_the_median_of_the_repeats_per_target():
     targets = np.zeros((4, 3))
     errs, times = _ikpy_errors_mm(Chain(), targets, np.zeros(7), repeat=5)
     assert Chain.calls == 20 and len(times) == 4 and np.all(errs == 0.0)
+
+
+def test_the_goal_keys_compare_with_the_issues_goals():
+    # issue 16: speedup_vs_ikpy >= 500 and us_per_search_median <= 20, in one run
+    assert goals(21.34, 446.4) == {"meets_speedup": False, "required_speedup": 500.0, "meets_us_per_search": False,
+                                   "required_us_per_search": 20.0}
+    assert goals(20.0, 500.0)["meets_speedup"] and goals(20.0, 500.0)["meets_us_per_search"]
+    assert not goals(19.0, 499.9)["meets_speedup"] and not goals(20.01, 600.0)["meets_us_per_search"]
