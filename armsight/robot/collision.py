@@ -416,6 +416,24 @@ def _compile_check(m: _BoundsModel) -> PlaneCheck:
         hv = f"{num(m.parts[n].half[k])} * {'sr' if k == 1 else 'cr'}"
         return f"({num(a_c)}, {b_c} - {hv}, {num(a_c)}, {b_c} + {hv})"
 
+    def tool_ends(n: int) -> tuple[str, str, str, str]:
+        """The part's segment ends (a0, b0, a1, b1) in tool plane coordinates: numbers, or names set per roll."""
+        a_c, b_c, da, _ = tool_box(m.parts[n])
+        k = m.parts[n].k
+        if k == 0:
+            b = b_c if _is_number(b_c) else f"tb{n}"
+            return num(a_c - da), b, num(a_c + da), b
+        return num(a_c), f"tb{n}_0", num(a_c), f"tb{n}_1"
+
+    def tool_end_lines(n: int) -> list[str]:
+        """roll_boxes' lines setting the names of tool_ends."""
+        a_c, b_c, _, _ = tool_box(m.parts[n])
+        k = m.parts[n].k
+        if k == 0:
+            return [] if _is_number(b_c) else [f"    tb{n} = {b_c}"]
+        hv = f"{num(m.parts[n].half[k])} * {'sr' if k == 1 else 'cr'}"
+        return [f"    tb{n}_0, tb{n}_1 = {b_c} - {hv}, {b_c} + {hv}"]
+
     src = ["def check(r, z, cp, sp, roll, arms, table_z):",
            "    boxes = per_roll.get(roll)",
            "    if boxes is None:",
@@ -423,31 +441,45 @@ def _compile_check(m: _BoundsModel) -> PlaneCheck:
            "            per_roll.clear()",
            "        boxes = per_roll[roll] = (cos(roll), sin(roll), *roll_boxes(sin(roll), cos(roll)))",
            "    cr, sr, ROLL_NAMES = boxes",
-           "    yx, yz, zx, zz = sp * sr, cp * sr, sp * cr, cp * cr",
-           "    qp, qy, qz = abs(sp), abs(yz), abs(zz)",
-           "    acp = abs(cp)",
+           "    qp, acp = abs(sp), abs(cp)",
            f"    wx, wz = r - {num(lt)} * cp, z + {num(lt)} * sp",
            f"    floor = table_z + {num(_MARGIN)}",
            f"    plate_z = table_z + {num(m.plate_top)}"]
-    # the tool's parts: each lowest corner exactly (z - a sp + b cp at the lowest corner)
+    tool_axes = "yx, yz, zx, zz = sp * sr, cp * sr, sp * cr, cp * cr"  # the tool's y and z axes in the plane
+    roll_src, roll_names = [], []  # the boxes' b ranges, worked out once per roll
+    # the tool's parts against the table: the lowest corner (z - a sp + b cp there) of one box holding every part
+    # (the a range a constant, the b range per roll: the centre o1 sr + o2 cr, the extent h1 |sr| + h2 |cr|),
+    # each part's lowest corner exactly when that is too low
+    if shared:
+        ua_lo = min(tool_box(m.parts[n])[0] - m.parts[n].half[0] for n in shared)
+        ua_hi = max(tool_box(m.parts[n])[0] + m.parts[n].half[0] for n in shared)
+
+        def b_range(p: _PartSpec, sign: str) -> str:
+            centre = [f"{num(o)} * {v}" for o, v in ((p.offset[1], "sr"), (p.offset[2], "cr")) if o != 0.0]
+            return f"{' + '.join(centre) or '0.0'} {sign} ({num(p.half[1])} * asr + {num(p.half[2])} * acr)"
+        roll_src += [f"    ub_lo = min({', '.join(b_range(m.parts[n], '-') for n in shared)})",
+                     f"    ub_hi = max({', '.join(b_range(m.parts[n], '+') for n in shared)})",
+                     "    ub_c, ub_h = 0.5 * (ub_lo + ub_hi), 0.5 * (ub_hi - ub_lo)"]
+        roll_names += ["ub_c", "ub_h"]
+        src += [f"    if z - {num(0.5 * (ua_lo + ua_hi))} * sp - {num(0.5 * (ua_hi - ua_lo))} * qp + ub_c * cp "
+                f"- ub_h * acp < floor:", f"        {tool_axes}", "        qy, qz = abs(yz), abs(zz)"]
     for n in shared:
         p = m.parts[n]
         a_c, b_c, _, _ = tool_box(p)
         terms = [f"{num(-a_c)} * sp"] + [f"{num(o)} * {v}" for o, v in ((p.offset[1], "yz"), (p.offset[2], "zz"))
                                          if o != 0.0]
         terms += [f"- {q} * {num(h)}" for q, h in zip(("qp", "qy", "qz"), p.half, strict=True) if h != 0.0]
-        src += [f"    if z + {' + '.join(terms[:1 + (p.offset[1] != 0.0) + (p.offset[2] != 0.0)])} "
-                f"{' '.join(terms[1 + (p.offset[1] != 0.0) + (p.offset[2] != 0.0):])} < floor:", "        return False"]
+        src += [f"        if z + {' + '.join(terms[:1 + (p.offset[1] != 0.0) + (p.offset[2] != 0.0)])} "
+                f"{' '.join(terms[1 + (p.offset[1] != 0.0) + (p.offset[2] != 0.0):])} < floor:",
+                "            return False"]
     # ... and against the base, as one box inflated by each part's radius, part by part if that is not enough
     base_parts = [n for n in shared if m.parts[n].plate or m.parts[n].column]
-    roll_src, roll_names = [], []  # the boxes' b ranges, worked out once per roll
     if base_parts:
         a_lo, a_hi, lines = box([(n, m.parts[n].radius + _MARGIN) for n in base_parts], "bb")
-        roll_src += ["    " + line for line in lines]
-        roll_names += ["bb_lo", "bb_hi"]
+        roll_src += ["    " + line for line in lines] + ["    bc, bh = 0.5 * (bb_lo + bb_hi), 0.5 * (bb_hi - bb_lo)"]
+        roll_names += ["bc", "bh"]
         ac, ah = 0.5 * (a_lo + a_hi), 0.5 * (a_hi - a_lo)
-        src += ["    bc, bh = 0.5 * (bb_lo + bb_hi), 0.5 * (bb_hi - bb_lo)",
-                f"    xc, xh = r + {num(ac)} * cp + bc * sp, {num(ah)} * acp + bh * qp",
+        src += [f"    xc, xh = r + {num(ac)} * cp + bc * sp, {num(ah)} * acp + bh * qp",
                 f"    zlo = z - {num(ac)} * sp + bc * cp - {num(ah)} * qp - bh * acp"]
         conds = []
         if any(m.parts[n].plate for n in base_parts):
@@ -456,7 +488,7 @@ def _compile_check(m: _BoundsModel) -> PlaneCheck:
         if any(m.parts[n].column for n in base_parts):
             rr = num(m.column_radius + _MARGIN)
             conds.append(f"(xc - xh < {rr} and xc + xh > -{rr} and zlo < {num(m.column_top + _MARGIN)})")
-        src.append(f"    if {' or '.join(conds)}:")
+        src += [f"    if {' or '.join(conds)}:", f"        {tool_axes}"]
         for n in base_parts:
             src += place(n, m.parts[n], "        ", table=False)
     # the groups of pairs, by the link they test the tool against
@@ -469,6 +501,10 @@ def _compile_check(m: _BoundsModel) -> PlaneCheck:
         if m.parts[j].frame not in (0, 1):
             raise ValueError(f"collision pair {m.parts[i].name} / {m.parts[j].name}: the other must be a link's")
         groups.setdefault(j, []).append((i, m.parts[i].radius + m.parts[j].radius + _MARGIN))
+    for n in sorted({i for j, members in groups.items() if j in (0, 2) for i, _ in members}):
+        lines = tool_end_lines(n)
+        roll_src += lines
+        roll_names += [name.strip() for line in lines for name in line.split("=")[0].split(",")]
     boxes = {}
     for j, members in groups.items():
         a_lo, a_hi, lines = box(members, f"g{j}")
@@ -533,19 +569,45 @@ def _compile_check(m: _BoundsModel) -> PlaneCheck:
             raise ValueError(f"collision pair with {p.name}: a link's segment must run joint to joint")
         a_lo, a_hi = boxes[j]
         s0a, s0b, s1a, s1b = seg
-        # both ends beyond one side of the box (an end that is a number is compared here)
+        # what the b range is known to hold whatever the roll: a member across the plane's middle (b = 0) keeps
+        # g_lo at or below -g and g_hi at or above g
+        lo_cap, hi_floor = math.inf, -math.inf
+        for n, g in members:
+            _, b_c, _, db = tool_box(m.parts[n])
+            if _is_number(b_c) and db == "0.0":
+                lo_cap, hi_floor = min(lo_cap, float(b_c) - g), max(hi_floor, float(b_c) + g)
+        # both ends beyond one side of the box (an end that is a number is compared here, and against a b bound
+        # when the bound's known range decides it)
         reject = []
-        for e0, e1, beyond, bound in ((s0a, s1a, operator.lt, num(a_lo)), (s0a, s1a, operator.gt, num(a_hi)),
-                                      (s0b, s1b, operator.lt, f"g{j}_lo"), (s0b, s1b, operator.gt, f"g{j}_hi")):
+        for e0, e1, beyond, bound, known in ((s0a, s1a, operator.lt, num(a_lo), None),
+                                             (s0a, s1a, operator.gt, num(a_hi), None),
+                                             (s0b, s1b, operator.lt, f"g{j}_lo", lo_cap),
+                                             (s0b, s1b, operator.gt, f"g{j}_hi", hi_floor)):
             ends = list(dict.fromkeys((e0, e1)))
             fixed = [e for e in ends if _is_number(e) and _is_number(bound)]
             if any(not beyond(float(e), float(bound)) for e in fixed):
                 continue
+            if known is not None and any(_is_number(e) and not beyond(float(e), known) for e in ends):
+                continue  # that end is never beyond this bound
             terms = [f"{e} {'<' if beyond is operator.lt else '>'} {bound}" for e in ends if e not in fixed]
             reject.append(f"({' and '.join(terms)})" if terms else "True")
         src.append(f"        if not ({' or '.join(reject) or 'False'}):")
+        if seg[:2] == seg[2:]:  # a point: its distance from each part's segment
+            for i, g in members:
+                src += [f"            if not apart({tool_segment(i)}, ({s0a}, {s0b}, {s1a}, {s1b}), {num(g)}):",
+                        "                return False"]
+            continue
+        # a segment along the link: a part with both ends at least g to one side of the link's line is apart from
+        # it; the segments' distance otherwise
+        inv = num(1.0 / (2.0 * p.half[0]))
+        src.append(f"            ua, ub = ({s1a} - {s0a}) * {inv}, ({s1b} - {s0b}) * {inv}")
         for i, g in members:
-            src += [f"            if not apart({tool_segment(i)}, ({s0a}, {s0b}, {s1a}, {s1b}), {num(g)}):",
+            e0a, e0b, e1a, e1b = tool_ends(i)
+            gg = num(g)
+            src += [f"            d0 = ({e0a} - {s0a}) * ub - ({e0b} - {s0b}) * ua",
+                    f"            d1 = ({e1a} - {s0a}) * ub - ({e1b} - {s0b}) * ua",
+                    f"            if (d0 < {gg} or d1 < {gg}) and (d0 > -{gg} or d1 > -{gg}) and not apart("
+                    f"({e0a}, {e0b}, {e1a}, {e1b}), ({s0a}, {s0b}, {s1a}, {s1b}), {gg}):",
                     "                return False"]
     src.append("    return True")
     src = [line.replace("ROLL_NAMES", ", ".join(roll_names)) for line in src]

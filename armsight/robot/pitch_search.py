@@ -156,10 +156,15 @@ def first_clear_pitch(position: tuple[float, float, float], roll: float, grid: S
                       table_z: float) -> tuple[int, list[tuple[float, ...]]] | None:
     """(index of the winning pitch in ``grid.pitches``, its solutions in degrees, elbow up first) when the
     first reachable pitch has solutions that are all provably clear; else None (run the batch search)."""
+    return closed_form_search(profile)(position, roll, grid, table_z)
+
+
+def closed_form_search(profile: RobotProfile) -> Callable:
+    """:func:`first_clear_pitch` for one arm as ``search(position, roll, grid, table_z)``, built once."""
     hit = _SEARCHES.get(id(profile))
     if hit is None or hit[0] is not profile:
         hit = _SEARCHES[id(profile)] = (profile, _closed_form_search(profile))
-    return hit[1](position, roll, grid, table_z)
+    return hit[1]
 
 
 _SEARCHES: dict[int, tuple[RobotProfile, Callable]] = {}

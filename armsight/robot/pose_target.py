@@ -23,9 +23,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from armsight.errors import ConfigError
+from armsight.robot import pitch_search as _ps
 from armsight.robot.collision import NONE, REASONS, collision_codes
 from armsight.robot.ik import N_BRANCHES, arm_constants, ik_batch
-from armsight.robot.pitch_search import first_clear_pitch, search_grid, search_pitches  # noqa: F401 (re-exported)
+from armsight.robot.pitch_search import (  # noqa: F401 (re-exported)
+    closed_form_search,
+    first_clear_pitch,
+    search_grid,
+    search_pitches,
+)
 from armsight.robot.profile import RobotProfile
 
 REASON_OUT_OF_REACH = "out of reach"
@@ -209,12 +215,14 @@ def rounding(e0, e1, e2, e3, e4, x, y, z):
     exec(src, scope)  # noqa: S102 (our own text)
     rounding = scope["rounding"]
     rounding.looped = looped
+    rounding.source = src
     return rounding
 
 
 def set_pose_target(position, pitch: float, pitch_range: tuple[float, float] | list[float], resolution: float,
                     current_pulses, roll: float = 0.0, *, profile: RobotProfile,
-                    table_z: float = TABLE_Z, fk_rounding: bool = True) -> PoseTargetResult:
+                    table_z: float = TABLE_Z, fk_rounding: bool = True, closed_form: bool = True
+                    ) -> PoseTargetResult:
     """Pulses for servos 1..5 that put the tool point at ``position`` (metres, world frame) at the first pitch
     of the search that has a solution, closest to ``current_pulses``; or unreachable with the reason
     ("below the table", "out of reach", "joint limit", or the collision:
@@ -222,27 +230,35 @@ def set_pose_target(position, pitch: float, pitch_range: tuple[float, float] | l
 
     The chosen solution is exact (``angles_deg``, ``pulses_exact``); the integer ``pulses`` are the floor/ceil
     choice whose tool point is closest to the target (:func:`integer_pulses_nearest_fk`), or the nearest
-    integers with ``fk_rounding=False``.
+    integers with ``fk_rounding=False``. ``closed_form=False`` runs the batch search alone (the same answers: the
+    closed form is only faster).
     """
-    # the checks of _check_position and _check_pulses, written out (they raise the error when these fail)
+    hit = _ARMS.get(id(profile))
+    if hit is None or hit[0] is not profile:
+        hit = _ARMS[id(profile)] = _arm(profile)
+    # the checks of _check_position and _check_pulses, written out: a sum of finite numbers is finite unless it
+    # overflows (those then pass the checks themselves, which raise the errors)
     try:
         x, y, z = position
         x, y, z = float(x), float(y), float(z)
     except (TypeError, ValueError):
-        x = math.nan
-    if not (-_INF < x < _INF and -_INF < y < _INF and -_INF < z < _INF):
+        x = y = z = _NAN
+    if not _NINF < x + y + z < _INF:
         _check_position(position)
     try:
-        c0, c1, c2, c3, c4 = map(float, current_pulses)
+        c0, c1, c2, c3, c4 = current_pulses
+        c0, c1, c2, c3, c4 = float(c0), float(c1), float(c2), float(c3), float(c4)
     except (TypeError, ValueError):
-        c0 = math.nan
-    if not (-_INF < c0 < _INF and -_INF < c1 < _INF and -_INF < c2 < _INF and -_INF < c3 < _INF
-            and -_INF < c4 < _INF and len(profile.joints) == 5):
-        _check_pulses(current_pulses, profile)
-        raise ConfigError("set_pose_target is for arms of five joints", key="profile", value=len(profile.joints))
-    grid = search_grid(pitch, pitch_range, resolution)
+        c0 = c1 = c2 = c3 = c4 = _NAN
+    if not _NINF < c0 + c1 + c2 + c3 + c4 < _INF:
+        c0, c1, c2, c3, c4 = _check_pulses(current_pulses, profile)  # five: _arm checked the arm
+    last = _ps._LAST  # search_grid's answer to the same arguments as last time, without the call
+    if pitch is last[0] and pitch_range is last[1] and resolution is last[2]:
+        grid = last[3]
+    else:
+        grid = search_grid(pitch, pitch_range, resolution)
     roll = float(roll)
-    if not -_INF < roll < _INF:
+    if not _NINF < roll < _INF:
         raise ConfigError("roll must be a finite number of degrees", key="roll", value=roll)
     if not grid.values:
         raise ConfigError("no pitch of the search lies inside pitch_range (absolute bounds)", key="pitch_range",
@@ -250,8 +266,9 @@ def set_pose_target(position, pitch: float, pitch_range: tuple[float, float] | l
     if z < table_z:
         return PoseTargetResult(False, None, None, REASON_BELOW_TABLE, roll_deg=roll)
 
+    _, (o0, o1, o2, o3, o4), (s0, s1, s2, s3, s4), (m0, m1, m2, m3, m4), rounding, search = hit
     p = (x, y, z)
-    fast = first_clear_pitch(p, roll, grid, profile, table_z)
+    fast = search(p, roll, grid, table_z) if closed_form else None
     if fast is not None:
         i, solutions = fast
     else:
@@ -262,21 +279,17 @@ def set_pose_target(position, pitch: float, pitch_range: tuple[float, float] | l
     # of the solutions the one closest to the current pulses: ArmConstants.pulses_of and the sum of absolute
     # changes, written out for five joints (the same operations in the same order; the base and the roll, the
     # same for every solution at one pitch, are worked out once)
-    hit = _ARMS.get(id(profile))
-    if hit is None or hit[0] is not profile:
-        hit = _ARMS[id(profile)] = _arm(profile)
-    _, (o0, o1, o2, o3, o4), (s0, s1, s2, s3, s4), (m0, m1, m2, m3, m4), rounding = hit
     best = solutions[0]
     a0, a1, a2, a3, a4 = best
     e0, e4 = (a0 - o0) * s0 + m0, (a4 - o4) * s4 + m4
     k0, k4 = abs(e0 - c0), abs(e4 - c4)
     e1, e2, e3 = (a1 - o1) * s1 + m1, (a2 - o2) * s2 + m2, (a3 - o3) * s3 + m3
-    best_exact = (e0, e1, e2, e3, e4)
     if len(solutions) > 1:  # the first stands unless a smaller cost beats it
         best_cost = k0 + abs(e1 - c1) + abs(e2 - c2) + abs(e3 - c3) + k4
         if not best_cost < _INF:
             best_cost = _INF
         t1, t5, f0, f4, j0, j4 = a0, a4, e0, e4, k0, k4
+        b0, b1, b2, b3, b4 = e0, e1, e2, e3, e4
         for sol in solutions[1:]:
             a0, a1, a2, a3, a4 = sol
             if a0 == t1 and a4 == t5:
@@ -287,31 +300,39 @@ def set_pose_target(position, pitch: float, pitch_range: tuple[float, float] | l
             e1, e2, e3 = (a1 - o1) * s1 + m1, (a2 - o2) * s2 + m2, (a3 - o3) * s3 + m3
             cost = k0 + abs(e1 - c1) + abs(e2 - c2) + abs(e3 - c3) + k4
             if cost < best_cost:
-                best, best_exact, best_cost = sol, (e0, e1, e2, e3, e4), cost
+                best, best_cost = sol, cost
+                b0, b1, b2, b3, b4 = e0, e1, e2, e3, e4
+        e0, e1, e2, e3, e4 = b0, b1, b2, b3, b4
     if fk_rounding:
-        ints = rounding(*best_exact, x, y, z)
+        ints = rounding(e0, e1, e2, e3, e4, x, y, z)
     else:
-        ints = tuple(arm_constants(profile).round_pulses_of(list(best_exact)))
+        ints = tuple(arm_constants(profile).round_pulses_of([e0, e1, e2, e3, e4]))
     n0, n1, n2, n3, n4 = ints
     variation = float(abs(n0 - c0) + abs(n1 - c1) + abs(n2 - c2) + abs(n3 - c3) + abs(n4 - c4))
     # built without the frozen dataclass's __init__, whose eleven object.__setattr__ calls cost a tenth of a
     # fast search (the same object: the fields in its __dict__)
     res = _new(PoseTargetResult)
     _set(res, "__dict__", {"reachable": True, "pulses": ints, "pitch_deg": grid.values[i], "reason": None,
-                           "roll_deg": best[4], "yaw_deg": best[0], "angles_deg": best, "pulses_exact": best_exact,
-                           "variation": variation, "pitches_tried": i + 1, "solutions": len(solutions)})
+                           "roll_deg": best[4], "yaw_deg": best[0], "angles_deg": best,
+                           "pulses_exact": (e0, e1, e2, e3, e4), "variation": variation, "pitches_tried": i + 1,
+                           "solutions": len(solutions)})
     return res
 
 
-_INF = math.inf
+_INF, _NINF, _NAN = math.inf, -math.inf, math.nan
 _new, _set = object.__new__, object.__setattr__
+
+
 _ARMS: dict[int, tuple] = {}
 
 
 def _arm(profile: RobotProfile) -> tuple:
-    """What set_pose_target needs of one arm after the search, gathered once."""
+    """What set_pose_target needs of one arm, gathered once: the pulse maps, the FK rounding and the closed-form
+    search (:func:`armsight.robot.pitch_search.first_clear_pitch`)."""
+    if len(profile.joints) != 5:
+        raise ConfigError("set_pose_target is for arms of five joints", key="joints", value=len(profile.joints))
     c = arm_constants(profile)
-    return profile, c.offset_t, c.scale_t, c.centre_t, _rounding(profile)
+    return profile, c.offset_t, c.scale_t, c.centre_t, _rounding(profile), closed_form_search(profile)
 
 
 def _search_batch(p: tuple[float, float, float], pitches: np.ndarray, roll: float, profile: RobotProfile,

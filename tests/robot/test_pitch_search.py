@@ -13,19 +13,18 @@ def profile(request):
     return get_profile(request.param)
 
 
-def _answers(profile, targets, pitch_range):
+def _answers(profile, targets, pitch_range, closed_form=True):
     cur = list(profile.poses.home)
-    return [pose_target.set_pose_target(t.tolist(), REQUESTED_PITCH, pitch_range, RESOLUTION, cur, profile=profile)
-            for t in targets]
+    return [pose_target.set_pose_target(t.tolist(), REQUESTED_PITCH, pitch_range, RESOLUTION, cur, profile=profile,
+                                        closed_form=closed_form) for t in targets]
 
 
 @pytest.mark.parametrize("pitch_range", [PITCH_RANGE, (-180.0, 180.0)])
-def test_the_closed_form_gives_the_batch_searchs_answers_on_the_bench_targets(profile, pitch_range, monkeypatch):
+def test_the_closed_form_gives_the_batch_searchs_answers_on_the_bench_targets(profile, pitch_range):
     targets = np.concatenate([random_targets(1000, 0, profile=profile)[0],
                               random_targets(300, 1, profile=profile, pitch_range=None)[0]])
     fast = _answers(profile, targets, pitch_range)
-    monkeypatch.setattr(pose_target, "first_clear_pitch", lambda *a, **k: None)  # the batch search alone
-    batch = _answers(profile, targets, pitch_range)
+    batch = _answers(profile, targets, pitch_range, closed_form=False)  # the batch search alone
     assert sum(r.reachable for r in batch) > 1000
     for f, b in zip(fast, batch, strict=True):
         assert f == b  # every field, the unrounded angles included, bit for bit
@@ -65,8 +64,7 @@ def test_surely_clear_never_clears_a_colliding_pose(profile):
 
 
 @pytest.mark.parametrize("roll, table_z", [(0.0, 0.0), (37.0, 0.0), (-90.0, 0.02), (110.0, 0.01)])
-def test_the_closed_form_gives_the_batch_searchs_answers_near_the_table_and_the_base(profile, roll, table_z,
-                                                                                      monkeypatch):
+def test_the_closed_form_gives_the_batch_searchs_answers_near_the_table_and_the_base(profile, roll, table_z):
     # where the collision tests decide: tool points just above the (raised) table, next to the base and over it
     rng = np.random.default_rng(3)
     n = 400
@@ -74,13 +72,23 @@ def test_the_closed_form_gives_the_batch_searchs_answers_near_the_table_and_the_
     targets = np.c_[r * np.cos(yaw), r * np.sin(yaw), table_z + rng.uniform(-0.002, 0.04, n)]
     cur = list(profile.poses.home)
 
-    def answers():
+    def answers(closed_form=True):
         return [pose_target.set_pose_target(t.tolist(), REQUESTED_PITCH, PITCH_RANGE, RESOLUTION, cur, roll,
-                                            profile=profile, table_z=table_z) for t in targets]
+                                            profile=profile, table_z=table_z, closed_form=closed_form)
+                for t in targets]
 
     fast = answers()
-    monkeypatch.setattr(pose_target, "first_clear_pitch", lambda *a, **k: None)
-    batch = answers()
+    batch = answers(closed_form=False)
     assert {b.reason for b in batch if not b.reachable} >= {"out of reach"}
     assert sum(b.reachable for b in batch) > n // 4
     assert fast == batch
+
+
+def test_the_last_search_is_recognised_only_by_arguments_that_cannot_change():
+    bounds = [-90.0, 90.0]
+    assert search_grid(80.0, bounds, 1.0).values[-1] == -90.0
+    bounds[0] = -45.0  # the same list object, changed: a new search
+    assert search_grid(80.0, bounds, 1.0).values[-1] == -45.0
+    fixed = (-60.0, 90.0)
+    assert search_grid(80.0, fixed, 1.0) is search_grid(80.0, fixed, 1.0)
+    assert search_grid(80.0, fixed, 1.0).values[-1] == -60.0
