@@ -71,20 +71,39 @@ def color_mask_box(lab: np.ndarray, lab_range: LabRange, scratch: np.ndarray, ou
     return x0, y0, x1 - x0, y1 - y0
 
 
+def grid_start(n: int) -> int:
+    """Where every third pixel along an axis of ``n`` starts so that every pixel's 3-neighbourhood (cut at the
+    image's edges) holds one: 0 when n % 3 == 1 (the last pixel is then on the grid), else 1."""
+    return 0 if n % 3 == 1 else 1
+
+
 @dataclass
 class FrameBuffers:
     """Images a per-frame path writes into, kept from frame to frame while the size stays the same: fewer and
     smaller images in the caches. The region is copied into ``lab`` (filters run faster on a contiguous image
     than on a strided view), then blurred and converted there in place (the same results as into new images:
-    both are per-row filters that keep their own row buffers)."""
+    both are per-row filters that keep their own row buffers).
+
+    ``lab`` is a view of rows two pixels longer than the region (never read), so that every third pixel of a
+    row can be read as the first of nine channels (:meth:`sample`): the grid :meth:`color_mask_box` tests
+    first."""
 
     lab: np.ndarray  # HxWx3: the region, blurred, in LAB
     scratch: np.ndarray  # HxW: inRange's mask before the opening; once the colours are done, LAB's L channel
     mask: np.ndarray  # HxW
+    samples: np.ndarray  # lab at every third row and column from ``start`` (x, y)
+    sample_mask: np.ndarray  # samples' inRange
+    start: tuple[int, int]
+    _grid: np.ndarray  # lab's grid rows, three pixels as one of nine channels
 
     @staticmethod
     def make(h: int, w: int) -> FrameBuffers:
-        return FrameBuffers(np.empty((h, w, 3), np.uint8), np.empty((h, w), np.uint8), np.empty((h, w), np.uint8))
+        padded = np.zeros((h, w + 2, 3), np.uint8)
+        ox, oy = grid_start(w), grid_start(h)
+        nx, ny = (w - 1 - ox) // 3 + 1, (h - 1 - oy) // 3 + 1
+        return FrameBuffers(padded[:, :w], np.empty((h, w), np.uint8), np.empty((h, w), np.uint8),
+                            np.empty((ny, nx, 3), np.uint8), np.empty((ny, nx), np.uint8), (ox, oy),
+                            padded[oy::3, ox:ox + 3 * nx].reshape(ny, nx, 9))
 
     def fits(self, image: np.ndarray) -> bool:
         return self.lab.shape == image.shape
@@ -93,6 +112,37 @@ class FrameBuffers:
         """:func:`blur_to_lab` of ``bgr`` (the buffers' size), in ``lab``."""
         np.copyto(self.lab, bgr)
         return blur_to_lab(self.lab, self.lab, self.lab)
+
+    def sample(self) -> None:
+        """``samples`` from ``lab`` (after :meth:`blur_to_lab`)."""
+        cv2.mixChannels([self._grid], [self.samples], [0, 0, 1, 1, 2, 2])
+
+    def color_mask_box(self, lab_range: LabRange) -> tuple[int, int, int, int] | None:
+        """:func:`color_mask_box` of ``lab`` (after :meth:`sample`) into ``mask``: inside the box (x, y, w, h)
+        it returns ``mask`` equals :func:`color_mask` and outside it :func:`color_mask` is zero; None when it is
+        zero everywhere. inRange runs on the whole region only at the grid (a ninth of it).
+
+        Why the grid is enough: a pixel the erosion keeps has all of its 3x3 neighbours (those in the image) in
+        range, and every such neighbourhood holds a grid pixel (:func:`grid_start`), which is then in range; the
+        dilation reaches one pixel further. So the opening is zero farther than two pixels from the grid pixels
+        in range, and the box around those grown by three holds it. In the box the mask is worked out exactly:
+        the box's edges inside the image are grid lines three pixels past the grid pixels in range, so no pixel
+        on them is kept by the erosion (its neighbours in the box would hold a grid pixel in range on that line),
+        and the erosion's taking the pixels past them as in range changes nothing.
+        """
+        lo, hi = lab_range.lower_array, lab_range.upper_array
+        cv2.inRange(self.samples, lo, hi, dst=self.sample_mask)
+        sx, sy, sw, sh = cv2.boundingRect(self.sample_mask)
+        if sw == 0:
+            return None
+        H, W = self.mask.shape
+        ox, oy = self.start
+        x0, x1 = max(ox + 3 * sx - 3, 0), min(ox + 3 * (sx + sw - 1) + 4, W)
+        y0, y1 = max(oy + 3 * sy - 3, 0), min(oy + 3 * (sy + sh - 1) + 4, H)
+        inside = self.scratch[y0:y1, x0:x1]
+        cv2.inRange(self.lab[y0:y1, x0:x1], lo, hi, dst=inside)
+        cv2.morphologyEx(inside, cv2.MORPH_OPEN, KERNEL, dst=self.mask[y0:y1, x0:x1])
+        return x0, y0, x1 - x0, y1 - y0
 
 
 def blobs_in_mask(mask: np.ndarray, min_area: float = 0.0, max_area: float = float("inf"),

@@ -29,7 +29,6 @@ from armsight.vision.color_detect import (
     FrameBuffers,
     blobs_in_mask,
     color_mask,
-    color_mask_box,
 )
 from armsight.vision.roi import Roi, work_area_roi
 from armsight.vision.top_face import PlaneView, TopFaceFitter, square_corners
@@ -127,6 +126,8 @@ class SortingDetector:
         if buf is None or not buf.fits(crop):
             buf = self._buffers = FrameBuffers.make(*crop.shape[:2])
         lab = buf.blur_to_lab(crop)
+        if self.view is not None:
+            buf.sample()
         out: list[Detection] = []
         lo, hi = cfg.area_range
         outlines: list[tuple[str, np.ndarray, float]] = []
@@ -136,7 +137,7 @@ class SortingDetector:
                 for blob in blobs_in_mask(mask, cfg.min_contour_area, float("inf"), largest_only=False):
                     out.extend(self._blob_detections(name, blob, (ox, oy), lo, hi))
                 continue
-            box = color_mask_box(lab, r, buf.scratch, buf.mask)  # the mask is zero outside the box
+            box = buf.color_mask_box(r)  # the mask is zero outside the box
             if box is None:
                 continue
             bx, by, bw, bh = box

@@ -104,3 +104,72 @@ def test_mask_in_its_box_is_the_whole_mask():
     assert (x, y, x + w, y + h) == (0, 9, 160, 120) and not whole[10:12].any() and whole[30:60, 30:70].all()
     assert color_mask_box(blur_to_lab(np.full((40, 40, 3), 230, np.uint8)), cfg["red"],
                           np.empty((40, 40), np.uint8), np.empty((40, 40), np.uint8)) is None
+
+
+def test_mask_from_the_grid_is_the_whole_mask():
+    """FrameBuffers.color_mask_box (inRange on every third pixel first): inside its box the mask is color_mask's,
+    outside it color_mask is zero, for every image size modulo 3; blobs, lines two pixels thick, 3x3 squares
+    and single pixels, at the edges and corners and inside; no pixel kept by the opening gives no box."""
+    from armsight.vision.color_detect import FrameBuffers
+
+    cfg = load_lab_config()
+    rng = np.random.default_rng(5)
+    red_lab = np.array((100, 165, 170), np.uint8)
+    boxes = 0
+    for h in (30, 31, 32):
+        for w in (45, 46, 47):
+            buf = FrameBuffers.make(h, w)
+            for trial in range(12):
+                lab = np.full((h, w, 3), (200, 128, 128), np.uint8)
+                for _ in range(int(rng.integers(0, 5))):
+                    x0, y0 = int(rng.integers(-3, w)), int(rng.integers(-3, h))
+                    sw, sh = [int(v) for v in rng.choice([1, 2, 3, 4, 9], size=2)]
+                    lab[max(y0, 0):max(y0 + sh, 0), max(x0, 0):max(x0 + sw, 0)] = red_lab
+                for x, y in rng.integers(0, (w, h), size=(int(rng.integers(0, 6)), 2)):
+                    lab[y, x] = red_lab
+                if trial == 0:  # a 3x3 square in every corner
+                    for ys in (slice(0, 3), slice(h - 3, h)):
+                        for xs in (slice(0, 3), slice(w - 3, w)):
+                            lab[ys, xs] = red_lab
+                np.copyto(buf.lab, lab)
+                buf.sample()
+                buf.mask.fill(7)
+                whole = color_mask(lab, cfg["red"])
+                box = buf.color_mask_box(cfg["red"])
+                if box is None:
+                    assert not whole.any()
+                    continue
+                boxes += 1
+                x, y, bw, bh = box
+                assert np.array_equal(buf.mask[y:y + bh, x:x + bw], whole[y:y + bh, x:x + bw])
+                inside = np.zeros_like(whole, bool)
+                inside[y:y + bh, x:x + bw] = True
+                assert not whole[~inside].any()
+    assert boxes > 50
+    # Strips two pixels wide just past the grid pixels in range, between grid lines: the opening removes them,
+    # and a box whose edge were on them would keep them (the erosion takes what lies past its edges as in range).
+    buf = FrameBuffers.make(40, 46)
+    assert buf.start == (0, 0)
+    lab = np.full((40, 46, 3), (200, 128, 128), np.uint8)
+    lab[9:18, 15:24] = red_lab  # grid columns 15..21, rows 9..15
+    lab[21:30, 27:36] = red_lab  # grid columns 27..33, rows 21..27
+    lab[20:29, 13:15] = red_lab  # left of column 15
+    lab[6:15, 34:36] = red_lab  # right of column 33
+    lab[7:9, 27:36] = red_lab  # above row 9
+    lab[28:30, 14:23] = red_lab  # below row 27
+    np.copyto(buf.lab, lab)
+    buf.sample()
+    whole = color_mask(lab, cfg["red"])
+    x, y, bw, bh = buf.color_mask_box(cfg["red"])
+    assert (x, y, x + bw, y + bh) == (12, 6, 37, 31)
+    assert np.array_equal(buf.mask[y:y + bh, x:x + bw], whole[y:y + bh, x:x + bw])
+    assert whole.sum() == 2 * 81 * 255
+    # a frame's colours: the box is the blob's, not the frame
+    img = _scene([((300.0, 240.0), (60, 60), 0.0, BLUE)])
+    buf = FrameBuffers.make(480, 640)
+    buf.blur_to_lab(img)
+    buf.sample()
+    x, y, bw, bh = buf.color_mask_box(cfg["blue"])
+    assert bw < 100 and bh < 100
+    assert np.array_equal(buf.mask[y:y + bh, x:x + bw], color_mask(blur_to_lab(img), cfg["blue"])[y:y + bh, x:x + bw])
+    assert buf.color_mask_box(cfg["green"]) is None
