@@ -143,14 +143,15 @@ class SortingDetector:
             bx, by, bw, bh = box
             # With a camera model only the outline matters: no rectangle per contour; its runs kept as their
             # ends (the same area and hull; the fitter expands the few outlines it needs whole).
+            # (in the frame's pixels: the offset moves them past the box and the region)
             contours, _ = cv2.findContours(buf.mask[by:by + bh, bx:bx + bw], cv2.RETR_EXTERNAL,
-                                           cv2.CHAIN_APPROX_SIMPLE, offset=(bx, by))
+                                           cv2.CHAIN_APPROX_SIMPLE, offset=(bx + ox, by + oy))
             for contour in contours:
                 area = cv2.contourArea(contour)
                 if area >= cfg.min_contour_area:
                     outlines.append((name, contour, area))
         if outlines:
-            out.extend(self._fitted_detections_many(outlines, (ox, oy), lo, hi))
+            out.extend(self._fitted_detections_many(outlines, lo, hi))
         if self.tags is not None:
             # the tag detector reads the L channel, contiguous (the colours are done with the scratch image)
             ids, corners = self.tags.detect_corners(cv2.extractChannel(lab, 0, dst=buf.scratch))
@@ -190,25 +191,31 @@ class SortingDetector:
                                  corners[k], area, pws[k], wys[k], tag_id=tid))
         return out
 
-    def _fitted_detections_many(self, outlines: list[tuple[str, np.ndarray, float]], offset: tuple[int, int],
-                                lo: float, hi: float) -> list[Detection]:
-        """:meth:`_fitted_detections` for every outline of a frame, the fits and the mapping back to the image
-        done for all of them at once."""
+    def _fitted_detections_many(self, outlines: list[tuple[str, np.ndarray, float]], lo: float, hi: float
+                                ) -> list[Detection]:
+        """:meth:`_fitted_detections` for every outline of a frame (int32, in the frame's pixels), the fits and
+        the mapping back to the image done for all of them at once."""
         assert self.view is not None
-        shift = np.array(offset, dtype=np.int32)  # int32 outlines stay int32 (the hull takes them as they are)
-        fits = self.fitter.fit_many([c.reshape(-1, 2) + shift for _, c, _ in outlines], self.view,
-                                    max_count=2 if self.config.split_touching else 1, compressed=True)
-        kept = []
-        for (name, _, area), fit in zip(outlines, fits, strict=True):
-            per_area = area / fit.count
+        centres, yaws, counts = self.fitter.fit_many_squares(
+            [c for _, c, _ in outlines], self.view, max_count=2 if self.config.split_touching else 1,
+            compressed=True)
+        kept = []  # (name, area per block, split) of every square kept
+        rows: list[int] | None = None  # the squares kept, None while that is all of them
+        first = 0
+        for (name, _, area), count in zip(outlines, counts, strict=True):
+            per_area = area / count
             if lo <= per_area <= hi:
-                kept.extend((name, per_area, fit.count > 1, c, yaw) for c, yaw in zip(fit.centers, fit.yaws,
-                                                                                          strict=True))
+                kept.extend([(name, per_area, count > 1)] * count)
+                if rows is not None:
+                    rows.extend(range(first, first + count))
+            elif rows is None:
+                rows = list(range(first))
+            first += count
         if not kept:
             return []
+        if rows is not None:
+            centres, yaws = centres[rows], yaws[rows]
         n = len(kept)
-        centres = np.array([k[3] for k in kept])
-        yaws = np.array([k[4] for k in kept])
         h = self.config.block_size / 2.0
         cs, sn = np.cos(yaws)[:, None], np.sin(yaws)[:, None]
         lx, ly = np.array([h, -h, -h, h]), np.array([h, h, -h, -h])
@@ -226,7 +233,7 @@ class SortingDetector:
         p_world[:, 2] = self.view.height
         centre_px = px[:, 0].tolist()
         return [Detection(name, tuple(centre_px[k]), yaw_img[k], px[k, 1:], per_area, p_world[k], world_yaw[k],
-                          split=split) for k, (name, per_area, split, _, _) in enumerate(kept)]
+                          split=split) for k, (name, per_area, split) in enumerate(kept)]
 
     def _fitted_detections(self, name: str, contour: np.ndarray, area: float, offset: tuple[int, int], lo: float,
                            hi: float) -> list[Detection]:

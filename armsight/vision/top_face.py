@@ -29,7 +29,7 @@ import cv2
 import numpy as np
 
 from armsight.geometry.table_mapping import TableMapping
-from armsight.geometry.transforms import invert_T, transform_points
+from armsight.geometry.transforms import invert_T
 
 
 @dataclass(frozen=True, eq=False)
@@ -54,6 +54,16 @@ class PlaneView:
         # the support function of the camera's foot, and the shrink factor of the table-level square
         object.__setattr__(self, "_hG", _U @ ground)
         object.__setattr__(self, "_s0", (cam_height - self.height) / cam_height)
+        # What to_plane and to_image use of the mapping, worked out once (the same arrays, so the same products)
+        cam = self.mapping.camera
+        Tcw = self._T_cam_world
+        object.__setattr__(self, "_lean", not cam.has_distortion)
+        object.__setattr__(self, "_intrinsics", cam._fx_s_cx_fy_cy)
+        object.__setattr__(self, "_R_T", T[:3, :3].T)
+        object.__setattr__(self, "_o", T[:3, 3])
+        object.__setattr__(self, "_rise", float(self.height) - T[2, 3])
+        object.__setattr__(self, "_R_cw_T", Tcw[:3, :3].T)
+        object.__setattr__(self, "_t_cw", Tcw[:3, 3])
 
     @staticmethod
     def make(mapping: TableMapping, height: float) -> PlaneView:
@@ -76,6 +86,19 @@ class PlaneView:
     def to_plane(self, px: np.ndarray) -> np.ndarray:
         """(N, 2) image pixels -> (N, 2) world x y on the plane."""
         uv = np.asarray(px, dtype=float).reshape(-1, 2)
+        if self._lean and len(uv):
+            # table_mapping.pixel_to_world's steps for a lens without distortion, the same operations on the
+            # same arrays (so the same numbers), when every ray goes down to the plane from above it
+            fx, s, cx, fy, cy = self._intrinsics
+            rays = np.empty((len(uv), 3))
+            y = rays[:, 1]
+            np.divide(uv[:, 1] - cy, fy, out=y)
+            np.divide(uv[:, 0] - cx - s * y, fx, out=rays[:, 0])
+            rays[:, 2] = 1.0
+            d = rays @ self._R_T
+            dz = d[:, 2]
+            if self._rise < 0.0 and dz.max() < -1e-12:
+                return (self._o + (self._rise / dz)[:, None] * d)[:, :2]
         return self.mapping.pixel_to_world(uv, self.height)[:, :2]
 
     def to_image(self, xy: np.ndarray) -> np.ndarray:
@@ -85,7 +108,18 @@ class PlaneView:
         p[:, :2] = xy
         p[:, 2] = self.height
         # table_mapping.world_to_pixel with the inverse pose worked out once
-        return self.mapping.camera.project(transform_points(self._T_cam_world, p))
+        pc = p @ self._R_cw_T + self._t_cw
+        if self._lean and len(pc):
+            z = pc[:, 2]
+            if z.min() > 0.0:
+                # CameraModel.project's steps for a lens without distortion and points in front of the camera
+                fx, s, cx, fy, cy = self._intrinsics
+                q = pc[:, :2] / z[:, None]
+                out = np.empty((len(q), 2))
+                out[:, 0] = fx * q[:, 0] + s * q[:, 1] + cx
+                out[:, 1] = fy * q[:, 1] + cy
+                return out
+        return self.mapping.camera.project(pc)
 
     def metres_per_px_fast(self, xy: np.ndarray) -> float:
         """Depth over focal length at ``xy``: the plane's metres per pixel for a plane facing the camera, which
@@ -278,6 +312,31 @@ class TopFaceFitter:
         on to the pair tries is expanded back to every pixel (:func:`expand_chain`) first."""
         if not outlines_px:
             return []
+        c1, th1, r1, more = self._single_fits(outlines_px, view, max_count, compressed)
+        half_turn = np.pi / 2
+        return [more[k] if k in more else
+                SquareFit(c1[k][None, :], np.array([_fold(float(th1[k]), half_turn)]), float(r1[k]), 1)
+                for k in range(len(outlines_px))]
+
+    def fit_many_squares(self, outlines_px: list[np.ndarray], view: PlaneView, max_count: int = 2,
+                         compressed: bool = False) -> tuple[np.ndarray, np.ndarray, list[int]]:
+        """What :meth:`fit_many` gives as arrays: every fitted square's centre (M, 2) and yaw (M,), outline
+        after outline (the same numbers as its fits' ``centers`` and ``yaws``), and how many each outline has."""
+        c1, th1, _, more = self._single_fits(outlines_px, view, max_count, compressed)
+        half_turn = np.pi / 2
+        # _fold (a float's remainder) for all of them: numpy's remainder is Python's for a positive divisor
+        yaws = (th1 + half_turn / 2) % half_turn - half_turn / 2
+        if not more:
+            return c1, yaws, [1] * len(c1)
+        counts = [more[k].count if k in more else 1 for k in range(len(c1))]
+        cs = [more[k].centers if k in more else c1[k:k + 1] for k in range(len(c1))]
+        ys = [more[k].yaws if k in more else yaws[k:k + 1] for k in range(len(c1))]
+        return np.concatenate(cs), np.concatenate(ys), counts
+
+    def _single_fits(self, outlines_px: list[np.ndarray], view: PlaneView, max_count: int, compressed: bool
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[int, SquareFit]]:
+        """The single square of every outline (centres (K, 2), angles (K,) unfolded, misfits (K,)) and, by
+        outline number, the full :meth:`fit` of those it does not explain."""
         # int32 outlines (findContours' own) go to the hull as they are: the same hull as from float32 points
         hulls = [cv2.convexHull((o if o.dtype == np.int32 else np.asarray(o, dtype=np.float32)).reshape(-1, 1, 2))
                  .reshape(-1, 2) for o in outlines_px]
@@ -290,10 +349,8 @@ class TopFaceFitter:
         # metres_per_px_fast at each hull's first point, for all of them
         mpp = ((first[:, 0] - T[0, 3]) * T[0, 2] + (first[:, 1] - T[1, 3]) * T[1, 2]
                + (view.height - T[2, 3]) * T[2, 2]) / view.mapping.camera.fx
-        proj = xy @ _U.T
-        ends = starts[1:] + [len(xy)]
-        hS = np.array([proj[a:b].max(axis=0) for a, b in zip(starts, ends, strict=True)]) \
-            + (self.edge_bias_px * mpp)[:, None]
+        # each hull's support: the largest projection of its points (one reduceat, the same maxima)
+        hS = np.maximum.reduceat(xy @ _U.T, starts, axis=0) + (self.edge_bias_px * mpp)[:, None]
         s0, hG = view._s0, view._hG
         hi, lo = hS, np.where(hS >= hG, hS, (hS - (1.0 - s0) * hG) / s0)
         if self.sides == "in_mask":
@@ -305,15 +362,13 @@ class TopFaceFitter:
         sup = self.single.A * np.abs(np.cos(d)) + self.single.B * np.abs(np.sin(d)) + c1 @ _U.T
         miss = sup - np.minimum(np.maximum(sup, lo), hi)  # the part outside [lo, hi] (np.clip, cheaper)
         r1 = np.sqrt((miss * miss).sum(axis=1) / N_DIRECTIONS)
-        out = []
-        half_turn = np.pi / 2
-        for k, o in enumerate(outlines_px):
-            if max_count >= 2 and not r1[k] <= 1.0 * mpp[k]:
+        more = {}
+        if max_count >= 2:
+            for k in np.flatnonzero(~(r1 <= mpp)).tolist():
                 # perhaps two blocks: the full set of tries
-                out.append(self.fit(expand_chain(o) if compressed else o, view, max_count))
-            else:
-                out.append(SquareFit(c1[k][None, :], np.array([_fold(float(th1[k]), half_turn)]), float(r1[k]), 1))
-        return out
+                o = outlines_px[k]
+                more[k] = self.fit(expand_chain(o) if compressed else o, view, max_count)
+        return c1, th1, r1, more
 
     def _interval_fit_many(self, model: _RectModel, lo: np.ndarray, hi: np.ndarray, iterations: int = 3
                            ) -> tuple[np.ndarray, np.ndarray]:

@@ -51,3 +51,48 @@ def test_expand_chain_gives_back_every_pixel_of_the_outline():
     for f, s in zip(full, simple, strict=True):
         e = expand_chain(s)
         assert e.dtype == f.dtype and np.array_equal(e, f.reshape(-1, 2))
+
+
+def test_plane_view_maps_as_the_table_mapping_does():
+    """to_plane and to_image (their own steps for a lens without distortion) give the table mapping's numbers
+    exactly, with and without distortion, and NaN for rays that miss the plane as it does."""
+    from armsight.geometry.table_mapping import world_to_pixel
+
+    rng = np.random.default_rng(4)
+    px = rng.uniform((0, 0), (640, 480), size=(50, 2))
+    xy = rng.uniform((0.08, -0.1), (0.25, 0.1), size=(50, 2))
+    for D in (None, USB_D):
+        v = PlaneView.make(sim_view(D=D), 0.03)
+        m = v.mapping
+        assert np.array_equal(v.to_plane(px), m.pixel_to_world(px, 0.03)[:, :2])
+        assert np.array_equal(v.to_image(xy), world_to_pixel(np.column_stack([xy, np.full(50, 0.03)]), m.camera,
+                                                                m.T_world_cam))
+        # above the camera: no ray goes up to the plane
+        high = PlaneView.make(m, float(m.T_world_cam[2, 3]) + 0.1)
+        assert np.isnan(high.to_plane(px)).all() and np.isnan(m.pixel_to_world(px, high.height)).all()
+
+
+def test_squares_of_many_outlines_are_their_fits():
+    """fit_many_squares: the centres and yaws of fit_many's fits, outline after outline, and their counts (a
+    touching pair among single blocks)."""
+    import cv2
+
+    from armsight.config.lab_config import load_lab_config
+    from armsight.vision.color_detect import blur_to_lab, color_mask
+    from armsight.vision.top_face import TopFaceFitter
+
+    from .synth import render
+    from .synth import sim_view as view_of
+
+    a = np.radians(20.0 - 90.0)
+    scene = [("blue", 0.21, 0.065, 40.0), ("blue", 0.15, -0.005, 20.0),
+             ("blue", 0.15 + 0.0302 * np.cos(a), -0.005 + 0.0302 * np.sin(a), 20.0), ("blue", 0.12, -0.06, -5.0)]
+    mask = color_mask(blur_to_lab(render(scene)), load_lab_config()["blue"])
+    outlines = [c.reshape(-1, 2) for c in cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)[0]]
+    v = PlaneView.make(view_of(), 0.03)
+    fitter = TopFaceFitter(0.03, pair_gap=0.0002)
+    fits = fitter.fit_many(outlines, v, compressed=True)
+    centres, yaws, counts = fitter.fit_many_squares(outlines, v, compressed=True)
+    assert counts == [f.count for f in fits] and sorted(counts) == [1, 1, 2]
+    assert np.array_equal(centres, np.concatenate([f.centers for f in fits]))
+    assert np.array_equal(yaws, np.concatenate([f.yaws for f in fits]))
