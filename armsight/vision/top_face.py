@@ -199,6 +199,8 @@ class _RectModel:
         # the forms _fit_rows multiplies by, made once (views: the same products as written out there)
         self.PT, self.UT, self.MperpT = self.P.T, _U.T, self.Mperp.T
         self.Mperp_sq_row = self.Mperp_sq[None, :]
+        # the per-row arithmetic of _fit_rows is done on Python floats: the same operations, fewer calls
+        self.MP_rows, self.theta_list, self.step_float = self.MP.tolist(), self.thetas.tolist(), float(self.step)
         self._windows: dict[int, np.ndarray] = {}
         self._aranges: dict[int, np.ndarray] = {}
 
@@ -451,7 +453,8 @@ def _fit_rows(model: _RectModel, H: np.ndarray, around: np.ndarray | None = None
 
     The misfit at every grid angle comes from one product: the best centre removes the U-span of h - M_g, so
     the residual is h_perp - M_perp_g and its square is |h_perp|^2 - 2 h_perp . M_perp_g + |M_perp_g|^2.
-    (Written for a handful of rows a frame: few numpy calls, window index tables made once per model.)"""
+    (Written for a handful of rows a frame: the products in numpy, then each row's window, parabola and
+    centre on Python floats, the same operations in the same order as :meth:`_RectModel.fit`'s.)"""
     ch = H @ model.PT  # (K, 2): the centre if the model were zero
     hp = H - ch @ model.UT
     sse_all = (hp * hp).sum(axis=1)[:, None] - 2.0 * (hp @ model.MperpT) + model.Mperp_sq_row  # (K, G)
@@ -460,28 +463,31 @@ def _fit_rows(model: _RectModel, H: np.ndarray, around: np.ndarray | None = None
         around, half_window = sse_all[:, ::4].argmin(axis=1) * 4, 4
     rows = model.windows(half_window)[around]  # (K, W) grid indices
     n = rows.shape[1]
-    ar = model.aranges(len(H))
-    sse = sse_all[ar, rows]
-    k = sse.argmin(axis=1)
-    km, kp = (k - 1) % n, (k + 1) % n
-    y0, y1, y2 = sse[ar[:, 0], km], sse[ar[:, 0], k], sse[ar[:, 0], kp]
-    den = y0 - 2 * y1 + y2
-    curved = den > 0
-    t = np.where(curved, 0.5 * (y0 - y2) / np.where(curved, den, 1.0), 0.0)
-    t = np.minimum(np.maximum(t, -0.5), 0.5)
-    # Linear interpolation of the centre between the best grid angle and its neighbour on t's side.
-    i = rows[ar[:, 0], k]
-    ij = rows[ar[:, 0], np.where(t > 0, kp, km)]
-    ck = ch - model.MP[i]
-    cc = ck + np.abs(t)[:, None] * ((ch - model.MP[ij]) - ck)
-    th = model.thetas[i] + t * model.step
-    if half_window < 12:
-        edge = (k == 0) | (k == n - 1)
-        if edge.any():
-            for e in np.flatnonzero(edge):  # move the window there, as the one-row fit does
-                ce, te, _, ie = model.fit(H[e], around=int(rows[e, k[e]]), half_window=half_window + 2)
-                cc[e], th[e], i[e] = ce, te, ie
-    return cc, th, i
+    MP, thetas, step = model.MP_rows, model.theta_list, model.step_float
+    centres, angles, indices = [], [], []
+    for e, (sse, row, (c0, c1)) in enumerate(zip(sse_all[model.aranges(len(H)), rows].tolist(), rows.tolist(),
+                                                 ch.tolist(), strict=True)):
+        k = min(range(n), key=sse.__getitem__)  # the first smallest, as argmin
+        if half_window < 12 and (k == 0 or k == n - 1):
+            # the best angle sits on the window's edge: move the window there, as the one-row fit does
+            ce, te, _, ie = model.fit(H[e], around=row[k], half_window=half_window + 2)
+            centres.append(ce)
+            angles.append(te)
+            indices.append(ie)
+            continue
+        y0, y1, y2 = sse[(k - 1) % n], sse[k], sse[(k + 1) % n]
+        den = y0 - 2 * y1 + y2
+        t = 0.5 * (y0 - y2) / den if den > 0 else 0.0
+        t = min(max(t, -0.5), 0.5)
+        # Linear interpolation of the centre between the best grid angle and its neighbour on t's side.
+        i = row[k]
+        j = row[(k + 1) % n if t > 0 else (k - 1) % n]
+        a = abs(t)
+        k0, k1 = c0 - MP[i][0], c1 - MP[i][1]
+        centres.append((k0 + a * ((c0 - MP[j][0]) - k0), k1 + a * ((c1 - MP[j][1]) - k1)))
+        angles.append(thetas[i] + t * step)
+        indices.append(i)
+    return np.array(centres), np.array(angles), np.array(indices)
 
 
 def expand_chain(points: np.ndarray) -> np.ndarray:
