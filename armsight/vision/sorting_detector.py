@@ -86,6 +86,8 @@ class SortingDetector:
         self._tag_ids = ids
         self.tags = TagDetector(self.config.tag_params or default_parameters(), ids=ids) if ids else None
         self.fitter = TopFaceFitter(self.config.block_size, pair_gap=0.0002)
+        h = self.config.block_size / 2.0
+        self._square_x, self._square_y = np.array([h, -h, -h, h]), np.array([h, h, -h, -h])  # corners, own frame
         self.camera: TableMapping | None = None
         self.roi: Roi | None = None
         self.view: PlaneView | None = None
@@ -216,9 +218,8 @@ class SortingDetector:
         if rows is not None:
             centres, yaws = centres[rows], yaws[rows]
         n = len(kept)
-        h = self.config.block_size / 2.0
         cs, sn = np.cos(yaws)[:, None], np.sin(yaws)[:, None]
-        lx, ly = np.array([h, -h, -h, h]), np.array([h, h, -h, -h])
+        lx, ly = self._square_x, self._square_y
         # each square's centre and corners (square_corners: loc @ R(yaw)^T + centre), mapped in one call
         pts = np.empty((n, 5, 2))
         pts[:, 0] = centres
@@ -226,7 +227,7 @@ class SortingDetector:
         pts[:, 1:, 1] = lx * sn + ly * cs + centres[:, 1:]
         px = self.view.to_image(pts.reshape(-1, 2)).reshape(-1, 5, 2)
         d = px[:, 2] - px[:, 1]  # the square's local +x edge, in the image
-        yaw_img = normalize_yaw_deg(np.degrees(np.arctan2(d[:, 1], d[:, 0]))).tolist()
+        yaw_img = ((np.degrees(np.arctan2(d[:, 1], d[:, 0])) + 45.0) % 90.0 - 45.0).tolist()  # normalize_yaw_deg
         world_yaw = np.degrees(yaws).tolist()
         p_world = np.empty((n, 3))
         p_world[:, :2] = centres

@@ -54,6 +54,7 @@ class PlaneView:
         # the support function of the camera's foot, and the shrink factor of the table-level square
         object.__setattr__(self, "_hG", _U @ ground)
         object.__setattr__(self, "_s0", (cam_height - self.height) / cam_height)
+        object.__setattr__(self, "_hG_shrunk", (1.0 - self._s0) * self._hG)  # the inversion's offset
         # What to_plane and to_image use of the mapping, worked out once (the same arrays, so the same products)
         cam = self.mapping.camera
         Tcw = self._T_cam_world
@@ -347,14 +348,13 @@ class TopFaceFitter:
         starts = [0]
         for h in hulls[:-1]:
             starts.append(starts[-1] + len(h))
-        first = xy[starts]
-        # metres_per_px_fast at each hull's first point, for all of them
-        mpp = ((first[:, 0] - T[0, 3]) * T[0, 2] + (first[:, 1] - T[1, 3]) * T[1, 2]
-               + (view.height - T[2, 3]) * T[2, 2]) / view.mapping.camera.fx
+        # metres_per_px_fast at each hull's first point, for all of them (on floats: the same operations)
+        t0, t1, t2, t3, t4 = float(T[0, 3]), float(T[0, 2]), float(T[1, 3]), float(T[1, 2]), float(T[2, 2])
+        dz, fx = (view.height - float(T[2, 3])) * t4, float(view.mapping.camera.fx)
+        mpp = np.array([((x - t0) * t1 + (y - t2) * t3 + dz) / fx for x, y in xy[starts].tolist()])
         # each hull's support: the largest projection of its points (one reduceat, the same maxima)
         hS = np.maximum.reduceat(xy @ _U.T, starts, axis=0) + (self.edge_bias_px * mpp)[:, None]
-        s0, hG = view._s0, view._hG
-        hi, lo = hS, np.where(hS >= hG, hS, (hS - (1.0 - s0) * hG) / s0)
+        hi, lo = hS, np.where(hS >= view._hG, hS, (hS - view._hG_shrunk) / view._s0)
         if self.sides == "in_mask":
             hi = lo
         elif self.sides == "out_of_mask":
@@ -377,7 +377,8 @@ class TopFaceFitter:
         """:meth:`_interval_fit` for rows of support intervals (K, N): centres (K, 2) and angles (K,)."""
         c, th, i = _fit_rows(model, lo)
         same = (lo == hi).all(axis=1)
-        if same.all():
+        some = same.any()
+        if some and same.all():
             return c, th
         Mi = model.M[i]
         cc = c
@@ -387,7 +388,7 @@ class TopFaceFitter:
             cc = (target - Mi) @ PT
         target = np.minimum(np.maximum(Mi + cc @ UT, lo), hi)
         c2, th2, _ = _fit_rows(model, target, around=i, half_window=2)
-        if not same.any():
+        if not some:
             return c2, th2
         return np.where(same[:, None], c, c2), np.where(same, th, th2)
 
