@@ -272,8 +272,17 @@ class SortingDetector:
 
 def _same_camera(a: TableMapping, b: TableMapping) -> bool:
     ca, cb = a.camera, b.camera
-    return (ca.width, ca.height) == (cb.width, cb.height) and np.array_equal(ca.K, cb.K) and \
-        np.array_equal(_d(ca.D), _d(cb.D)) and np.array_equal(a.T_world_cam, b.T_world_cam)
+    if (ca.width, ca.height) != (cb.width, cb.height):
+        return False
+    # asked every frame, mostly of a new mapping of the same pose: the same bytes are the same numbers
+    if _same_bytes(ca.K, cb.K) and _same_bytes(ca.D, cb.D) and _same_bytes(a.T_world_cam, b.T_world_cam):
+        return True
+    return np.array_equal(ca.K, cb.K) and np.array_equal(_d(ca.D), _d(cb.D)) and \
+        np.array_equal(a.T_world_cam, b.T_world_cam)
+
+
+def _same_bytes(x: np.ndarray, y: np.ndarray) -> bool:
+    return x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes()
 
 
 def _d(D: np.ndarray) -> np.ndarray:

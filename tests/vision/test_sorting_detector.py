@@ -81,3 +81,22 @@ def test_buffers_follow_the_image_size():
     again = det.detect(img)
     assert [(d.label, d.center) for d in again] == [(d.label, d.center) for d in first]
     assert sorted(d.label for d in half) == sorted(d.label for d in SortingDetector().detect(img[:, 160:]))
+
+
+def test_set_camera_redoes_the_region_only_for_another_camera():
+    """A new mapping of the same camera and pose (as every frame brings) keeps the region and the plane; another
+    pose, intrinsics or lens redoes them; no distortion is the same with four zeros as with five."""
+    from .synth import K_SIM, T_OBS
+
+    det = SortingDetector(camera=sim_view())
+    roi, view = det.roi, det.view
+    for same in (sim_view(T_OBS.copy()), sim_view(T_OBS.copy(), D=np.zeros(4))):
+        det.set_camera(same)
+        assert det.roi is roi and det.view is view
+    moved = T_OBS.copy()
+    moved[0, 3] += 0.01
+    for other in (sim_view(moved), sim_view(K=K_SIM * [[1.01], [1.01], [1.0]]),
+                  sim_view(D=np.array([-0.1, 0.0, 0.0, 0.0, 0.0]))):
+        det.set_camera(other)
+        assert det.view is not view and det.camera is other
+        view = det.view
