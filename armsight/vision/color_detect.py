@@ -130,7 +130,7 @@ class FrameBuffers:
         on them is kept by the erosion (its neighbours in the box would hold a grid pixel in range on that line),
         and the erosion's taking the pixels past them as in range changes nothing.
         """
-        lo, hi = lab_range.lower_array, lab_range.upper_array
+        lo, hi = lab_range.lower, lab_range.upper  # the bounds as tuples: no arrays made per call
         cv2.inRange(self.samples, lo, hi, dst=self.sample_mask)
         sx, sy, sw, sh = cv2.boundingRect(self.sample_mask)
         if sw == 0:
