@@ -25,6 +25,8 @@ from __future__ import annotations
 
 import argparse
 import json
+from collections.abc import Callable, Iterator
+from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
 
@@ -33,8 +35,17 @@ from armsight.errors import ConfigError
 from armsight.robot.profile import RobotProfile
 from armsight.validate import Number
 
+if TYPE_CHECKING:
+    from armsight.sim.scenario import ScenarioConfig
+
 BLOCK_TOP = default_catalogue().block_size  # the cubes' top faces
 SEED_BASE = 7000
+# Seeds tried for every layout asked for, and a few more: a layout that does not fit is rare (none in the first
+# hundreds at 6 blocks), so running out means something other than bad luck; better an error than a hang.
+SEED_TRIES_PER_SCENE = 4
+SEED_TRIES_EXTRA = 20
+
+Opened = TypeVar("Opened")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -61,6 +72,34 @@ def _stats(errs: list[float]) -> tuple[float, float, float]:
     return float(np.median(a)), float(np.percentile(a, 95)), float(a.max())
 
 
+def fitting_scenes(seeds: int, blocks: int, seed_base: int, variation: bool, realism: str,
+                   open_scene: Callable[[ScenarioConfig], Opened]) -> Iterator[tuple[ScenarioConfig, Opened]]:
+    """The first ``seeds`` layouts from ``seed_base`` on that fit the work area, each with what ``open_scene``
+    made of it: a layout that does not fit raises ConfigError there, and the next seed is tried."""
+    from armsight.sim.scenario import ScenarioConfig
+
+    def scenario(seed: int) -> ScenarioConfig:
+        return ScenarioConfig(seed=seed, blocks=blocks, light_variation=variation, shade_variation=variation,
+                              sensor_noise=variation, overview_camera=False, realism=realism)
+
+    scenario(seed_base).validate()  # a bad --blocks or --realism is no layout that does not fit: fail now
+    found = 0
+    tries = SEED_TRIES_PER_SCENE * seeds + SEED_TRIES_EXTRA
+    for seed in range(seed_base, seed_base + tries):
+        if found == seeds:
+            return
+        s = scenario(seed)
+        try:
+            opened = open_scene(s)
+        except ConfigError:  # a layout that does not fit the work area: the next seed
+            continue
+        found += 1
+        yield s, opened
+    if found < seeds:
+        raise ConfigError(f"only {found} of the first {tries} layouts fit the work area", key="--seeds/--blocks",
+                          value=(seeds, blocks))
+
+
 def calibrate_in_sim(seed: int = 0, *, profile: RobotProfile):
     """What ``armsight calibrate extrinsics`` does under the simulator; returns its result."""
     from armsight.bringup.world import WorldOptions, open_world
@@ -78,20 +117,12 @@ def evaluate_calibrated(seeds: int = 20, blocks: int = 6, seed_base: int = SEED_
                         progress=None) -> dict:
     """Each layout's arm calibrated by the workflow, then scored after every stage."""
     from armsight.eval.calibrated import CalibratedArms
-    from armsight.sim.scenario import ScenarioConfig, layout_blocks
+    from armsight.sim.scenario import layout_blocks
 
     arms = CalibratedArms(profile, realism)
-    scenes = k = 0
+    scenes = 0
     try:
-        while scenes < seeds:
-            scenario = ScenarioConfig(seed=seed_base + k, blocks=blocks, light_variation=variation,
-                                      shade_variation=variation, sensor_noise=variation, overview_camera=False,
-                                      realism=realism)
-            k += 1
-            try:
-                layout_blocks(scenario)
-            except ConfigError:  # a layout that does not fit the work area: the next seed
-                continue
+        for scenario, _ in fitting_scenes(seeds, blocks, seed_base, variation, realism, layout_blocks):
             scenes += 1
             arms.calibrate(scenario.seed)
             arms.score_stages(arms.last_stages, scenario, gate)
@@ -113,7 +144,6 @@ def evaluate(seeds: int = 20, blocks: int = 6, seed_base: int = SEED_BASE, gate:
     from armsight.calibration.extrinsics import grab_frames, move_and_settle
     from armsight.calibration.offsets import block_top_pixels, match_nearest
     from armsight.geometry.table_mapping import TableMapping, VendorTableMapping
-    from armsight.sim.scenario import ScenarioConfig
     from armsight.vision.sorting_detector import SortingDetector
 
     cal = calibrate_in_sim(profile=profile)
@@ -123,20 +153,14 @@ def evaluate(seeds: int = 20, blocks: int = 6, seed_base: int = SEED_BASE, gate:
     naive: list[float] = []
     vendor: list[float] = []
     missed = extra = scenes = 0
-    k = 0
-    while scenes < seeds:
-        scenario = ScenarioConfig(seed=seed_base + k, blocks=blocks, light_variation=variation,
-                                  shade_variation=variation, sensor_noise=variation, overview_camera=False,
-                                  realism=realism)
-        k += 1
-        try:
-            world = open_world(WorldOptions(profile=profile, robot="sim", scenario=scenario))
-        except ConfigError:  # a layout that does not fit the work area: the next seed
-            continue
+
+    def open_scene(scenario: ScenarioConfig):
+        return open_world(WorldOptions(profile=profile, robot="sim", scenario=scenario))
+
+    for _, world in fitting_scenes(seeds, blocks, seed_base, variation, realism, open_scene):
         scenes += 1
         try:
-            profile = world.profile
-            move_and_settle(world, profile.poses.observation, gripper=profile.gripper.open_pulse)
+            move_and_settle(world, world.profile.poses.observation, gripper=world.profile.gripper.open_pulse)
             image = grab_frames(world, 1)[0]
             truth = world.sim.ground_truth().blocks
         finally:
