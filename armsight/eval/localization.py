@@ -217,10 +217,17 @@ def main(args: argparse.Namespace) -> int:
     else:
         res = evaluate(args.seeds, args.blocks, args.seed_base, args.gate, variation=not args.clean,
                        profile=args.profile, realism=args.realism)
-    if args.json:
-        print(json.dumps(res))
-    else:
-        print(f"{res['blocks']} blocks in {res['scenes']} scenes: median {res['median_err_mm']} mm, "
-              f"p95 {res['p95_err_mm']} mm, max {res['max_err_mm']} mm; without the height correction "
-              f"median {res['naive_median_err_mm']} mm; the vendor's method median {res['vendor_median_err_mm']} mm")
+    print(json.dumps(res) if args.json else summary_line(res))
     return 0
+
+
+def summary_line(res: dict) -> str:
+    """The result in one line: beside the figures, the calibrated run's median after each stage, or the plain
+    run's naive and vendor medians (the calibrated run has none)."""
+    line = (f"{res['blocks']} blocks in {res['scenes']} scenes: median {res['median_err_mm']} mm, "
+            f"p95 {res['p95_err_mm']} mm, max {res['max_err_mm']} mm")
+    if "stages" in res:
+        return line + "; median by stage: " + ", ".join(f"{name} {st['median_err_mm']} mm"
+                                                        for name, st in res["stages"].items())
+    return (line + f"; without the height correction median {res['naive_median_err_mm']} mm; the vendor's method "
+            f"median {res['vendor_median_err_mm']} mm")
