@@ -1,6 +1,7 @@
 """Colour sorting end to end in the simulator: small scenes, a few simulated seconds each."""
 
-from dataclasses import replace
+import io
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pytest
@@ -9,7 +10,7 @@ from armsight.apps import load_app
 from armsight.apps.base import AppSpec
 from armsight.apps.color_sorting import ColorSorting, Settings
 from armsight.apps.flags import FlagContext, resolve
-from armsight.bringup.launch import RunOptions, run_app
+from armsight.bringup.launch import RunOptions, RunResult, run_app
 from armsight.bringup.world import WorldOptions, open_world
 from armsight.config.catalogue import default_catalogue
 from armsight.graph.messages import SetBool, SetStringList, Trigger
@@ -158,53 +159,63 @@ def test_a_block_lost_after_slipping_is_skipped_with_the_reason(monkeypatch, cap
     assert "green skipped (lost" in capsys.readouterr().out
 
 
-def test_a_descent_stopped_short_backs_off_without_closing_and_tries_again(monkeypatch, capsys):
+@dataclass
+class BlockedDescent:
+    """One run whose first descent the app judged blocked: its result, what it printed, the gripper's pulse at
+    each check of a descent, and each pick's plan."""
+
+    res: RunResult
+    out: str
+    gripper_at_checks: list[int]
+    plans: list
+
+
+@pytest.fixture(scope="module")
+def blocked_descent():
+    """A red block whose first descent is judged blocked (the arm read back short of the grasp once), run once for
+    every test of a blocked descent."""
     from armsight.apps import pick_place
-
-    real = pick_place.Manipulator.reached
-    calls = []
-
-    def first_descent_blocked(self, pose, *a, **k):
-        calls.append(self.app.read_pulses()[10])
-        return False if len(calls) == 1 else real(self, pose, *a, **k)
-
-    monkeypatch.setattr(pick_place.Manipulator, "reached", first_descent_blocked)
-    world = sim(["red"], seed=4)
-    try:
-        res = run_app(load_app("color_sorting"), sorting_settings(), world, RunOptions(duration=30.0))
-    finally:
-        world.close()
-    out = capsys.readouterr().out
-    assert "a finger met something on the way down; trying again" in out
-    assert res.summary["placed"] == 1 and res.summary["results"][0]["attempts"] == 2
-    # The gripper was still open when the descent was judged: it never closed on the first try.
-    assert calls[0] < JETARM.gripper.cube_closed_pulse - pick_place.EMPTY_MARGIN
-
-
-def test_a_blocked_grasp_is_tried_again_along_the_other_axis(monkeypatch):
-    # Whatever the finger met is still there on the next try: the retry closes along the other axis (or
-    # opens narrower), not the same way again.
-    from armsight.apps import pick_place
-    from armsight.robot.grasp import FINGER_WIDTH_M, NARROW_FOOTPRINTS_M, WIDE_FOOTPRINT_M, Grasp, avoided
 
     real_reached, real_pick = pick_place.Manipulator.reached, pick_place.Manipulator.pick
-    plans, checks = [], []
+    gripper_at_checks, plans = [], []
 
     def record(self, plan, *a, **k):
         plans.append(plan)
         return real_pick(self, plan, *a, **k)
 
     def first_descent_blocked(self, pose, *a, **k):
-        checks.append(pose)
-        return False if len(checks) == 1 else real_reached(self, pose, *a, **k)
+        gripper_at_checks.append(self.app.read_pulses()[10])
+        return False if len(gripper_at_checks) == 1 else real_reached(self, pose, *a, **k)
 
-    monkeypatch.setattr(pick_place.Manipulator, "pick", record)
-    monkeypatch.setattr(pick_place.Manipulator, "reached", first_descent_blocked)
-    world = sim(["red"], seed=4)
-    try:
-        res = run_app(load_app("color_sorting"), sorting_settings(), world, RunOptions(duration=30.0))
-    finally:
-        world.close()
+    out = io.StringIO()
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(pick_place.Manipulator, "pick", record)
+        mp.setattr(pick_place.Manipulator, "reached", first_descent_blocked)
+        world = sim(["red"], seed=4)
+        try:
+            res = run_app(load_app("color_sorting"), sorting_settings(), world, RunOptions(duration=30.0, stdout=out))
+        finally:
+            world.close()
+    return BlockedDescent(res, out.getvalue(), gripper_at_checks, plans)
+
+
+def test_a_descent_stopped_short_backs_off_without_closing_and_tries_again(blocked_descent):
+    from armsight.apps import pick_place
+
+    res = blocked_descent.res
+    assert "a finger met something on the way down; trying again" in blocked_descent.out
+    assert res.summary["placed"] == 1 and res.summary["results"][0]["attempts"] == 2
+    # The gripper was still open when the descent was judged: it never closed on the first try.
+    assert blocked_descent.gripper_at_checks[0] < JETARM.gripper.cube_closed_pulse - pick_place.EMPTY_MARGIN
+
+
+def test_a_blocked_grasp_is_tried_again_along_the_other_axis(blocked_descent):
+    # Whatever the finger met is still there on the next try: the retry closes along the other axis (or
+    # opens narrower), not the same way again.
+    from armsight.apps import pick_place
+    from armsight.robot.grasp import FINGER_WIDTH_M, NARROW_FOOTPRINTS_M, WIDE_FOOTPRINT_M, Grasp, avoided
+
+    res, plans = blocked_descent.res, blocked_descent.plans
     assert res.summary["placed"] == 1 and res.summary["results"][0]["attempts"] == 2
     assert len(plans) == 2
     first, second = plans
@@ -249,3 +260,4 @@ def test_the_sorting_loop_runs_over_whatever_detector_it_is_given():
     assert np.hypot(blocks["tag2"][0] - px, blocks["tag2"][1] - py) < 0.02
     rx, ry, _ = PLACE_POSITIONS["red"]
     assert np.hypot(blocks["red"][0] - rx, blocks["red"][1] - ry) > 0.05
+
