@@ -44,6 +44,7 @@ from armsight.apps.table_app import colour_sightings
 from armsight.apps.table_view import DetectorFactory, TableFlags, TableView, block_detector, draw_objects, object_info
 from armsight.config.catalogue import Catalogue, catalogue_for
 from armsight.errors import ConfigError, UnreachableError
+from armsight.geometry.work_area import in_work_area
 from armsight.graph import Graph
 from armsight.graph import names as N
 from armsight.graph.messages import (
@@ -70,6 +71,19 @@ HEARTBEAT_TIMEOUT = 5.0
 MAX_ATTEMPTS = 3
 MAX_STACK = 3  # blocks of one label piled on its place position
 RETRY_RADIUS = 0.05  # a block of the same label this near where one slipped is that block
+# Blocks to sort lie on the white work area; the detector's region is a box around it, so it can also find what
+# stands beside it (a realistic scene's distractors, a block pushed off). A block lying across the area's edge has
+# its centre up to half a block outside it: that much is still sorted, anything farther out is ignored.
+WORK_AREA_MARGIN_M = BLOCK_SIZE / 2
+
+
+def split_on_work_area(objects: list[Any], margin: float = WORK_AREA_MARGIN_M) -> tuple[list[Any], list[Any]]:
+    """(on, off): the objects whose table position (the block's centre: the detection's p_world, calibration.yaml's
+    correction applied) lies on the work area or at most ``margin`` outside it, and the others, each in order."""
+    on, off = [], []
+    for o in objects:
+        (on if in_work_area(o.position[:2], -margin) else off).append(o)
+    return on, off
 
 
 def parse_targets(text: str | list[str], flag_name: str = "--targets") -> tuple[str, ...]:
@@ -204,6 +218,7 @@ class ColorSorting(App):
         self.results: list[dict[str, Any]] = []
         self.blocks_seen = 0
         self.block_no = 0
+        self.told_outside = False  # the first detection outside the work area is logged (debug), not the rest
         self._task = None
         self._heartbeat_timer = None
         self._image_sub = None
@@ -309,7 +324,13 @@ class ColorSorting(App):
             self.sightings = colour_sightings(self.s.table, self.targets, self.s.unseen_warning)
         self.frames += 1
         bgr = image_array(msg)
-        objects = self.view.detect(bgr)
+        detected = self.view.detect(bgr)
+        objects, outside = split_on_work_area(detected)
+        if outside and not self.told_outside:
+            self.told_outside = True
+            o = outside[0]
+            self.get_logger().debug(f"ignoring what is seen outside the work area, first {o.label} at "
+                                    f"({o.position[0]:.3f}, {o.position[1]:.3f}) m")
         self.sightings.note(self.get_clock().now(), [o.label for o in objects], self.get_logger())
         idx = self.keeper.update([o.label for o in objects], [o.center_px for o in objects])
         seen = set()
@@ -324,7 +345,8 @@ class ColorSorting(App):
             if i not in seen:
                 del self.tracks[i]
         if self.looking and self.candidate is None:
-            self.candidate = self._choose(objects)
+            # Whatever stands outside the area is no block to sort, but a finger must still keep off it.
+            self.candidate = self._choose(detected)
         self._draw(msg, bgr, objects)
 
     def _spot(self, o: Any) -> tuple[str, int, int]:

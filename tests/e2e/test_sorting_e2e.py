@@ -225,6 +225,28 @@ def test_a_blocked_grasp_is_tried_again_along_the_other_axis(blocked_descent):
     assert (first.finger_yaw, first.open_pulse) != (second.finger_yaw, second.open_pulse)
 
 
+def sort_with_detector(detector_type, labels, seed, options, arrange=None):
+    """A sorting run over another detector (``detector_type(cfg, mapping, labels)``, built once the camera is
+    known; ``arrange(world)`` moves things first): the detectors made, the result and where each block ended up."""
+    made = []
+
+    def factory(cfg, mapping, labels):
+        made.append(detector_type(cfg, mapping, labels))
+        return made[-1]
+
+    spec = AppSpec("color_sorting", "over another detector",
+                   lambda g, ctx, s: ColorSorting(g, ctx, s, detector=factory))
+    world = sim(labels, seed=seed)
+    try:
+        if arrange is not None:
+            arrange(world)
+        res = run_app(spec, sorting_settings(), world, options)
+        blocks = {b.label: b.position for b in world.sim.ground_truth().blocks}
+    finally:
+        world.close()
+    return made, res, blocks
+
+
 def test_the_sorting_loop_runs_over_whatever_detector_it_is_given():
     from armsight.apps.table_view import block_detector
 
@@ -239,21 +261,9 @@ def test_the_sorting_loop_runs_over_whatever_detector_it_is_given():
             self.frames += 1
             return [o for o in self.inner.detect(bgr) if o.kind == "tag"]
 
-    made = []
-
-    def factory(cfg, mapping, labels):
-        made.append(OnlyTags(cfg, mapping, labels))
-        return made[-1]
-
-    spec = AppSpec("color_sorting", "tags only", lambda g, ctx, s: ColorSorting(g, ctx, s, detector=factory))
     # The red block is invisible to this detector, so no grasp can keep clear of it: a scene where it lies
     # well away from the tag (11 cm) rather than where a wide-open finger might come down on its corner.
-    world = sim(["red", "tag2"], seed=10)
-    try:
-        res = run_app(spec, sorting_settings(), world, RunOptions(duration=30.0, quiet=True))
-        blocks = {b.label: b.position for b in world.sim.ground_truth().blocks}
-    finally:
-        world.close()
+    made, res, blocks = sort_with_detector(OnlyTags, ["red", "tag2"], 10, RunOptions(duration=30.0, quiet=True))
     assert len(made) == 1 and made[0].frames > 0
     assert [(r["label"], r["result"]) for r in res.summary["results"]] == [("tag2", "placed")]
     px, py, _ = PLACE_POSITIONS["tag2"]
@@ -261,3 +271,34 @@ def test_the_sorting_loop_runs_over_whatever_detector_it_is_given():
     rx, ry, _ = PLACE_POSITIONS["red"]
     assert np.hypot(blocks["red"][0] - rx, blocks["red"][1] - ry) > 0.05
 
+
+def test_a_block_beside_the_work_area_is_seen_but_not_sorted():
+    from armsight.apps.color_sorting import WORK_AREA_MARGIN_M
+    from armsight.apps.table_view import block_detector
+    from armsight.geometry.work_area import WORK_AREA_CENTRE, WORK_AREA_HALF_SIZE, in_work_area
+    from armsight.vision.sorting_detector import SortingDetector
+
+    class WideRegion:
+        """The apps' block detector looking 100 px beyond the work area's region, so that it sees beside the area
+        as a camera that sits off its nominal pose does; notes what it finds outside the area."""
+
+        def __init__(self, cfg, mapping, labels):
+            self.inner = block_detector(cfg, mapping, labels)
+            self.inner.detector = SortingDetector(cfg.lab, mapping, replace(self.inner.config, roi_margin_px=100))
+            self.outside = []
+
+        def detect(self, bgr):
+            found = self.inner.detect(bgr)
+            self.outside += [o.label for o in found if not in_work_area(o.position[:2], -WORK_AREA_MARGIN_M)]
+            return found
+
+    # The red block 3 cm beyond the area's right-hand edge (its near side 1.5 cm beyond): within reach, not sorted.
+    beside = (WORK_AREA_CENTRE[0], WORK_AREA_CENTRE[1] - WORK_AREA_HALF_SIZE[1] - 0.03, 0.015)
+    log = io.StringIO()
+    made, res, blocks = sort_with_detector(
+        WideRegion, ["red", "green"], 5, RunOptions(duration=30.0, verbose=True, stdout=io.StringIO(), stderr=log),
+        arrange=lambda world: world.sim.place_block("block0_red", beside))
+    assert len(made) == 1 and "red" in made[0].outside  # the detector did see it
+    assert log.getvalue().count("ignoring what is seen outside the work area, first red") == 1
+    assert [(r["label"], r["result"]) for r in res.summary["results"]] == [("green", "placed")]
+    assert np.linalg.norm(blocks["red"] - beside) < 0.001
