@@ -44,7 +44,7 @@ from armsight.apps.table_app import colour_sightings
 from armsight.apps.table_view import DetectorFactory, TableFlags, TableView, block_detector, draw_objects, object_info
 from armsight.config.catalogue import Catalogue, catalogue_for
 from armsight.errors import ConfigError, UnreachableError
-from armsight.geometry.work_area import WORK_AREA_CENTRE, WORK_AREA_HALF_SIZE
+from armsight.geometry.work_area import point_in_work_area
 from armsight.graph import Graph
 from armsight.graph import names as N
 from armsight.graph.messages import (
@@ -80,12 +80,9 @@ WORK_AREA_MARGIN_M = BLOCK_SIZE / 2
 def split_on_work_area(objects: list[Any], margin: float = WORK_AREA_MARGIN_M) -> tuple[list[Any], list[Any]]:
     """(on, off): the objects whose table position (the block's centre: the detection's p_world, calibration.yaml's
     correction applied) lies on the work area or at most ``margin`` outside it, and the others, each in order."""
-    # Plain arithmetic, not in_work_area's arrays: this runs on every object of every frame.
-    cx, cy, _ = WORK_AREA_CENTRE
-    hx, hy = WORK_AREA_HALF_SIZE[0] + margin, WORK_AREA_HALF_SIZE[1] + margin
     on, off = [], []
     for o in objects:
-        (on if abs(o.position[0] - cx) <= hx and abs(o.position[1] - cy) <= hy else off).append(o)
+        (on if point_in_work_area(o.position[0], o.position[1], -margin) else off).append(o)
     return on, off
 
 

@@ -25,6 +25,13 @@ def work_area_corners(centre: tuple[float, float, float] = WORK_AREA_CENTRE,
                      [cx - hx, cy + hy, cz]])
 
 
+def point_in_work_area(x: float, y: float, margin: float = 0.0) -> bool:
+    """:func:`in_work_area` for one point as two floats (no arrays: cheap enough for every object of every
+    frame)."""
+    cx, cy, _ = WORK_AREA_CENTRE
+    return abs(x - cx) <= WORK_AREA_HALF_SIZE[0] - margin and abs(y - cy) <= WORK_AREA_HALF_SIZE[1] - margin
+
+
 def in_work_area(xy: np.ndarray | tuple[float, float], margin: float = 0.0) -> bool:
     """Whether every point of ``xy`` ((2,) or (N, 2), world x y) lies at least ``margin`` inside the white area
     (a negative margin allows that far outside)."""
