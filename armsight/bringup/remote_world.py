@@ -44,6 +44,10 @@ class RemoteClock:
     transport calls it when work arrives), whichever comes first.
     """
 
+    # For the executor: a sleep that returns with the time unchanged was woken for work, which may already
+    # have been handled (it came while the last spin ran); it refused no sliver of time.
+    wakes_for_work = True
+
     def __init__(self, simulated: bool, err: TextIO | None = None, lost_after: float = LOST_AFTER_S,
                  stall_after: float = STALL_S, link: WorldLink | None = None) -> None:
         self.simulated = simulated

@@ -342,6 +342,10 @@ class Executor:
                 # A clock that follows another process's (/clock) returns early when work arrives: that
                 # work is handled now, and nothing due at the target runs before its time.
                 if self.clock.now() < target - TIME_EPS and self.clock.now() <= now and not self.has_pending_work():
+                    if getattr(self.clock, "wakes_for_work", False):
+                        # Woken for work an earlier spin has handled already (it arrived while that spin
+                        # ran): nothing is due yet, so wait again.
+                        continue
                     # A clock that moves in fixed steps refused a sliver shorter than its step: what
                     # was due in that sliver runs now rather than never.
                     self.spin_once(now=target)

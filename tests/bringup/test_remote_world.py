@@ -11,6 +11,7 @@ from armsight.bringup.remote_world import RemoteClock, WorldLost, open_remote_wo
 from armsight.bringup.transport_options import TransportOptions
 from armsight.bringup.world import WorldOptions
 from armsight.errors import ConfigError
+from armsight.graph import Graph
 from armsight.robot.profile_registry import get_profile
 
 
@@ -41,6 +42,31 @@ def test_work_arriving_ends_the_wait_early():
     threading.Timer(0.05, clock.wake).start()
     clock.sleep(100.0)  # would never end: /clock does not move
     assert clock.now() == 2.0
+
+
+def test_a_wake_whose_work_was_already_handled_runs_no_task_before_its_time():
+    # Under load, work arriving while the executor spins wakes the clock although that spin delivers it: the
+    # wait that follows returns at once with nothing to do. A pick's steps (``yield duration``) then went on
+    # at once, a move before its ramp had ended (the descent began before the arm was above the block; the
+    # check at the grasp read an arm still on its way down: "blocked").
+    clock = RemoteClock(simulated=True)
+    clock.set_time(5.0)
+    g = Graph(clock)
+    stepped = []
+
+    def pick():
+        for _ in range(3):
+            clock.wake()  # an arrival this very spin handles (a servo state, a frame)
+            yield 0.2
+            stepped.append(clock.now())
+
+    g.create_node("app").create_task(pick(), "pick")
+    th = feed(clock, [5.0 + 0.01 * k for k in range(1, 101)])  # the world's /clock, 10 ms a tick
+    g.run(until=5.7)
+    th.join()
+    assert len(stepped) == 3
+    # Each step came once the world's clock had moved the step's 0.2 s on from the one before.
+    assert all(b - a >= 0.2 - 1e-9 for a, b in zip([5.0, *stepped[:-1]], stepped, strict=True)), stepped
 
 
 def test_a_silent_clock_is_said_then_the_run_ends():
