@@ -9,6 +9,7 @@ issue's own promise, read off the simulated clock: the arm stops within 2.5 s of
 from __future__ import annotations
 
 import json
+import os
 import re
 import signal
 import socket
@@ -98,6 +99,19 @@ class Proc:
                 self.proc.wait()
         for t in self._threads:
             t.join(5)
+        self._save()
+
+    def _save(self) -> None:
+        """With ARMSIGHT_E2E_LOGS set (a folder), every line the process printed goes there: a failure's whole
+        story, where the assertion's message holds only the last lines."""
+        folder = os.environ.get("ARMSIGHT_E2E_LOGS")
+        if not folder:
+            return
+        os.makedirs(folder, exist_ok=True)
+        stem = os.path.join(folder, f"{'-'.join(self.args[:2])}-{self.proc.pid}")
+        for ext, buf in (("out", self.out), ("err", self.err)):
+            with open(f"{stem}.{ext}", "w") as f:
+                f.writelines(buf)
 
 
 class Router:
