@@ -14,30 +14,7 @@ import cv2
 import mujoco
 import numpy as np
 
-# GL enums (GL/glcorearb.h).
-_GL_READ_FRAMEBUFFER, _GL_COLOR_ATTACHMENT0, _GL_RGBA, _GL_UNSIGNED_BYTE = 0x8CA8, 0x8CE0, 0x1908, 0x1401
-_calls = None
-
-
-def _gl_calls():  # type: ignore[no-untyped-def]
-    """glBindFramebuffer, glReadBuffer, glReadPixels from the GL library MuJoCo's context glue already loaded
-    (PyOpenGL's platform for MUJOCO_GL: libOpenGL under EGL, libOSMesa under OSMesa), called through ctypes:
-    PyOpenGL's own GL module would add 10 MB to every process that renders."""
-    global _calls
-    if _calls is None:
-        import ctypes
-
-        from OpenGL.platform import PLATFORM
-
-        lib = PLATFORM.GL
-        bind, read_buffer, read_pixels = lib.glBindFramebuffer, lib.glReadBuffer, lib.glReadPixels
-        bind.argtypes, bind.restype = [ctypes.c_uint, ctypes.c_uint], None
-        read_buffer.argtypes, read_buffer.restype = [ctypes.c_uint], None
-        read_pixels.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_int, ctypes.c_int, ctypes.c_uint,
-                                ctypes.c_uint, ctypes.c_void_p]
-        read_pixels.restype = None
-        _calls = (bind, read_buffer, read_pixels)
-    return _calls
+from armsight.sim.gl_calls import GL_COLOR_ATTACHMENT0, GL_READ_FRAMEBUFFER, GL_RGBA, GL_UNSIGNED_BYTE, gl
 
 
 class ColourReader:
@@ -60,10 +37,9 @@ class ColourReader:
             rgb = np.empty((r.height, r.width, 3), np.uint8)
             mujoco.mjr_readPixels(rgb, None, r._rect, ctx)
             return cv2.flip(cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), 0)
-        bind, read_buffer, read_pixels = _gl_calls()
-        bind(_GL_READ_FRAMEBUFFER, ctx.offFBO)
-        read_buffer(_GL_COLOR_ATTACHMENT0)
-        read_pixels(0, 0, r.width, r.height, _GL_RGBA, _GL_UNSIGNED_BYTE, self._rgba.ctypes.data)
+        gl("glBindFramebuffer")(GL_READ_FRAMEBUFFER, ctx.offFBO)
+        gl("glReadBuffer")(GL_COLOR_ATTACHMENT0)
+        gl("glReadPixels")(0, 0, r.width, r.height, GL_RGBA, GL_UNSIGNED_BYTE, self._rgba.ctypes.data)
         bgr = cv2.cvtColor(self._rgba, cv2.COLOR_RGBA2BGR)
         cv2.flip(bgr, 0, bgr)  # GL's first row is the image's bottom one
         return bgr

@@ -24,6 +24,7 @@ from armsight.errors import ConfigError, signals_deferred  # noqa: E402
 from armsight.geometry.camera_model import CameraModel  # noqa: E402
 from armsight.geometry.work_area import WORK_AREA_CENTRE  # noqa: E402
 from armsight.robot.profile import RobotProfile  # noqa: E402
+from armsight.sim.depth_buffer import DepthOnly  # noqa: E402
 from armsight.sim.lens import USB_CAMERA_D, distortion_maps  # noqa: E402
 from armsight.sim.model.arena import CALIBRATION_TAG_Z, HIDDEN_GROUP  # noqa: E402
 from armsight.sim.model.arm import finger_position, gripper_gap, gripper_pulse  # noqa: E402
@@ -183,6 +184,7 @@ class Workcell:
         self._board_mocap = m.body_mocapid[m.body("chessboard").id] if scenario.chessboard else -1
         self._renderers: dict[str, mujoco.Renderer] = {}
         self._readers: dict[str, ColourReader] = {}
+        self._depth_buffers: list[DepthOnly] = []
         self._cameras: dict[str, mujoco.MjvCamera] = {}
         self._wrist_opt = mujoco.MjvOption()
         self._wrist_opt.geomgroup[2] = 0  # the gripper would only clip the bottom edge of the wrist view
@@ -380,6 +382,9 @@ class Workcell:
                 vis.offwidth, vis.offheight = room
             # The wrist camera never sees the sky, and drawing it costs a third of a frame.
             r.scene.flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = int(skybox)
+            # No stencil beside the depth (nothing here reflects): a third of a frame's rasterising less.
+            with signals_deferred():
+                self._depth_buffers.append(DepthOnly(r, self.model))
             _unsplittable(r)
             self._renderers[name] = r
             self._readers[name] = ColourReader(r)
@@ -572,6 +577,9 @@ class Workcell:
         self._last_render = None
 
     def close(self) -> None:
+        for b in self._depth_buffers:
+            b.close()
+        self._depth_buffers.clear()
         for r in self._renderers.values():
             r.close()
         self._renderers.clear()
