@@ -77,12 +77,27 @@ def grid_start(n: int) -> int:
     return 0 if n % 3 == 1 else 1
 
 
+def grid_box(grid_mask: np.ndarray, start: tuple[int, int], shape: tuple[int, int]
+             ) -> tuple[int, int, int, int] | None:
+    """The box (x0, y0, x1, y1), in the image of ``shape`` (H, W), around the grid pixels set in ``grid_mask``
+    (every third pixel of every third row from ``start``), grown by three and clipped: where an opened mask can
+    be non-zero (:meth:`FrameBuffers.color_mask_box`); None when no grid pixel is set."""
+    sx, sy, sw, sh = cv2.boundingRect(grid_mask)
+    if sw == 0:
+        return None
+    H, W = shape
+    ox, oy = start
+    return (max(ox + 3 * sx - 3, 0), max(oy + 3 * sy - 3, 0), min(ox + 3 * (sx + sw - 1) + 4, W),
+            min(oy + 3 * (sy + sh - 1) + 4, H))
+
+
 @dataclass
 class FrameBuffers:
     """Images a per-frame path writes into, kept from frame to frame while the size stays the same: fewer and
-    smaller images in the caches. The region is copied into ``lab`` (filters run faster on a contiguous image
-    than on a strided view), then blurred and converted there in place (the same results as into new images:
-    both are per-row filters that keep their own row buffers).
+    smaller images in the caches. The region is copied into ``lab`` (the filters ran faster on that copy, whose
+    rows lie close together, than on the frame's crop, whose rows are a whole frame's width apart), then blurred
+    and converted there in place (the same results as into new images: both are per-row filters that keep their
+    own row buffers). ``lab`` is not contiguous (see below).
 
     ``lab`` is a view of rows two pixels longer than the region (never read), so that every third pixel of a
     row can be read as the first of nine channels (:meth:`sample`): the grid :meth:`color_mask_box` tests
@@ -132,13 +147,10 @@ class FrameBuffers:
         """
         lo, hi = lab_range.lower, lab_range.upper  # the bounds as tuples: no arrays made per call
         cv2.inRange(self.samples, lo, hi, dst=self.sample_mask)
-        sx, sy, sw, sh = cv2.boundingRect(self.sample_mask)
-        if sw == 0:
+        box = grid_box(self.sample_mask, self.start, self.mask.shape)
+        if box is None:
             return None
-        H, W = self.mask.shape
-        ox, oy = self.start
-        x0, x1 = max(ox + 3 * sx - 3, 0), min(ox + 3 * (sx + sw - 1) + 4, W)
-        y0, y1 = max(oy + 3 * sy - 3, 0), min(oy + 3 * (sy + sh - 1) + 4, H)
+        x0, y0, x1, y1 = box
         inside = self.scratch[y0:y1, x0:x1]
         cv2.inRange(self.lab[y0:y1, x0:x1], lo, hi, dst=inside)
         cv2.morphologyEx(inside, cv2.MORPH_OPEN, KERNEL, dst=self.mask[y0:y1, x0:x1])

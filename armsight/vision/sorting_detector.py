@@ -22,6 +22,7 @@ import numpy as np
 from armsight.config.catalogue import Catalogue, default_catalogue
 from armsight.config.lab_config import LabConfig, load_lab_config
 from armsight.geometry.table_mapping import TableMapping
+from armsight.vision import lab_lookup
 from armsight.vision.apriltags import SORTING_TAG_SIZE, TagDetector, default_parameters, diagonal_intersections
 from armsight.vision.blob import normalize_yaw_deg
 from armsight.vision.color_detect import (
@@ -30,6 +31,7 @@ from armsight.vision.color_detect import (
     blobs_in_mask,
     color_mask,
 )
+from armsight.vision.lab_lookup import LabTables, LookupBuffers
 from armsight.vision.roi import Roi, work_area_roi
 from armsight.vision.top_face import PlaneView, TopFaceFitter, square_corners
 from armsight.vision.touching import split_by_size
@@ -65,6 +67,9 @@ class SortingDetectorConfig:
     # Lower bound (px) for a contour to be considered at all; blocks well under the sorting gate are noise.
     min_contour_area: float = 150.0
     tag_params: object | None = field(default=None, repr=False)
+    # With a camera model, look LAB up (armsight.vision.lab_lookup) instead of converting the region: the same
+    # detections, a cheaper frame. False: cvtColor, as without one.
+    lab_lookup: bool = True
 
 
 class SortingDetector:
@@ -92,6 +97,8 @@ class SortingDetector:
         self.roi: Roi | None = None
         self.view: PlaneView | None = None
         self._buffers: FrameBuffers | None = None
+        self._lookup: LookupBuffers | None = None
+        self._tables: LabTables | None = None
         if camera is not None:
             self.set_camera(camera)
 
@@ -102,6 +109,8 @@ class SortingDetector:
         self.camera = camera
         self.roi = work_area_roi(camera, block_height=self.config.block_size, margin_px=self.config.roi_margin_px)
         self.view = PlaneView.make(camera, self.config.block_size)
+        if self._tables is None and self.config.lab_lookup and lab_lookup.USABLE:
+            self._tables = lab_lookup.lab_tables([r for _, r in self.ranges])  # built once per process
         if self._tag_ids and self.config.tag_params is None:
             self.tags = TagDetector(self._tag_parameters(), ids=self._tag_ids)
 
@@ -124,6 +133,8 @@ class SortingDetector:
         roi = self.roi
         ox, oy = (roi.x, roi.y) if roi is not None else (0, 0)
         crop = roi.crop(bgr) if roi is not None else bgr
+        if self.view is not None and self._tables is not None:
+            return self._detect_looked_up(crop, (ox, oy))
         buf = self._buffers
         if buf is None or not buf.fits(crop):
             buf = self._buffers = FrameBuffers.make(*crop.shape[:2])
@@ -158,6 +169,35 @@ class SortingDetector:
             # the tag detector reads the L channel, contiguous (the colours are done with the scratch image)
             ids, corners = self.tags.detect_corners(cv2.extractChannel(lab, 0, dst=buf.scratch))
             out.extend(self._tag_detections(ids, corners, (ox, oy)))
+        return out
+
+    def _detect_looked_up(self, crop: np.ndarray, offset: tuple[int, int]) -> list[Detection]:
+        """:meth:`detect` with a camera model and the LAB tables: L looked up for the whole region (the tags), the
+        colour boxes' tests only at the grid and in the boxes around its hits (the same masks, outlines and fits)."""
+        cfg = self.config
+        buf = self._lookup
+        if buf is None or not buf.fits(crop, self._tables):
+            buf = self._lookup = LookupBuffers.make(*crop.shape[:2], self._tables)
+        buf.load(crop)
+        ox, oy = offset
+        out: list[Detection] = []
+        outlines: list[tuple[str, np.ndarray, float]] = []
+        for k, (name, _) in enumerate(self.ranges):
+            box = buf.color_mask_box(k)  # the mask is zero outside the box
+            if box is None:
+                continue
+            bx, by, bw, bh = box
+            contours, _ = cv2.findContours(buf.mask[by:by + bh, bx:bx + bw], cv2.RETR_EXTERNAL,
+                                           cv2.CHAIN_APPROX_SIMPLE, offset=(bx + ox, by + oy))
+            for contour in contours:
+                area = cv2.contourArea(contour)
+                if area >= cfg.min_contour_area:
+                    outlines.append((name, contour, area))
+        if outlines:
+            out.extend(self._fitted_detections_many(outlines, *cfg.area_range))
+        if self.tags is not None:
+            ids, corners = self.tags.detect_corners(buf.gray)
+            out.extend(self._tag_detections(ids, corners, offset))
         return out
 
     def _tag_detections(self, ids: np.ndarray, corners: np.ndarray, offset: tuple[int, int]) -> list[Detection]:

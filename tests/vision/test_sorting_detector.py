@@ -72,6 +72,26 @@ def test_one_pass_gives_what_the_plain_steps_give():
         assert_same_detections(dets, plain_detections(det, img))
 
 
+def test_looked_up_lab_gives_the_converted_detections_exactly():
+    """With the LAB tables (the default with a camera model) and with cvtColor: every field the same, bit for bit,
+    frame after frame, on clean and noisy frames."""
+    rng = np.random.default_rng(4)
+    looked_up = SortingDetector(camera=sim_view())
+    converted = SortingDetector(camera=sim_view(), config=SortingDetectorConfig(lab_lookup=False))
+    assert looked_up._tables is not None and converted._tables is None
+    seen = 0
+    for scene in (SCENE, SCENE[2:], SCENE):
+        img = render(scene)
+        for frame in (img, np.clip(img + rng.normal(0, 6, img.shape), 0, 255).astype(np.uint8)):
+            a, b = looked_up.detect(frame), converted.detect(frame)
+            seen += len(a)
+            assert [(d.label, d.center, d.yaw_deg, d.area, d.world_yaw_deg, d.tag_id, d.split) for d in a] == \
+                [(d.label, d.center, d.yaw_deg, d.area, d.world_yaw_deg, d.tag_id, d.split) for d in b]
+            for x, y in zip(a, b, strict=True):
+                assert x.corners.tobytes() == y.corners.tobytes() and x.p_world.tobytes() == y.p_world.tobytes()
+    assert seen >= 3 * len(SCENE)
+
+
 def test_buffers_follow_the_image_size():
     """Without a camera model the whole image is searched: images of another size get their own buffers."""
     det = SortingDetector()
