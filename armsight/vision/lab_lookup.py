@@ -106,66 +106,75 @@ def colour_index(bgra: np.ndarray, out: np.ndarray) -> np.ndarray:
 @dataclass
 class LookupBuffers:
     """What the sorting detector's per-frame path writes into, kept while the region's size stays the same: the
-    region blurred (the course's blur), each pixel's colour index and table entry, L of every pixel, and the
-    class bytes.
+    region blurred (the course's blur), each pixel's colour index and table entry, and L of every pixel.
 
     :meth:`color_mask_box` is :meth:`armsight.vision.color_detect.FrameBuffers.color_mask_box` with the colour
     test looked up: the same grid (every third pixel of every third row from ``start``,
-    :func:`~armsight.vision.color_detect.grid_start`), the same box, the same mask in it."""
+    :func:`~armsight.vision.color_detect.grid_start`), the same box, the same mask in it.
+
+    ``index`` and ``entries`` have rows two pixels longer than the region (index 0 there, never used), so that
+    every third entry of a row can be read as the first of three (:meth:`load`: the grid's class bytes in one
+    call); the class bytes of a box are read from the entries where they lie."""
 
     blurred: np.ndarray  # HxWx3, the region blurred (a copy: the filter ran faster on it than on the frame's crop)
     bgra: np.ndarray  # HxWx4, ``blurred`` with alpha 255
-    index: np.ndarray  # HxW intp
-    entries: np.ndarray  # HxW, the tables' entries (uint16 or uint32)
+    index: np.ndarray  # Hx(W+2) intp
+    entries: np.ndarray  # Hx(W+2)xB uint8: the tables' entries' bytes (B = 2 or 4)
     gray: np.ndarray  # HxW uint8: LAB's L of ``blurred`` (contiguous, for the tag detector)
-    classes: list[np.ndarray]  # HxW uint8 each: the class bytes
+    grid_classes: list[np.ndarray]  # (ny, nx) uint8 per class byte: the grid's
     sample_mask: np.ndarray  # (ny, nx): one box's grid test
     scratch: np.ndarray  # HxW: the box's test before the opening
     mask: np.ndarray  # HxW: the opened mask, valid inside the box color_mask_box returned
     start: tuple[int, int]
     tables: LabTables
+    _grid: np.ndarray  # (ny, nx, 3 B) view of ``entries``: the grid's entries, each the first of three
 
     @staticmethod
     def make(h: int, w: int, tables: LabTables) -> LookupBuffers:
         ox, oy = grid_start(w), grid_start(h)
         nx, ny = (w - 1 - ox) // 3 + 1, (h - 1 - oy) // 3 + 1
-        n_class = (len(tables.boxes) + BITS - 1) // BITS
+        n_bytes = tables.n_bytes
+        entries = np.zeros((h, w + 2, n_bytes), np.uint8)
 
         def plane() -> np.ndarray:
             return np.empty((h, w), np.uint8)
 
-        return LookupBuffers(np.empty((h, w, 3), np.uint8), np.empty((h, w, 4), np.uint8), np.empty((h, w), np.intp),
-                             np.empty((h, w), tables.entries.dtype), plane(), [plane() for _ in range(n_class)],
-                             np.empty((ny, nx), np.uint8), plane(), plane(), (ox, oy), tables)
+        return LookupBuffers(np.empty((h, w, 3), np.uint8), np.empty((h, w, 4), np.uint8),
+                             np.zeros((h, w + 2), np.intp), entries, plane(),
+                             [np.empty((ny, nx), np.uint8) for _ in range(n_bytes - 1)], np.empty((ny, nx), np.uint8),
+                             plane(), plane(), (ox, oy), tables,
+                             entries[oy::3, ox:ox + 3 * nx].reshape(ny, nx, 3 * n_bytes))
 
     def fits(self, image: np.ndarray, tables: LabTables) -> bool:
         return self.blurred.shape == image.shape and self.tables is tables
 
     def load(self, bgr: np.ndarray) -> None:
-        """Blur ``bgr`` (the buffers' size), index its colours, look their entries up, split L and the classes."""
+        """Blur ``bgr`` (the buffers' size), index its colours, look their entries up; L and the grid's classes."""
         np.copyto(self.blurred, bgr)
         cv2.GaussianBlur(self.blurred, BLUR_KSIZE, BLUR_SIGMA, dst=self.blurred)
         cv2.cvtColor(self.blurred, cv2.COLOR_BGR2BGRA, dst=self.bgra)
-        # mode="clip": every index is in range by construction, and clipping skips the bounds check's cost
-        np.take(self.tables.entries, colour_index(self.bgra, self.index), out=self.entries, mode="clip")
-        b = self.entries.view(np.uint8).reshape(*self.entries.shape, -1)
-        cv2.extractChannel(b, 0, dst=self.gray)
-        for j, c in enumerate(self.classes):
-            cv2.extractChannel(b, 1 + j, dst=c)
+        w = self.gray.shape[1]
+        colour_index(self.bgra, self.index[:, :w])
+        # mode="wrap": every index is in range by construction (nothing wraps); the default mode's bounds check
+        # costs more
+        np.take(self.tables.entries, self.index, out=self.entries.view(self.tables.entries.dtype)[..., 0],
+                mode="wrap")
+        cv2.extractChannel(self.entries[:, :w], 0, dst=self.gray)
+        for j, c in enumerate(self.grid_classes):
+            cv2.extractChannel(self._grid, 1 + j, dst=c)
 
     def color_mask_box(self, k: int) -> tuple[int, int, int, int] | None:
         """Box k's mask (inRange, then the opening) into ``mask`` inside the box (x, y, w, h) it returns, None when
         it is zero everywhere: see :meth:`armsight.vision.color_detect.FrameBuffers.color_mask_box` for why the
         grid's hits bound it."""
         lut = LabTables.member_lut(k)
-        classes = self.classes[k // BITS]
-        ox, oy = self.start
-        cv2.LUT(classes[oy::3, ox::3], lut, dst=self.sample_mask)
+        cv2.LUT(self.grid_classes[k // BITS], lut, dst=self.sample_mask)
         box = grid_box(self.sample_mask, self.start, self.mask.shape)
         if box is None:
             return None
         x0, y0, x1, y1 = box
         inside = self.scratch[y0:y1, x0:x1]
-        cv2.LUT(classes[y0:y1, x0:x1], lut, dst=inside)
+        cv2.extractChannel(self.entries[y0:y1, x0:x1], 1 + k // BITS, dst=inside)
+        cv2.LUT(inside, lut, dst=inside)
         cv2.morphologyEx(inside, cv2.MORPH_OPEN, KERNEL, dst=self.mask[y0:y1, x0:x1])
         return x0, y0, x1 - x0, y1 - y0
