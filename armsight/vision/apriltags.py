@@ -61,18 +61,20 @@ def diagonal_intersection(corners: np.ndarray) -> tuple[float, float]:
 
 
 def diagonal_intersections(corners: np.ndarray) -> np.ndarray:
-    """:func:`diagonal_intersection` for quads (N, 4, 2) at once: (N, 2), the same arithmetic."""
+    """:func:`diagonal_intersection` for quads (N, 4, 2) at once: (N, 2), the same arithmetic (on Python floats,
+    quad by quad: a frame has a few tags, and a numpy call costs more than a quad's arithmetic)."""
     q = np.asarray(corners, dtype=float)
-    p0, p1 = q[:, 0], q[:, 1]
-    d1, d2 = q[:, 2] - p0, q[:, 3] - p1
-    den = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
-    flat = np.abs(den) < 1e-12
-    t = np.zeros(len(q))
-    np.divide((p1[:, 0] - p0[:, 0]) * d2[:, 1] - (p1[:, 1] - p0[:, 1]) * d2[:, 0], den, out=t, where=~flat)
-    c = p0 + t[:, None] * d1
-    if flat.any():
-        c[flat] = q[flat].mean(axis=1)
-    return c
+    out = []
+    for (x0, y0), (x1, y1), (x2, y2), (x3, y3) in q.tolist():
+        d1x, d1y, d2x, d2y = x2 - x0, y2 - y0, x3 - x1, y3 - y1
+        den = d1x * d2y - d1y * d2x
+        if abs(den) < 1e-12:
+            # the mean as numpy takes it: the four summed in order, then divided
+            out.append(((((x0 + x1) + x2) + x3) / 4.0, (((y0 + y1) + y2) + y3) / 4.0))
+            continue
+        t = ((x1 - x0) * d2y - (y1 - y0) * d2x) / den
+        out.append((x0 + t * d1x, y0 + t * d1y))
+    return np.array(out, dtype=float).reshape(-1, 2)
 
 
 def tag_object_points(size: float) -> np.ndarray:

@@ -209,7 +209,8 @@ class SortingDetector:
         corners = corners + offset
         centres = diagonal_intersections(corners)
         edges = corners[:, 1] - corners[:, 0]
-        yaws = normalize_yaw_deg(np.degrees(np.arctan2(edges[:, 1], edges[:, 0])))
+        # normalize_yaw_deg written out (the same operations), here and for the plane's yaw
+        yaw_list = ((np.degrees(np.arctan2(edges[:, 1], edges[:, 0])) + 45.0) % 90.0 - 45.0).tolist()
         pws: list[np.ndarray | None] = [None] * n
         wys: list[float | None] = [None] * n
         if self.view is not None:
@@ -219,19 +220,17 @@ class SortingDetector:
             xy = self.view.to_plane(pts.reshape(-1, 2)).reshape(n, 5, 2)
             e = xy[:, 2] - xy[:, 1]
             # ArUco's top edge runs along the tag's +x; report the block's yaw folded like a cube's.
-            wys = normalize_yaw_deg(np.degrees(np.arctan2(e[:, 1], e[:, 0])), 360.0).tolist()
+            wys = ((np.degrees(np.arctan2(e[:, 1], e[:, 0])) + 180.0) % 360.0 - 180.0).tolist()
             p_world = np.empty((n, 3))
             p_world[:, :2] = xy[:, 0]
             p_world[:, 2] = self.view.height
             pws = list(p_world)
-        yaw_list = yaws.tolist()
         centre_list = centres.tolist()
-        out = []
-        for k, tid in enumerate(ids.tolist()):
-            area = float(cv2.contourArea(corners[k].astype(np.float32)))
-            out.append(Detection(self._tag_labels.get(tid, f"tag{tid}"), tuple(centre_list[k]), yaw_list[k],
-                                 corners[k], area, pws[k], wys[k], tag_id=tid))
-        return out
+        quads = corners.astype(np.float32)
+        labels = self._tag_labels
+        return [Detection(labels.get(tid, f"tag{tid}"), tuple(centre_list[k]), yaw_list[k], corners[k],
+                          float(cv2.contourArea(quads[k])), pws[k], wys[k], tag_id=tid)
+                for k, tid in enumerate(ids.tolist())]
 
     def _fitted_detections_many(self, outlines: list[tuple[str, np.ndarray, float]], lo: float, hi: float
                                 ) -> list[Detection]:

@@ -1,7 +1,13 @@
 import numpy as np
 
 from armsight.geometry.transforms import invert_T, transform_points
-from armsight.vision.apriltags import TagDetector, diagonal_intersection, generate_tag, tag_pose
+from armsight.vision.apriltags import (
+    TagDetector,
+    diagonal_intersection,
+    diagonal_intersections,
+    generate_tag,
+    tag_pose,
+)
 
 from .synth import K_SIM, T_OBS, render, top_center_px
 
@@ -76,6 +82,20 @@ def _assert_as_whole_family(det, gray):
     assert [t.id for t in plain] == want_ids
     assert all(np.array_equal(t.corners, c) for t, c in zip(plain, corners, strict=True))
     return want_ids
+
+
+def test_diagonal_intersections_are_the_one_quad_ones_exactly():
+    """Many quads at once give each quad's diagonal_intersection bit for bit; a quad without a crossing (its
+    diagonals parallel) gives its corners' mean, as numpy takes it."""
+    rng = np.random.default_rng(9)
+    quads = rng.uniform(0, 640, (200, 4, 2))
+    quads[7] = [[1.0, 1.0], [2.0, 2.0], [3.0, 3.0], [4.0, 4.0]]  # all on one line
+    got = diagonal_intersections(quads)
+    assert got.shape == (200, 2)
+    for q, c in zip(quads, got, strict=True):
+        assert tuple(c.tolist()) == diagonal_intersection(q)
+    assert got[7].tolist() == np.mean(quads[7], axis=0).tolist()
+    assert diagonal_intersections(np.empty((0, 4, 2))).shape == (0, 2)
 
 
 def test_wanted_codes_give_what_the_whole_family_gives_with_other_ids_about():
