@@ -74,7 +74,7 @@ def lab_tables(ranges: Sequence[LabRange]) -> LabTables | None:
 @lru_cache(maxsize=2)
 def _tables(boxes: tuple[Box, ...]) -> LabTables:
     n_bytes = 2 if len(boxes) <= BITS else 4
-    entries = np.zeros((256, 256, 256, n_bytes), np.uint8)
+    entries = np.empty((256, 256, 256, n_bytes), np.uint8)
     # one slice per red value: blue along the rows, green down the columns (index r << 16 | g << 8 | b)
     bgr = np.empty((256, 256, 3), np.uint8)
     bgr[..., 0] = np.arange(256, dtype=np.uint8)[None, :]
@@ -86,12 +86,14 @@ def _tables(boxes: tuple[Box, ...]) -> LabTables:
         bgr[..., 2] = r
         cv2.cvtColor(bgr, cv2.COLOR_BGR2LAB, dst=lab)
         cv2.extractChannel(lab, 0, dst=planes[0])
-        for c in planes[1:]:
-            c[:] = 0
         for k, (lo, hi) in enumerate(boxes):
+            c = planes[1 + k // BITS]
+            if k % BITS == 0:  # a class byte's first box: its bit written, the others cleared
+                cv2.inRange(lab, lo, hi, dst=c)
+                cv2.bitwise_and(c, 1, dst=c)
+                continue
             cv2.inRange(lab, lo, hi, dst=inside)
             cv2.bitwise_and(inside, 1 << (k % BITS), dst=inside)
-            c = planes[1 + k // BITS]
             cv2.bitwise_or(c, inside, dst=c)
         cv2.merge(planes, dst=entries[r])
     dtype = np.dtype("<u2") if n_bytes == 2 else np.dtype("<u4")
