@@ -25,6 +25,7 @@ from armsight.geometry.camera_model import CameraModel  # noqa: E402
 from armsight.geometry.work_area import WORK_AREA_CENTRE  # noqa: E402
 from armsight.robot.profile import RobotProfile  # noqa: E402
 from armsight.sim.depth_buffer import DepthOnly  # noqa: E402
+from armsight.sim.frustum import FrustumCull, cullable  # noqa: E402
 from armsight.sim.lens import USB_CAMERA_D, distortion_maps  # noqa: E402
 from armsight.sim.model.arena import CALIBRATION_TAG_Z, HIDDEN_GROUP  # noqa: E402
 from armsight.sim.model.arm import finger_position, gripper_gap, gripper_pulse  # noqa: E402
@@ -186,6 +187,7 @@ class Workcell:
         self._readers: dict[str, ColourReader] = {}
         self._depth_buffers: list[DepthOnly] = []
         self._cameras: dict[str, mujoco.MjvCamera] = {}
+        self._culls: dict[str, FrustumCull | None] = {}
         self._wrist_opt = mujoco.MjvOption()
         self._wrist_opt.geomgroup[2] = 0  # the gripper would only clip the bottom edge of the wrist view
         self._overview_opt = mujoco.MjvOption()
@@ -401,10 +403,28 @@ class Workcell:
             cam.fixedcamid = self.model.camera(camera).id
             self._cameras[camera] = cam
         with signals_deferred():
-            # what Renderer.update_scene does, without building the camera and checking its id every frame
-            mujoco.mjv_updateScene(self.model, self.data, scene_option, None, cam, int(mujoco.mjtCatBit.mjCAT_ALL),
-                                   r.scene)
+            self._update_scene(name, r, cam, scene_option)
             return self._readers[name].render()
+
+    def _update_scene(self, name: str, r: mujoco.Renderer, cam: mujoco.MjvCamera, option: mujoco.MjvOption) -> None:
+        """What Renderer.update_scene does, without building the camera and checking its id every frame, and
+        without the geoms the camera cannot see (sim/frustum.py: the same pixels), moved to the hidden group
+        while the scene is made."""
+        m = self.model
+        cull = self._culls.get(name)
+        hide = cull.outside(self.data) if cull and not option.geomgroup[HIDDEN_GROUP] else None
+        if hide is not None:
+            groups = m.geom_group
+            kept = groups[hide]
+            groups[hide] = HIDDEN_GROUP
+        try:
+            mujoco.mjv_updateScene(m, self.data, option, None, cam, int(mujoco.mjtCatBit.mjCAT_ALL), r.scene)
+        finally:
+            if hide is not None:
+                groups[hide] = kept
+        if name not in self._culls:
+            self._culls[name] = (FrustumCull(m, cam.fixedcamid, r.scene.camera[0], r.width / r.height)
+                                 if cullable(m) else None)
 
     def render_pinhole_wrist(self) -> np.ndarray:
         """The wrist view as a perfect pinhole camera (BGR uint8), before noise and distortion."""
