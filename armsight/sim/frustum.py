@@ -35,27 +35,29 @@ class FrustumCull:
 
     def __init__(self, model: mujoco.MjModel, cam_id: int, glcam: mujoco.MjvGLCamera, aspect: float) -> None:
         self._cam = int(cam_id)
-        self.near, self.far = float(glcam.frustum_near), float(glcam.frustum_far)
-        if glcam.orthographic or self.near <= 0:
+        near, far = float(glcam.frustum_near), float(glcam.frustum_far)
+        if glcam.orthographic or near <= 0:
             raise ValueError("frustum culling needs a perspective camera")
         bottom, top = float(glcam.frustum_bottom), float(glcam.frustum_top)
         # mjr_render's half width: the camera's own, else the viewport's aspect applied to the height.
         half = float(glcam.frustum_width) or 0.5 * aspect * (top - bottom)
         left, right = float(glcam.frustum_center) - half, float(glcam.frustum_center) + half
-        n = self.near
-        # Inward normals of the four side planes (through the eye), in camera coordinates x right, y up,
-        # z along the view.
-        sides = np.array([[n, 0.0, -left], [-n, 0.0, right], [0.0, n, -bottom], [0.0, -n, top]])
-        self._sides = sides / np.linalg.norm(sides, axis=1, keepdims=True)
-        self._radius = model.geom_rbound * (1.0 + _REL_MARGIN) + _ABS_MARGIN
+        # The six planes as inward normals and offsets in the camera's frame (x right, y up, z backwards, as
+        # MuJoCo's cam_xmat has it): the four sides through the eye, then the near and far planes.
+        planes = np.array([[near, 0.0, left], [-near, 0.0, -right], [0.0, near, bottom], [0.0, -near, -top],
+                           [0.0, 0.0, -1.0], [0.0, 0.0, 1.0]])
+        planes[:4] /= np.linalg.norm(planes[:4], axis=1, keepdims=True)
+        self._planes_cam = planes
+        self._offsets_cam = np.array([0.0, 0.0, 0.0, 0.0, -near, far])
+        self._radius = (model.geom_rbound * (1.0 + _REL_MARGIN) + _ABS_MARGIN)[:, None]
         self._bounded = np.isin(model.geom_type, _BOUNDED_TYPES) & (model.geom_rbound > 0)
 
     def outside(self, data: mujoco.MjData) -> np.ndarray:
         """Per geom, whether it is wholly outside the frustum now (positions as mj_kinematics left them)."""
-        R = data.cam_xmat[self._cam].reshape(3, 3)  # columns: the camera's x (right), y (up), z (backwards)
-        p = (data.geom_xpos - data.cam_xpos[self._cam]) @ R
-        p[:, 2] *= -1.0  # depth along the view
-        rad = self._radius
-        z = p[:, 2]
-        out = (z + rad < self.near) | (z - rad > self.far) | np.any(p @ self._sides.T < -rad[:, None], axis=1)
-        return out & self._bounded
+        R = data.cam_xmat[self._cam].reshape(3, 3)
+        # The planes turned into the world: a point p is inside plane k when n_k . R^T (p - eye) + o_k >= 0.
+        normals = self._planes_cam @ R.T
+        offsets = self._offsets_cam - normals @ data.cam_xpos[self._cam]
+        dist = data.geom_xpos @ normals.T
+        dist += offsets
+        return (dist < -self._radius).any(axis=1) & self._bounded

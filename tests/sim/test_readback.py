@@ -41,6 +41,8 @@ def test_wrist_and_overview_frames_are_the_renderers_bytes(realism):
                 over = w.render_overview(320, 240)
                 assert np.array_equal(over, _reference(ref_over, w.data, "overview"))
                 assert over.std() > 10  # a scene, not a cleared buffer
+            # The frames after the first left out what the wrist camera cannot see (sim/frustum.py).
+            assert w._culls["wrist_wide" if wide else "wrist"].outside(w.data).sum() > 10
         finally:
             ref_wrist.close()
             ref_over.close()
