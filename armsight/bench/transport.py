@@ -6,7 +6,9 @@ format: CDR payloads, the attachment, liveliness tokens, camera QoS (best effort
 
 - ``image_msgs_per_s``: 640x480 bgr8 frames the receiving app takes and deserializes per second while the
   camera peer serializes and publishes them back to back (goal >= 300). Best effort, keep last 1: what the
-  app is too slow to take is pushed out (``image_dropped``), as a camera frame should be.
+  app is too slow to take is pushed out (``image_dropped``), as a camera frame should be. A burst of which
+  the app took fewer than two frames (it was starved throughout) is sent again: ``image_bursts`` says how
+  many were sent, the figures are the last one's.
 - ``image_latency_ms_p50`` / ``_p99``: from just before the sender serializes a frame (its header stamp, wall
   clock; one machine, one clock) to the receiver having deserialized it, frames paced at ``--rate`` (goal
   p50 <= 2 ms).
@@ -182,9 +184,17 @@ def run(images: int = 600, latency_samples: int = 300, rate: float = 100.0, call
                     time.sleep(0.01)
                 receiver.run(here, 30, 0.0)  # warm-up: links, routes, the codec
 
-                cpu0 = time.process_time()
-                arrivals, _, sender_cpu = receiver.run(here, images, 0.0)
-                receiver_cpu = time.process_time() - cpu0
+                # A rate needs two frames taken. Best effort, keep last 1 promises only the last of a burst, and
+                # a receiver starved through a whole short burst (a loaded machine) takes just that one: such a
+                # burst measures nothing, and another is sent (``image_bursts`` counts them).
+                bursts, deadline = 0, time.monotonic() + WAIT_S
+                while True:
+                    bursts += 1
+                    cpu0 = time.process_time()
+                    arrivals, _, sender_cpu = receiver.run(here, images, 0.0)
+                    receiver_cpu = time.process_time() - cpu0
+                    if len(arrivals) > 1 or time.monotonic() > deadline:
+                        break
                 span = arrivals[-1] - arrivals[0] if len(arrivals) > 1 else float("nan")
 
                 _, latencies, _ = receiver.run(here, latency_samples, rate)
@@ -214,6 +224,7 @@ def run(images: int = 600, latency_samples: int = 300, rate: float = 100.0, call
         "image_sent": images,
         "image_received": len(arrivals),
         "image_dropped": images - len(arrivals),
+        "image_bursts": bursts,
         "latency_frames_received": len(latencies),
         "service_calls": len(roundtrips),
         # How many of every frame sent went through the sender's shared-memory pool (the rest: a plain copy).

@@ -16,13 +16,16 @@ def test_bench_transport_prints_its_figures():
                 "cpu_ms_per_image"):
         assert figures[key] > 0, key
     assert figures["image_latency_ms_p50"] <= figures["image_latency_ms_p99"]
+    # A loaded machine may starve the receiver through a 20-frame burst (it then takes only the last, keep
+    # last 1): such a burst is sent again, so the rate always comes from two frames or more.
     assert 2 <= figures["image_received"] <= figures["image_sent"] == 20
     assert figures["image_dropped"] == 20 - figures["image_received"]
+    assert figures["image_bursts"] >= 1
     assert 1 <= figures["latency_frames_received"] <= 10
     assert figures["service_calls"] == 10
     # one machine, two processes: frames go through the shared-memory pool (those sent back to back while
     # the reader still holds every chunk take the plain copy), at most every frame sent, warm-up included
-    assert 1 <= figures["image_sent_shared_memory"] <= 30 + 20 + 10
+    assert 1 <= figures["image_sent_shared_memory"] <= 30 + 20 * figures["image_bursts"] + 10
 
 
 def test_bad_counts_are_one_line_and_exit_2():
