@@ -38,18 +38,48 @@ class Process:
                                      env=dict(os.environ, PYTHONUNBUFFERED="1"))
         self.lines: queue.Queue = queue.Queue()
         self.seen: list[str] = []
-        threading.Thread(target=self._read, daemon=True).start()
+        self.out: list[str] = []
+        self.err: list[str] = []  # read as it comes too: a child that fills the pipe would block
+        self._threads = [threading.Thread(target=self._read, daemon=True),
+                         threading.Thread(target=self._read_err, daemon=True)]
+        for t in self._threads:
+            t.start()
 
     def _read(self) -> None:
         for line in self.proc.stdout:
+            self.out.append(line)
             self.lines.put(line.rstrip("\n"))
         self.lines.put(None)
+
+    def _read_err(self) -> None:
+        for line in self.proc.stderr:
+            self.err.append(line)
+
+    def stderr(self) -> str:
+        """What the process printed on stderr; all of it once it has ended."""
+        if self.proc.poll() is not None:
+            self._threads[1].join(5)
+        return "".join(self.err)
+
+    def _save(self) -> None:
+        """With ARMSIGHT_E2E_LOGS set (a folder), every line the process printed goes there."""
+        folder = os.environ.get("ARMSIGHT_E2E_LOGS")
+        if not folder:
+            return
+        os.makedirs(folder, exist_ok=True)
+        name = Path(str(self.proc.args[2 if self.proc.args[1] == "-m" else 1])).stem
+        stem = os.path.join(folder, f"{name}-{self.proc.pid}")
+        for t in self._threads:
+            t.join(5)
+        for ext, buf in (("out", self.out), ("err", self.err)):
+            with open(f"{stem}.{ext}", "w") as f:
+                f.writelines(buf)
 
     def wait_line(self, starts: str) -> str:
         while True:
             line = self.lines.get(timeout=WAIT_S)
             if line is None:
-                raise AssertionError(f"ended before printing {starts!r}: {self.seen} {self.proc.stderr.read()}")
+                raise AssertionError(f"ended before printing {starts!r}: {self.seen} {self.stderr()}")
             self.seen.append(line)
             if line.startswith(starts):
                 return line
@@ -62,12 +92,14 @@ class Process:
             self.proc.kill()
             self.proc.wait()
             raise AssertionError(f"{self.proc.args} did not end: it hung") from None
-        return self.proc.returncode, self.proc.stderr.read()
+        self._save()
+        return self.proc.returncode, self.stderr()
 
     def kill(self) -> None:
         if self.proc.poll() is None:
             self.proc.kill()
             self.proc.wait()
+            self._save()
 
 
 class Drivers(Process):
