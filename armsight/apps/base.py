@@ -113,6 +113,10 @@ class App(Node):
         self.events_total = 0
         self.event_counts: Counter[str] = Counter()  # by the record's ``event`` field ("" when it has none)
         self.servo_state: ServoStateList | None = None  # the latest read-back of every servo
+        # The arm servos' goals (what the servo controller was last told; every state carries them) and the stamp
+        # of the first state that carried them: when, by the controller's clock, the last move reached it.
+        self.arm_goals: tuple[int, ...] | None = None
+        self.arm_goals_since: float | None = None
         self._servo_pub = self.create_publisher(ServosPosition, N.SERVO_CONTROLLER)
         self.create_subscription(ServoStateList, N.SERVO_STATES, self._on_servo_state, qos_profile_latched_state)
         self._ik = self.create_client(SetPoseTarget, N.SET_POSE_TARGET)
@@ -181,6 +185,10 @@ class App(Node):
         self.move_servos(duration, [(self.profile.gripper.servo_id, int(pulse))])
 
     def _on_servo_state(self, msg: ServoStateList) -> None:
+        goals = {s.id: s.goal for s in msg.servo_state}
+        arm = tuple(goals.get(i, -1) for i in self.profile.arm_servo_ids)
+        if arm != self.arm_goals:
+            self.arm_goals, self.arm_goals_since = arm, msg.header.stamp_s
         self.servo_state = msg
 
     def has_arm(self) -> bool:

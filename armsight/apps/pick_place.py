@@ -181,6 +181,7 @@ class Manipulator:
         self.app = app
         self.profile = app.profile
         self.servo_limit_s = 0.0
+        self.last_ramp_s = 0.0  # the duration of the last ramp sent
 
     # ---- planning (no motion) ----------------------------------------------------------------------
 
@@ -249,6 +250,7 @@ class Manipulator:
         self.servo_limit_s += max(arm_s, grip_s)
         duration = max(MIN_RAMP_S, round(max(arm_s / speed, grip_s), 3))
         self.app.move_arm(duration, pulses, gripper)
+        self.last_ramp_s = duration
         return duration
 
     def _move(self, pose: Pose | Sequence[int], speed: float, gripper: int | None = None,
@@ -273,17 +275,31 @@ class Manipulator:
         self.app.move_gripper(d, pulse)
         yield d + settle
 
-    def fresh_state(self, messages: int = FRESH_STATES) -> Generator[Any, None, None]:
+    def fresh_state(self, messages: int = FRESH_STATES, sent_to: Pose | None = None, ramp_s: float = 0.0
+                    ) -> Generator[Any, None, None]:
         """Wait until ``messages`` new servo states have come in (at most FRESH_STATE_WAIT_S): a check then
-        reads the servos as they are, not as they were while still moving."""
+        reads the servos as they are, not as they were while still moving.
+
+        With ``sent_to``, the pose of the last ramp (``ramp_s`` long), also until a state says the ramp has
+        ended where the servo controller is: it carries that pose as the arm's goals and is stamped ``ramp_s``
+        or more after the first state that did. Over a network the command reaches the controller late (and
+        this side's clock, /clock as it arrives, runs behind), so the arm may still be on its way when this
+        side's wait is over; in one process the controller has the command at once and this holds as soon as
+        the states have come."""
         last, count = [self.app.servo_state], [0]
         deadline = self.app.get_clock().now() + FRESH_STATE_WAIT_S
+        goals = None if sent_to is None else tuple(int(round(p)) for p in sent_to.pulses)
+
+        def ended() -> bool:
+            state, since = self.app.servo_state, self.app.arm_goals_since
+            return goals is None or (state is not None and since is not None and self.app.arm_goals == goals
+                                     and state.header.stamp_s >= since + ramp_s - 1e-9)
 
         def ready() -> bool:
             if self.app.servo_state is not last[0]:
                 last[0] = self.app.servo_state
                 count[0] += 1
-            return count[0] >= messages or self.app.get_clock().now() >= deadline
+            return (count[0] >= messages and ended()) or self.app.get_clock().now() >= deadline
 
         yield ready
 
@@ -314,7 +330,7 @@ class Manipulator:
         opening = g.open_pulse if plan.open_pulse is None else plan.open_pulse
         yield from self._move(plan.above, FREE_SPEED, gripper=opening, settle=SETTLE_ABOVE_S)
         yield from self._through(plan.descent or (plan.grasp,), NEAR_SPEED, settle=SETTLE_GRASP_S)
-        yield from self.fresh_state()
+        yield from self.fresh_state(sent_to=plan.grasp, ramp_s=self.last_ramp_s)
         if not self.reached(plan.grasp):
             yield from self._through((*reversed(plan.descent[:-1]), plan.above), NEAR_SPEED)
             return "blocked"

@@ -1,7 +1,18 @@
 import numpy as np
 import pytest
 
-from armsight.apps.pick_place import CARRY_CLEAR_Z, blend_fraction, roll_for_finger_yaw, servo_seconds
+from armsight.apps.base import App, AppContext
+from armsight.apps.pick_place import (
+    CARRY_CLEAR_Z,
+    FRESH_STATE_WAIT_S,
+    Manipulator,
+    Pose,
+    blend_fraction,
+    roll_for_finger_yaw,
+    servo_seconds,
+)
+from armsight.graph import Graph, ManualClock
+from armsight.graph.messages import Header, ServoState, ServoStateList
 from armsight.robot.kinematics import forward_kinematics_pulses, tool_rotation
 from armsight.robot.pose_target import set_pose_target
 from armsight.robot.profile_registry import get_profile
@@ -45,3 +56,52 @@ def test_the_carry_starts_once_the_lift_is_high_enough_and_stays_so():
         assert forward_kinematics_pulses(at + t * (transit - at), JETARM).position[2] >= CARRY_CLEAR_Z - 1e-9
     # Never higher than the lift goes: no blending at all.
     assert blend_fraction(start, lift, transit, JETARM, clear_z=0.2) == 1.0
+
+
+BEFORE, GRASP = (500, 420, 170, 160, 500), (500, 406, 132, 212, 500)
+
+
+def _waiting_for_the_grasp(ramp_s: float, first: tuple[float, tuple[int, ...]]):
+    """An app whose last ramp (``ramp_s`` long) went to GRASP, the latest state it holds ``first`` (stamp,
+    goals), its check's wait (fresh_state) begun at 1.0; returns a way to hand it states."""
+    clock = ManualClock(1.0)
+    app = App(Graph(clock), AppContext(profile=JETARM), "a")
+
+    def deliver(t: float, goals: tuple[int, ...], positions: tuple[int, ...] | None = None) -> None:
+        app._on_servo_state(ServoStateList(Header.at(t), [
+            ServoState(id=i, goal=g, position=p)
+            for i, g, p in zip(JETARM.arm_servo_ids, goals, positions or goals, strict=True)]))
+
+    deliver(*first)
+    (ready,) = Manipulator(app).fresh_state(sent_to=Pose(GRASP, 90.0), ramp_s=ramp_s)
+
+    def state(t: float, goals: tuple[int, ...], positions: tuple[int, ...] | None = None) -> bool:
+        """A servo state stamped ``t`` arrives (this side's clock there too); whether the wait is over."""
+        deliver(t, goals, positions)
+        clock._t = max(clock._t, t)
+        return ready()
+
+    return state
+
+
+def test_the_grasp_check_waits_for_the_ramp_to_end_where_the_controller_is():
+    # Over a network the last ramp (0.1 s) reaches the servo controller late: its states still carry the move
+    # before as their goals; then the ramp's, first stamped 1.05; the ramp ends there at 1.15.
+    state = _waiting_for_the_grasp(0.1, (0.9, BEFORE))
+    assert not state(1.00, BEFORE) and not state(1.01, BEFORE)  # two fresh states did once end the wait
+    assert not state(1.05, GRASP, BEFORE) and not state(1.10, GRASP, (500, 410, 140, 200, 500))
+    assert state(1.15, GRASP)
+
+
+def test_in_one_process_the_grasp_check_waits_for_the_fresh_states_only():
+    # The controller had the ramp at once (its goals since 0.88) and the wait began after the ramp and the
+    # settling: two fresh states, as ever.
+    state = _waiting_for_the_grasp(0.1, (0.88, GRASP))
+    assert not state(1.00, GRASP)
+    assert state(1.01, GRASP)
+
+
+def test_the_grasp_check_gives_up_waiting_for_a_ramp_that_never_shows():
+    state = _waiting_for_the_grasp(0.1, (0.9, BEFORE))
+    assert not state(1.0, BEFORE) and not state(1.2, BEFORE)
+    assert state(1.0 + FRESH_STATE_WAIT_S, BEFORE)
