@@ -96,11 +96,21 @@ def test_a_5_s_network_drop_mid_move_stops_the_arm_and_the_sort_resumes_and_fini
             app.stop()
         assert rc == 0, app.text()
         err = "".join(app.err)
-        assert err.count("lost the world's nodes") == 1 and "no /clock" not in err, err
+        # The drop is said once, as the world lost, then back; not also as /clock stopping. All the app said of
+        # the world's reach, in order: before the drop a loaded machine may have held up /clock long enough to
+        # be told (STALL_S of wall time: bringup, the app or this process's proxy starved), and its coming back
+        # told too; such a pause, over before the drop began, is not the drop.
+        kinds = {"armsight: warning: no /clock": "paused", "armsight: the world's clock is back": "resumed",
+                 "armsight: warning: lost the world's nodes": "lost", "armsight: the world's nodes are back": "back"}
+        said = [kind for ln in app.err for start, kind in kinds.items() if ln.startswith(start)]
+        drop = said.index("lost")
+        assert said[drop:] == ["lost", "back"], err
+        assert said[:drop] == ["paused", "resumed"] * (drop // 2), err
         assert proxy.cuts == 1 and proxy.refused >= 1  # the app did try to come back while it was down
-        # The sort went on after the drop and finished: nothing left to sort, every block it numbered placed or,
-        # after its attempts, skipped. (A pick cut short by the drop fails and is tried again; the block it
-        # disturbed has been seen as a tenth, skipped as blocked, after all nine were placed.)
+        # The sort went on after the drop and finished: no block to sort left on the work area (``left`` counts
+        # skipped ones too), every block it numbered placed or skipped. (A pick cut short by the drop fails and
+        # is tried again as the same block; only a block the stopped arm knocked off the work area could end
+        # skipped, as lost, with nothing left.)
         summary = json.loads((tmp_path / "out" / "summary.json").read_text())
         (done,) = events(app, "done")
         assert summary["ended"] == "done" and done["left"] == [], (summary, app.text())

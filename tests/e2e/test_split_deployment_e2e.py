@@ -44,15 +44,16 @@ class Proc:
                                      stderr=subprocess.PIPE, text=True)
         self.out: list[str] = []
         self.err: list[str] = []
-        self._threads = [threading.Thread(target=self._read, args=(s, buf), daemon=True)
-                         for s, buf in ((self.proc.stdout, self.out), (self.proc.stderr, self.err))]
+        self._timed: list[tuple[float, str, str]] = []  # (wall time, stream, line): for ARMSIGHT_E2E_LOGS
+        self._threads = [threading.Thread(target=self._read, args=(s, buf, name), daemon=True)
+                         for s, buf, name in ((self.proc.stdout, self.out, "out"), (self.proc.stderr, self.err, "err"))]
         for t in self._threads:
             t.start()
 
-    @staticmethod
-    def _read(stream, buf: list[str]) -> None:
+    def _read(self, stream, buf: list[str], name: str) -> None:
         for line in stream:
             buf.append(line)
+            self._timed.append((time.time(), name, line))
 
     def saw(self, pattern: str, stream: str = "out") -> re.Match | None:
         for line in list(self.out if stream == "out" else self.err):
@@ -112,6 +113,9 @@ class Proc:
         for ext, buf in (("out", self.out), ("err", self.err)):
             with open(f"{stem}.{ext}", "w") as f:
                 f.writelines(buf)
+        with open(f"{stem}.log", "w") as f:  # both streams in order, each line with the wall time it came
+            f.writelines(f"{time.strftime('%H:%M:%S', time.localtime(t))}.{int(t % 1 * 1000):03d} {name} {line}"
+                         for t, name, line in sorted(self._timed, key=lambda e: e[0]))
 
 
 class Router:
