@@ -71,8 +71,10 @@ def check_name(name: str, what: str) -> str:
 
 
 # Just after a session opens, while it links to the other peers the router told it of, a liveliness get
-# may answer with nothing at all; so a listing is the union of several gets spread over this long.
+# may answer with nothing at all; so a listing is the union of several gets spread over this long, and of
+# at least this many (on a loaded machine one get can take the whole window).
 GRAPH_SETTLE_S = 0.5
+GRAPH_MIN_GETS = 3
 WAIT_NOTE_AFTER_S = 1.0  # a topic not seen by then is said to be waited for
 GRAPH_GET_EVERY_S = 0.1
 
@@ -83,11 +85,13 @@ def graph_now(session, timeout: float = 2.0):
 
     view = GraphView()
     deadline = time.monotonic() + GRAPH_SETTLE_S
+    gets = 0
     while True:
         got = session.graph(timeout=timeout, attempts=1)
+        gets += 1
         view.nodes.update(got.nodes)
         view.endpoints.update(got.endpoints)
-        if time.monotonic() >= deadline:
+        if time.monotonic() >= deadline and gets >= GRAPH_MIN_GETS:
             break
         time.sleep(GRAPH_GET_EVERY_S)
     view.nodes = {k: n for k, n in view.nodes.items() if n.zid != session.zid}
