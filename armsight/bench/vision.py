@@ -261,6 +261,7 @@ def run(n_frames: int = 300, match_px: float = 10.0, camera: str = "fk", annotat
         seed.detect(f.image)
         lean.detect(f.image)
         break
+    det.wait_for_tables()  # the LAB tables, built in the background from the first camera model on
     # Each pipeline runs over all frames in its own loop, as it would in an app (interleaving them would let
     # one evict the other's tables from the caches between frames).
     for f in frames:

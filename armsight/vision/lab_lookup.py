@@ -15,9 +15,10 @@ uint32, less alpha's ``255 << 24`` (one numpy pass, which also widens it to the 
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Sequence
+from concurrent.futures import Future
 from dataclasses import dataclass
-from functools import lru_cache
 
 import cv2
 import numpy as np
@@ -62,16 +63,46 @@ def _bit_luts() -> tuple[np.ndarray, ...]:
 _BIT_LUTS = _bit_luts()
 
 
+KEPT = 2  # sets of tables kept for the process (32 MB each for up to eight boxes)
+_builds: dict[tuple[Box, ...], Future] = {}  # by boxes, oldest first
+_builds_lock = threading.Lock()
+
+
 def lab_tables(ranges: Sequence[LabRange]) -> LabTables | None:
     """The tables of these colour boxes (by value: names do not matter), built at the first call for them (a
-    tenth to a quarter of a second) and kept for the process (the last two sets: 32 MB each for up to eight
-    boxes); None for more than :data:`MAX_BOXES` boxes."""
-    if len(ranges) > MAX_BOXES:
-        return None
-    return _tables(tuple((tuple(r.lower), tuple(r.upper)) for r in ranges))
+    tenth to a quarter of a second, over a second on a loaded machine) and kept for the process (the last
+    :data:`KEPT` sets); None for more than :data:`MAX_BOXES` boxes. Waits for a build under way."""
+    return lab_tables_soon(ranges).result()
 
 
-@lru_cache(maxsize=2)
+def lab_tables_soon(ranges: Sequence[LabRange]) -> Future:
+    """:func:`lab_tables` without waiting: a future of them, built on a thread of its own (OpenCV lets go of the
+    GIL), so that whoever asks (an app's first frame, a new lab_config while a run goes on) is not held up for
+    the build: an app would miss its camera frames and its clock meanwhile."""
+    boxes = tuple((tuple(r.lower), tuple(r.upper)) for r in ranges)
+    with _builds_lock:
+        future = _builds.get(boxes)
+        if future is not None:
+            return future
+        future = Future()
+        _builds[boxes] = future
+        while len(_builds) > KEPT:
+            del _builds[next(iter(_builds))]
+    if len(boxes) > MAX_BOXES:
+        future.set_result(None)
+    else:
+        threading.Thread(target=_build, args=(boxes, future), name="lab-tables", daemon=True).start()
+    return future
+
+
+def _build(boxes: tuple[Box, ...], future: Future) -> None:
+    future.set_running_or_notify_cancel()
+    try:
+        future.set_result(_tables(boxes))
+    except BaseException as exc:  # handed to whoever waits for the tables
+        future.set_exception(exc)
+
+
 def _tables(boxes: tuple[Box, ...]) -> LabTables:
     n_bytes = 2 if len(boxes) <= BITS else 4
     entries = np.empty((256, 256, 256, n_bytes), np.uint8)

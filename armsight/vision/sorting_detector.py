@@ -14,6 +14,7 @@ corners in pixels.
 
 from __future__ import annotations
 
+from concurrent.futures import Future
 from dataclasses import dataclass, field, replace
 
 import cv2
@@ -99,6 +100,7 @@ class SortingDetector:
         self._buffers: FrameBuffers | None = None
         self._lookup: LookupBuffers | None = None
         self._tables: LabTables | None = None
+        self._tables_soon: Future | None = None  # the tables being built (cvtColor until they are there)
         if camera is not None:
             self.set_camera(camera)
 
@@ -109,10 +111,21 @@ class SortingDetector:
         self.camera = camera
         self.roi = work_area_roi(camera, block_height=self.config.block_size, margin_px=self.config.roi_margin_px)
         self.view = PlaneView.make(camera, self.config.block_size)
-        if self._tables is None and self.config.lab_lookup and lab_lookup.USABLE:
-            self._tables = lab_lookup.lab_tables([r for _, r in self.ranges])  # built once per process
+        if self._tables_soon is None and self.config.lab_lookup and lab_lookup.USABLE:
+            # built once per process, in the background: the frames until then are converted (the same detections)
+            self._tables_soon = lab_lookup.lab_tables_soon([r for _, r in self.ranges])
         if self._tag_ids and self.config.tag_params is None:
             self.tags = TagDetector(self._tag_parameters(), ids=self._tag_ids)
+
+    def wait_for_tables(self, timeout: float | None = None) -> bool:
+        """Wait for the LAB tables a camera model asked for (at most ``timeout`` s); whether frames are now looked
+        up (False: converted, as without a camera model, with lab_lookup off or too many colours)."""
+        if self._tables is None and self._tables_soon is not None:
+            try:
+                self._tables = self._tables_soon.result(timeout)
+            except TimeoutError:
+                pass
+        return self._tables is not None
 
     def _tag_parameters(self):
         """The detector's parameters with the marker perimeter bounded by what a tag on a block top can
@@ -133,6 +146,8 @@ class SortingDetector:
         roi = self.roi
         ox, oy = (roi.x, roi.y) if roi is not None else (0, 0)
         crop = roi.crop(bgr) if roi is not None else bgr
+        if self._tables is None and self._tables_soon is not None and self._tables_soon.done():
+            self._tables = self._tables_soon.result()
         if self.view is not None and self._tables is not None:
             return self._detect_looked_up(crop, (ox, oy))
         buf = self._buffers

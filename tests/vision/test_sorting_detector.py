@@ -1,5 +1,8 @@
+import threading
+
 import numpy as np
 
+from armsight.vision import lab_lookup
 from armsight.vision.sorting_detector import SortingDetector, SortingDetectorConfig
 
 from .plain_path import assert_same_detections, plain_detections
@@ -78,7 +81,7 @@ def test_looked_up_lab_gives_the_converted_detections_exactly():
     rng = np.random.default_rng(4)
     looked_up = SortingDetector(camera=sim_view())
     converted = SortingDetector(camera=sim_view(), config=SortingDetectorConfig(lab_lookup=False))
-    assert looked_up._tables is not None and converted._tables is None
+    assert looked_up.wait_for_tables() and not converted.wait_for_tables()
     seen = 0
     for scene in (SCENE, SCENE[2:], SCENE):
         img = render(scene)
@@ -120,3 +123,28 @@ def test_set_camera_redoes_the_region_only_for_another_camera():
         det.set_camera(other)
         assert det.view is not view and det.camera is other
         view = det.view
+
+
+def test_frames_before_the_lab_tables_are_built_are_converted_with_the_same_detections(monkeypatch):
+    """The tables are built on a thread of their own: a detector with a camera model answers at once, by
+    cvtColor, while they are built (here held back until the test lets the build go on), then looks up."""
+    release = threading.Event()
+    real_build = lab_lookup._tables
+
+    def held_build(boxes):
+        assert release.wait(60)
+        return real_build(boxes)
+
+    monkeypatch.setattr(lab_lookup, "_builds", {})
+    monkeypatch.setattr(lab_lookup, "_tables", held_build)
+    det = SortingDetector(camera=sim_view())
+    img = render(SCENE)
+    before = det.detect(img)
+    assert not det.wait_for_tables(timeout=0.01) and det._lookup is None  # converted: nothing looked up yet
+    release.set()
+    assert det.wait_for_tables(timeout=60)
+    after = det.detect(img)
+    assert det._lookup is not None
+    assert len(before) == len(SCENE)
+    assert [(d.label, d.center, d.yaw_deg, d.corners.tobytes()) for d in before] == \
+        [(d.label, d.center, d.yaw_deg, d.corners.tobytes()) for d in after]
