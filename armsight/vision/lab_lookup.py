@@ -91,7 +91,9 @@ def lab_tables_soon(ranges: Sequence[LabRange]) -> Future:
     if len(boxes) > MAX_BOXES:
         future.set_result(None)
     else:
-        threading.Thread(target=_build, args=(boxes, future), name="lab-tables", daemon=True).start()
+        # Not a daemon: a daemon thread inside OpenCV when the interpreter shuts down is aborted, process and all
+        # (exit waits for the build instead).
+        threading.Thread(target=_build, args=(boxes, future), name="lab-tables").start()
     return future
 
 
