@@ -412,8 +412,9 @@ class ColorSorting(App):
                 continue
             self._reset_tracks()
             self._look(True)
-            deadline = self.get_clock().now() + self.s.idle_timeout
-            yield lambda d=deadline: self.candidate is not None or not self.enabled or self.get_clock().now() >= d
+            deadline, looked_from = self.get_clock().now() + self.s.idle_timeout, self.frames
+            yield lambda d=deadline, f=looked_from: (self.candidate is not None or not self.enabled
+                                                     or self._looked_long_enough(self.get_clock().now(), d, f))
             if self.candidate is None:
                 self._look(False)
                 if self.blocked_labels:
@@ -431,6 +432,13 @@ class ColorSorting(App):
             if self.s.max_blocks is not None and len(self.results) >= self.s.max_blocks:
                 self._finish_sorting()
                 return
+
+    def _looked_long_enough(self, now: float, deadline: float, frames_from: int) -> bool:
+        """Whether a look that found nothing to pick may end: its idle time is over and it has seen enough
+        frames (``stable_frames`` since ``frames_from``) for a block to have become stable. On the wall's clock
+        (a real or ROS 2 arm) one slow frame, the detector's one-time set-up on a slow or loaded machine, can
+        take the whole idle time; under the simulator the camera's 30 frames a second come long before."""
+        return now >= deadline and self.frames - frames_from >= self.s.stable_frames
 
     def _block_number(self, o: Any) -> tuple[int, int, tuple[Grasp, ...]]:
         """(block number, attempt, the grasps that met something) for a block about to be picked: a retry of

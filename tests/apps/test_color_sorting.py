@@ -1,6 +1,6 @@
 import pytest
 
-from armsight.apps.color_sorting import WORK_AREA_MARGIN_M, split_on_work_area
+from armsight.apps.color_sorting import WORK_AREA_MARGIN_M, ColorSorting, Settings, split_on_work_area
 from armsight.config.catalogue import default_catalogue
 from armsight.geometry.work_area import WORK_AREA_CENTRE, WORK_AREA_HALF_SIZE
 from armsight.vision.table_objects import TableObject
@@ -40,3 +40,13 @@ def test_a_distractor_beside_the_work_area_is_ignored():
 def test_without_a_margin_only_the_area_itself_counts():
     on, off = split_on_work_area([seen("red", EDGE_X - 0.001, CY), seen("red", EDGE_X + 0.001, CY)], margin=0.0)
     assert [o.position[0] for o in on] == [EDGE_X - 0.001] and len(off) == 1
+
+
+def test_a_look_that_found_nothing_ends_after_its_idle_time_and_enough_frames():
+    app = object.__new__(ColorSorting)  # the one method, without a graph
+    app.s = Settings(stable_frames=10)
+    app.frames = 11  # one frame since the look began at frame 10: it took the whole idle time (a slow set-up)
+    assert not app._looked_long_enough(now=2.0, deadline=1.5, frames_from=10)
+    app.frames = 20
+    assert app._looked_long_enough(now=2.0, deadline=1.5, frames_from=10)
+    assert not app._looked_long_enough(now=1.4, deadline=1.5, frames_from=10)
