@@ -165,19 +165,7 @@ class SortingDetector:
                 for blob in blobs_in_mask(mask, cfg.min_contour_area, float("inf"), largest_only=False):
                     out.extend(self._blob_detections(name, blob, (ox, oy), lo, hi))
                 continue
-            box = buf.color_mask_box(r)  # the mask is zero outside the box
-            if box is None:
-                continue
-            bx, by, bw, bh = box
-            # With a camera model only the outline matters: no rectangle per contour; its runs kept as their
-            # ends (the same area and hull; the fitter expands the few outlines it needs whole).
-            # (in the frame's pixels: the offset moves them past the box and the region)
-            contours, _ = cv2.findContours(buf.mask[by:by + bh, bx:bx + bw], cv2.RETR_EXTERNAL,
-                                           cv2.CHAIN_APPROX_SIMPLE, offset=(bx + ox, by + oy))
-            for contour in contours:
-                area = cv2.contourArea(contour)
-                if area >= cfg.min_contour_area:
-                    outlines.append((name, contour, area))
+            self._box_outlines(name, buf.mask, buf.color_mask_box(r), (ox, oy), outlines)
         if outlines:
             out.extend(self._fitted_detections_many(outlines, lo, hi))
         if self.tags is not None:
@@ -185,6 +173,24 @@ class SortingDetector:
             ids, corners = self.tags.detect_corners(cv2.extractChannel(lab, 0, dst=buf.scratch))
             out.extend(self._tag_detections(ids, corners, (ox, oy)))
         return out
+
+    def _box_outlines(self, name: str, mask: np.ndarray, box: tuple[int, int, int, int] | None,
+                      offset: tuple[int, int], outlines: list[tuple[str, np.ndarray, float]]) -> None:
+        """Append (name, outline, area) for each outer contour of ``mask`` inside ``box`` (the mask is zero outside
+        it; None: nothing) that is big enough to consider, in the frame's pixels."""
+        if box is None:
+            return
+        bx, by, bw, bh = box
+        ox, oy = offset
+        # With a camera model only the outline matters: no rectangle per contour; its runs kept as their ends (the
+        # same area and hull; the fitter expands the few outlines it needs whole). The offset moves them past the
+        # box and the region.
+        contours, _ = cv2.findContours(mask[by:by + bh, bx:bx + bw], cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE,
+                                       offset=(bx + ox, by + oy))
+        for contour in contours:
+            area = cv2.contourArea(contour)
+            if area >= self.config.min_contour_area:
+                outlines.append((name, contour, area))
 
     def _detect_looked_up(self, crop: np.ndarray, offset: tuple[int, int]) -> list[Detection]:
         """:meth:`detect` with a camera model and the LAB tables: L looked up for the whole region (the tags), the
@@ -194,20 +200,10 @@ class SortingDetector:
         if buf is None or not buf.fits(crop, self._tables):
             buf = self._lookup = LookupBuffers.make(*crop.shape[:2], self._tables)
         buf.load(crop)
-        ox, oy = offset
         out: list[Detection] = []
         outlines: list[tuple[str, np.ndarray, float]] = []
         for k, (name, _) in enumerate(self.ranges):
-            box = buf.color_mask_box(k)  # the mask is zero outside the box
-            if box is None:
-                continue
-            bx, by, bw, bh = box
-            contours, _ = cv2.findContours(buf.mask[by:by + bh, bx:bx + bw], cv2.RETR_EXTERNAL,
-                                           cv2.CHAIN_APPROX_SIMPLE, offset=(bx + ox, by + oy))
-            for contour in contours:
-                area = cv2.contourArea(contour)
-                if area >= cfg.min_contour_area:
-                    outlines.append((name, contour, area))
+            self._box_outlines(name, buf.mask, buf.color_mask_box(k), offset, outlines)
         if outlines:
             out.extend(self._fitted_detections_many(outlines, *cfg.area_range))
         if self.tags is not None:
