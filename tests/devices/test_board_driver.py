@@ -171,23 +171,30 @@ def test_voltage_temperature_battery_and_beep():
         assert wait_until(lambda: (bus.read_position(1), bus.battery_mv)[1] == 12_100)
 
 
-def test_torque_offset_limits_and_id(emu, bus):
-    bus.move(1.0, [(5, 900)])
-    time.sleep(0.1)
-    bus.set_torque(5, False)
-    p = bus.read_position(5)
-    time.sleep(0.1)
-    assert bus.read_position(5) == p < 900  # limp: stopped where it was
-    bus.set_offset(2, -12)
-    assert bus.read_offset(2) == -12
-    bus.save_offset(2)
-    bus.set_angle_limits(1, 200, 800)
-    assert bus.read_angle_limits(1) == (200, 800)
-    bus.move(0.02, [(1, 950)])  # 300 pulses: the servo's top speed (1250 pulses/s) makes it 0.24 s
-    time.sleep(0.1)
-    assert 550 < bus.read_position(1) < 800
-    time.sleep(0.2)
-    assert bus.read_position(1) == 800  # held at the limit
+def test_torque_offset_limits_and_id():
+    # The ramps run on a manual clock: what a read sees cannot depend on how the machine schedules the threads.
+    clock = ManualClock()
+    with BoardEmulator(clock=clock, battery_period_s=None, profile=JETARM) as emu, \
+            Bus(emu.port, read_timeout_s=0.2, handle_sigint=False) as bus:
+        bus.move(1.0, [(5, 900)])
+        assert bus.read_position(5) == 500  # answered after the move was applied
+        clock.t += 0.25
+        bus.set_torque(5, False)
+        p = bus.read_position(5)
+        clock.t += 0.5
+        assert bus.read_position(5) == p == 600  # limp: stopped where it was
+        bus.set_offset(2, -12)
+        assert bus.read_offset(2) == -12
+        bus.save_offset(2)
+        bus.set_angle_limits(1, 200, 800)
+        assert bus.read_angle_limits(1) == (200, 800)
+        bus.move(0.02, [(1, 950)])  # 300 pulses: the servo's top speed (1250 pulses/s) makes it 0.24 s
+        assert bus.read_position(1) == 500
+        clock.t += 0.1
+        assert 550 < bus.read_position(1) < 800
+        clock.t += 0.2
+        assert bus.read_position(1) == 800  # held at the limit
+        assert emu.position(1) == 800
 
 
 def test_write_and_read_id_of_a_lone_servo():
@@ -199,37 +206,42 @@ def test_write_and_read_id_of_a_lone_servo():
         assert bus.read_position(6) == 500
 
 
-def test_leaving_the_with_block_stops_the_servos(emu):
-    with BoardServoBus(emu.port, handle_sigint=False, servo_ids=IDS) as bus:
-        bus.move(1.0, [(1, 900)])
-        time.sleep(0.15)
-    assert wait_until(lambda: any(isinstance(c, ServoStop) for c in emu.commands))
-    p = emu.position(1)
-    time.sleep(0.1)
-    assert emu.position(1) == p and 500 < p < 900
-    assert bus.closed
-    with pytest.raises(DeviceError, match="closed"):
-        bus.move(1.0, [(1, 500)])
-    bus.close()  # twice is fine
-
-
-def test_ctrl_c_stops_the_servos(emu):
-    before = signal.getsignal(signal.SIGINT)
-    bus = BoardServoBus(emu.port, read_timeout_s=0.05, servo_ids=IDS)
-    try:
-        assert signal.getsignal(signal.SIGINT) == bus._on_sigint
-        bus.move(1.0, [(1, 900), (2, 100)])
-        time.sleep(0.15)
-        with pytest.raises(KeyboardInterrupt):
-            os.kill(os.getpid(), signal.SIGINT)
-            time.sleep(2.0)  # the handler runs here and raises
+def test_leaving_the_with_block_stops_the_servos():
+    clock = ManualClock()
+    with BoardEmulator(clock=clock, battery_period_s=None, profile=JETARM) as emu:
+        with BoardServoBus(emu.port, handle_sigint=False, servo_ids=IDS) as bus:
+            bus.move(1.0, [(1, 900)])
+            assert bus.read_position(1) == 500  # the move is under way on the emulator's clock
+            clock.t += 0.25
         assert wait_until(lambda: any(isinstance(c, ServoStop) for c in emu.commands))
-        stopped = bus.read_positions([1, 2])
-        time.sleep(0.1)
-        assert bus.read_positions([1, 2]) == stopped
-        assert 500 < stopped[1] < 900 and 100 < stopped[2] < 500
-    finally:
-        bus.close()
+        p = emu.position(1)
+        clock.t += 0.5
+        assert emu.position(1) == p == 600
+        assert bus.closed
+        with pytest.raises(DeviceError, match="closed"):
+            bus.move(1.0, [(1, 500)])
+        bus.close()  # twice is fine
+
+
+def test_ctrl_c_stops_the_servos():
+    before = signal.getsignal(signal.SIGINT)
+    clock = ManualClock()
+    with BoardEmulator(clock=clock, battery_period_s=None, profile=JETARM) as emu:
+        bus = BoardServoBus(emu.port, read_timeout_s=0.2, servo_ids=IDS)
+        try:
+            assert signal.getsignal(signal.SIGINT) == bus._on_sigint
+            bus.move(1.0, [(1, 900), (2, 100)])
+            assert bus.read_positions([1, 2]) == {1: 500, 2: 500}  # the move is under way on the emulator's clock
+            clock.t += 0.25
+            with pytest.raises(KeyboardInterrupt):
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(2.0)  # the handler runs here and raises
+            assert wait_until(lambda: any(isinstance(c, ServoStop) for c in emu.commands))
+            stopped = bus.read_positions([1, 2])
+            clock.t += 0.5
+            assert bus.read_positions([1, 2]) == stopped == {1: 600, 2: 400}
+        finally:
+            bus.close()
     assert signal.getsignal(signal.SIGINT) == before
 
 

@@ -58,8 +58,8 @@ def test_python_dash_m_prints_its_port_and_serves_until_ctrl_c():
         with BoardServoBus(port, servo_ids=[1, 2], read_timeout_s=0.2, handle_sigint=False) as bus:
             assert bus.read_positions([1, 2]) == {1: 500, 2: 500}
             bus.move(0.1, [(2, 600)])
-            time.sleep(0.2)
-            assert bus.read_position(2) == 600
+            # the emulator ramps on its own wall clock: a starved emulator may answer mid-ramp, but it arrives
+            assert wait_until(lambda: bus.read_position(2) == 600, timeout=10)
         proc.send_signal(signal.SIGINT)
         assert proc.wait(timeout=5) == 0
         assert f"armsight robot doctor --robot board:{port}" in proc.stderr.read()
