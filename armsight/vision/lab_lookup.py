@@ -151,7 +151,7 @@ class LookupBuffers:
     every third entry of a row can be read as the first of three (:meth:`load`: the grid's class bytes in one
     call); the class bytes of a box are read from the entries where they lie."""
 
-    blurred: np.ndarray  # HxWx3, the region blurred (a copy: the filter ran faster on it than on the frame's crop)
+    blurred: np.ndarray  # HxWx3, the region blurred (the filter reads the frame's crop where it lies)
     bgra: np.ndarray  # HxWx4, ``blurred`` with alpha 255
     index: np.ndarray  # Hx(W+2) intp
     entries: np.ndarray  # Hx(W+2)xB uint8: the tables' entries' bytes (B = 2 or 4)
@@ -185,8 +185,8 @@ class LookupBuffers:
 
     def load(self, bgr: np.ndarray) -> None:
         """Blur ``bgr`` (the buffers' size), index its colours, look their entries up; L and the grid's classes."""
-        np.copyto(self.blurred, bgr)
-        cv2.GaussianBlur(self.blurred, BLUR_KSIZE, BLUR_SIGMA, dst=self.blurred)
+        # straight from the crop: a copy first (for rows that lie close together) cost more than it saved
+        cv2.GaussianBlur(bgr, BLUR_KSIZE, BLUR_SIGMA, dst=self.blurred)
         cv2.cvtColor(self.blurred, cv2.COLOR_BGR2BGRA, dst=self.bgra)
         w = self.gray.shape[1]
         colour_index(self.bgra, self.index[:, :w])
