@@ -160,18 +160,39 @@ def first_clear_pitch(position: tuple[float, float, float], roll: float, grid: S
 
 
 def closed_form_search(profile: RobotProfile) -> Callable:
-    """:func:`first_clear_pitch` for one arm as ``search(position, roll, grid, table_z)``, built once."""
-    hit = _SEARCHES.get(id(profile))
+    """:func:`first_clear_pitch` for one arm as ``search(position, roll, grid, table_z)``."""
+    solve = closed_form_solver(profile)
+
+    def search(position, roll, grid, table_z):
+        x, y, z = position
+        found = solve(x, y, z, roll, grid, table_z)
+        if found is None:
+            return None
+        i, t1, t5, g2, g3, g4, h2, h3, h4 = found
+        sols = [(t1, g2, g3, g4, t5)]
+        if h2 is not None:
+            sols.append((t1, h2, h3, h4, t5))
+        return i, sols
+
+    return search
+
+
+def closed_form_solver(profile: RobotProfile) -> Callable:
+    """The closed-form search for one arm, built once, as ``solve(x, y, z, roll, grid, table_z)``: None, or the
+    winning pitch's index and its one or two solutions as one flat tuple ``(i, t1, t5, g2, g3, g4, h2, h3, h4)``
+    (degrees; base yaw and roll shared, ``g`` the first solution's shoulder, elbow and wrist, ``h`` the second's
+    or None). Flat, because set_pose_target unpacks it once per target."""
+    hit = _SOLVERS.get(id(profile))
     if hit is None or hit[0] is not profile:
-        hit = _SEARCHES[id(profile)] = (profile, _closed_form_search(profile))
+        hit = _SOLVERS[id(profile)] = (profile, _closed_form_solver(profile))
     return hit[1]
 
 
-_SEARCHES: dict[int, tuple[RobotProfile, Callable]] = {}
+_SOLVERS: dict[int, tuple[RobotProfile, Callable]] = {}
 
 
-def _closed_form_search(profile: RobotProfile) -> Callable:
-    """first_clear_pitch for one arm, its numbers gathered once: the search calls it once per target, where
+def _closed_form_solver(profile: RobotProfile) -> Callable:
+    """closed_form_solver for one arm, its numbers gathered once: the search calls it once per target, where
     looking them up on the profile would cost as much as the arithmetic. The IK at the pitch found is
     :func:`armsight.robot.ik.ik_batch` followed by ``IKBatch.solutions_at``, in plain floats with the same
     operations (numpy's arccos and arctan2 where the batch uses them), so its answers are the batch's."""
@@ -205,12 +226,11 @@ def _closed_form_search(profile: RobotProfile) -> Callable:
     u2, u3, u4 = d2 + 359.0, d3 + 359.0, d4 + 359.0  # g in [d, u]: wrapped into [d, d + 360) it stays g
     last_roll: tuple = (object(), 0.0, 0.0)  # the last roll (the object itself), its t5 and t5 in radians
 
-    def search(position, roll, grid, table_z):
+    def solve(x, y, z, roll, grid, table_z):
         nonlocal last_roll
         index = grid.index
         if not index:
             return None
-        x, y, z = position
         # the base yaw and the roll as armsight.robot.ik._base_scalar
         t1 = atan2(y, x) * r2d
         r = hypot(x, y)
@@ -284,39 +304,78 @@ def _closed_form_search(profile: RobotProfile) -> Callable:
         beta = 0.5 * q if equal_links else float(np_arctan2(L2 * sqrt(1.0 - c3 * c3), L1 + L2 * c3))
         phi = float(np_arctan2(zw, rw))
         pb = pr - half_pi
-        sols, arms = [], []
-        # the branches t3 = sign * q, a2 = phi + sign * beta for sign +1, -1 (the same numbers, no products)
-        for t3, a2 in ((q, phi + beta), (-q, phi - beta)):
-            t4 = pb + a2 - t3
-            t2 = -a2
-            w = t2 - lo1
-            if not (narrow and 0.0 <= w <= w1):
-                w -= two_pi * floor(w * inv_two_pi)
-                if not w <= w1:
-                    continue
+        # the branches t3 = sign * q, a2 = phi + sign * beta for sign +1 (elbow up), then -1 (the same numbers, no
+        # products), each written out: the wrist's window, the elbow's, the shoulder's (as ik_batch's _in_window),
+        # then the angles in degrees wrapped into their windows (as _wrap)
+        a2 = phi + beta
+        t4 = pb + a2 - q
+        t2 = -a2
+        w = t2 - lo1
+        if not (narrow and 0.0 <= w <= w1):
+            w -= two_pi * floor(w * inv_two_pi)
+            up = w <= w1
+        else:
+            up = True
+        if up:
             if wrap3:
-                w = t3 - lo2
+                w = q - lo2
                 w -= two_pi * floor(w * inv_two_pi)
-                if not w <= w2:
-                    continue
-            elif not lo2 <= t3 <= hi2:
-                continue
+                up = w <= w2
+            else:
+                up = lo2 <= q <= hi2
+        if up:
             w = t4 - lo3
             if not (narrow and 0.0 <= w <= w3):
                 w -= two_pi * floor(w * inv_two_pi)
-                if not w <= w3:
-                    continue
-            g2, g3, g4 = t2 * r2d, t3 * r2d, t4 * r2d
+                up = w <= w3
+        if up:
+            g2, g3, g4 = t2 * r2d, q * r2d, t4 * r2d
             if not d2 <= g2 <= u2:
                 g2 -= 360.0 * floor((g2 - d2) / 360.0)
             if not d3 <= g3 <= u3:
                 g3 -= 360.0 * floor((g3 - d3) / 360.0)
             if not d4 <= g4 <= u4:
                 g4 -= 360.0 * floor((g4 - d4) / 360.0)
-            sols.append((t1, g2, g3, g4, t5))
-            arms.append((a2, a2 - t3))
-        if not sols or not clear(r, z, cp, sp, rt5, arms, table_z):
+            a2u = a2
+        t3 = -q
+        a2 = phi - beta
+        t4 = pb + a2 - t3
+        t2 = -a2
+        w = t2 - lo1
+        if not (narrow and 0.0 <= w <= w1):
+            w -= two_pi * floor(w * inv_two_pi)
+            down = w <= w1
+        else:
+            down = True
+        if down:
+            if wrap3:
+                w = t3 - lo2
+                w -= two_pi * floor(w * inv_two_pi)
+                down = w <= w2
+            else:
+                down = lo2 <= t3 <= hi2
+        if down:
+            w = t4 - lo3
+            if not (narrow and 0.0 <= w <= w3):
+                w -= two_pi * floor(w * inv_two_pi)
+                down = w <= w3
+        if down:
+            h2, h3, h4 = t2 * r2d, t3 * r2d, t4 * r2d
+            if not d2 <= h2 <= u2:
+                h2 -= 360.0 * floor((h2 - d2) / 360.0)
+            if not d3 <= h3 <= u3:
+                h3 -= 360.0 * floor((h3 - d3) / 360.0)
+            if not d4 <= h4 <= u4:
+                h4 -= 360.0 * floor((h4 - d4) / 360.0)
+            if up:
+                if not clear(r, z, cp, sp, rt5, ((a2u, a2u - q), (a2, a2 - t3)), table_z):
+                    return None
+                return i, t1, t5, g2, g3, g4, h2, h3, h4
+            if not clear(r, z, cp, sp, rt5, ((a2, a2 - t3),), table_z):
+                return None
+            return i, t1, t5, h2, h3, h4, None, None, None
+        if not up or not clear(r, z, cp, sp, rt5, ((a2u, a2u - q),), table_z):
             return None
-        return i, sols
+        return i, t1, t5, g2, g3, g4, None, None, None
 
-    return search
+    return solve

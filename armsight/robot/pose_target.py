@@ -28,6 +28,7 @@ from armsight.robot.collision import NONE, REASONS, collision_codes
 from armsight.robot.ik import N_BRANCHES, arm_constants, ik_batch
 from armsight.robot.pitch_search import (  # noqa: F401 (re-exported)
     closed_form_search,
+    closed_form_solver,
     first_clear_pitch,
     search_grid,
     search_pitches,
@@ -236,21 +237,20 @@ def set_pose_target(position, pitch: float, pitch_range: tuple[float, float] | l
     hit = _ARMS.get(id(profile))
     if hit is None or hit[0] is not profile:
         hit = _ARMS[id(profile)] = _arm(profile)
-    # the checks of _check_position and _check_pulses, written out: a sum of finite numbers is finite unless it
-    # overflows (those then pass the checks themselves, which raise the errors)
+    # the checks of _check_position and _check_pulses, written out: a sum of finite numbers is finite (times 0 it
+    # is 0) unless it overflows (those then pass the checks themselves, which raise the errors; an overflow in
+    # float() too, as they do)
     try:
-        x, y, z = position
-        x, y, z = float(x), float(y), float(z)
-    except (TypeError, ValueError):
+        x, y, z = map(float, position)
+    except (TypeError, ValueError, OverflowError):
         x = y = z = _NAN
-    if not _NINF < x + y + z < _INF:
-        _check_position(position)
+    if (x + y + z) * 0.0 != 0.0:
+        x, y, z = _check_position(position)
     try:
-        c0, c1, c2, c3, c4 = current_pulses
-        c0, c1, c2, c3, c4 = float(c0), float(c1), float(c2), float(c3), float(c4)
-    except (TypeError, ValueError):
+        c0, c1, c2, c3, c4 = map(float, current_pulses)
+    except (TypeError, ValueError, OverflowError):
         c0 = c1 = c2 = c3 = c4 = _NAN
-    if not _NINF < c0 + c1 + c2 + c3 + c4 < _INF:
+    if (c0 + c1 + c2 + c3 + c4) * 0.0 != 0.0:
         c0, c1, c2, c3, c4 = _check_pulses(current_pulses, profile)  # five: _arm checked the arm
     last = _ps._LAST  # search_grid's answer to the same arguments as last time, without the call
     if pitch is last[0] and pitch_range is last[1] and resolution is last[2]:
@@ -258,24 +258,82 @@ def set_pose_target(position, pitch: float, pitch_range: tuple[float, float] | l
     else:
         grid = search_grid(pitch, pitch_range, resolution)
     roll = float(roll)
-    if not _NINF < roll < _INF:
+    if roll * 0.0 != 0.0:
         raise ConfigError("roll must be a finite number of degrees", key="roll", value=roll)
     if not grid.values:
         raise ConfigError("no pitch of the search lies inside pitch_range (absolute bounds)", key="pitch_range",
                           value=[float(v) for v in pitch_range])
     if z < table_z:
         return PoseTargetResult(False, None, None, REASON_BELOW_TABLE, roll_deg=roll)
+    if closed_form and fk_rounding:
+        res = hit[1](x, y, z, roll, grid, table_z, c0, c1, c2, c3, c4)
+        if res is not None:
+            return res
+    return _answer(x, y, z, roll, grid, table_z, (c0, c1, c2, c3, c4), profile, fk_rounding, closed_form)
 
-    _, (o0, o1, o2, o3, o4), (s0, s1, s2, s3, s4), (m0, m1, m2, m3, m4), rounding, search = hit
+
+def _fast_answer(profile: RobotProfile) -> Callable:
+    """set_pose_target's common case for one arm, as ``answer(x, y, z, roll, grid, table_z, c0, .., c4)``: the
+    closed form found the first reachable pitch (else None: :func:`_answer` takes over), the solution closest to
+    the current pulses, the FK rounding and the result, with :func:`_answer`'s operations in the same order (the
+    same numbers) written out for one or two solutions at one pitch."""
+    c = arm_constants(profile)
+    o0, o1, o2, o3, o4 = c.offset_t
+    s0, s1, s2, s3, s4 = c.scale_t
+    m0, m1, m2, m3, m4 = c.centre_t
+    solve, rounding = closed_form_solver(profile), _rounding(profile)
+    new, set_, result, inf = object.__new__, object.__setattr__, PoseTargetResult, math.inf
+
+    def answer(x, y, z, roll, grid, table_z, c0, c1, c2, c3, c4):
+        found = solve(x, y, z, roll, grid, table_z)
+        if found is None:
+            return None
+        i, t1, t5, g2, g3, g4, h2, h3, h4 = found
+        e0, e4 = (t1 - o0) * s0 + m0, (t5 - o4) * s4 + m4
+        e1, e2, e3 = (g2 - o1) * s1 + m1, (g3 - o2) * s2 + m2, (g4 - o3) * s3 + m3
+        if h2 is None:
+            best, n = (t1, g2, g3, g4, t5), 1
+        else:  # the first stands unless the second costs less (a cost that is not a number loses)
+            k0, k4 = abs(e0 - c0), abs(e4 - c4)
+            cost = k0 + abs(e1 - c1) + abs(e2 - c2) + abs(e3 - c3) + k4
+            f1, f2, f3 = (h2 - o1) * s1 + m1, (h3 - o2) * s2 + m2, (h4 - o3) * s3 + m3
+            if k0 + abs(f1 - c1) + abs(f2 - c2) + abs(f3 - c3) + k4 < (cost if cost < inf else inf):
+                best, e1, e2, e3 = (t1, h2, h3, h4, t5), f1, f2, f3
+            else:
+                best = (t1, g2, g3, g4, t5)
+            n = 2
+        ints = rounding(e0, e1, e2, e3, e4, x, y, z)
+        n0, n1, n2, n3, n4 = ints
+        # built without the frozen dataclass's __init__, whose eleven object.__setattr__ calls cost a tenth of a
+        # fast search (the same object: the fields in its __dict__)
+        res = new(result)
+        set_(res, "__dict__", {"reachable": True, "pulses": ints, "pitch_deg": grid.values[i], "reason": None,
+                               "roll_deg": t5, "yaw_deg": t1, "angles_deg": best, "pulses_exact": (e0, e1, e2, e3, e4),
+                               "variation": float(abs(n0 - c0) + abs(n1 - c1) + abs(n2 - c2) + abs(n3 - c3)
+                                                  + abs(n4 - c4)),
+                               "pitches_tried": i + 1, "solutions": n})
+        return res
+
+    return answer
+
+
+def _answer(x: float, y: float, z: float, roll: float, grid, table_z: float, current: tuple[float, ...],
+            profile: RobotProfile, fk_rounding: bool, closed_form: bool) -> PoseTargetResult:
+    """set_pose_target once its arguments are checked, every case: the closed form (when asked for) or the batch
+    search, the solution closest to the current pulses, the rounding and the result."""
     p = (x, y, z)
-    fast = search(p, roll, grid, table_z) if closed_form else None
+    fast = closed_form_search(profile)(p, roll, grid, table_z) if closed_form else None
     if fast is not None:
         i, solutions = fast
     else:
         i, solutions, reason = _search_batch(p, grid.pitches, roll, profile, table_z)
         if not solutions:
             return PoseTargetResult(False, None, None, reason, roll_deg=roll, pitches_tried=len(grid.values))
-
+    c = arm_constants(profile)
+    o0, o1, o2, o3, o4 = c.offset_t
+    s0, s1, s2, s3, s4 = c.scale_t
+    m0, m1, m2, m3, m4 = c.centre_t
+    c0, c1, c2, c3, c4 = current
     # of the solutions the one closest to the current pulses: ArmConstants.pulses_of and the sum of absolute
     # changes, written out for five joints (the same operations in the same order; the base and the roll, the
     # same for every solution at one pitch, are worked out once)
@@ -304,35 +362,27 @@ def set_pose_target(position, pitch: float, pitch_range: tuple[float, float] | l
                 b0, b1, b2, b3, b4 = e0, e1, e2, e3, e4
         e0, e1, e2, e3, e4 = b0, b1, b2, b3, b4
     if fk_rounding:
-        ints = rounding(e0, e1, e2, e3, e4, x, y, z)
+        ints = _rounding(profile)(e0, e1, e2, e3, e4, x, y, z)
     else:
-        ints = tuple(arm_constants(profile).round_pulses_of([e0, e1, e2, e3, e4]))
+        ints = tuple(c.round_pulses_of([e0, e1, e2, e3, e4]))
     n0, n1, n2, n3, n4 = ints
     variation = float(abs(n0 - c0) + abs(n1 - c1) + abs(n2 - c2) + abs(n3 - c3) + abs(n4 - c4))
-    # built without the frozen dataclass's __init__, whose eleven object.__setattr__ calls cost a tenth of a
-    # fast search (the same object: the fields in its __dict__)
-    res = _new(PoseTargetResult)
-    _set(res, "__dict__", {"reachable": True, "pulses": ints, "pitch_deg": grid.values[i], "reason": None,
-                           "roll_deg": best[4], "yaw_deg": best[0], "angles_deg": best,
-                           "pulses_exact": (e0, e1, e2, e3, e4), "variation": variation, "pitches_tried": i + 1,
-                           "solutions": len(solutions)})
-    return res
+    return PoseTargetResult(True, ints, grid.values[i], None, roll_deg=best[4], yaw_deg=best[0], angles_deg=best,
+                            pulses_exact=(e0, e1, e2, e3, e4), variation=variation, pitches_tried=i + 1,
+                            solutions=len(solutions))
 
 
-_INF, _NINF, _NAN = math.inf, -math.inf, math.nan
-_new, _set = object.__new__, object.__setattr__
+_INF, _NAN = math.inf, math.nan
 
 
 _ARMS: dict[int, tuple] = {}
 
 
 def _arm(profile: RobotProfile) -> tuple:
-    """What set_pose_target needs of one arm, gathered once: the pulse maps, the FK rounding and the closed-form
-    search (:func:`armsight.robot.pitch_search.first_clear_pitch`)."""
+    """What set_pose_target needs of one arm, built once: its common case (:func:`_fast_answer`)."""
     if len(profile.joints) != 5:
         raise ConfigError("set_pose_target is for arms of five joints", key="joints", value=len(profile.joints))
-    c = arm_constants(profile)
-    return profile, c.offset_t, c.scale_t, c.centre_t, _rounding(profile), closed_form_search(profile)
+    return profile, _fast_answer(profile)
 
 
 def _search_batch(p: tuple[float, float, float], pitches: np.ndarray, roll: float, profile: RobotProfile,
