@@ -210,13 +210,82 @@ def rounding(e0, e1, e2, e3, e4, x, y, z):
         return looped(p1, p5, r_t, z_t, e1, e2, e3)
     return p1, i2 + (k >> 2), i3 + ((k >> 1) & 1), i4 + (k & 1), p5
 """
+    # ``rounding`` again, computing only the distances that can be the smallest. Candidate 0 (every joint floored)
+    # is computed exactly; its tool point and the tool point's change for one pulse of the shoulder, the elbow and
+    # the wrist (the derivatives there) give each other candidate's error vector to first order. A link of length
+    # L turned by t moves its end by L t^2 / 2 at most beyond its first-order move, so each estimate is within
+    # ``bound`` of the exact error: a candidate whose estimate exceeds the smallest estimate by more than twice
+    # that is farther than some other one and cannot be the closest, nor tie with it. The others are computed
+    # exactly (the same operations as above) and compared in the same order, so the answer is rounding's.
+    k2, k3, k4 = -radians(1.0 / scale[1]), radians(1.0 / scale[2]), radians(1.0 / scale[3])  # radians a pulse
+
+    def remainder(b2: int, b3: int, b4: int) -> float:
+        s2 = b2 * k2  # the turns of the upper arm, the forearm and the tool from candidate 0's
+        s3 = s2 - b3 * k3
+        s4 = s3 - b4 * k4
+        return 0.5 * (L1 * s2 * s2 + L2 * s3 * s3 + Lt * s4 * s4)
+
+    bound = max(remainder(k >> 2, (k >> 1) & 1, k & 1) for k in range(8))
+    twice_bound = repr(2.0 * bound * (1.0 + 1e-6) + 1e-10)  # and a margin for the floats' own rounding
+    exact = """
+    if v{n} <= lim:{pair}
+        ee = a3{s} - t4_{w} - half_pi
+        dr = r23 + Lt * cos(ee) - r_t
+        dz = z23 + Lt * sin(ee) - z_t
+        d = dr * dr + dz * dz
+        if d < best:
+            best, k, tie = d, {n}, False
+        elif d == best:
+            tie = True"""
+    def pair(b2: int, b3: int) -> str:  # a3, r23 and z23 of the shoulder's and the elbow's choice
+        if b2 == b3 == 0:  # candidate 0's (r2 + lc is r2 + L2 * cos(a3) there)
+            return """
+        r23, z23 = r2 + lc, z2 + ls"""
+        load = """
+        a2, r2, z2 = a2_of[i2 + 1], r2_of[i2 + 1], z2_of[i2 + 1]""" if b2 else ""
+        return load + f"""
+        a3 = a2 - t3_{"ab"[b3]}
+        r23, z23 = r2 + L2 * cos(a3), z2 + L2 * sin(a3)"""
+
+    step = {1: ("j4r", "j4z", "0"), 2: ("j3r", "j3z", "0"), 3: ("j4r", "j4z", "2"), 4: ("j2r", "j2z", "0"),
+            5: ("j4r", "j4z", "4"), 6: ("j3r", "j3z", "4"), 7: ("j4r", "j4z", "6")}  # candidate n from candidate m
+    screened = src.split("    a2, r2, z2 = a2_of[i2], r2_of[i2], z2_of[i2]")[0] + """
+    a2, r2, z2 = a2_of[i2], r2_of[i2], z2_of[i2]
+    a3_a = a2 - t3_a
+    lc, ls = L2 * cos(a3_a), L2 * sin(a3_a)
+    ee = a3_a - t4_a - half_pi
+    tc, ts = Lt * cos(ee), Lt * sin(ee)
+    pr, pz = r2 + lc + tc, z2 + ls + ts
+    dr0, dz0 = pr - r_t, pz - z_t
+    best = dr0 * dr0 + dz0 * dz0
+    if not best < inf:
+        return written_out(e0, e1, e2, e3, e4, x, y, z)
+    j2r, j2z = -k2 * pz, k2 * pr
+    j3r, j3z = k3 * (ls + ts), -k3 * (lc + tc)
+    j4r, j4z = k4 * ts, -k4 * tc""" + "".join(f"""
+    dr{n}, dz{n} = dr{m} + {jr}, dz{m} + {jz}
+    v{n} = dr{n} * dr{n} + dz{n} * dz{n}""" for n, (jr, jz, m) in step.items()) + f"""
+    lim = sqrt(min(best, v1, v2, v3, v4, v5, v6, v7)) + {twice_bound}
+    lim *= lim
+    k, tie = 0, False""" + "".join(exact.format(n=n, pair=pair(n >> 2, (n >> 1) & 1), s="" if n > 1 else "_a",
+                                                w="ab"[n & 1]) for n in range(1, 8)) + """
+    if tie:
+        return looped(p1, p5, r_t, z_t, e1, e2, e3)
+    return p1, i2 + (k >> 2), i3 + ((k >> 1) & 1), i4 + (k & 1), p5
+"""
+    # candidate 0's distance is computed as the written-out one's (r2 + lc + tc is r2 + L2 * cos(a3) + Lt * cos(ee))
     scope = dict(lo0=lo0, lo1=lo1, lo2=lo2, lo3=lo3, lo4=lo4, hi0=hi0, hi1=hi1, hi2=hi2, hi3=hi3, hi4=hi4,
                  cos1=cos1, sin1=sin1, a2_of=a2_of, r2_of=r2_of, z2_of=z2_of, t3_of=t3_of, t4_of=t4_of, h=h, L2=L2,
-                 Lt=Lt, half_pi=half_pi, cos=cos, sin=sin, floor=floor, inf=math.inf, looped=looped)
+                 Lt=Lt, half_pi=half_pi, cos=cos, sin=sin, floor=floor, sqrt=math.sqrt, inf=math.inf, looped=looped,
+                 k2=k2, k3=k3, k4=k4)
     exec(src, scope)  # noqa: S102 (our own text)
+    written_out = scope["written_out"] = scope["rounding"]
+    exec(screened, scope)  # noqa: S102
     rounding = scope["rounding"]
     rounding.looped = looped
-    rounding.source = src
+    rounding.written_out = written_out
+    rounding.source = screened
+    written_out.source = src
     return rounding
 
 

@@ -219,3 +219,35 @@ def test_the_written_out_fk_rounding_is_the_loop():
         yaw = np.radians(JETARM.angles_deg(np.array([p1, 500, 500, 500, p5], dtype=float))[0])
         r_t = t[0] * np.cos(yaw) + t[1] * np.sin(yaw)
         assert rounding(*e, *t) == rounding.looped(p1, p5, float(r_t), t[2] - JETARM.links.base_height, *e[1:4])
+
+
+@pytest.mark.parametrize("name", ["jetarm", "jetarm_rail"])
+def test_the_screened_fk_rounding_is_the_written_out_one(name):
+    # the rounding computes exactly only the candidates its first-order estimates cannot rule out: the same
+    # answers as computing all eight, on exact pulses whose tool point is the target (the search's case), on
+    # targets at an integer pose's tool point (one distance 0), on half pulses and on unrelated targets
+    profile = get_profile(name)
+    rounding = _rounding(profile)
+    lo, hi = integer_pulse_bounds(profile)
+    rng = np.random.default_rng(21)
+    exact = rng.uniform(lo + 0.5, hi - 0.5, size=(20000, 5))
+    exact[1::5, 1:4] = np.floor(exact[1::5, 1:4]) + 0.5
+    targets, _ = fk_position_pitch(profile.angles_deg(exact), profile)
+    targets[2::5] = fk_position_pitch(profile.angles_deg(np.floor(exact[2::5])), profile)[0]
+    targets[3::5] = rng.uniform([-0.3, -0.3, 0.0], [0.3, 0.3, 0.3], size=targets[3::5].shape)
+    for e, t in zip(exact.tolist(), targets.tolist(), strict=True):
+        assert rounding(*e, *t) == rounding.written_out(*e, *t)
+    # and the screen does rule candidates out: it takes far fewer cosines than the eight candidates' twelve
+    scope, calls = rounding.__globals__, []
+    cos = scope["cos"]
+    scope["cos"] = lambda a: calls.append(a) or cos(a)
+    try:
+        for e, t in zip(exact[:2000].tolist(), targets[:2000].tolist(), strict=True):
+            rounding(*e, *t)
+        screened = len(calls)
+        calls.clear()
+        for e, t in zip(exact[:2000].tolist(), targets[:2000].tolist(), strict=True):
+            rounding.written_out(*e, *t)
+    finally:
+        scope["cos"] = cos
+    assert len(calls) == 12 * 2000 and screened < 5 * 2000
