@@ -307,17 +307,18 @@ def set_pose_target(position, pitch: float, pitch_range: tuple[float, float] | l
     if hit is None or hit[0] is not profile:
         hit = _ARMS[id(profile)] = _arm(profile)
     # the checks of _check_position and _check_pulses, written out: a sum of finite numbers is finite (times 0 it
-    # is 0) unless it overflows (those then pass the checks themselves, which raise the errors; an overflow in
-    # float() too, as they do)
+    # is 0) unless it overflows (those then pass the checks themselves, which raise the errors)
     try:
-        x, y, z = map(float, position)
-    except (TypeError, ValueError, OverflowError):
+        x, y, z = position
+        x, y, z = float(x), float(y), float(z)
+    except (TypeError, ValueError):
         x = y = z = _NAN
     if (x + y + z) * 0.0 != 0.0:
         x, y, z = _check_position(position)
     try:
-        c0, c1, c2, c3, c4 = map(float, current_pulses)
-    except (TypeError, ValueError, OverflowError):
+        c0, c1, c2, c3, c4 = current_pulses
+        c0, c1, c2, c3, c4 = float(c0), float(c1), float(c2), float(c3), float(c4)
+    except (TypeError, ValueError):
         c0 = c1 = c2 = c3 = c4 = _NAN
     if (c0 + c1 + c2 + c3 + c4) * 0.0 != 0.0:
         c0, c1, c2, c3, c4 = _check_pulses(current_pulses, profile)  # five: _arm checked the arm
@@ -351,7 +352,10 @@ def _fast_answer(profile: RobotProfile) -> Callable:
     s0, s1, s2, s3, s4 = c.scale_t
     m0, m1, m2, m3, m4 = c.centre_t
     solve, rounding = closed_form_solver(profile), _rounding(profile)
-    new, set_, result, inf = object.__new__, object.__setattr__, PoseTargetResult, math.inf
+    # the result is built without the frozen dataclass's __init__, whose eleven object.__setattr__ calls cost a
+    # tenth of a search: the same object, its fields put in its __dict__ by the class's own __dict__ descriptor
+    new, result, inf = object.__new__, PoseTargetResult, math.inf
+    set_fields = PoseTargetResult.__dict__["__dict__"].__set__
 
     def answer(x, y, z, roll, grid, table_z, c0, c1, c2, c3, c4):
         found = solve(x, y, z, roll, grid, table_z)
@@ -373,14 +377,12 @@ def _fast_answer(profile: RobotProfile) -> Callable:
             n = 2
         ints = rounding(e0, e1, e2, e3, e4, x, y, z)
         n0, n1, n2, n3, n4 = ints
-        # built without the frozen dataclass's __init__, whose eleven object.__setattr__ calls cost a tenth of a
-        # fast search (the same object: the fields in its __dict__)
         res = new(result)
-        set_(res, "__dict__", {"reachable": True, "pulses": ints, "pitch_deg": grid.values[i], "reason": None,
-                               "roll_deg": t5, "yaw_deg": t1, "angles_deg": best, "pulses_exact": (e0, e1, e2, e3, e4),
-                               "variation": float(abs(n0 - c0) + abs(n1 - c1) + abs(n2 - c2) + abs(n3 - c3)
-                                                  + abs(n4 - c4)),
-                               "pitches_tried": i + 1, "solutions": n})
+        set_fields(res, {"reachable": True, "pulses": ints, "pitch_deg": grid.values[i], "reason": None,
+                         "roll_deg": t5, "yaw_deg": t1, "angles_deg": best, "pulses_exact": (e0, e1, e2, e3, e4),
+                         # a float: the current pulses are floats
+                         "variation": abs(n0 - c0) + abs(n1 - c1) + abs(n2 - c2) + abs(n3 - c3) + abs(n4 - c4),
+                         "pitches_tried": i + 1, "solutions": n})
         return res
 
     return answer
