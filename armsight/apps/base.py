@@ -21,9 +21,17 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from armsight.apps.interrupted_move import (
+    AT_GOAL_PULSES,
+    RESEND_END_WAIT_S,
+    STATE_AFTER_RETURN_WAIT_S,
+    SentMove,
+    resend_duration,
+)
 from armsight.config.yaml_io import to_plain
 from armsight.graph import Future, Graph, Node, qos_profile_latched_state, qos_profile_latest_image
 from armsight.graph import names as N
+from armsight.graph.executor import Task, TaskStep
 from armsight.graph.futures import GraphError
 from armsight.graph.messages import Event, Image, ServosPosition, ServoStateList, SetPoseTarget, image_from_array
 from armsight.graph.wire_form import event_message
@@ -88,6 +96,9 @@ class AppContext:
     emit: Callable[[str, dict[str, Any]], None] | None = None  # progress line sink (text, fields)
     config_dir: Path | None = None  # where transform.yaml / lab_config.yaml / calibration.yaml live
     options: dict[str, Any] = field(default_factory=dict)
+    # --robot remote: the world's reach over the network (armsight.bringup.world_link.WorldLink: ``drops``, how
+    # many times it was lost, and ``out_of_reach``); None in one process, where no move is ever cut off.
+    link: Any = None
 
 
 class App(Node):
@@ -98,6 +109,9 @@ class App(Node):
     ``--out`` subscribes and writes them as ``<name>.png``, ``--video`` puts ``video_window`` beside the
     overview camera, a recorder records them. ``report`` prints a line as the course does (or a JSON line with
     ``--json``); ``summary()`` is what the run returns and writes.
+
+    With ``--robot remote`` (``ctx.link``) every task the app creates goes on after a network drop only once
+    the move the drop cut short has been sent again and has ended (:mod:`armsight.apps.interrupted_move`).
     """
 
     video_window: str | None = "result_image"
@@ -121,6 +135,12 @@ class App(Node):
         self.create_subscription(ServoStateList, N.SERVO_STATES, self._on_servo_state, qos_profile_latched_state)
         self._ik = self.create_client(SetPoseTarget, N.SET_POSE_TARGET)
         self._events_pub = self.create_publisher(Event, N.EVENTS, 100)
+        # --robot remote: the last command and every servo's last goal, for finishing a move a drop cut short
+        self._link = ctx.link
+        self._last_move: SentMove | None = None
+        self._commanded: dict[int, int] = {}
+        self._drops_handled = 0 if ctx.link is None else ctx.link.drops
+        self._finishing_move = False
 
     # ---------------------------------------------------------------- lifecycle
 
@@ -172,7 +192,13 @@ class App(Node):
 
     def move_servos(self, duration: float, positions: Sequence[tuple[int, int]]) -> None:
         # whole pulses, as the bus takes them (truncated, as the course's int() does)
-        self._servo_pub.publish(ServosPosition.of_pulses(duration, [(int(i), int(p)) for i, p in positions]))
+        targets = [(int(i), int(p)) for i, p in positions]
+        if self._link is not None and targets:
+            now = self.read_pulses()
+            self._last_move = SentMove(tuple(targets), float(duration),
+                                       {sid: now[sid] for sid, _ in targets if sid in now})
+            self._commanded.update(targets)
+        self._servo_pub.publish(ServosPosition.of_pulses(duration, targets))
 
     def move_arm(self, duration: float, pulses5: Sequence[int], gripper: int | None = None) -> None:
         ids = self.profile.arm_servo_ids
@@ -190,6 +216,8 @@ class App(Node):
         if arm != self.arm_goals:
             self.arm_goals, self.arm_goals_since = arm, msg.header.stamp_s
         self.servo_state = msg
+        if self._last_move is not None:
+            self._last_move.on_state(msg.header.stamp_s, goals)
 
     def has_arm(self) -> bool:
         """A servo controller is on the graph (not with ``--robot none``)."""
@@ -230,6 +258,82 @@ class App(Node):
             return max(minimum, 1.0)
         change = max(abs(a - b) for a, b in zip(pulses5, current, strict=True)) * 0.24
         return max(minimum, round(change / deg_per_s, 3))
+
+
+    # ---------------------------------------------------------------- a network drop (--robot remote)
+
+    def create_task(self, gen: Generator[TaskStep, Any, Any], name: str = "task") -> Task:
+        if self._link is not None:
+            gen = self._past_drops(gen)
+        return super().create_task(gen, name)
+
+    def _past_drops(self, gen: Generator[TaskStep, Any, Any]) -> Generator[TaskStep, Any, Any]:
+        """``gen``'s steps as they are, but after a wait during which the world was lost: first the move the
+        drop cut short is finished (:meth:`_finish_interrupted_move`), then ``gen`` goes on."""
+        sent: Any = None
+        raised: BaseException | None = None
+        while True:
+            try:
+                step = gen.send(sent) if raised is None else gen.throw(raised)
+            except StopIteration as stop:
+                return stop.value
+            sent, raised = None, None
+            try:
+                sent = yield step
+            except GeneratorExit:
+                gen.close()
+                raise
+            except Exception as exc:  # noqa: BLE001 - what the step's future raised, handed on to gen
+                raised = exc
+            if self._finishing_move or self._link.drops != self._drops_handled:
+                yield from self._finish_interrupted_move()
+
+    def _finish_interrupted_move(self) -> Generator[TaskStep, Any, None]:
+        """Once the world is back after a drop: when the last move had not ended before it and the world's
+        servo controller no longer holds its goals (it stopped the arm), send the same goals again over the
+        rest of its ramp (:func:`resend_duration`; every other servo whose last goal the stop dropped, the
+        gripper's squeeze on a held block, with it) and wait until the servo states say its ramp has ended and
+        the arm is at its goals (or, should something hold it back, RESEND_END_WAIT_S after the ramp). A drop
+        while the arm was idle sends nothing. One task does it; the app's other tasks wait for it."""
+        link = self._link
+        if self._finishing_move:
+            yield lambda: not self._finishing_move
+            return
+        self._finishing_move = True
+        try:
+            while self._drops_handled != link.drops:
+                self._drops_handled = link.drops
+                yield lambda: not link.out_of_reach
+                # where the arm is now and what the controller holds: a state from after the world's return
+                back = self.get_clock().now()
+                yield lambda back=back: ((self.servo_state is not None and self.servo_state.header.stamp_s >= back)
+                                         or self.get_clock().now() >= back + STATE_AFTER_RETURN_WAIT_S)
+                move, state = self._last_move, self.servo_state
+                if move is None or move.ended or state is None:
+                    continue
+                goals = {s.id: s.goal for s in state.servo_state}
+                positions = state.positions()
+                if move.held_by(goals) or not move.left_to_go(positions):
+                    continue
+                mine = dict(move.targets)
+                also = tuple((sid, goal) for sid, goal in self._commanded.items()
+                             if sid not in mine and goals.get(sid) != goal and sid in positions
+                             and abs(positions[sid] - goal) > AT_GOAL_PULSES)
+                duration = resend_duration(move, positions, self.profile, also)
+                self.get_logger().warning(
+                    f"the world is back after a network drop: the move it cut short is sent again, goals "
+                    f"{dict(move.targets)} from {dict((sid, positions.get(sid)) for sid in mine)}"
+                    + (f" (with {dict(also)}, which the stop let go)" if also else "")
+                    + f" over {duration:g} s (it was {move.duration:g} s); the sequence goes on once it has ended")
+                self.move_servos(duration, [*move.targets, *also])
+                resent, until = self._last_move, self.get_clock().now() + duration + RESEND_END_WAIT_S
+                yield duration
+                # (the arm's servos: fingers closing on a block stop at its faces, short of their goal)
+                yield lambda resent=resent, until=until: (
+                    (resent.ended and not resent.left_to_go(self.read_pulses(), among=self.profile.arm_servo_ids))
+                    or link.drops != self._drops_handled or self.get_clock().now() >= until)
+        finally:
+            self._finishing_move = False
 
 
 def json_line(record: dict[str, Any]) -> str:

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from armsight.apps.base import App
+from armsight.apps.interrupted_move import MIN_RAMP_S, servo_seconds
 from armsight.config.catalogue import default_catalogue
 from armsight.robot.kinematics import forward_kinematics_pulses
 from armsight.robot.pose_target import set_pose_target
@@ -57,7 +58,6 @@ REACH_TOLERANCE = 0.005  # metres between the commanded and the read-back tool p
 FREE_SPEED = 1.0
 CARRY_SPEED = 0.6
 NEAR_SPEED = 0.35
-MIN_RAMP_S = 0.02  # the bus's shortest move (the vendor clamps a move's duration to 0.02..30 s)
 # Waits after a ramp, each what the next step needs of the servos (they trail their ramp by about 25 ms and
 # settle within a tenth of a millimetre some 80 ms after a full-speed ramp ends):
 SETTLE_ABOVE_S = 0.06  # above the block, before the straight descent
@@ -73,16 +73,6 @@ TRAIL_S = 0.03  # how far behind its ramp a servo runs: the blend waits this muc
 # began; over a network the states come at 20 Hz and late), waiting no longer than this.
 FRESH_STATES = 2
 FRESH_STATE_WAIT_S = 0.25
-
-
-def servo_seconds(start: dict[int, float], targets: Sequence[tuple[int, int]], profile: RobotProfile) -> float:
-    """Seconds a move from ``start`` (pulses by servo id) to ``targets`` needs with every servo at top speed."""
-    worst = 0.0
-    for sid, pulse in targets:
-        if sid in start:
-            spec = profile.gripper if sid == profile.gripper.servo_id else profile.joint(sid)
-            worst = max(worst, abs(pulse - start[sid]) * spec.deg_per_pulse)
-    return worst / profile.max_speed_deg_per_s
 
 
 def roll_for_finger_yaw(finger_yaw_deg: float, base_yaw_deg: float, pitch_deg: float) -> float:

@@ -121,7 +121,8 @@ def run_app(spec: AppSpec, settings: Any, world: World, options: RunOptions) -> 
         ServoControllerNode(graph, world)
         KinematicsNode(graph, world)
     clock_node = ClockNode(graph) if world.is_sim and world.sim is not None and world.transport is not None else None
-    ctx = AppContext(profile=world.profile, is_sim=world.is_sim, emit=emit, config_dir=options.config_dir)
+    ctx = AppContext(profile=world.profile, is_sim=world.is_sim, emit=emit, config_dir=options.config_dir,
+                     link=world.link)
     app = spec.create(graph, ctx, settings)
     control = None
     if options.attach is not None and world.sim is not None:

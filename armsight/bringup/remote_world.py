@@ -184,7 +184,7 @@ def open_remote_world(options: WorldOptions, err: TextIO | None = None) -> World
         session.close()
         raise
     world = World(bus=None, camera=None, clock=clock, camera_info=None, profile=options.profile,  # type: ignore[arg-type]
-                  is_sim=clock.simulated, transport=transport)
+                  is_sim=clock.simulated, transport=transport, link=link)
     world.on_close.append(session.close)
     print(f"armsight: the world's nodes answered; {'simulated time from /clock' if clock.simulated else 'wall time'}",
           file=out, flush=True)

@@ -51,6 +51,9 @@ class World:
     on_close: list[Callable[[], None]] = field(default_factory=list)
     # The graph's transport when it is not the in-process default (--transport zenoh); the graph closes it.
     transport: Any = None
+    # --robot remote: the world's reach over the network (bringup.world_link.WorldLink), for the app (its
+    # AppContext.link): a move a drop cut short is sent again when the world is back.
+    link: Any = None
 
     def close(self) -> None:
         while self.on_close:

@@ -8,13 +8,19 @@ Behaviour only: what each side says and does; the waits are generous hang guards
 
 from __future__ import annotations
 
+import ast
 import json
+import re
 import threading
 import time
 
 import pytest
 
-from armsight.wire import deserialize
+from armsight.apps.interrupted_move import AT_GOAL_PULSES
+from armsight.apps.pick_place import RELEASE_OPEN_PULSE
+from armsight.robot.profile_registry import get_profile
+from armsight.transport.zenoh.qos import QoSProfile
+from armsight.wire import deserialize, type_hash
 from tests.support.tcp_proxy import TcpProxy
 
 from .test_split_deployment_e2e import WAIT_S, Proc, Router, bringup, clock_follower, events
@@ -23,6 +29,13 @@ pytestmark = pytest.mark.e2e
 
 DROP_S = 5.0
 STATES = "servo_controller_msgs/msg/ServoStateList"
+ARM = get_profile("jetarm").arm_servo_ids
+GRIPPER = get_profile("jetarm").gripper.servo_id
+OPEN_MAX = RELEASE_OPEN_PULSE  # the gripper's goal at most this: the fingers are open
+MID_MOVE_PULSES = 60  # the drop comes part way through a move of at least this many pulses (15 degrees)
+# The app's word when it sends the move a drop cut short again: when (its clock) and the goals.
+RESENT = re.compile(r"\[WARN\] \[([0-9.]+)\] \[color_sorting\]: the world is back after a network drop: the move "
+                    r"it cut short is sent again, goals (\{[^}]*\})")
 
 
 @pytest.fixture
@@ -33,11 +46,14 @@ def router():
 
 
 class StateLog:
-    """Every servo state the world publishes, as (stamp, positions), read in a thread of the test."""
+    """Every servo state the world publishes, as (stamp, positions) and (stamp, goals by id), read in a thread
+    of the test (its own subscription, deep enough to miss none of the 100 a second)."""
 
-    def __init__(self, sub) -> None:
-        self.sub = sub
+    def __init__(self, session) -> None:
+        self.sub = session.create_node("test_states").create_subscription(
+            "/controller_manager/servo_states", STATES, type_hash(STATES), QoSProfile(depth=2000))
         self.states: list[tuple[float, tuple[int, ...]]] = []
+        self.full: list[tuple[float, dict[int, int], dict[int, int]]] = []  # (stamp, goals, positions)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
         self._thread.start()
@@ -48,7 +64,9 @@ class StateLog:
                 msg = deserialize(got.payload, STATES)
                 stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
                 self.states.append((stamp, tuple(s.position for s in msg.servo_state)))
-            time.sleep(0.01)
+                self.full.append((stamp, {s.id: s.goal for s in msg.servo_state},
+                                  {s.id: s.position for s in msg.servo_state}))
+            time.sleep(0.002)
 
     def between(self, t0: float, t1: float) -> list[tuple[int, ...]]:
         return [p for t, p in list(self.states) if t0 <= t <= t1]
@@ -63,17 +81,60 @@ def spread(positions: list[tuple[int, ...]]) -> int:
     return max(max(col) - min(col) for col in zip(*positions, strict=True))
 
 
+def mid_move(log: StateLog) -> None:
+    """Wait until the world's latest servo state shows the arm part way through a move with the fingers open
+    (not carrying: a block held through the stop could slip out): some servo between a quarter and three
+    quarters of its way, a way of MID_MOVE_PULSES or more, from where it was when the move's goals came."""
+    deadline = time.monotonic() + WAIT_S
+    while time.monotonic() < deadline:
+        states = list(log.full)
+        if states:
+            _, goals, positions = states[-1]
+            k = len(states) - 1
+            while k > 0 and states[k - 1][1] == goals:
+                k -= 1
+            start = states[k][2]  # the first state that carried these goals
+            if goals[GRIPPER] <= OPEN_MAX:
+                for i in ARM:
+                    way, left = abs(goals[i] - start[i]), abs(goals[i] - positions[i])
+                    if way >= MID_MOVE_PULSES and way / 4 <= left <= 3 * way / 4:
+                        return
+        time.sleep(0.002)
+    raise AssertionError("the arm never was part way through a move")
+
+
+def cut_short(log: StateLog, stopped_at: float) -> bool:
+    """The world's last state before its stop shows an arm servo still on its way to its goal."""
+    before = [(g, p) for t, g, p in log.full if t < stopped_at]
+    goals, positions = before[-1]
+    return any(abs(goals[i] - positions[i]) > AT_GOAL_PULSES for i in ARM)
+
+
+def finished_before_the_next_step(log: StateLog, stopped_at: float, goals: dict[int, int]) -> bool:
+    """After the stop, the world took ``goals`` (the move sent again) and, before it took any other command
+    (the sequence's next step), read the arm back at them."""
+    after = [(g, p) for t, g, p in sorted(log.full, key=lambda s: s[0]) if t > stopped_at]
+    start = next(k for k, (g, _) in enumerate(after) if all(g[i] == v for i, v in goals.items()))
+    held = after[start][0]
+    for g, p in after[start:]:
+        if g != held:
+            return False  # the next command came first
+        if all(abs(p[i] - goals[i]) <= AT_GOAL_PULSES for i in goals if i in ARM):
+            return True
+    return False
+
+
 def test_a_5_s_network_drop_mid_move_stops_the_arm_and_the_sort_resumes_and_finishes(router, tmp_path):
     world = bringup(router, 2, "--verbose")  # INFO too: the guard's word if the arm was between moves
     proxy = TcpProxy(router.port)
-    session, _clock, states = clock_follower(router)
-    log = StateLog(states)
+    session, _clock, _states = clock_follower(router)
+    log = StateLog(session)
     try:
         app = Proc("run", "color_sorting", "--robot", "remote", "--transport", "zenoh", "--zenoh-mode", "client",
                    "--connect", proxy.endpoint, "--json", "--out", str(tmp_path / "out"))
         try:
-            app.wait_for(r'"event": "pick"')  # the arm is on its way to the first block
-            time.sleep(0.3)
+            app.wait_for(r'"event": "pick"')  # the arm is about to go to the first block
+            mid_move(log)  # ... and the world's states show it part way through a move
             proxy.cut(DROP_S)
             # The world's side: its servo controller stopped the arm where it was (or, had the cut come between
             # two moves of the pick, saw the arm idle as its commander went).
@@ -107,6 +168,17 @@ def test_a_5_s_network_drop_mid_move_stops_the_arm_and_the_sort_resumes_and_fini
         assert said[drop:] == ["lost", "back"], err
         assert said[:drop] == ["paused", "resumed"] * (drop // 2), err
         assert proxy.cuts == 1 and proxy.refused >= 1  # the app did try to come back while it was down
+        # A move the drop cut short is sent again, once, the same goals, and it ends with the arm there before
+        # the sequence's next step; a drop between moves (the world saw the arm idle, or at its goals) sends
+        # nothing again.
+        resent = [m for ln in app.err if (m := RESENT.search(ln))]
+        if stop.group(3) is not None and cut_short(log, stopped_at):
+            assert len(resent) == 1, err
+            goals = ast.literal_eval(resent[0].group(2))
+            assert set(ARM) <= set(goals), err
+            assert finished_before_the_next_step(log, stopped_at, goals), (goals, err)
+        else:
+            assert resent == [], err
         # The sort went on after the drop and finished: no block to sort left on the work area (``left`` counts
         # skipped ones too), every block it numbered placed or skipped. (A pick cut short by the drop fails and
         # is tried again as the same block; only a block the stopped arm knocked off the work area could end
@@ -114,8 +186,7 @@ def test_a_5_s_network_drop_mid_move_stops_the_arm_and_the_sort_resumes_and_fini
         summary = json.loads((tmp_path / "out" / "summary.json").read_text())
         (done,) = events(app, "done")
         assert summary["ended"] == "done" and done["left"] == [], (summary, app.text())
-        assert summary["placed"] + summary["skipped"] == summary["blocks"] >= 9, (summary, app.text())
-        assert summary["placed"] >= 8, (summary, app.text())
+        assert summary["placed"] == summary["blocks"] >= 9, (summary, app.text())
         assert [e for e in events(app, "placed") if e["t"] > stopped_at], app.text()
         assert world.proc.poll() is None  # bringup carries on for the next app
     finally:
