@@ -31,6 +31,10 @@ CHROMIUM_ARGS = ["--proxy-server=http://127.0.0.1:9",
 TOKEN = "browser-test-token"
 SHOTS = Path(os.environ.get("ARMSIGHT_SCREENSHOTS", "/tmp/armsight-dashboard-shots"))
 WAIT_MS = 120_000  # a loaded 2-core machine: conditions, not sleeps, with room to spare
+# Before a box is dragged around the KCF target: the arm has held it this near the image's centre (px) for
+# this many frames.
+CENTRED_PX = 20
+SETTLED_FRAMES = 5
 
 
 @pytest.fixture(scope="module")
@@ -267,9 +271,22 @@ def test_a_dragged_box_starts_kcf_tracking_there(browser_context, served_kcf):
         page.wait_for_function("() => ((window.armsight.state()?.app?.state || {}).target || []).length === 2",
                                timeout=WAIT_MS)
         assert page.locator("#drag-mode").input_value().startswith("roi:")
+        # The box goes where the state put the cube, a frame or two before the app next looks. Right after the
+        # target is first found the arm swings to centre it and the cube crosses the image some 12 px a frame:
+        # a box drawn two frames late sits half on the table, KCF fails on it and the template of that half is
+        # re-selected every frame (a pause that came that early, on a loaded machine, failed the test). Once the
+        # arm holds the cube near the image's centre, it moves a pixel or two a frame.
+        page.wait_for_function(f"""() => {{
+            const e = window.armsight.trackingErrors().slice(-{SETTLED_FRAMES});
+            return e.length === {SETTLED_FRAMES} && e.every(([, v]) => v !== null && v < {CENTRED_PX});
+        }}""", timeout=WAIT_MS)
         # Paused, the cube stays where the last frame shows it while the box is drawn around it.
         page.locator("#sim-pause").click()
         page.wait_for_function("() => window.armsight.state().sim.paused === true", timeout=WAIT_MS)
+        # A frame taken just before the pause may reach the app after the first paused snapshot: the next one
+        # has it.
+        page.evaluate("window.__firstPaused = window.armsight.state()")
+        page.wait_for_function("() => window.armsight.state() !== window.__firstPaused", timeout=WAIT_MS)
         app = page.evaluate("window.armsight.state().app")
         cx, cy = app["state"]["target"]
         reselections = app["state"]["reselections"]
