@@ -34,9 +34,10 @@ def main(args: argparse.Namespace) -> int:
         if not settings.loopback_only:
             print("armsight router: reachable from other machines (no authentication, no encryption)",
                   file=sys.stderr, flush=True)
-        # Runs until a signal: the CLI turns SIGTERM and Ctrl-C into exceptions (exit 143 and 130).
+        # Runs until a signal: the CLI turns SIGTERM and Ctrl-C into exceptions (exit 143 and 130). Python runs
+        # the handler when this thread wakes; short sleeps bound that should a signal ever land on another thread.
         while True:
-            time.sleep(3600)
+            time.sleep(1.0)
     finally:
         router.close()
         print("armsight router: stopped", flush=True)

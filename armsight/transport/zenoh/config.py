@@ -15,6 +15,7 @@ from __future__ import annotations
 import ipaddress
 import json
 import re
+import signal
 from dataclasses import dataclass
 
 from armsight.errors import ConfigError
@@ -137,12 +138,31 @@ def zenoh_config(settings: SessionSettings, extra: dict[str, str] | None = None)
     return config
 
 
+# The signals the CLI turns into a clean stop (SIGINT: 130, SIGTERM: 143).
+_STOP_SIGNALS = frozenset({signal.SIGINT, signal.SIGTERM})
+
+
+class _stop_signals_held:
+    """SIGINT and SIGTERM blocked in this thread while Zenoh starts its runtime threads, which inherit the mask,
+    so that the kernel delivers a kill to a Python thread. Taken by a Zenoh thread, a signal is only noted for
+    Python's handler, and a main thread asleep in ``time.sleep`` is not woken to run it: ``armsight router``
+    ignored SIGTERM about once in 25 times on a loaded machine."""
+
+    def __enter__(self) -> None:
+        self._before = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
+
+    def __exit__(self, *_exc: object) -> None:
+        signal.pthread_sigmask(signal.SIG_SETMASK, self._before)
+
+
 def open_zenoh(settings: SessionSettings, extra: dict[str, str] | None = None):
     """A ``zenoh.Session``; a port in use or an address not on this machine is a one-line ConfigError."""
     import zenoh
 
+    config = zenoh_config(settings, extra)
     try:
-        return zenoh.open(zenoh_config(settings, extra))
+        with _stop_signals_held():
+            return zenoh.open(config)
     except zenoh.ZError as exc:
         # Zenoh's message ends with Rust source locations, of no use to whoever typed the flag.
         reason = re.sub(r"\s+at /[^\s\]]+", "", str(exc)).strip()

@@ -1,6 +1,10 @@
 """Session and router settings: loopback unless asked, multicast scouting off."""
 
 import json
+import os
+import signal
+import subprocess
+import sys
 
 import pytest
 
@@ -70,3 +74,35 @@ def test_a_client_that_would_listen_and_an_unknown_mode_are_refused():
         SessionSettings.from_flags(listen=["tcp/127.0.0.1:0"], mode="client")
     with pytest.raises(ConfigError, match="--zenoh-mode"):
         SessionSettings.from_flags(mode="router")
+
+
+
+# Zenoh's runtime threads are made once per process: the check runs in a fresh interpreter.
+_THREAD_MASKS = """
+import os, signal
+from armsight.transport.zenoh.config import SessionSettings, open_zenoh
+
+def blocked(task):
+    for line in open(f"/proc/self/task/{task}/status"):
+        if line.startswith("SigBlk:"):
+            return int(line.split()[1], 16)
+
+python_threads = set(os.listdir("/proc/self/task"))
+before = signal.pthread_sigmask(signal.SIG_BLOCK, [])
+session = open_zenoh(SessionSettings(mode="peer", listen=(), connect=()))
+after = signal.pthread_sigmask(signal.SIG_BLOCK, [])
+print(before == after, [blocked(t) for t in sorted(set(os.listdir("/proc/self/task")) - python_threads)])
+session.close()
+"""
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self/task"), reason="needs Linux's /proc")
+def test_zenoh_threads_leave_sigint_and_sigterm_to_python_threads():
+    # A kill taken by a Zenoh thread is only noted for Python's handler: a main thread asleep is not woken.
+    out = subprocess.run([sys.executable, "-c", _THREAD_MASKS], capture_output=True, text=True, timeout=120,
+                         check=True).stdout
+    same_mask, zenoh_masks = out.strip().split(" ", 1)
+    assert same_mask == "True"  # the caller's own mask as it was
+    masks = json.loads(zenoh_masks)
+    stop_bits = (1 << (signal.SIGINT - 1)) | (1 << (signal.SIGTERM - 1))
+    assert masks and all(m & stop_bits == stop_bits for m in masks)
