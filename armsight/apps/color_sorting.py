@@ -278,6 +278,7 @@ class ColorSorting(App):
         self.targets = targets
         self.candidate = None
         resp.success, resp.message = True, f"targets {', '.join(targets)}"
+        self.report(f"targets {', '.join(targets)}", event="targets", targets=list(targets))
         return resp
 
     def _srv_init_finish(self, req: Any, resp: Trigger.Response) -> Trigger.Response:

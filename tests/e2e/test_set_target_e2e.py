@@ -24,21 +24,25 @@ def test_set_target_narrows_a_running_sort_to_red(tmp_path):
             call = cli(router, "service", "call", "/color_sorting/set_target", "armsight_msgs/srv/SetStringList",
                        "{data: [red]}")
             assert call.returncode == 0 and "success: true" in call.stdout, call.stdout + call.stderr
-            before = len(events(app, "pick"))
+            app.wait_for(r'"event": "targets"', timeout=WAIT_S)
             app.wait_for(r'"summary"', timeout=WAIT_S)
             assert app.finish() == 0, app.text()
         finally:
             app.stop()
     finally:
         router.proc.stop()
-    picks = events(app, "pick")
-    # The pick under way when the call came (its line may be read just after) may finish; every later one is red.
-    later = picks[before + 1:]
-    assert later and all(p["label"] == "red" for p in later), picks
+    # From the app's own word of the change (the CLI's return may come several picks later on a loaded machine):
+    # a pick chosen just before it may be reported just after it; every later one is red.
+    (changed,) = events(app, "targets")
+    assert changed["targets"] == ["red"]
+    after = [p for p in events(app, "pick") if p["t"] >= changed["t"]]
+    reds = [p for p in after if p["label"] == "red"]
+    assert reds and all(p["label"] == "red" for p in after[1:]), after
+    first_red = reds[0]
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["targets"] == ["red"] and summary["ended"] == "done"
     (done,) = events(app, "done")
     assert done["left"] == []  # no target (red) left on the table
     assert summary["placed"] < 9  # the scene's other blocks stayed where they were
-    placed_after = [r for r in summary["results"] if r["result"] == "placed" and r["t"] > later[0]["t"]]
+    placed_after = [r for r in summary["results"] if r["result"] == "placed" and r["t"] > first_red["t"]]
     assert placed_after and all(r["label"] == "red" for r in placed_after)
