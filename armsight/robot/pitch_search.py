@@ -152,6 +152,67 @@ def _remember(pitch, pitch_range, resolution, grid: SearchGrid) -> None:
 _LAST: tuple = (object(), object(), object(), None)
 
 
+
+def arc_step_by_turns(theta0: float, A: float, B: float, d: float, m_min: int, m_max: int) -> int | None:
+    """The kept step m in [m_min, m_max], first in search order (0, +1, -1, +2, -2, ...), with
+    ``theta0 + m * d`` on one of the arcs [-A, A] (B <= 0) or [-A, -B] and [B, A] (degrees, modulo 360); None when
+    there is none. On each arc and each turn k the steps a..b that land on it, the one of them first in the order
+    (its rank there: 2m - 1 for m > 0, -2m otherwise)."""
+    lo_t, hi_t = theta0 + m_min * d, theta0 + m_max * d
+    m, best_rank = None, 0
+    for c_lo, c_hi in ((-A, A),) if B <= 0.0 else ((-A, -B), (B, A)):
+        for k in range(math.ceil((lo_t - c_hi) / 360.0), math.floor((hi_t - c_lo) / 360.0) + 1):
+            a = math.ceil((c_lo + 360.0 * k - theta0) / d)
+            b = math.floor((c_hi + 360.0 * k - theta0) / d)
+            if a < m_min:
+                a = m_min
+            if b > m_max:
+                b = m_max
+            if a > b:
+                continue
+            n = 0 if a <= 0 <= b else (a if a > 0 else b)
+            rank = 2 * n - 1 if n > 0 else -2 * n
+            if m is None or rank < best_rank:
+                m, best_rank = n, rank
+    return m
+
+
+def nearest_arc_step(theta0: float, A: float, B: float, d: float, m_min: int, m_max: int) -> int | None:
+    """:func:`arc_step_by_turns` for the usual search (step 0, the requested pitch, kept), when it is quick to
+    tell, else None. The arcs are widened by margins far above these floats' rounding, so a step found here and
+    one found there differ only where a step lies within rounding of a widened arc's end, which no reachable
+    pitch does (either is then the first reachable one, or has no solution and the batch search answers).
+
+    theta0 turned by whole turns into [-180, 180) is on an arc (step 0), or in the gap around 0 (-B, B) or the
+    one around 180 (A, 360 - A): the first step up is the first at or past the gap's top, the first down the
+    first at or below its bottom, provided each lands on the arc beyond (not past it, as a step wider than an
+    arc could: None)."""
+    if not m_min <= 0 <= m_max:
+        return None
+    u = theta0 - 360.0 * math.floor((theta0 + 180.0) / 360.0)
+    if B > 0.0 and -B < u < B:  # the gap around 0, between the arcs [-A, -B] and [B, A] (one arc past 180)
+        g_lo, g_hi = -B, B
+        s_dn, e_up = (-A, A) if A < 180.0 else (B - 360.0, 360.0 - B)
+    elif A < 180.0 and u > A:  # the gap around 180, above it
+        g_lo, g_hi = A, 360.0 - A
+        s_dn, e_up = (B, 360.0 - B) if B > 0.0 else (-A, 360.0 + A)
+    elif A < 180.0 and u < -A:  # and below it
+        g_lo, g_hi = A - 360.0, -A
+        s_dn, e_up = (B - 360.0, -B) if B > 0.0 else (-A - 360.0, A)
+    else:
+        return 0
+    up = math.ceil((g_hi - u) / d)
+    down = math.floor((g_lo - u) / d)
+    if up <= m_max:
+        if not u + up * d <= e_up:
+            return None
+        if down < m_min or 2 * up - 1 < -2 * down:
+            return up
+    if down < m_min or not u + down * d >= s_dn:
+        return None
+    return down
+
+
 def first_clear_pitch(position: tuple[float, float, float], roll: float, grid: SearchGrid, profile: RobotProfile,
                       table_z: float) -> tuple[int, list[tuple[float, ...]]] | None:
     """(index of the winning pitch in ``grid.pitches``, its solutions in degrees, elbow up first) when the
@@ -160,7 +221,17 @@ def first_clear_pitch(position: tuple[float, float, float], roll: float, grid: S
 
 
 def closed_form_search(profile: RobotProfile) -> Callable:
-    """:func:`first_clear_pitch` for one arm as ``search(position, roll, grid, table_z)``."""
+    """:func:`first_clear_pitch` for one arm as ``search(position, roll, grid, table_z)``, built once."""
+    hit = _SEARCHES.get(id(profile))
+    if hit is None or hit[0] is not profile:
+        hit = _SEARCHES[id(profile)] = (profile, _closed_form_search(profile))
+    return hit[1]
+
+
+_SEARCHES: dict[int, tuple[RobotProfile, Callable]] = {}
+
+
+def _closed_form_search(profile: RobotProfile) -> Callable:
     solve = closed_form_solver(profile)
 
     def search(position, roll, grid, table_z):
@@ -213,7 +284,7 @@ def _closed_form_solver(profile: RobotProfile) -> Callable:
     half_pi = 0.5 * math.pi
     lt2, two_lt, span = Lt * Lt, 2.0 * Lt, (1.0 + _COS_SLACK) / k3
     clear = plane_check(profile)
-    atan2, hypot, acos, ceil = math.atan2, math.hypot, math.acos, math.ceil
+    atan2, hypot, acos = math.atan2, math.hypot, math.acos
     cos, sin, floor, copysign, sqrt = math.cos, math.sin, math.floor, math.copysign, math.sqrt
     np_arccos, np_arctan2 = np.arccos, np.arctan2
     two_pi, inv_two_pi = _TWO_PI, _INV_TWO_PI
@@ -265,28 +336,11 @@ def _closed_form_solver(profile: RobotProfile) -> Callable:
         B = 0.0 if cos_hi >= 1.0 else acos(cos_hi) * r2d - _ARC_DEG_MARGIN
         # r cos p - zr sin p = R cos(p + delta)
         theta0 = grid.pitch + atan2(zr, r) * r2d
-        # the kept step m, first in search order, with theta0 + m * resolution on one of the arcs (degrees,
-        # modulo 360): on each arc and each turn k the steps a..b that land on it, the one of them first in
-        # the order 0, +1, -1, +2, -2, ... (its rank there: 2m - 1 for m > 0, -2m otherwise)
-        d, m_min, m_max = grid.resolution, grid.m_min, grid.m_max
-        lo_t, hi_t = theta0 + m_min * d, theta0 + m_max * d
-        m, best_rank = None, 0
-        for c_lo, c_hi in ((-A, A),) if B <= 0.0 else ((-A, -B), (B, A)):
-            for k in range(ceil((lo_t - c_hi) / 360.0), floor((hi_t - c_lo) / 360.0) + 1):
-                a = ceil((c_lo + 360.0 * k - theta0) / d)
-                b = floor((c_hi + 360.0 * k - theta0) / d)
-                if a < m_min:
-                    a = m_min
-                if b > m_max:
-                    b = m_max
-                if a > b:
-                    continue
-                n = 0 if a <= 0 <= b else (a if a > 0 else b)
-                rank = 2 * n - 1 if n > 0 else -2 * n
-                if m is None or rank < best_rank:
-                    m, best_rank = n, rank
+        m = nearest_arc_step(theta0, A, B, grid.resolution, grid.m_min, grid.m_max)
         if m is None:
-            return None
+            m = arc_step_by_turns(theta0, A, B, grid.resolution, grid.m_min, grid.m_max)
+            if m is None:
+                return None
         i = index[m]
         pr = grid.values[i] * d2r
         # ik_batch at this one pitch
@@ -305,7 +359,7 @@ def _closed_form_solver(profile: RobotProfile) -> Callable:
         phi = float(np_arctan2(zw, rw))
         pb = pr - half_pi
         # the branches t3 = sign * q, a2 = phi + sign * beta for sign +1 (elbow up), then -1 (the same numbers, no
-        # products), each written out: the wrist's window, the elbow's, the shoulder's (as ik_batch's _in_window),
+        # products), each written out: the shoulder's window, the elbow's, the wrist's (as ik_batch's _in_window),
         # then the angles in degrees wrapped into their windows (as _wrap)
         a2 = phi + beta
         t4 = pb + a2 - q

@@ -339,6 +339,7 @@ def set_pose_target(position, pitch: float, pitch_range: tuple[float, float] | l
         res = hit[1](x, y, z, roll, grid, table_z, c0, c1, c2, c3, c4)
         if res is not None:
             return res
+        closed_form = False  # it had no answer: the batch search's
     return _answer(x, y, z, roll, grid, table_z, (c0, c1, c2, c3, c4), profile, fk_rounding, closed_form)
 
 

@@ -4,7 +4,13 @@ import pytest
 from armsight.bench.ik import PITCH_RANGE, REQUESTED_PITCH, RESOLUTION, random_targets
 from armsight.robot import pose_target
 from armsight.robot.collision import NONE, collision_codes, surely_clear
-from armsight.robot.pitch_search import first_clear_pitch, search_grid, search_pitches
+from armsight.robot.pitch_search import (
+    arc_step_by_turns,
+    first_clear_pitch,
+    nearest_arc_step,
+    search_grid,
+    search_pitches,
+)
 from armsight.robot.profile_registry import get_profile
 
 
@@ -92,3 +98,29 @@ def test_the_last_search_is_recognised_only_by_arguments_that_cannot_change():
     fixed = (-60.0, 90.0)
     assert search_grid(80.0, fixed, 1.0) is search_grid(80.0, fixed, 1.0)
     assert search_grid(80.0, fixed, 1.0).values[-1] == -60.0
+
+
+def test_the_nearest_arc_step_is_the_first_step_on_the_arcs_turn_by_turn():
+    # the quick answer (a gap's ends) against the arcs taken turn by turn, on arcs of every width (one arc, two,
+    # merged past 180, narrower than a step) and searches of every step and extent; None only defers to the other
+    rng = np.random.default_rng(9)
+    answered = 0
+    for _ in range(40000):
+        A = float(rng.choice([rng.uniform(0, 180), 180.000001, rng.uniform(170, 180), rng.uniform(0, 5)]))
+        B = float(rng.choice([0.0, -1e-6, rng.uniform(0, A), rng.uniform(max(0.0, A - 3), A)]))
+        B = min(B, A - 2e-6)
+        d = float(rng.choice([1.0, 0.5, 2.5, 0.7, rng.uniform(0.05, 20), 45.0, 90.0]))
+        theta0 = float(rng.uniform(-360, 360))
+        m_min = int(rng.choice([-170, -90, 0, -5, rng.integers(-400, 1)]))
+        m_max = int(rng.choice([10, 0, 90, 180, rng.integers(0, 401)]))
+        quick = nearest_arc_step(theta0, A, B, d, m_min, m_max)
+        if quick is not None:
+            answered += 1
+            assert quick == arc_step_by_turns(theta0, A, B, d, m_min, m_max)
+    assert answered > 20000
+    # a search like the bench's ([-90, 90] at 1 degree from 80: steps -170..10), theta0 in the gap around 0
+    # (-40, 40): up to the gap's top at step 5 first; from -35, up is past the range and down it is, at -5
+    assert nearest_arc_step(35.0, 120.0, 40.0, 1.0, -170, 10) == 5 == arc_step_by_turns(35.0, 120.0, 40.0, 1.0,
+                                                                                        -170, 10)
+    assert nearest_arc_step(-35.0, 120.0, 40.0, 1.0, -170, 10) == -5 == arc_step_by_turns(-35.0, 120.0, 40.0, 1.0,
+                                                                                          -170, 10)
