@@ -319,8 +319,10 @@ def test_a_dragged_box_starts_kcf_tracking_there(browser_context, served_kcf):
         # is re-selected nearly every frame), kept centred.
         app = page.evaluate("window.armsight.state().app")
         assert app["state"]["tracking"] is True and app["event_counts"].get("lost", 0) == 0
-        print(f"re-selections in the 4 s after the drag: {app['state']['reselections'] - reselections}")
-        assert app["state"]["reselections"] - reselections < 10
+        reselected = app["state"]["reselections"] - reselections
+        print(f"re-selections in the 4 s after the drag: {reselected}")
+        # 0-6 as a rule; 12 seen once at load 5; a box half on the table: 80-90 of the 120 frames
+        assert reselected < 30
         after = [e for t, e in page.evaluate("window.armsight.trackingErrors()") if t > t0]
         assert len(after) > 10 and None not in after
         assert sorted(after)[len(after) // 2] < 60
