@@ -63,9 +63,13 @@ def diagonal_intersection(corners: np.ndarray) -> tuple[float, float]:
 def diagonal_intersections(corners: np.ndarray) -> np.ndarray:
     """:func:`diagonal_intersection` for quads (N, 4, 2) at once: (N, 2), the same arithmetic (on Python floats,
     quad by quad: a frame has a few tags, and a numpy call costs more than a quad's arithmetic)."""
-    q = np.asarray(corners, dtype=float)
+    return np.array(diagonal_intersections_of(np.asarray(corners, dtype=float).tolist()), dtype=float).reshape(-1, 2)
+
+
+def diagonal_intersections_of(quads: list) -> list[tuple[float, float]]:
+    """:func:`diagonal_intersections` of quads given as nested lists of floats (``corners.tolist()``), as tuples."""
     out = []
-    for (x0, y0), (x1, y1), (x2, y2), (x3, y3) in q.tolist():
+    for (x0, y0), (x1, y1), (x2, y2), (x3, y3) in quads:
         d1x, d1y, d2x, d2y = x2 - x0, y2 - y0, x3 - x1, y3 - y1
         den = d1x * d2y - d1y * d2x
         if abs(den) < 1e-12:
@@ -74,7 +78,7 @@ def diagonal_intersections(corners: np.ndarray) -> np.ndarray:
             continue
         t = ((x1 - x0) * d2y - (y1 - y0) * d2x) / den
         out.append((x0 + t * d1x, y0 + t * d1y))
-    return np.array(out, dtype=float).reshape(-1, 2)
+    return out
 
 
 def tag_object_points(size: float) -> np.ndarray:

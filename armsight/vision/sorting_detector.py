@@ -24,7 +24,7 @@ from armsight.config.catalogue import Catalogue, default_catalogue
 from armsight.config.lab_config import LabConfig, load_lab_config
 from armsight.geometry.table_mapping import TableMapping
 from armsight.vision import lab_lookup
-from armsight.vision.apriltags import SORTING_TAG_SIZE, TagDetector, default_parameters, diagonal_intersections
+from armsight.vision.apriltags import SORTING_TAG_SIZE, TagDetector, default_parameters, diagonal_intersections_of
 from armsight.vision.blob import normalize_yaw_deg
 from armsight.vision.color_detect import (
     SORTING_AREA_RANGE,
@@ -200,15 +200,16 @@ class SortingDetector:
         if buf is None or not buf.fits(crop, self._tables):
             buf = self._lookup = LookupBuffers.make(*crop.shape[:2], self._tables)
         buf.load(crop)
+        # the tags found now, reported after the colours (the order detect() gives)
+        tags = self.tags.detect_corners(buf.gray) if self.tags is not None else None
         out: list[Detection] = []
         outlines: list[tuple[str, np.ndarray, float]] = []
         for k, (name, _) in enumerate(self.ranges):
             self._box_outlines(name, buf.mask, buf.color_mask_box(k), offset, outlines)
         if outlines:
             out.extend(self._fitted_detections_many(outlines, *cfg.area_range))
-        if self.tags is not None:
-            ids, corners = self.tags.detect_corners(buf.gray)
-            out.extend(self._tag_detections(ids, corners, offset))
+        if tags is not None:
+            out.extend(self._tag_detections(*tags, offset))
         return out
 
     def _tag_detections(self, ids: np.ndarray, corners: np.ndarray, offset: tuple[int, int]) -> list[Detection]:
@@ -218,28 +219,34 @@ class SortingDetector:
         if not n:
             return []
         corners = corners + offset
-        centres = diagonal_intersections(corners)
-        edges = corners[:, 1] - corners[:, 0]
-        # normalize_yaw_deg written out (the same operations), here and for the plane's yaw
-        yaw_list = ((np.degrees(np.arctan2(edges[:, 1], edges[:, 0])) + 45.0) % 90.0 - 45.0).tolist()
-        pws: list[np.ndarray | None] = [None] * n
-        wys: list[float | None] = [None] * n
-        if self.view is not None:
+        centre_list = diagonal_intersections_of(corners.tolist())
+        view = self.view
+        if view is None:
+            edges = corners[:, 1] - corners[:, 0]
+            pws: list[np.ndarray | None] = [None] * n
+            wys: list[float | None] = [None] * n
+        else:
             pts = np.empty((n, 5, 2))
-            pts[:, 0] = centres
+            pts[:, 0] = centre_list
             pts[:, 1:] = corners
-            xy = self.view.to_plane(pts.reshape(-1, 2)).reshape(n, 5, 2)
-            e = xy[:, 2] - xy[:, 1]
-            # ArUco's top edge runs along the tag's +x; report the block's yaw folded like a cube's.
-            wys = ((np.degrees(np.arctan2(e[:, 1], e[:, 0])) + 180.0) % 360.0 - 180.0).tolist()
+            xy = view.to_plane(pts.reshape(-1, 2)).reshape(n, 5, 2)
+            # the image's top edges and the plane's in one array: one arctan2 and one degrees for both
+            edges = np.empty((2 * n, 2))
+            np.subtract(corners[:, 1], corners[:, 0], out=edges[:n])
+            np.subtract(xy[:, 2], xy[:, 1], out=edges[n:])
             p_world = np.empty((n, 3))
             p_world[:, :2] = xy[:, 0]
-            p_world[:, 2] = self.view.height
+            p_world[:, 2] = view.height
             pws = list(p_world)
-        centre_list = centres.tolist()
+        angles = np.degrees(np.arctan2(edges[:, 1], edges[:, 0])).tolist()
+        # normalize_yaw_deg written out on floats (a float's remainder is numpy's for a positive divisor); ArUco's
+        # top edge runs along the tag's +x: the plane's yaw is the block's, folded like a cube's
+        yaw_list = [(a + 45.0) % 90.0 - 45.0 for a in angles[:n]]
+        if view is not None:
+            wys = [(a + 180.0) % 360.0 - 180.0 for a in angles[n:]]
         quads = corners.astype(np.float32)
         labels = self._tag_labels
-        return [Detection(labels.get(tid, f"tag{tid}"), tuple(centre_list[k]), yaw_list[k], corners[k],
+        return [Detection(labels.get(tid, f"tag{tid}"), centre_list[k], yaw_list[k], corners[k],
                           float(cv2.contourArea(quads[k])), pws[k], wys[k], tag_id=tid)
                 for k, tid in enumerate(ids.tolist())]
 
@@ -277,7 +284,8 @@ class SortingDetector:
         pts[:, 1:, 1] = lx * sn + ly * cs + centres[:, 1:]
         px = self.view.to_image(pts.reshape(-1, 2)).reshape(-1, 5, 2)
         d = px[:, 2] - px[:, 1]  # the square's local +x edge, in the image
-        yaw_img = ((np.degrees(np.arctan2(d[:, 1], d[:, 0])) + 45.0) % 90.0 - 45.0).tolist()  # normalize_yaw_deg
+        # normalize_yaw_deg on floats (a float's remainder is numpy's for a positive divisor)
+        yaw_img = [(a + 45.0) % 90.0 - 45.0 for a in np.degrees(np.arctan2(d[:, 1], d[:, 0])).tolist()]
         world_yaw = np.degrees(yaws).tolist()
         p_world = np.empty((n, 3))
         p_world[:, :2] = centres

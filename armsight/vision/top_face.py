@@ -65,6 +65,10 @@ class PlaneView:
         object.__setattr__(self, "_rise", float(self.height) - T[2, 3])
         object.__setattr__(self, "_R_cw_T", Tcw[:3, :3].T)
         object.__setattr__(self, "_t_cw", Tcw[:3, 3])
+        # metres_per_px_fast's terms as floats, for the fitter's outlines (the same operations on them)
+        t4 = float(T[2, 2])
+        object.__setattr__(self, "_mpp_terms", (float(T[0, 3]), float(T[0, 2]), float(T[1, 3]), float(T[1, 2]),
+                                                (self.height - float(T[2, 3])) * t4, float(cam.fx)))
 
     @staticmethod
     def make(mapping: TableMapping, height: float) -> PlaneView:
@@ -160,6 +164,7 @@ def _directions(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 N_DIRECTIONS = 96
 _PHI, _U = _directions(N_DIRECTIONS)
+_UT, _PHI_ROW = _U.T, _PHI[None, :]  # the forms the per-frame fits multiply by and subtract from, made once
 
 
 def top_support(outline_xy: np.ndarray, view: PlaneView, outward: float = 0.0, extruded: bool = True) -> np.ndarray:
@@ -341,35 +346,35 @@ class TopFaceFitter:
         """The single square of every outline (centres (K, 2), angles (K,) unfolded, misfits (K,)) and, by
         outline number, the full :meth:`fit` of those it does not explain."""
         # int32 outlines (findContours' own) go to the hull as they are: the same hull as from float32 points
-        hulls = [cv2.convexHull((o if o.dtype == np.int32 else np.asarray(o, dtype=np.float32)).reshape(-1, 1, 2))
-                 .reshape(-1, 2) for o in outlines_px]
-        xy = view.to_plane(np.concatenate(hulls) if len(hulls) > 1 else hulls[0])
-        T = view._T
+        hulls = [cv2.convexHull(o if o.dtype == np.int32 else np.asarray(o, dtype=np.float32)) for o in outlines_px]
+        xy = view.to_plane((np.concatenate(hulls) if len(hulls) > 1 else hulls[0]).reshape(-1, 2))
         starts = [0]
         for h in hulls[:-1]:
             starts.append(starts[-1] + len(h))
         # metres_per_px_fast at each hull's first point, for all of them (on floats: the same operations)
-        t0, t1, t2, t3, t4 = float(T[0, 3]), float(T[0, 2]), float(T[1, 3]), float(T[1, 2]), float(T[2, 2])
-        dz, fx = (view.height - float(T[2, 3])) * t4, float(view.mapping.camera.fx)
-        mpp = np.array([((x - t0) * t1 + (y - t2) * t3 + dz) / fx for x, y in xy[starts].tolist()])
+        t0, t1, t2, t3, dz, fx = view._mpp_terms
+        mpp_list = [((x - t0) * t1 + (y - t2) * t3 + dz) / fx for x, y in xy[starts].tolist()]
+        bias = self.edge_bias_px
         # each hull's support: the largest projection of its points (one reduceat, the same maxima)
-        hS = np.maximum.reduceat(xy @ _U.T, starts, axis=0) + (self.edge_bias_px * mpp)[:, None]
+        hS = np.maximum.reduceat(xy @ _UT, starts, axis=0)
+        hS += np.array([bias * m for m in mpp_list])[:, None]
         hi, lo = hS, np.where(hS >= view._hG, hS, (hS - view._hG_shrunk) / view._s0)
         if self.sides == "in_mask":
             hi = lo
         elif self.sides == "out_of_mask":
             lo = hi
         c1, th1 = self._interval_fit_many(self.single, lo, hi)
-        d = _PHI[None, :] - th1[:, None]
-        sup = self.single.A * np.abs(np.cos(d)) + self.single.B * np.abs(np.sin(d)) + c1 @ _U.T
+        d = _PHI_ROW - th1[:, None]
+        sup = self.single.A * np.abs(np.cos(d)) + self.single.B * np.abs(np.sin(d)) + c1 @ _UT
         miss = sup - np.minimum(np.maximum(sup, lo), hi)  # the part outside [lo, hi] (np.clip, cheaper)
         r1 = np.sqrt((miss * miss).sum(axis=1) / N_DIRECTIONS)
         more = {}
         if max_count >= 2:
-            for k in np.flatnonzero(~(r1 <= mpp)).tolist():
-                # perhaps two blocks: the full set of tries
-                o = outlines_px[k]
-                more[k] = self.fit(expand_chain(o) if compressed else o, view, max_count)
+            for k, (r, m) in enumerate(zip(r1.tolist(), mpp_list, strict=True)):
+                if not r <= m:
+                    # perhaps two blocks: the full set of tries
+                    o = outlines_px[k]
+                    more[k] = self.fit(expand_chain(o) if compressed else o, view, max_count)
         return c1, th1, r1, more
 
     def _interval_fit_many(self, model: _RectModel, lo: np.ndarray, hi: np.ndarray, iterations: int = 3
@@ -383,10 +388,20 @@ class TopFaceFitter:
         Mi = model.M[i]
         cc = c
         UT, PT = model.UT, model.PT
+        # the same operations as target = np.minimum(np.maximum(Mi + cc @ UT, lo), hi) and cc = (target - Mi) @ PT,
+        # in one buffer
+        target = np.empty_like(lo)
         for _ in range(iterations):
-            target = np.minimum(np.maximum(Mi + cc @ UT, lo), hi)
-            cc = (target - Mi) @ PT
-        target = np.minimum(np.maximum(Mi + cc @ UT, lo), hi)
+            np.matmul(cc, UT, out=target)
+            np.add(Mi, target, out=target)
+            np.maximum(target, lo, out=target)
+            np.minimum(target, hi, out=target)
+            np.subtract(target, Mi, out=target)
+            cc = target @ PT
+        np.matmul(cc, UT, out=target)
+        np.add(Mi, target, out=target)
+        np.maximum(target, lo, out=target)
+        np.minimum(target, hi, out=target)
         c2, th2, _ = _fit_rows(model, target, around=i, half_window=2)
         if not some:
             return c2, th2
