@@ -255,7 +255,7 @@ class _RectModel:
         y0, y1, y2 = sse[(k - 1) % n], sse[k], sse[(k + 1) % n]
         den = y0 - 2 * y1 + y2
         t = 0.5 * (y0 - y2) / den if den > 0 else 0.0
-        t = float(np.clip(t, -0.5, 0.5))
+        t = float(min(max(t, -0.5), 0.5))  # np.clip's answer, without its cost on a scalar
         # Linear interpolation of the centre between the neighbouring grid angles.
         j = (k + 1) % n if t > 0 else (k - 1) % n
         cc = c[k] + abs(t) * (c[j] - c[k])
@@ -455,9 +455,9 @@ class TopFaceFitter:
         # The angle settles in the first fit; iterate the (linear) centre at that grid angle, then refine both.
         Mi = model.M[i]
         for _ in range(iterations):
-            target = np.clip(Mi + _U @ c, lo, hi)
+            target = np.minimum(np.maximum(Mi + _U @ c, lo), hi)  # np.clip, cheaper
             c = model.P @ (target - Mi)
-        target = np.clip(Mi + _U @ c, lo, hi)
+        target = np.minimum(np.maximum(Mi + _U @ c, lo), hi)
         c, th, r, _ = model.fit(target, around=i, half_window=2)
         return c, th, r
 
@@ -525,7 +525,7 @@ def _rect_support(model: _RectModel, c: np.ndarray, th: float) -> np.ndarray:
 
 def _misfit(support: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:
     """RMS distance (m) of a model's support function from the interval the outline allows."""
-    return float(np.sqrt(np.mean((support - np.clip(support, lo, hi)) ** 2)))
+    return float(np.sqrt(np.mean((support - np.minimum(np.maximum(support, lo), hi)) ** 2)))  # np.clip, cheaper
 
 
 def fit_top_faces(outline_px: np.ndarray, view: PlaneView, side: float, max_count: int = 2,
