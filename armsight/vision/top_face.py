@@ -182,7 +182,7 @@ def top_support(outline_xy: np.ndarray, view: PlaneView, outward: float = 0.0, e
 
 def _supports(xy: np.ndarray, view: PlaneView, outward: float) -> tuple[np.ndarray, np.ndarray]:
     """(raw, extrusion-inverted) support functions of an outline: the interval's two ends."""
-    hS = (xy @ _U.T).max(axis=0) + outward
+    hS = (xy @ _UT).max(axis=0) + outward
     s0, hG = view._s0, view._hG
     return hS, np.where(hS >= hG, hS, (hS - (1.0 - s0) * hG) / s0)
 
@@ -208,6 +208,7 @@ class _RectModel:
         # the per-row arithmetic of _fit_rows is done on Python floats: the same operations, fewer calls
         self.MP_rows, self.theta_list, self.step_float = self.MP.tolist(), self.thetas.tolist(), float(self.step)
         self._windows: dict[int, np.ndarray] = {}
+        self._coarse = np.arange(0, len(self.thetas), 4)  # fit's coarse pass: every 4th grid angle
         self._aranges: dict[int, np.ndarray] = {}
 
     def windows(self, half_window: int) -> np.ndarray:
@@ -231,21 +232,20 @@ class _RectModel:
 
         With ``around`` only the grid angles within ``half_window`` steps of that index are tried.
         """
-        G = len(self.thetas)
         if around is None:
             # coarse pass over every 4th grid angle, then the fine grid around its best
-            coarse = np.arange(0, G, 4)
+            coarse = self._coarse
             ch = self.P @ h
             c = ch[None, :] - self.MP[coarse]
-            res = h[None, :] - self.M[coarse] - c @ _U.T
+            res = h[None, :] - self.M[coarse] - c @ _UT
             k = int(np.argmin((res * res).sum(axis=-1)))
             return self.fit(h, around=int(coarse[k]), half_window=4)
-        rows = (around + np.arange(-half_window, half_window + 1)) % G
+        rows = self.windows(half_window)[around]  # (around + the offsets) % G, made once per window size
         M = self.M[rows]
         MP = self.MP[rows]
         ch = self.P @ h  # centre if the model were zero
         c = ch[None, :] - MP  # best centre per angle
-        res = h[None, :] - M - c @ _U.T
+        res = h[None, :] - M - c @ _UT
         sse = (res * res).sum(axis=-1)
         k = int(np.argmin(sse))
         n = len(sse)
