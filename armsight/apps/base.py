@@ -259,7 +259,6 @@ class App(Node):
         change = max(abs(a - b) for a, b in zip(pulses5, current, strict=True)) * 0.24
         return max(minimum, round(change / deg_per_s, 3))
 
-
     # ---------------------------------------------------------------- a network drop (--robot remote)
 
     def create_task(self, gen: Generator[TaskStep, Any, Any], name: str = "task") -> Task:
@@ -322,7 +321,7 @@ class App(Node):
                 duration = resend_duration(move, positions, self.profile, also)
                 self.get_logger().warning(
                     f"the world is back after a network drop: the move it cut short is sent again, goals "
-                    f"{dict(move.targets)} from {dict((sid, positions.get(sid)) for sid in mine)}"
+                    f"{mine} from {dict((sid, positions.get(sid)) for sid in mine)}"
                     + (f" (with {dict(also)}, which the stop let go)" if also else "")
                     + f" over {duration:g} s (it was {move.duration:g} s); the sequence goes on once it has ended")
                 self.move_servos(duration, [*move.targets, *also])
