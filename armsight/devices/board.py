@@ -17,6 +17,7 @@ import atexit
 import logging
 import math
 import os
+import select
 import signal
 import threading
 import time
@@ -48,6 +49,10 @@ _POLL_S = 0.005  # serial read granularity while waiting for a reply
 BACKOFF = 1.5  # each retry after a silence waits this much longer than the try before
 SILENCE_GRACE_S = 3.0  # a board that went quiet is waited for this long after the last byte (a reset: < 2 s)
 MAX_HORIZON_S = 2.0  # a reply later than this is no reply
+# A port that takes no byte of a frame for this long is stuck (the board stopped reading). Frames are a few
+# dozen bytes and the USB link drains kilobytes a millisecond, so only a hung board or driver gets near it.
+WRITE_STALL_S = 1.0
+RIDE_OUT_TRY_S = 0.25  # each ask while a silent board is waited for
 
 _READ_NAMES = {
     Sub.READ_POSITION: "position", Sub.READ_VOLTAGE: "voltage", Sub.READ_TEMPERATURE: "temperature",
@@ -334,7 +339,7 @@ class BoardServoBus:
             what = "interrupted" if signum == signal.SIGINT else "terminated"
             try:
                 # Straight to the port, without the lock: the interrupted code may hold it.
-                self._ser.write(proto.ServoStop(self.servo_ids).encode())
+                _write_all(self._ser, proto.ServoStop(self.servo_ids).encode())
                 self._ser.flush()
                 self.stop_sent_at = time.time()
                 log.warning("%s: stopping the servos", what)
@@ -367,7 +372,7 @@ class BoardServoBus:
             if self._closed:
                 raise DeviceError(f"the controller board on {self.port} is closed")
             try:
-                self._ser.write(frame)
+                _write_all(self._ser, frame)
             except (serial.SerialException, OSError) as exc:
                 raise DeviceError(f"controller board on {self.port}: write failed ({_why(exc)}); "
                                   "unplugged?") from None
@@ -417,7 +422,9 @@ class BoardServoBus:
                 if not any(p.key == key for p in self._pending):
                     break
                 self._pump(wait_s=0.005)
-            budget_end = time.monotonic() + self.read_budget_s
+            # The budget is the time the tries have waited for the board, each at most its own window: a thread
+            # the machine did not run for a while (a loaded machine) has not given the board more chances.
+            spent = 0.0
             wait = self._first_wait()
             reply = None
             while True:
@@ -430,7 +437,9 @@ class BoardServoBus:
                 sent = time.monotonic()
                 self._pending.append(_Pending(key, sent, call))
                 bytes_before = self.decoder.stats.bytes_in
-                reply, why = self._await(key, call, min(sent + wait, max(budget_end, sent + 0.001)))
+                window = min(wait, max(self.read_budget_s - spent, 0.001))
+                reply, why = self._await(key, call, sent + window)
+                spent += min(time.monotonic() - sent, window)
                 if reply is not None and reply.ok:
                     return reply.value
                 if reply is not None:
@@ -440,8 +449,7 @@ class BoardServoBus:
                         trace.silent += 1
                     else:
                         trace.unanswered += 1
-                now = time.monotonic()
-                if trace.tries > self.retries or now >= budget_end or trace.status >= 2:
+                if trace.tries > self.retries or spent >= self.read_budget_s or trace.status >= 2:
                     break
                 if why == "silence":
                     wait *= BACKOFF
@@ -459,18 +467,22 @@ class BoardServoBus:
                           trace: ReadTrace) -> int | tuple[int, int] | None:
         """The board said nothing at all: it may be resetting. Reopen the port, ask again now and then
         until ``silence_grace_s`` after the last byte heard; when it answers, send the last move again if
-        it went out during the silence. None: still silent."""
+        it went out during the silence. None: still silent, or the board answered that the servo did not
+        (counted in ``trace``)."""
         quiet_since = self._last_rx
         give_up = quiet_since + self.silence_grace_s
         unconfirmed = self._last_move is not None and self._last_move[0] > self._confirmed_until
         log.warning("the controller board on %s has been silent for %.1f s (a reset?); waiting up to %.1f s "
                     "for it", self.port, time.monotonic() - quiet_since, self.silence_grace_s)
         self._reopen()
-        while time.monotonic() < give_up:
+        first = True  # asked at least once after the reopen, however late the machine ran this thread
+        while first or time.monotonic() < give_up:
             trace.tries += 1
             self._send(frame)
-            self._pending.append(_Pending(key, time.monotonic(), call))
-            reply, _ = self._await(key, call, min(give_up, time.monotonic() + 0.25))
+            sent = time.monotonic()
+            self._pending.append(_Pending(key, sent, call))
+            reply, _ = self._await(key, call, sent + RIDE_OUT_TRY_S if first else min(give_up, sent + RIDE_OUT_TRY_S))
+            first = False
             if reply is not None and reply.ok:
                 self.stats.silences_ridden += 1
                 log.warning("the controller board on %s answers again after %.1f s of silence", self.port,
@@ -484,6 +496,7 @@ class BoardServoBus:
                     log.warning("sent the last move again (it went out while the board was silent)")
                 return reply.value
             if reply is not None:
+                trace.status += 1  # the board is back and says the servo did not answer: the error names the servo
                 return None
         return None
 
@@ -565,6 +578,29 @@ class BoardServoBus:
                     self._clear_latencies.append(now - p.sent)
                 return p
         return None
+
+
+def _write_all(ser: serial.SerialBase, frame: bytes) -> None:
+    """Write all of ``frame``, failing only when the port takes no byte for :data:`WRITE_STALL_S`.
+
+    pyserial's own write judges its timeout on the wall clock after ``os.write`` returned: a process that was
+    not scheduled for a second (a loaded machine) got "Write timeout" for a frame that had gone out whole. A
+    stall is judged by ``select`` instead, which says whether the port could take bytes, however late this
+    thread runs. A pyserial URL (``socket://``, ``loop://``) has no descriptor and keeps its own write."""
+    fd = getattr(ser, "fd", None)
+    if not isinstance(fd, int) or not ser.is_open:
+        ser.write(frame)
+        return
+    view = memoryview(frame)
+    while view:
+        try:
+            view = view[os.write(fd, view):]  # the descriptor is non-blocking (pyserial opens it so)
+        except BlockingIOError:
+            pass
+        except InterruptedError:
+            continue
+        if view and not select.select([], [fd], [], WRITE_STALL_S)[1]:
+            raise serial.SerialTimeoutException(f"the port took no byte for {WRITE_STALL_S:g} s")
 
 
 def _why(exc: BaseException) -> str:

@@ -125,6 +125,25 @@ def test_a_dropped_reply_times_out_with_a_clear_error_and_the_next_read_works(em
         assert bus.stats.timeouts == 1
 
 
+def test_a_read_the_machine_did_not_run_for_a_while_still_gets_its_retries(emu):
+    # The read's budget is what its tries waited for the board, not the wall's time: a thread descheduled past
+    # the whole budget (a loaded machine) after a try that got no reply still asks again.
+    with Bus(emu.port, read_timeout_s=0.05, retries=2, silence_grace_s=0, handle_sigint=False) as bus:
+        emu.faults.drop_next = 1
+        real, stalled = bus._await, []
+
+        def starved(key, call, deadline, flush=True):
+            got = real(key, call, deadline, flush)
+            if key is not None and not stalled:
+                stalled.append(True)
+                time.sleep(1.5)  # longer than the read's budget (1 s)
+            return got
+
+        bus._await = starved
+        assert bus.read_position(3) == 500
+        assert bus.stats.retries == 1 and stalled
+
+
 def test_retries_ride_over_dropped_and_corrupted_replies(emu, bus):
     emu.faults.drop_next = 1
     assert bus.read_position(2) == 500
@@ -156,6 +175,45 @@ def test_garbage_before_replies_does_not_lose_them(emu):
 def test_a_servo_missing_from_the_bus_is_named(bus):
     with pytest.raises(ServoNoAnswer, match="servo 7 did not answer a temperature read .*status -1"):
         bus.read_temperature(7)
+
+
+def test_a_missing_servo_is_named_when_the_board_was_silent_first():
+    # The board says nothing for longer than the read's tries (a reset, or a starved emulator), then answers
+    # status -1: the servo is named, not the link.
+    with BoardEmulator(battery_period_s=None, profile=JETARM) as emu, \
+            Bus(emu.port, read_timeout_s=0.05, retries=1, silence_grace_s=3.0, handle_sigint=False) as bus:
+        emu.reset(0.5)
+        with pytest.raises(ServoNoAnswer, match="servo 7 did not answer a temperature read .*status -1") as info:
+            bus.read_temperature(7)
+        assert info.value.kind == "servo" and "connected and powered" in str(info.value)
+
+
+def test_a_write_the_machine_was_slow_to_finish_is_no_failure(emu, bus, monkeypatch):
+    # pyserial judges its write timeout on the clock after os.write returned: a process descheduled that long
+    # (a loaded machine) got "Write timeout" for bytes that had all gone out. Its clock here jumps 5 s a look.
+    import serial.serialutil
+
+    t = [0.0]
+
+    def jumping() -> float:
+        t[0] += 5.0
+        return t[0]
+
+    monkeypatch.setattr(serial.serialutil.Timeout, "TIME", staticmethod(jumping))
+    bus.move(0.02, [(1, 600)])
+    bus.beep()
+    assert wait_until(lambda: emu.position(1) == 600 and len(emu.beeps) == 1)
+
+
+def test_a_port_that_takes_no_byte_is_a_write_failure():
+    emu = BoardEmulator(battery_period_s=None, profile=JETARM)  # not started: nobody reads the line
+    try:
+        with Bus(emu.port, handle_sigint=False, stop_on_close=False) as bus:
+            with pytest.raises(DeviceError, match=r"write failed \(the port took no byte for 1 s\)"):
+                for _ in range(10_000):  # the pty takes some 1600 of them (20 kB)
+                    bus.beep()
+    finally:
+        emu.close()
 
 
 def test_voltage_temperature_battery_and_beep():
@@ -224,6 +282,16 @@ def test_leaving_the_with_block_stops_the_servos():
 
 
 def test_ctrl_c_stops_the_servos():
+    # Ctrl-C's default, whatever this run was started with: a job started in the background by a shell without
+    # job control ignores SIGINT, and the bus rightly leaves an ignored signal ignored.
+    inherited = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        _ctrl_c_stops_the_servos()
+    finally:
+        signal.signal(signal.SIGINT, inherited)
+
+
+def _ctrl_c_stops_the_servos():
     before = signal.getsignal(signal.SIGINT)
     clock = ManualClock()
     with BoardEmulator(clock=clock, battery_period_s=None, profile=JETARM) as emu:

@@ -50,8 +50,11 @@ def test_the_emulator_ignores_garbage_and_nonsense_and_keeps_answering():
 
 
 def test_python_dash_m_prints_its_port_and_serves_until_ctrl_c():
+    # Ctrl-C as a terminal sends it, whatever this run was started with (a job started in the background by a
+    # shell without job control ignores SIGINT, and its children inherit that).
     proc = subprocess.Popen([sys.executable, "-m", "armsight.devices.emulator", "--servos", "1,2"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         port = proc.stdout.readline().strip()
         assert port.startswith("/dev/pts/") and os.path.exists(port)
@@ -61,7 +64,8 @@ def test_python_dash_m_prints_its_port_and_serves_until_ctrl_c():
             # the emulator ramps on its own wall clock: a starved emulator may answer mid-ramp, but it arrives
             assert wait_until(lambda: bus.read_position(2) == 600, timeout=10)
         proc.send_signal(signal.SIGINT)
-        assert proc.wait(timeout=5) == 0
+        # Only a bound for a hang: exiting took over 5 s at load 20 (the interpreter's shutdown, starved)
+        assert proc.wait(timeout=60) == 0
         assert f"armsight robot doctor --robot board:{port}" in proc.stderr.read()
     finally:
         if proc.poll() is None:
