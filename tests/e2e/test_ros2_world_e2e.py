@@ -103,9 +103,10 @@ class Process:
 
 
 class Drivers(Process):
-    def __init__(self, endpoint: str, labels: str) -> None:
+    def __init__(self, endpoint: str, labels: str, *extra: str) -> None:
         # 15 frames a second: enough for the app, and half the rendering on a loaded machine
-        super().__init__([sys.executable, str(DRIVERS), endpoint, "--labels", labels, "--fps", "15"], stdin=True)
+        super().__init__([sys.executable, str(DRIVERS), endpoint, "--labels", labels, "--fps", "15", *extra],
+                         stdin=True)
         assert self.wait_line("ready") == "ready"
 
     def send(self, command: str) -> None:
@@ -165,17 +166,21 @@ def test_an_app_picks_a_block_through_the_vendor_drivers_and_a_router_restart(ro
 
 
 def test_a_killed_driver_ends_the_run_in_one_line_and_nothing_more_is_commanded(router, tmp_path):
+    # The servo controller in a process of its own, as on the JetArm, killed while the camera goes on. Killed
+    # with the camera in one process that renders, the process took 3-14 s of a machine at load 23 to unmap
+    # its memory before its sockets closed (nobody can tell it is gone before), while the app, seeing no
+    # image for 3 s when it looked, rightly ended the run on the camera instead.
     endpoint, _ = router
-    drivers = Drivers(endpoint, "red,green")
+    drivers = Drivers(endpoint, "red,green", "--controller-process")
+    (pid,) = [int(ln.split()[-1]) for ln in drivers.seen if ln.startswith("controller pid ")]
     app = run_app(endpoint, tmp_path)
     try:
         app.wait_line("block 1 of 2:")
-        drivers.proc.send_signal(signal.SIGKILL)
-        drivers.end()
+        os.kill(pid, signal.SIGKILL)
         status, err = app.end()
     finally:
         app.kill()
-        drivers.kill()
+        truth = drivers.truth()
     assert status == 2, err
     lines = [ln for ln in err.splitlines() if ln.strip()]
     said = [ln for ln in lines if "servo controller went away" in ln]
@@ -183,6 +188,7 @@ def test_a_killed_driver_ends_the_run_in_one_line_and_nothing_more_is_commanded(
     assert not any("Traceback" in ln for ln in lines), err
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["ended"].startswith("error: the vendor's servo controller went away")
+    assert truth["moves"] > 0 and truth["images"] > 0
 
 
 def test_images_that_stop_let_a_pick_finish_and_end_the_run_when_the_app_looks_again(router, tmp_path):

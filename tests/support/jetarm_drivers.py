@@ -16,13 +16,23 @@ It plays the arm the way the vendor's drivers do, over rmw_zenoh and under the v
 Stdin commands, one a line: ``images off`` / ``images on`` (the camera stops and resumes publishing). When
 stdin closes (or on SIGTERM) it prints ``truth`` and the blocks' final positions as JSON, and exits. ``ready``
 is printed once everything is declared; each command received is counted in ``truth``.
+
+With ``--controller-process`` the ``controller_manager`` node runs in a child process of its own (this script
+with ``--controller-child``), as the vendor's servo controller and camera driver are separate launches on the
+JetArm: a test can kill the controller alone (its pid is printed as ``controller pid N`` before ``ready``) while
+the camera goes on. The child only speaks for the controller: it passes every command to this process over its
+stdout (JSON lines) and publishes the servo states it is sent on its stdin; the workcell stays here. The child
+holds no renderer, so it dies at once when killed; a process that renders can take seconds of a loaded
+machine's time to unmap its memory before its sockets close, and until then no peer can tell it is gone.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import queue
 import signal
+import subprocess
 import sys
 import threading
 import time
@@ -66,11 +76,16 @@ class Drivers:
         cam = self.session.create_node("depth_cam")
         self.image_pub = cam.create_publisher(*IMAGE, type_hash(IMAGE[1]), IMAGE_QOS)
         self.info_pub = cam.create_publisher(*INFO, type_hash(INFO[1]), IMAGE_QOS)
-        ctl = self.session.create_node("controller_manager")
-        self.commands = ctl.create_subscription(*SERVOS, type_hash(SERVOS[1]), QoSProfile(), self.wake.set)
-        self.state_pub = ctl.create_publisher(*STATES, type_hash(STATES[1]), QoSProfile())
-        self.servers = [ctl.create_service("/controller_manager/init_finish", TRIGGER, type_hash(TRIGGER),
-                                           self.wake.set)]
+        self.controller: ControllerProcess | None = None
+        self.servers = []
+        if args.controller_process:
+            self.controller = ControllerProcess(args, self.wake)
+        else:
+            ctl = self.session.create_node("controller_manager")
+            self.commands = ctl.create_subscription(*SERVOS, type_hash(SERVOS[1]), QoSProfile(), self.wake.set)
+            self.state_pub = ctl.create_publisher(*STATES, type_hash(STATES[1]), QoSProfile())
+            self.servers.append(ctl.create_service("/controller_manager/init_finish", TRIGGER, type_hash(TRIGGER),
+                                                   self.wake.set))
         kin = self.session.create_node("kinematics")
         self.servers.append(kin.create_service("/kinematics/init_finish", TRIGGER, type_hash(TRIGGER), self.wake.set))
         self.period = 1.0 / args.fps
@@ -85,13 +100,22 @@ class Drivers:
         elif line.strip() == "images on":
             self.images_on = True
 
+    def move(self, duration: float, targets: list[tuple[int, int]]) -> None:
+        self.cell.bus.move(max(duration, 0.02), targets)
+        self.goals.update(targets)
+        self.counts["moves"] += 1
+
     def step(self, now: float) -> None:
-        while (got := self.commands.take()) is not None:
-            msg = deserialize(got.payload, SERVOS[1])
-            targets = [(int(p.id), int(round(p.position))) for p in msg.position]
-            self.cell.bus.move(max(float(msg.duration), 0.02), targets)
-            self.goals.update(targets)
-            self.counts["moves"] += 1
+        if self.controller is not None:
+            for kind, duration, targets in self.controller.take():
+                if kind == "move":
+                    self.move(duration, targets)
+                else:
+                    self.counts["init_calls"] += 1
+        else:
+            while (got := self.commands.take()) is not None:
+                msg = deserialize(got.payload, SERVOS[1])
+                self.move(float(msg.duration), [(int(p.id), int(round(p.position))) for p in msg.position])
         for server in self.servers:
             while (request := server.take_request()) is not None:
                 self.counts["init_calls"] += 1
@@ -99,9 +123,11 @@ class Drivers:
 
     def publish_state(self) -> None:
         pulses = self.cell.bus.read_positions(SERVO_IDS)
-        states = [ServoState(i, self.goals.get(i, pulses[i]), pulses[i], self.goals.get(i, pulses[i]) - pulses[i],
-                             VOLTAGE_MV) for i in SERVO_IDS]
-        self.state_pub.publish(serialize(ServoStateList(Header(stamp_now(), ""), states)))
+        goals = {i: self.goals.get(i, pulses[i]) for i in SERVO_IDS}
+        if self.controller is not None:
+            self.controller.send_state(goals, pulses)
+        else:
+            self.state_pub.publish(state_message(goals, pulses))
         self.counts["states"] += 1
 
     def publish_image(self) -> None:
@@ -141,8 +167,106 @@ class Drivers:
         return {"blocks": blocks, **self.counts}
 
     def close(self) -> None:
+        if self.controller is not None:
+            self.controller.close()
         self.session.close()
         self.cell.close()
+
+
+def state_message(goals: dict[int, int], pulses: dict[int, int]) -> bytes:
+    states = [ServoState(i, goals[i], pulses[i], goals[i] - pulses[i], VOLTAGE_MV) for i in SERVO_IDS]
+    return serialize(ServoStateList(Header(stamp_now(), ""), states))
+
+
+class ControllerProcess:
+    """The ``controller_manager`` node in a child process (``--controller-child``), seen from the workcell's."""
+
+    def __init__(self, args: argparse.Namespace, wake: threading.Event) -> None:
+        self.proc = subprocess.Popen(
+            [sys.executable, __file__, args.endpoint, "--controller-child", "--ros-distro", args.ros_distro],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
+        if self.proc.stdout.readline().strip() != "ready":
+            raise SystemExit("the controller process did not start")
+        print(f"controller pid {self.proc.pid}", flush=True)
+        self.wake = wake
+        self.got: queue.Queue = queue.Queue()
+        self.alive = True
+        threading.Thread(target=self._read, daemon=True).start()
+
+    def _read(self) -> None:
+        for line in self.proc.stdout:
+            got = json.loads(line)
+            self.got.put((got["kind"], got.get("duration", 0.0), [tuple(t) for t in got.get("targets", [])]))
+            self.wake.set()
+        self.alive = False  # killed, or ended: nothing more is commanded
+
+    def take(self) -> list[tuple[str, float, list[tuple[int, int]]]]:
+        out = []
+        while not self.got.empty():
+            out.append(self.got.get())
+        return out
+
+    def send_state(self, goals: dict[int, int], pulses: dict[int, int]) -> None:
+        if not self.alive:
+            return
+        try:
+            self.proc.stdin.write(json.dumps({"goals": goals, "pulses": pulses}) + "\n")
+            self.proc.stdin.flush()
+        except (BrokenPipeError, OSError):
+            self.alive = False
+
+    def close(self) -> None:
+        try:
+            self.proc.stdin.close()
+        except (BrokenPipeError, OSError):
+            pass
+        try:
+            self.proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+
+
+def controller_child(args: argparse.Namespace) -> None:
+    """The controller_manager node alone: commands out on stdout, states in on stdin (one JSON line each)."""
+    settings = SessionSettings.from_flags(connect=[args.endpoint], listen=["tcp/127.0.0.1:0"])
+    session = ZenohSession(settings, distro=args.ros_distro)
+    wake = threading.Event()
+    ctl = session.create_node("controller_manager")
+    commands = ctl.create_subscription(*SERVOS, type_hash(SERVOS[1]), QoSProfile(), wake.set)
+    state_pub = ctl.create_publisher(*STATES, type_hash(STATES[1]), QoSProfile())
+    server = ctl.create_service("/controller_manager/init_finish", TRIGGER, type_hash(TRIGGER), wake.set)
+    stop = threading.Event()
+    out = threading.Lock()
+
+    def say(record: dict) -> None:
+        with out:
+            sys.stdout.write(json.dumps(record) + "\n")
+            sys.stdout.flush()
+
+    def read_states() -> None:
+        for line in sys.stdin:
+            got = json.loads(line)
+            state_pub.publish(state_message({int(k): v for k, v in got["goals"].items()},
+                                            {int(k): v for k, v in got["pulses"].items()}))
+        stop.set()
+        wake.set()
+
+    threading.Thread(target=read_states, daemon=True).start()
+    print("ready", flush=True)
+    try:
+        while not stop.is_set():
+            wake.wait(0.5)
+            wake.clear()
+            while (got := commands.take()) is not None:
+                msg = deserialize(got.payload, SERVOS[1])
+                say({"kind": "move", "duration": float(msg.duration),
+                     "targets": [(int(p.id), int(round(p.position))) for p in msg.position]})
+            while (request := server.take_request()) is not None:
+                request.respond(serialize(Trigger.Response(True, "init finished")))
+                say({"kind": "init"})
+    finally:
+        session.close()
 
 
 def main() -> None:
@@ -153,7 +277,13 @@ def main() -> None:
     parser.add_argument("--fps", type=float, default=30.0)
     parser.add_argument("--state-hz", type=float, default=50.0)
     parser.add_argument("--ros-distro", default="jazzy", help="humble: the JetArm image's (no type hashes in keys)")
+    parser.add_argument("--controller-process", action="store_true",
+                        help="the controller_manager node in a child process of its own")
+    parser.add_argument("--controller-child", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.controller_child:
+        controller_child(args)
+        return
     stop = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     drivers = Drivers(args)
