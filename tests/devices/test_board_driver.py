@@ -381,7 +381,9 @@ def test_dropped_replies_blame_the_link_not_the_servo():
     with BoardEmulator(battery_period_s=0.01, profile=JETARM) as emu, \
             Bus(emu.port, read_timeout_s=0.2, retries=2, handle_sigint=False) as bus:
         emu.faults.drop_rate = 1.0
-        with pytest.raises(ServoNoAnswer, match=r"no valid reply .*seen: 3 dropped") as info:
+        # How many tries saw no byte at all depends on how the machine ran the emulator's thread (at load 22 two
+        # of three did once): what is judged is that the link is blamed.
+        with pytest.raises(ServoNoAnswer, match=r"no valid reply .*seen: .*dropped") as info:
             bus.read_position(4)
         assert info.value.kind == "link" and "cable" in str(info.value) and "servo's fault" in str(info.value)
 
@@ -404,6 +406,7 @@ def test_a_silent_board_is_named_as_such_and_a_missing_servo_as_the_servo():
             bus.read_position(1)
         assert info.value.kind == "silent"
         emu.faults.drop_rate = 0.0
+        bus.silence_grace_s = 3.0  # an emulator the machine did not run for the two tries' 75 ms is waited for
         with pytest.raises(ServoNoAnswer, match="status -1.*is it connected and powered") as info:
             bus.read_position(7)
         assert info.value.kind == "servo"
