@@ -269,6 +269,12 @@ class BoardEmulator:
             self.decoder.reset()
             self.log("reset", seconds=seconds, servos=self.positions())
 
+    def end_reset(self) -> None:
+        """A reset under way ends now (a test ends one when the driver has begun to wait, not at a set time)."""
+        with self._lock:
+            if self.resetting_until is not None:
+                self.resetting_until = time.monotonic()
+
     def vanish(self) -> None:
         """The port goes away for good (an unplugged cable): the pty is closed."""
         with self._lock:

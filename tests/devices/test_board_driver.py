@@ -341,7 +341,9 @@ def test_a_late_answer_to_an_earlier_read_is_not_taken_for_the_next_one():
         assert wait_until(lambda: any(isinstance(c, ServoMove) for c in emu.commands))
         clock.t += 1.0
         assert bus.read_position(1) == 800
-        assert bus.stats.stale_replies >= 1
+        # The retry's reply was thrown away; a thread the machine did not run until the first try's late reply
+        # had come (load 21) took that one and sent no retry.
+        assert bus.stats.stale_replies >= 1 or bus.stats.retries == 0
 
 
 def test_replies_are_matched_to_requests_when_they_come_late_every_time():
@@ -413,15 +415,24 @@ def test_a_silent_board_is_named_as_such_and_a_missing_servo_as_the_servo():
 
 
 def test_a_board_reset_is_ridden_out_and_the_move_it_swallowed_is_sent_again():
+    # The reset ends once the bus has begun to wait for the board (it reopens the port), not after a set time: a
+    # reset of 1.5 s was over once (load 22) before a thread the machine had not run asked anything.
     with BoardEmulator(battery_period_s=0.1, profile=JETARM) as emu, \
-            Bus(emu.port, read_timeout_s=0.05, handle_sigint=False) as bus:
-        emu.faults.reset_when, emu.faults.reset_for_s = Trigger("move", 1), 1.5
+            Bus(emu.port, read_timeout_s=0.05, silence_grace_s=60.0, handle_sigint=False) as bus:
+        emu.faults.reset_when, emu.faults.reset_for_s = Trigger("move", 1), 600.0
+        reopen = bus._reopen
+
+        def reopen_and_end_the_reset() -> None:
+            reopen()
+            emu.end_reset()
+
+        bus._reopen = reopen_and_end_the_reset
         bus.move(0.02, [(1, 600)])
-        assert wait_until(lambda: emu.resets == 1)
+        assert wait_until(lambda: emu.resets == 1, timeout=60)
         bus.move(0.1, [(1, 700)])  # lost: the board is resetting
         assert bus.read_position(2) == 500  # waits for the board to come back
         assert bus.stats.silences_ridden == 1 and bus.stats.resent_moves == 1
-        assert wait_until(lambda: emu.position(1) == 700)
+        assert wait_until(lambda: emu.position(1) == 700, timeout=60)
         assert bus.read_position(1) == 700
 
 
