@@ -37,6 +37,20 @@ def emu():
         yield e
 
 
+class LeapingClock:
+    """The emulator's ramp clock, 10 s on at every look: each ramp has ended by the next command. `robot move`
+    reads back after the move's duration and its --settle on the wall clock, but the emulator starts the ramp
+    when its thread gets to the move, which a loaded machine can run late (0.02 s of settle was not enough at
+    load 22)."""
+
+    def __init__(self) -> None:
+        self.t = 0.0
+
+    def __call__(self) -> float:
+        self.t += 10.0
+        return self.t
+
+
 def test_doctor_all_good(emu, capsys):
     assert main(["robot", "doctor", "--robot", f"board:{emu.port}"]) == 0
     out = capsys.readouterr().out
@@ -72,10 +86,11 @@ def test_a_missing_port_is_one_line_and_status_2(capsys):
         assert err.count("\n") == 1
 
 
-def test_move_sends_one_frame_and_reads_back(emu, capsys):
-    argv = ["robot", "move", "--robot", f"board:{emu.port}", "--pulses", "500,520,210,50,500", "--gripper", "200",
-            "--duration", "0.1", "--settle", "0.02"]
-    assert main(argv) == 0
+def test_move_sends_one_frame_and_reads_back(capsys):
+    with BoardEmulator(battery_period_s=0.05, profile=JETARM, clock=LeapingClock()) as emu:
+        argv = ["robot", "move", "--robot", f"board:{emu.port}", "--pulses", "500,520,210,50,500", "--gripper",
+                "200", "--duration", "0.1", "--settle", "0.02"]
+        assert main(argv) == 0
     out = capsys.readouterr().out
     moves = [c for c in emu.commands if isinstance(c, ServoMove)]
     assert moves == [ServoMove(100, ((1, 500), (2, 520), (3, 210), (4, 50), (5, 500), (10, 200)))]
@@ -182,7 +197,7 @@ def test_ctrl_c_during_robot_move_stops_the_servos(emu):
 
 @pytest.mark.parametrize("seed", [1, 2, 3, 4, 5, 6])
 def test_move_succeeds_at_twenty_percent_dropped_and_ten_percent_corrupted_replies(seed, capsys):
-    with BoardEmulator(battery_period_s=0.2, seed=seed, profile=JETARM) as emu:
+    with BoardEmulator(battery_period_s=0.2, seed=seed, profile=JETARM, clock=LeapingClock()) as emu:
         emu.faults.drop_rate, emu.faults.corrupt_rate = 0.2, 0.1
         argv = ["robot", "move", "--robot", f"board:{emu.port}", "--pulses", "500,520,210,50,500", "--gripper",
                 "200", "--duration", "0.1", "--settle", "0.02"]
