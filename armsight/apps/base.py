@@ -288,9 +288,9 @@ class App(Node):
                 yield from self._finish_interrupted_move()
 
     def _finish_interrupted_move(self) -> Generator[TaskStep, Any, None]:
-        """Once the world is back after a drop: when the last move had not ended before it and the world's
-        servo controller no longer holds its goals (it stopped the arm), send the same goals again over the
-        rest of its ramp (:func:`resend_duration`; every other servo whose last goal the stop dropped, the
+        """Once the world is back after a drop: when the world's servo controller no longer holds the last
+        move's goals (it stopped the arm) and the arm, read back, is not at them, send the same goals again over
+        the rest of its ramp (:func:`resend_duration`; every other servo whose last goal the stop dropped, the
         gripper's squeeze on a held block, with it) and wait until the servo states say its ramp has ended and
         the arm is at its goals (or, should something hold it back, RESEND_END_WAIT_S after the ramp). A drop
         while the arm was idle sends nothing. One task does it; the app's other tasks wait for it."""
@@ -308,10 +308,12 @@ class App(Node):
                 yield lambda back=back: ((self.servo_state is not None and self.servo_state.header.stamp_s >= back)
                                          or self.get_clock().now() >= back + STATE_AFTER_RETURN_WAIT_S)
                 move, state = self._last_move, self.servo_state
-                if move is None or move.ended or state is None:
+                if move is None or state is None:
                     continue
                 goals = {s.id: s.goal for s in state.servo_state}
                 positions = state.positions()
+                # Not whether its ramp had ended by the states: the servos trail their ramp, and a stop just
+                # after its end leaves the arm short of the goals all the same.
                 if move.held_by(goals) or not move.left_to_go(positions):
                     continue
                 mine = dict(move.targets)

@@ -5,8 +5,10 @@ where it is (its commands stopped arriving) and forgets the goals it had. The ap
 so when the link is back the simulated time has jumped on and the app's wait for the ramp is long over: left
 alone, its sequence would go on from wherever the arm stopped (a grasp closed half way down a descent). The app
 (:class:`armsight.apps.base.App`) therefore remembers its last command (:class:`SentMove`) and, once the world
-is back, sends it again when it had not ended before the drop and the world no longer holds its goals: the
-same goals, over :func:`resend_duration`, and its sequence waits for that ramp to end before it goes on.
+is back, sends it again when the world no longer holds its goals and the arm is not at them: the same goals,
+over :func:`resend_duration`, and its sequence waits for that ramp to end before it goes on. Whether the ramp
+had ended by the servo states does not decide it: the servos trail their ramp (some 0.05 s in the simulator),
+and a stop in that time leaves the arm short of its goals too.
 """
 
 from __future__ import annotations

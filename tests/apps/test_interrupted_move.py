@@ -8,7 +8,7 @@ from armsight.apps.interrupted_move import AT_GOAL_PULSES, SentMove, resend_dura
 from armsight.bringup.nodes import ServoControllerNode
 from armsight.graph import Graph, InProcessTransport
 from armsight.robot.profile_registry import get_profile
-from tests.bringup.fake_world import fake_world
+from tests.bringup.fake_world import RampBus, fake_world
 
 JETARM = get_profile("jetarm")
 START = (500, 500, 500, 500, 500)
@@ -52,8 +52,28 @@ class Sequence(App):
         yield 0.2
 
 
-def setup(link: Link | None, then: float = 0.0):
+class TrailingBus(RampBus):
+    """Servos that trail their ramp by ``lag`` seconds, as the simulator's do (some 0.05 s): at the ramp's end
+    the arm is still on its way."""
+
+    def __init__(self, clock, lag: float) -> None:
+        super().__init__(clock)
+        self.lag = lag
+
+    def _now_pos(self, i: int) -> float:
+        if i not in self.ramps:
+            return float(self.pos[i])
+        t0, p0, t1, p1 = self.ramps[i]
+        t = self.clock.now() - self.lag
+        if t >= t1:
+            return p1
+        return p0 if t <= t0 else p0 + (p1 - p0) * (t - t0) / (t1 - t0)
+
+
+def setup(link: Link | None, then: float = 0.0, lag: float = 0.0):
     world = fake_world()
+    if lag:
+        world.bus = TrailingBus(world.clock, lag)
     world.bus.pos.update(dict(zip(JETARM.arm_servo_ids, START, strict=True)))
     transport = Commanders()
     g = Graph(world.clock, transport=transport)
@@ -133,6 +153,25 @@ def test_a_drop_that_stopped_an_arm_already_at_its_goal_sends_nothing_again():
     link.out_of_reach = False
     g.run(until=world.clock.now() + 2.0)
     assert arm_moves(world, sent) == [] and app.next_step is not None
+
+
+def test_a_drop_just_after_the_ramps_end_with_the_arm_still_short_of_its_goal_sends_it_again():
+    # The states have said the ramp is over, but the servos trail it: the world's guard stops the arm short of
+    # its goal (as a starved test's late cut did in the network-drop e2e), and that move is finished too.
+    link = Link()
+    world, g, controller, app, transport = setup(link, then=0.5, lag=0.4)
+    drop(world, g, link, transport, at=RAMP_S + 0.2)
+    assert app._last_move.ended and len(controller.guard_stops) == 1
+    stopped = world.bus.read_positions(list(JETARM.arm_servo_ids))
+    assert 660 < stopped[1] < 700 - AT_GOAL_PULSES
+    sent = len(world.bus.log)
+    link.out_of_reach = False
+    g.run(until=world.clock.now() + 4.0)
+    ((t, duration, goals),) = arm_moves(world, sent)
+    assert goals == dict(zip(JETARM.arm_servo_ids, GOAL, strict=True))
+    when, arm = app.next_step
+    assert when >= t + duration
+    assert all(abs(a - b) <= AT_GOAL_PULSES for a, b in zip(arm, GOAL, strict=True))
 
 
 def test_in_one_process_the_tasks_are_the_apps_own():

@@ -103,11 +103,24 @@ def mid_move(log: StateLog) -> None:
     raise AssertionError("the arm never was part way through a move")
 
 
-def cut_short(log: StateLog, stopped_at: float) -> bool:
-    """The world's last state before its stop shows an arm servo still on its way to its goal."""
-    before = [(g, p) for t, g, p in log.full if t < stopped_at]
-    goals, positions = before[-1]
-    return any(abs(goals[i] - positions[i]) > AT_GOAL_PULSES for i in ARM)
+def stop_view(log: StateLog, stopped_at: float) -> tuple[dict[int, int], dict[int, int]]:
+    """What the world's stop left: the goals its last state before the stop held, and where the arm came to
+    rest after it (the last state in the second after it; the app was cut off all that time). The rest, not
+    the last state before the stop: the servos coast a few pulses on after a stop, and where they come to rest
+    is what the app reads when the world is back."""
+    before = [(t, g) for t, g, _ in log.full if t < stopped_at]
+    after = [(t, p) for t, _, p in log.full if stopped_at < t <= stopped_at + 1.0]
+    return max(before, key=lambda s: s[0])[1], max(after, key=lambda s: s[0])[1]
+
+
+def left_to_go(goals: dict[int, int], settled: dict[int, int], among=ARM) -> bool:
+    """Some servo (of ``among``) came to rest more than AT_GOAL_PULSES from its goal."""
+    return any(abs(goals[i] - settled[i]) > AT_GOAL_PULSES for i in goals if i in among)
+
+
+def held_before(log: StateLog, stopped_at: float, goals: dict[int, int]) -> bool:
+    """Some state before the stop carried ``goals``: the world had taken that command."""
+    return any(all(g.get(i) == v for i, v in goals.items()) for t, g, _ in list(log.full) if t < stopped_at)
 
 
 def finished_before_the_next_step(log: StateLog, stopped_at: float, goals: dict[int, int]) -> bool:
@@ -172,13 +185,18 @@ def test_a_5_s_network_drop_mid_move_stops_the_arm_and_the_sort_resumes_and_fini
         # the sequence's next step; a drop between moves (the world saw the arm idle, or at its goals) sends
         # nothing again.
         resent = [m for ln in app.err if (m := RESENT.search(ln))]
-        if stop.group(3) is not None and cut_short(log, stopped_at):
-            assert len(resent) == 1, err
+        assert len(resent) <= 1, err
+        held, settled = stop_view(log, stopped_at)
+        if stop.group(3) is not None and left_to_go(held, settled):
+            assert resent, err  # the stop left the arm short of the goals the world held: that move is finished
+        if resent:
             goals = ast.literal_eval(resent[0].group(2))
-            assert set(ARM) <= set(goals), err
+            # The move the world held at the stop, whole; or a command the cut lost on its way, that no state
+            # before the stop carried (the app's last, sent just as the link went).
+            assert (set(ARM) <= set(goals) and all(held[i] == v for i, v in goals.items())
+                    or not held_before(log, stopped_at, goals)), (goals, held, err)
+            assert left_to_go(goals, settled, among=goals), (goals, settled, err)  # there was something to finish
             assert finished_before_the_next_step(log, stopped_at, goals), (goals, err)
-        else:
-            assert resent == [], err
         # The sort went on after the drop and finished: no block to sort left on the work area (``left`` counts
         # skipped ones too), every block it numbered placed or skipped. (A pick cut short by the drop fails and
         # is tried again as the same block; only a block the stopped arm knocked off the work area could end
