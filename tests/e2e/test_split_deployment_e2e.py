@@ -109,7 +109,9 @@ class Proc:
         if not folder:
             return
         os.makedirs(folder, exist_ok=True)
-        stem = os.path.join(folder, f"{'-'.join(self.args[:2])}-{self.proc.pid}")
+        # (an argument may be a path: its slashes would name folders that are not there)
+        name = re.sub(r"[^\w.=-]+", "_", "-".join(self.args[:2]))
+        stem = os.path.join(folder, f"{name}-{self.proc.pid}")
         for ext, buf in (("out", self.out), ("err", self.err)):
             with open(f"{stem}.{ext}", "w") as f:
                 f.writelines(buf)
