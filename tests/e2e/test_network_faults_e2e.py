@@ -33,6 +33,11 @@ ARM = get_profile("jetarm").arm_servo_ids
 GRIPPER = get_profile("jetarm").gripper.servo_id
 OPEN_MAX = RELEASE_OPEN_PULSE  # the gripper's goal at most this: the fingers are open
 MID_MOVE_PULSES = 60  # the drop comes part way through a move of at least this many pulses (15 degrees)
+# The world's log gives the stop's time to the millisecond, and a state stamped at that very instant may have
+# been published before the stop or after it (the same tick of its executor; and a stamp read back as
+# sec + nanosec * 1e-9 can fall either side of the logged value: 1.6099999999999999 for 1.610): such a state
+# belongs to neither side.
+STOP_INSTANT_S = 0.0005
 # The app's word when it sends the move a drop cut short again: when (its clock) and the goals.
 RESENT = re.compile(r"\[WARN\] \[([0-9.]+)\] \[color_sorting\]: the world is back after a network drop: the move "
                     r"it cut short is sent again, goals (\{[^}]*\})")
@@ -108,8 +113,8 @@ def stop_view(log: StateLog, stopped_at: float) -> tuple[dict[int, int], dict[in
     rest after it (the last state in the second after it; the app was cut off all that time). The rest, not
     the last state before the stop: the servos coast a few pulses on after a stop, and where they come to rest
     is what the app reads when the world is back."""
-    before = [(t, g) for t, g, _ in log.full if t < stopped_at]
-    after = [(t, p) for t, _, p in log.full if stopped_at < t <= stopped_at + 1.0]
+    before = [(t, g) for t, g, _ in log.full if t < stopped_at - STOP_INSTANT_S]
+    after = [(t, p) for t, _, p in log.full if stopped_at + STOP_INSTANT_S < t <= stopped_at + 1.0]
     return max(before, key=lambda s: s[0])[1], max(after, key=lambda s: s[0])[1]
 
 
@@ -120,13 +125,14 @@ def left_to_go(goals: dict[int, int], settled: dict[int, int], among=ARM) -> boo
 
 def held_before(log: StateLog, stopped_at: float, goals: dict[int, int]) -> bool:
     """Some state before the stop carried ``goals``: the world had taken that command."""
-    return any(all(g.get(i) == v for i, v in goals.items()) for t, g, _ in list(log.full) if t < stopped_at)
+    return any(all(g.get(i) == v for i, v in goals.items()) for t, g, _ in list(log.full)
+               if t < stopped_at - STOP_INSTANT_S)
 
 
 def finished_before_the_next_step(log: StateLog, stopped_at: float, goals: dict[int, int]) -> bool:
     """After the stop, the world took ``goals`` (the move sent again) and, before it took any other command
     (the sequence's next step), read the arm back at them."""
-    after = [(g, p) for t, g, p in sorted(log.full, key=lambda s: s[0]) if t > stopped_at]
+    after = [(g, p) for t, g, p in sorted(log.full, key=lambda s: s[0]) if t > stopped_at + STOP_INSTANT_S]
     start = next(k for k, (g, _) in enumerate(after) if all(g[i] == v for i, v in goals.items()))
     held = after[start][0]
     for g, p in after[start:]:
