@@ -81,11 +81,8 @@ class Drivers:
         if args.controller_process:
             self.controller = ControllerProcess(args, self.wake)
         else:
-            ctl = self.session.create_node("controller_manager")
-            self.commands = ctl.create_subscription(*SERVOS, type_hash(SERVOS[1]), QoSProfile(), self.wake.set)
-            self.state_pub = ctl.create_publisher(*STATES, type_hash(STATES[1]), QoSProfile())
-            self.servers.append(ctl.create_service("/controller_manager/init_finish", TRIGGER, type_hash(TRIGGER),
-                                                   self.wake.set))
+            self.commands, self.state_pub, init_server = controller_node(self.session, self.wake)
+            self.servers.append(init_server)
         kin = self.session.create_node("kinematics")
         self.servers.append(kin.create_service("/kinematics/init_finish", TRIGGER, type_hash(TRIGGER), self.wake.set))
         self.period = 1.0 / args.fps
@@ -114,8 +111,7 @@ class Drivers:
                     self.counts["init_calls"] += 1
         else:
             while (got := self.commands.take()) is not None:
-                msg = deserialize(got.payload, SERVOS[1])
-                self.move(float(msg.duration), [(int(p.id), int(round(p.position))) for p in msg.position])
+                self.move(*servo_command(got.payload))
         for server in self.servers:
             while (request := server.take_request()) is not None:
                 self.counts["init_calls"] += 1
@@ -171,6 +167,21 @@ class Drivers:
             self.controller.close()
         self.session.close()
         self.cell.close()
+
+
+def controller_node(session: ZenohSession, wake: threading.Event):
+    """The ``controller_manager`` node's endpoints: its command subscription, its state publisher and its
+    init_finish server, each waking ``wake``."""
+    ctl = session.create_node("controller_manager")
+    return (ctl.create_subscription(*SERVOS, type_hash(SERVOS[1]), QoSProfile(), wake.set),
+            ctl.create_publisher(*STATES, type_hash(STATES[1]), QoSProfile()),
+            ctl.create_service("/controller_manager/init_finish", TRIGGER, type_hash(TRIGGER), wake.set))
+
+
+def servo_command(payload) -> tuple[float, list[tuple[int, int]]]:
+    """A ``/servo_controller`` message's duration and (servo id, pulse) targets."""
+    msg = deserialize(payload, SERVOS[1])
+    return float(msg.duration), [(int(p.id), int(round(p.position))) for p in msg.position]
 
 
 def state_message(goals: dict[int, int], pulses: dict[int, int]) -> bytes:
@@ -232,10 +243,7 @@ def controller_child(args: argparse.Namespace) -> None:
     settings = SessionSettings.from_flags(connect=[args.endpoint], listen=["tcp/127.0.0.1:0"])
     session = ZenohSession(settings, distro=args.ros_distro)
     wake = threading.Event()
-    ctl = session.create_node("controller_manager")
-    commands = ctl.create_subscription(*SERVOS, type_hash(SERVOS[1]), QoSProfile(), wake.set)
-    state_pub = ctl.create_publisher(*STATES, type_hash(STATES[1]), QoSProfile())
-    server = ctl.create_service("/controller_manager/init_finish", TRIGGER, type_hash(TRIGGER), wake.set)
+    commands, state_pub, server = controller_node(session, wake)
     stop = threading.Event()
     out = threading.Lock()
 
@@ -259,9 +267,8 @@ def controller_child(args: argparse.Namespace) -> None:
             wake.wait(0.5)
             wake.clear()
             while (got := commands.take()) is not None:
-                msg = deserialize(got.payload, SERVOS[1])
-                say({"kind": "move", "duration": float(msg.duration),
-                     "targets": [(int(p.id), int(round(p.position))) for p in msg.position]})
+                duration, targets = servo_command(got.payload)
+                say({"kind": "move", "duration": duration, "targets": targets})
             while (request := server.take_request()) is not None:
                 request.respond(serialize(Trigger.Response(True, "init finished")))
                 say({"kind": "init"})
